@@ -1,0 +1,134 @@
+"""The rigid n-link chain common to both analytic models (book eq. 1.8, spec 10).
+
+Equations of motion with general link loads (spec 10, "General external loads")::
+
+    M(θ) θ̈ = W(θ) θ̇² + l (Sθ N F_x − Cθ N F_y) + τ_e + Dᵀ τ
+    p̈      = (1/(n m)) [eᵀ F_x; eᵀ F_y]
+    M = J I + m l² (Sθ V Sθ + Cθ V Cθ) = J I + m l² V ∘ cos(θ_i − θ_j)
+    W = m l² (Cθ V Sθ − Sθ V Cθ)      = m l² V ∘ sin(θ_j − θ_i)
+
+F_x, F_y are per-link forces at the link CM, τ_e per-link moments about the CM.
+All functions are vectorized over links (no Python loop over links).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake_mj.analytic.operators import Operators, apply_Dt, operators
+from snake_mj.params import RobotParams
+
+CosSin = tuple[np.ndarray, np.ndarray]
+
+
+class ChainModel:
+    """Rigid-chain kinematics and dynamics for a :class:`RobotParams` robot.
+
+    Args:
+        robot: link count, mass, half length l, inertia J and offset option.
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.robot = robot
+        self.n = robot.n
+        self.m = robot.mass
+        self.l = robot.half_length
+        self.J = robot.inertia
+        self.ops: Operators = operators(robot.n, robot.offset)
+        self._ml2V = self.m * self.l**2 * self.ops.V
+        self._JI = self.J * np.eye(self.n)
+
+    # ----------------------------------------------------------------- state layout
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Views (θ, p, θ̇, ṗ) into a flat state vector."""
+        n = self.n
+        return x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+
+    # ----------------------------------------------------------------- kinematics
+    def link_positions(self, theta: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Link CM positions X = −l Nᵀ cos θ + e p_x, Y = −l Nᵀ sin θ + e p_y (spec 10)."""
+        Nt = self.ops.Nt
+        return -self.l * (Nt @ np.cos(theta)) + p[0], -self.l * (Nt @ np.sin(theta)) + p[1]
+
+    def link_velocities(
+        self, theta: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray, cs: CosSin | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Ẋ = l Nᵀ Sθ θ̇ + e ṗ_x, Ẏ = −l Nᵀ Cθ θ̇ + e ṗ_y (spec 10).
+
+        ``cs`` optionally passes (cos θ, sin θ) already computed by the caller.
+        """
+        c, s = cs if cs is not None else (np.cos(theta), np.sin(theta))
+        Nt = self.ops.Nt
+        return self.l * (Nt @ (s * theta_dot)) + p_dot[0], -self.l * (Nt @ (c * theta_dot)) + p_dot[1]
+
+    def joint_positions(self, theta: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Positions (n+1)×2 of the tail end, the n−1 joints and the head end."""
+        X, Y = self.link_positions(theta, p)
+        c, s = np.cos(theta), np.sin(theta)
+        back = np.stack([X - self.l * c, Y - self.l * s], axis=1)
+        head = np.array([[X[-1] + self.l * c[-1], Y[-1] + self.l * s[-1]]])
+        return np.concatenate([back, head], axis=0)
+
+    def cm_from_head(
+        self, theta: np.ndarray, theta_dot: np.ndarray, head_pos: np.ndarray, head_vel: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Invert the kinematics: p, ṗ from the head-link CM position and velocity."""
+        Nt_n = self.ops.Nt[-1]
+        p = np.array(
+            [head_pos[0] + self.l * Nt_n @ np.cos(theta), head_pos[1] + self.l * Nt_n @ np.sin(theta)]
+        )
+        p_dot = np.array(
+            [
+                head_vel[0] - self.l * Nt_n @ (np.sin(theta) * theta_dot),
+                head_vel[1] + self.l * Nt_n @ (np.cos(theta) * theta_dot),
+            ]
+        )
+        return p, p_dot
+
+    # ----------------------------------------------------------------- dynamics
+    def mass_matrix(self, theta: np.ndarray) -> np.ndarray:
+        """M(θ) = J I + m l² (Sθ V Sθ + Cθ V Cθ) (book eq. 1.8)."""
+        c, s = np.cos(theta), np.sin(theta)
+        return self._JI + self._ml2V * (np.outer(c, c) + np.outer(s, s))
+
+    def coriolis_matrix(self, theta: np.ndarray) -> np.ndarray:
+        """W(θ) = m l² (Cθ V Sθ − Sθ V Cθ) (book eq. 1.8), multiplying θ̇²."""
+        c, s = np.cos(theta), np.sin(theta)
+        return self._ml2V * (np.outer(c, s) - np.outer(s, c))
+
+    def mw(self, theta: np.ndarray, cs: CosSin | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """M(θ) and W(θ) from one evaluation of the trigonometric products."""
+        c, s = cs if cs is not None else (np.cos(theta), np.sin(theta))
+        d = theta[:, None] - theta[None, :]
+        return self._JI + self._ml2V * np.cos(d), self._ml2V * np.sin(-d)
+
+    def generalized_load(
+        self, theta: np.ndarray, Fx: np.ndarray, Fy: np.ndarray, cs: CosSin | None = None
+    ) -> np.ndarray:
+        """l SCθᵀ F = l (Sθ N F_x − Cθ N F_y): link CM forces mapped to the θ equation."""
+        c, s = cs if cs is not None else (np.cos(theta), np.sin(theta))
+        N = self.ops.N
+        return self.l * (s * (N @ Fx) - c * (N @ Fy))
+
+    def accelerations(
+        self,
+        theta: np.ndarray,
+        theta_dot: np.ndarray,
+        Fx: np.ndarray,
+        Fy: np.ndarray,
+        tau_e: np.ndarray | float,
+        tau: np.ndarray,
+        cs: CosSin | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """θ̈ and p̈ of book eq. 1.8 with general link loads (forces at CM, moments τ_e)."""
+        M, W = self.mw(theta, cs)
+        rhs = W @ (theta_dot * theta_dot) + self.generalized_load(theta, Fx, Fy, cs) + tau_e + apply_Dt(tau)
+        theta_ddot = np.linalg.solve(M, rhs)
+        p_ddot = np.array([Fx.sum(), Fy.sum()]) / (self.n * self.m)
+        return theta_ddot, p_ddot
+
+    # ----------------------------------------------------------------- energy
+    def kinetic_energy(self, theta: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> float:
+        """T = ½ m (|Ẋ|² + |Ẏ|²) + ½ J |θ̇|² (spec 10)."""
+        Xd, Yd = self.link_velocities(theta, theta_dot, p_dot)
+        return 0.5 * self.m * float(Xd @ Xd + Yd @ Yd) + 0.5 * self.J * float(theta_dot @ theta_dot)

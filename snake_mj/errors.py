@@ -1,0 +1,65 @@
+"""Exception types of snake_mj.
+
+Every error names the offending field, key or quantity and its value, so that the
+command line can print a one-line reason (exit 2 for bad input, exit 3 for a
+diverged simulation).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class ParameterError(ValueError):
+    """An invalid physical or model parameter.
+
+    Attributes:
+        field: dotted name of the offending field (for example ``"robot.n"``).
+        value: the rejected value.
+    """
+
+    def __init__(self, field: str, value: object, reason: str) -> None:
+        self.field = field
+        self.value = value
+        super().__init__(f"{field} = {value!r}: {reason}")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override that cannot be used (unknown key, bad type, ...)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        super().__init__(f"{key}: {message}")
+
+
+class ControlPeriodError(ValueError):
+    """The control period is not a whole multiple of the physics step."""
+
+    def __init__(self, control_dt: float, physics_dt: float) -> None:
+        self.control_dt = control_dt
+        self.physics_dt = physics_dt
+        ratio = control_dt / physics_dt if physics_dt > 0 else math.nan
+        super().__init__(
+            f"control_dt_s = {control_dt!r} is not a whole multiple of physics_dt_s = "
+            f"{physics_dt!r} (ratio {ratio:.6g})"
+        )
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulation produced NaN/Inf or an exploding state.
+
+    Attributes:
+        time: simulated time in seconds at which divergence was detected.
+        quantity: name of the quantity that diverged.
+        value: its value.
+    """
+
+    def __init__(self, time: float, quantity: str, value: object) -> None:
+        self.time = time
+        self.quantity = quantity
+        self.value = value
+        super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} = {value}")
+
+
+class RenderUnavailable(RuntimeError):
+    """Off-screen rendering through EGL is not available on this machine."""

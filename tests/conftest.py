@@ -1,0 +1,17 @@
+"""Shared fixtures: seeded random states for the identity tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261212)
+
+
+def random_state(rng: np.random.Generator, n: int, spread: float = 0.6) -> np.ndarray:
+    """A random flat state (θ, p, θ̇, ṗ) with moderate rates."""
+    theta = rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-spread, spread, n))
+    return np.concatenate([theta, rng.normal(size=2), rng.normal(scale=0.8, size=n), rng.normal(scale=0.1, size=2)])
