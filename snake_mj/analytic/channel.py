@@ -94,11 +94,17 @@ class ChannelModel(ChainModel):
         ``wall_law="book"`` (eqs. 6.14-6.15 read literally): C = μ (1 − tanh(k_fric v_c)) |N|,
         a direction-dependent, ratchet-like skin (not dissipative: it can do positive work).
         ``wall_law="coulomb"``: C = −μ |N| tanh(k_fric v_c) (dissipative).
+        ``wall_law="ratchet"``: C = −μ (1 − tanh(k_fric v_c)) |N| tanh(v_c / ε_slip): Coulomb friction
+        opposing the slip with the book's direction-dependent coefficient (dissipative). This is
+        what the MuJoCo channel implements (a pair coefficient set from the slip direction).
         """
         mu = self.channel.mu_fric if mu is None else mu
         k = self.channel.k_fric
-        if self.channel.wall_law == "book":
+        law = self.channel.wall_law
+        if law == "book":
             return mu * (1.0 - np.tanh(k * slip)) * np.abs(normal)
+        if law == "ratchet":
+            return -mu * (1.0 - np.tanh(k * slip)) * np.abs(normal) * np.tanh(slip / self.channel.eps_slip)
         return -mu * np.abs(normal) * np.tanh(k * slip)
 
     def wall_contacts(self, x: np.ndarray, mu: float | None = None) -> dict[str, np.ndarray]:

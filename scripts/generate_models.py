@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""Regenerate the MJCF files shipped in ``models/`` from :mod:`snake_mj.mjcf_builder` (n = 10).
+
+Usage: ``python scripts/generate_models.py [--check]``. With ``--check`` nothing is written and
+the exit status is 1 if a file differs from the builder's output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import snake_mj  # noqa: F401  (sets MUJOCO_GL before dm_control is imported)
+from snake_mj.contact_fit import fitted_channel_mjcf
+from snake_mj.mjcf_builder import build_channel, build_planar, to_xml
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
+
+
+def model_texts() -> dict[str, str]:
+    """File name → MJCF text for every shipped model."""
+    return {
+        "planar_snake.xml": to_xml(build_planar()),
+        "channel_snake.xml": to_xml(build_channel(opts=fitted_channel_mjcf())),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="only compare, do not write")
+    args = ap.parse_args(argv)
+    bad = 0
+    MODELS.mkdir(exist_ok=True)
+    for name, text in model_texts().items():
+        path = MODELS / name
+        if args.check:
+            if not path.exists() or path.read_text() != text:
+                print(f"{path} differs from the builder's output", file=sys.stderr)
+                bad = 1
+        else:
+            path.write_text(text)
+            print(f"wrote {path}")
+    return bad
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,350 @@
+"""MJCF models of the planar snake and of the elliptical-link channel, built with dm_control.mjcf.
+
+Kinematic tree (both models): link n (the head) is the root body; link i hangs from link i+1
+toward the tail through a hinge about z at their shared end, so the hinge angle of joint i is the
+book's φ_i = θ_i − θ_{i+1} and a motor on it applies the book's τ_i (torque on link i from link
+i+1). Every body frame sits at its link CM with x along the link. Names:
+
+| element | name |
+|---|---|
+| link bodies, tail → head | ``link_1`` … ``link_n`` |
+| head planar joints | ``root_x``, ``root_y``, ``root_yaw`` (+ ``root_z`` on the planar model) |
+| joint i (between links i, i+1) | ``joint_i`` (hinge), ``lift_i`` (z slide, planar model) |
+| motors | ``motor_i`` |
+| ground / wall pairs | ``ground_i`` / ``wall_left_i``, ``wall_right_i`` |
+
+Planar model: explicit inertia, one z slide per link (each link carries its own weight),
+anisotropic Coulomb ground friction through explicit ``<pair>`` elements with ``condim=3`` and an
+elliptic cone, and collision geometry ``contact="point"`` (a capsule of tiny half length at the CM,
+aligned with the link, whose plane contact frame keeps its first tangent along the link) or
+``contact="capsule"`` (the full capsule: two contacts near the link ends).
+
+Channel model: ellipsoid links, two wall planes at x = 0 and x = d, no gravity and no floor (the
+book's channel has no ground friction, so nothing must touch a floor), joint damping μ_τ, and
+wall pairs whose softness follows the Hertz law of spec 20 (see :mod:`snake_mj.contact_fit`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake_mj.errors import ParameterError
+from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
+
+CONTACT_OPTIONS = ("point", "capsule")
+VERTICAL_OPTIONS = ("per_link", "root")
+POINT_HALF_LENGTH = 1e-4
+"""Half length (m) of the collision capsule of ``contact="point"``."""
+
+
+@dataclass(frozen=True)
+class PlanarMJCF:
+    """Options of the planar MJCF model (defaults: the contact model chosen in issue 3).
+
+    Attributes:
+        contact: ``"point"`` or ``"capsule"``.
+        radius: capsule radius (m).
+        timestep: physics step (s).
+        solref, solimp: ground contact softness. The impedance starts at 0 so that a contact's
+            force grows smoothly from zero with penetration (MuJoCo's default solimp starts at
+            0.9, which makes the chain chatter, lose contacts and levitate when sliding).
+        solver, iterations, tolerance: MuJoCo constraint solver settings.
+        mu: initial pair friction (μ_t, μ_n); the plant sets it every control step.
+        vertical: ``"per_link"`` (a z slide on every link, so each carries its own weight: the
+            default) or ``"root"`` (one z slide for the whole chain; kept to re-measure why not).
+    """
+
+    contact: str = "point"
+    radius: float = 0.02
+    timestep: float = 1e-3
+    solref: tuple[float, float] = (0.002, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.0, 0.95, 0.0005, 0.5, 2.0)
+    solver: str = "CG"
+    iterations: int = 100
+    tolerance: float = 1e-10
+    mu: tuple[float, float] = (0.1, 0.6)
+    integrator: str = "Euler"
+    vertical: str = "per_link"
+
+    def __post_init__(self) -> None:
+        if self.vertical not in VERTICAL_OPTIONS:
+            raise ParameterError("mujoco.vertical", self.vertical, f"must be one of {VERTICAL_OPTIONS}")
+        if self.contact not in CONTACT_OPTIONS:
+            raise ParameterError("robot.contact", self.contact, f"must be one of {CONTACT_OPTIONS}")
+        for name in ("radius", "timestep", "tolerance"):
+            v = getattr(self, name)
+            if not (v > 0) or not math.isfinite(v):
+                raise ParameterError(f"mujoco.{name}", v, "must be a positive finite number")
+        if any(not (m >= 0) for m in self.mu):
+            raise ParameterError("mujoco.mu", self.mu, "friction coefficients must be >= 0")
+
+
+def _fmt_root(model: str, timestep: float, gravity: float, solver: str, iterations: int,
+              tolerance: float, integrator: str, impratio: float = 1.0):
+    from dm_control import mjcf
+
+    root = mjcf.RootElement(model=model)
+    root.compiler.angle = "radian"
+    root.option.timestep = timestep
+    root.option.gravity = [0.0, 0.0, -gravity if gravity else 0.0]
+    root.option.cone = "elliptic"
+    root.option.solver = solver
+    root.option.iterations = iterations
+    root.option.tolerance = tolerance
+    root.option.integrator = integrator
+    root.option.impratio = impratio
+    root.visual.headlight.ambient = [0.4, 0.4, 0.4]
+    root.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    root.visual.quality.shadowsize = 2048
+    root.visual.get_children("global").offwidth = 1920
+    root.visual.get_children("global").offheight = 1080
+    root.asset.add("texture", name="grid", type="2d", builtin="checker", rgb1=[0.2, 0.3, 0.4],
+                   rgb2=[0.1, 0.2, 0.3], width=512, height=512, mark="edge", markrgb=[0.5, 0.6, 0.7])
+    root.asset.add("material", name="grid", texture="grid", texrepeat=[1, 1], texuniform=True,
+                   reflectance=0.05)
+    root.asset.add("material", name="link", rgba=[0.85, 0.55, 0.2, 1.0])
+    root.asset.add("material", name="head", rgba=[0.85, 0.25, 0.2, 1.0])
+    root.asset.add("material", name="wall", rgba=[0.55, 0.6, 0.65, 0.5])
+    return root
+
+
+def _validate_robot(robot: RobotParams) -> None:
+    if not isinstance(robot, RobotParams):
+        raise ParameterError("robot", robot, "must be a RobotParams")
+
+
+def _chain(root, robot: RobotParams, geom_fn, lift: str | None, damping: float, z0: float):
+    """Add the head root body and the chain of links; return the list of link bodies (tail→head)."""
+    n, l = robot.n, robot.half_length
+    head = root.worldbody.add("body", name=f"link_{n}", pos=[0.0, 0.0, z0])
+    head.add("joint", name="root_x", type="slide", axis=[1, 0, 0], limited=False)
+    head.add("joint", name="root_y", type="slide", axis=[0, 1, 0], limited=False)
+    if lift is not None:
+        head.add("joint", name="root_z", type="slide", axis=[0, 0, 1], limited=False)
+    head.add("joint", name="root_yaw", type="hinge", axis=[0, 0, 1], limited=False)
+    bodies = [head]
+    parent = head
+    for i in range(n - 1, 0, -1):
+        body = parent.add("body", name=f"link_{i}", pos=[-2.0 * l, 0.0, 0.0])
+        if lift == "per_link":
+            body.add("joint", name=f"lift_{i}", type="slide", axis=[0, 0, 1], limited=False)
+        body.add("joint", name=f"joint_{i}", type="hinge", axis=[0, 0, 1], pos=[l, 0, 0],
+                 limited=False, damping=damping)
+        bodies.append(body)
+        parent = body
+    for k, body in enumerate(bodies):
+        i = n - k
+        body.add("inertial", pos=[0, 0, 0], mass=robot.mass,
+                 diaginertia=[robot.inertia, robot.inertia, robot.inertia])
+        geom_fn(body, i)
+    for i in range(1, n):
+        kw = {}
+        if math.isfinite(robot.torque_limit):
+            kw = dict(ctrllimited=True, ctrlrange=[-robot.torque_limit, robot.torque_limit])
+        else:
+            kw = dict(ctrllimited=False)
+        root.actuator.add("motor", name=f"motor_{i}", joint=f"joint_{i}", gear=[1], **kw)
+    return bodies[::-1]
+
+
+def build_planar(robot: RobotParams | None = None, opts: PlanarMJCF | None = None):
+    """The planar snake on flat ground as a ``dm_control.mjcf.RootElement``.
+
+    Args:
+        robot: robot parameters (book Table 2.1 by default).
+        opts: MJCF options (contact geometry, softness, solver).
+    """
+    robot = robot or RobotParams()
+    opts = opts or PlanarMJCF()
+    _validate_robot(robot)
+    l, r = robot.half_length, opts.radius
+    for name in ("mass", "inertia", "half_length"):
+        if not (getattr(robot, name) > 0):
+            raise ParameterError(f"robot.{name}", getattr(robot, name), "must be positive")
+    if r >= l:
+        raise ParameterError("mujoco.radius", r, f"must be smaller than the half link length {l}")
+    root = _fmt_root("planar_snake", opts.timestep, GRAVITY, opts.solver, opts.iterations,
+                     opts.tolerance, opts.integrator)
+    floor = root.worldbody.add("geom", name="floor", type="plane", size=[0, 0, 0.05],
+                               material="grid", contype=0, conaffinity=0)
+    root.worldbody.add("light", name="sun", pos=[0, 0, 4], dir=[0, 0, -1], directional=True,
+                       diffuse=[0.5, 0.5, 0.5])
+    half = POINT_HALF_LENGTH if opts.contact == "point" else l - r
+    contact_geoms = []
+
+    def geom(body, i):
+        mat = "head" if i == robot.n else "link"
+        # visual: the full link (no collision); collision: the contact capsule along the link
+        body.add("geom", name=f"visual_{i}", type="capsule", size=[r, l - r], euler=[0, math.pi / 2, 0],
+                 contype=0, conaffinity=0, group=1, material=mat, mass=0)
+        contact_geoms.append(body.add("geom", name=f"contact_{i}", type="capsule", size=[r, half],
+                                      euler=[0, math.pi / 2, 0], contype=0, conaffinity=0, group=3,
+                                      rgba=[0.2, 0.8, 0.2, 0.3], mass=0))
+
+    _chain(root, robot, geom, lift=opts.vertical, damping=0.0, z0=r)
+    mu_t, mu_n = opts.mu
+    for g in sorted(contact_geoms, key=lambda g: int(g.name.split("_")[1])):
+        i = int(g.name.split("_")[1])
+        root.contact.add("pair", name=f"ground_{i}", geom1=g, geom2=floor, condim=3,
+                         friction=[mu_t, mu_n, 0.0, 0.0, 0.0], solref=list(opts.solref),
+                         solimp=list(opts.solimp))
+    head = root.worldbody.find("body", f"link_{robot.n}")
+    head.add("camera", name="track", mode="trackcom", pos=[0, 0, 2.2], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
+    root.worldbody.add("site", name="heading_ref", type="box", size=[1.5, 0.004, 0.0005],
+                       pos=[0, 0, 0.0006], rgba=[0.1, 0.9, 0.3, 0.8], group=2)
+    return root
+
+
+@dataclass(frozen=True)
+class ChannelMJCF:
+    """Options of the channel MJCF model.
+
+    Attributes:
+        thickness: vertical semi-axis of the ellipsoid links (m); it does not enter the planar
+            contact (walls are vertical) and only sets the look.
+        timestep: physics step (s).
+        wall_solref, wall_solimp: softness of the wall pairs fitted to the Hertz law
+            (:mod:`snake_mj.contact_fit`): a direct stiffness and damping per unit inverse weight,
+            written into each pair scaled by its link's ``body_invweight0``.
+        wall_solreffriction: direct reference (−k, −b) of the friction rows, b per unit inverse
+            weight (scaled per pair like the normal stiffness). Friction rows need their own
+            reference: with the normal row's light damping wall friction would be a weak viscous
+            damper that never slides; with a stiff one (a positive time constant) the elliptic
+            cone's convex relaxation pushes a sliding link off the wall (normal force grows as
+            μ b v). b = 10 with ``impratio`` = 1000 slides at μ N from 0.5 mm/s and shifts the
+            penetration by under 0.06 mm at 5 cm/s (measured; see the tests).
+        impratio: frictional-to-normal impedance ratio (global option); large, so that friction
+            saturates at low slip although its reference damping is small.
+        margin: contact margin (m); contact engages within r_rub of the wall as in spec 20.
+    """
+
+    thickness: float = 0.02
+    timestep: float = 1e-3
+    wall_solref: tuple[float, float] = (-1.0, -1.0)
+    wall_solimp: tuple[float, float, float, float, float] = (0.0, 0.95, 0.003, 0.5, 2.0)
+    wall_solreffriction: tuple[float, float] = (-1.0, -10.0)
+    impratio: float = 1000.0
+    margin: float | None = None
+    solver: str = "Newton"
+    iterations: int = 100
+    tolerance: float = 1e-10
+    integrator: str = "Euler"
+
+    def __post_init__(self) -> None:
+        for name in ("thickness", "timestep", "tolerance"):
+            v = getattr(self, name)
+            if not (v > 0) or not math.isfinite(v):
+                raise ParameterError(f"mujoco.{name}", v, "must be a positive finite number")
+
+
+def build_channel(
+    robot: RobotParams | None = None, channel: ChannelParams | None = None, opts: ChannelMJCF | None = None
+):
+    """The snake of ellipsoid links between two walls (book ch. 6) as an ``mjcf.RootElement``."""
+    channel = channel or ChannelParams()
+    robot = robot or channel_robot()
+    opts = opts or ChannelMJCF()
+    _validate_robot(robot)
+    if abs(robot.half_length - channel.b) > 1e-12:
+        raise ParameterError("robot.half_length", robot.half_length,
+                             f"must equal the ellipse semi-major axis channel.b = {channel.b}")
+    root = _fmt_root("channel_snake", opts.timestep, 0.0, opts.solver, opts.iterations,
+                     opts.tolerance, opts.integrator, opts.impratio)
+    d = channel.width
+    margin = channel.r_rub if opts.margin is None else opts.margin
+    # visual floor only: the channel has no ground friction and no gravity
+    root.worldbody.add("geom", name="floor", type="plane", size=[0, 0, 0.05], pos=[0, 0, -opts.thickness],
+                       material="grid", contype=0, conaffinity=0)
+    root.worldbody.add("light", name="sun", pos=[d / 2, 0, 4], dir=[0, 0, -1], directional=True,
+                       diffuse=[0.5, 0.5, 0.5])
+    # wall planes: normal +x at x = 0, normal −x at x = d (plane normal is its local z axis)
+    left = root.worldbody.add("geom", name="wall_left", type="plane", pos=[0, 0, 0], size=[0.05, 50, 0.01],
+                              zaxis=[1, 0, 0], material="wall", contype=0, conaffinity=0)
+    right = root.worldbody.add("geom", name="wall_right", type="plane", pos=[d, 0, 0], size=[0.05, 50, 0.01],
+                               zaxis=[-1, 0, 0], material="wall", contype=0, conaffinity=0)
+    links = []
+
+    def geom(body, i):
+        mat = "head" if i == robot.n else "link"
+        links.append(body.add("geom", name=f"ellipse_{i}", type="ellipsoid",
+                              size=[channel.b, channel.a, opts.thickness], contype=0, conaffinity=0,
+                              material=mat, mass=0, margin=margin))
+
+    _chain(root, robot, geom, lift=None, damping=channel.mu_tau, z0=0.0)
+    for g in sorted(links, key=lambda g: int(g.name.split("_")[1])):
+        i = int(g.name.split("_")[1])
+        for side, wall in (("left", left), ("right", right)):
+            root.contact.add("pair", name=f"wall_{side}_{i}", geom1=g, geom2=wall, condim=3,
+                             friction=[channel.mu_fric, channel.mu_fric, 0.0, 0.0, 0.0],
+                             solref=list(opts.wall_solref), solimp=list(opts.wall_solimp), margin=margin,
+                             solreffriction=list(opts.wall_solreffriction))
+    _scale_wall_pairs(root, opts)
+    head = root.worldbody.find("body", f"link_{robot.n}")
+    head.add("camera", name="track", mode="trackcom", pos=[0, -0.9, 1.4], xyaxes=[1, 0, 0, 0, 0.84, 0.54], fovy=45)
+    root.worldbody.add("site", name="heading_ref", type="box", size=[0.004, 50, 0.0005],
+                       pos=[d / 2, 0, -opts.thickness + 0.0006], rgba=[0.1, 0.9, 0.3, 0.8], group=2)
+    return root
+
+
+def build_drag_probe(opts: PlanarMJCF | None = None, mass: float = 1.0, inertia: float = 1.6e-3,
+                     half_length: float = 0.07):
+    """One link of the planar model alone (same contact geometry and softness), with stiff
+    velocity servos on x, y and yaw: the rig of the friction drag test."""
+    opts = opts or PlanarMJCF()
+    r = opts.radius
+    root = _fmt_root("drag_probe", opts.timestep, GRAVITY, opts.solver, opts.iterations, opts.tolerance,
+                     "implicitfast")
+    floor = root.worldbody.add("geom", name="floor", type="plane", size=[0, 0, 0.05], contype=0, conaffinity=0)
+    body = root.worldbody.add("body", name="link", pos=[0, 0, r])
+    for name, typ, axis in (("x", "slide", [1, 0, 0]), ("y", "slide", [0, 1, 0]), ("z", "slide", [0, 0, 1]),
+                            ("yaw", "hinge", [0, 0, 1])):
+        body.add("joint", name=name, type=typ, axis=axis, limited=False)
+    body.add("inertial", pos=[0, 0, 0], mass=mass, diaginertia=[inertia] * 3)
+    half = POINT_HALF_LENGTH if opts.contact == "point" else half_length - r
+    g = body.add("geom", name="contact", type="capsule", size=[r, half], euler=[0, math.pi / 2, 0],
+                 contype=0, conaffinity=0, mass=0)
+    root.contact.add("pair", name="ground", geom1=g, geom2=floor, condim=3,
+                     friction=[opts.mu[0], opts.mu[1], 0, 0, 0], solref=list(opts.solref), solimp=list(opts.solimp))
+    for j, kv in (("x", 1e5), ("y", 1e5), ("yaw", 100.0)):
+        root.actuator.add("velocity", name=f"servo_{j}", joint=j, kv=kv)
+    return root
+
+
+def _scale_wall_pairs(root, opts: ChannelMJCF) -> None:
+    """Give each link-wall pair the direct stiffness and damping ``k Â_i``, ``b Â_i``.
+
+    MuJoCo's static contact force is ``K d² x / ((1 − d) Â)`` with Â = ``body_invweight0`` of the
+    link (see :mod:`snake_mj.contact_fit`), which differs along the chain; scaling the direct
+    solref by Â gives every link the same force law. Â needs a compiled model, so this compiles
+    once and writes the scaled values into the MJCF (the shipped XML is self-contained).
+    """
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string(to_xml(root))
+    k, b = -opts.wall_solref[0], -opts.wall_solref[1]
+    kf, bf = -opts.wall_solreffriction[0], -opts.wall_solreffriction[1]
+    for pair in root.contact.get_children("pair"):
+        geom = pair.geom1.name if hasattr(pair.geom1, "name") else pair.geom1
+        body = m.geom_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, geom)]
+        inv = float(m.body_invweight0[body, 0])
+        pair.solref = [-k * inv, -b * inv]
+        pair.solreffriction = [-kf * inv, -bf * inv]
+
+
+def to_xml(root) -> str:
+    """The MJCF text of a model (stable float formatting, for the files in ``models/``)."""
+    return root.to_xml_string(precision=10)
+
+
+def compile_model(root):
+    """Compile an mjcf root to a ``mujoco.MjModel``."""
+    import mujoco
+
+    return mujoco.MjModel.from_xml_string(to_xml(root))
+
+
+__all__ = ["CONTACT_OPTIONS", "ChannelMJCF", "PlanarMJCF", "VERTICAL_OPTIONS", "build_channel",
+           "build_drag_probe", "build_planar", "compile_model", "to_xml"]

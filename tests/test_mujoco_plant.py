@@ -1,0 +1,237 @@
+"""The MuJoCo plant: anisotropic contact that follows the friction law, health, state I/O (issue 3)."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from snake_mj.analytic import ChannelModel
+from snake_mj.contact_fit import FIT_RANGE_M, target_force
+from snake_mj.errors import ControlPeriodError, SimulationDiverged
+from snake_mj.mjcf_builder import PlanarMJCF, build_drag_probe, compile_model
+from snake_mj.params import ChannelParams, RobotParams
+from snake_mj.plant import MujocoPlant, book_state_error
+from snake_mj.state import BookState
+
+G = 9.81
+
+
+def drag(opts: PlanarMJCF, yaw: float, speed: float, along: bool, ramp: float = 0.3) -> tuple[float, float]:
+    """Drag one link at constant speed; return (friction / (μ N), N / (m g)) averaged at speed."""
+    m = compile_model(build_drag_probe(opts))
+    d = mujoco.MjData(m)
+    d.qpos[3] = yaw
+    u = np.array([math.cos(yaw), math.sin(yaw)]) if along else np.array([-math.sin(yaw), math.cos(yaw)])
+    dt = m.opt.timestep
+    for _ in range(300):  # settle on the floor
+        mujoco.mj_step(m, d)
+    f6 = np.zeros(6)
+    F, N = [], []
+    for k in range(int(0.9 / dt)):
+        t = k * dt
+        d.ctrl[:2] = speed * u * (0.5 - 0.5 * math.cos(math.pi * min(t / ramp, 1.0)))  # smooth start
+        mujoco.mj_step(m, d)
+        if t > 0.5:
+            fr, nn = np.zeros(3), 0.0
+            for c in range(d.ncon):
+                mujoco.mj_contactForce(m, d, c, f6)
+                fr += d.contact[c].frame.reshape(3, 3).T @ f6[:3]
+                nn += f6[0]
+            F.append(fr)
+            N.append(nn)
+            assert abs(d.qvel[:2] @ u - speed) < 0.02 * speed + 1e-4  # really at constant speed
+    mu = opts.mu[0] if along else opts.mu[1]
+    f = np.mean(F, axis=0)
+    return float(abs(f[:2] @ u) / (mu * np.mean(N))), float(np.mean(N) / G)
+
+
+@pytest.mark.parametrize("contact", ["point", "capsule"])
+@pytest.mark.parametrize("yaw", [0.0, 30.0, 90.0, 135.0])
+def test_drag_friction_is_mu_times_normal(contact: str, yaw: float) -> None:
+    """Friction force / (μ N) within 3 % of 1 along and across the link, 0.005-0.2 m/s."""
+    opts = PlanarMJCF(contact=contact)
+    for speed in (0.005, 0.02, 0.05, 0.2):
+        for along in (True, False):
+            ratio, load = drag(opts, math.radians(yaw), speed, along)
+            assert ratio == pytest.approx(1.0, abs=0.03), (speed, along)
+            assert load == pytest.approx(1.0, abs=0.03), (speed, along)
+
+
+def pd_serpenoid(plant, seconds: float, kd: float = 0.5, ct_cn=(0.5, 3.0)):
+    """Plain joint PD on α = 30°, δ = 72°, ω = 1 rad/s, 2 s ramp; yields (t, state, health)."""
+    n = plant.n
+    plant.reset(BookState.straight(n))
+    plant.set_ground_friction(*ct_cn)
+    i = np.arange(n - 1)
+    for k in range(int(round(seconds / plant.control_dt))):
+        t = k * plant.control_dt
+        s = plant.observe()
+        ramp = min(t / 2.0, 1.0)
+        ref = ramp * math.radians(30) * np.sin(t + i * math.radians(72))
+        ref_dot = ramp * math.radians(30) * np.cos(t + i * math.radians(72))
+        plant.step(20.0 * (ref + np.diff(s.theta)) + kd * (ref_dot + np.diff(s.theta_dot)))
+        yield t + plant.control_dt, plant.observe(), plant.health()
+
+
+@pytest.mark.slow
+def test_pd_serpenoid_keeps_every_link_on_the_floor() -> None:
+    """20 s PD serpenoid, μ = (0.1, 0.6): Σ N within 5 % of n m g after 0.1 s, no link loses
+    contact, lift < 0.5 mm, no MuJoCo warning; and the snake really travels."""
+    plant = MujocoPlant()
+    ratios, lost, lift, warnings = [], 0, 0.0, 0
+    for t, s, h in pd_serpenoid(plant, 20.0):
+        warnings += h.warnings
+        if t > 0.1:
+            ratios.append(h.normal_force_ratio)
+            lost = max(lost, h.links_without_contact)
+            lift = max(lift, h.max_lift_m)
+    assert plant.ground_mu == pytest.approx((0.1, 0.6))
+    assert min(ratios) > 0.95 and max(ratios) < 1.05
+    assert lost == 0
+    assert lift < 5e-4
+    assert warnings == 0
+    assert np.linalg.norm(s.p) > 0.5
+
+
+def test_engine_defaults_chatter() -> None:
+    """Re-measure why the defaults are not used: MuJoCo's default solref/solimp on the same gait
+    loses contacts and swings the total normal force far from n m g."""
+    plant = MujocoPlant(planar=PlanarMJCF(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0), solver="Newton"))
+    ratios, lost = [], 0
+    for t, s, h in pd_serpenoid(plant, 4.0):
+        if t > 0.1:
+            ratios.append(h.normal_force_ratio)
+            lost = max(lost, h.links_without_contact)
+    swing = max(abs(max(ratios) - 1.0), abs(min(ratios) - 1.0))
+    assert lost > 0 or swing > 0.2, (lost, swing)
+
+
+def test_state_round_trip(rng) -> None:
+    """reset(s) then observe() returns s to 1e-9, planar and channel."""
+    for plant in (MujocoPlant(), MujocoPlant(kind="channel")):
+        n = plant.n
+        for _ in range(5):
+            s = BookState(rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-0.5, 0.5, n)), rng.normal(size=2),
+                          rng.normal(size=n), rng.normal(scale=0.1, size=2))
+            plant.reset(s)
+            assert book_state_error(plant.observe(), s) < 1e-9
+            o = plant.observe()
+            o.theta[0] += 1.0  # observe returns copies
+            assert book_state_error(plant.observe(), s) < 1e-9
+
+
+def test_cm_velocity_equals_subtree_velocity(rng) -> None:
+    """The observed p, ṗ equal MuJoCo's subtree CM and mj_subtreeVel's velocity (after a step)."""
+    plant = MujocoPlant()
+    n = plant.n
+    plant.reset(BookState(np.cumsum(rng.uniform(-0.4, 0.4, n)), [0.2, 0.1], rng.normal(size=n), [0.05, -0.02]))
+    plant.set_ground_friction(0.5, 3.0)
+    for _ in range(20):
+        plant.step(rng.normal(size=n - 1))
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    head = plant.body[-1]
+    s = plant.observe()
+    assert np.allclose(d.subtree_com[head][:2], s.p, atol=1e-12)
+    assert np.allclose(d.subtree_linvel[head][:2], s.p_dot, atol=1e-12)
+
+
+def test_rest_without_drop() -> None:
+    """After reset every link rests on the floor at its own resting height (no drop): over 0.5 s
+    at rest nothing moves and each link carries its weight."""
+    plant = MujocoPlant()
+    plant.reset(BookState.straight(10))
+    worst = 0.0
+    for _ in range(500):
+        plant.step(np.zeros(9))
+        h = plant.health()
+        worst = max(worst, abs(h.max_lift_m))
+        assert h.normal_force_ratio == pytest.approx(1.0, abs=1e-6)
+    assert worst < 1e-9
+
+
+def test_control_period_must_be_whole_multiple() -> None:
+    with pytest.raises(ControlPeriodError, match="control_dt_s = 0.0015"):
+        MujocoPlant(control_dt=0.0015, planar=PlanarMJCF(timestep=0.001))
+    assert MujocoPlant(control_dt=0.002).n_sub == 2
+
+
+def test_torque_saturates_at_actuator_limit() -> None:
+    plant = MujocoPlant()
+    plant.reset(BookState.straight(10))
+    applied = plant.step(np.full(9, 100.0))
+    assert np.allclose(applied, 7.0)
+    assert np.allclose(plant.data.actuator_force[plant.act], 7.0)
+
+
+def test_divergence_raises_with_time_and_quantity() -> None:
+    plant = MujocoPlant(robot=RobotParams(torque_limit=math.inf))
+    plant.reset(BookState.straight(10))
+    with pytest.raises(SimulationDiverged) as ei:
+        for _ in range(1000):
+            plant.step(np.array([1e9, -1e9] * 4 + [1e9]))
+    assert ei.value.time > 0 and ei.value.quantity
+
+
+def _press_chain(F: float, plant: MujocoPlant) -> tuple[np.ndarray, np.ndarray]:
+    """Lay the channel snake along the left wall, push every link with F (−x), settle."""
+    n = plant.n
+    c = plant.channel
+    s = BookState(np.full(n, np.pi / 2), np.array([c.a + 0.5e-3, 0.0]), np.zeros(n), np.zeros(2))
+    plant.reset(s)
+    d = plant.data
+    d.xfrc_applied[plant.body, 0] = -F
+    for _ in range(3000):
+        mujoco.mj_step(plant.model, d)
+    X, _ = plant.chain.link_positions(plant.observe().theta, plant.observe().p)
+    gap = X - c.a  # extreme point of a link along the wall is at x − a
+    return c.r_rub - gap, plant.contact_normals()
+
+
+@pytest.mark.slow
+def test_channel_wall_force_follows_hertz() -> None:
+    """Pressed ellipsoids: force against penetration within 10 % of spec 20's Hertz law
+    P(δ(g)) on 0.2-3 mm, for every link of the chain (per-body stiffness scaling)."""
+    plant = MujocoPlant(kind="channel")
+    c = plant.channel
+    checked = 0
+    for F in (0.2, 0.5, 1.0, 2.0, 4.0, 8.0, 12.0):
+        x, N = _press_chain(F, plant)
+        assert np.allclose(N, F, rtol=0.02)  # settled: each link holds its push
+        for xi, ni in zip(x, N):
+            if FIT_RANGE_M[0] <= xi <= FIT_RANGE_M[1]:
+                assert ni == pytest.approx(float(target_force(xi, c)), rel=0.10)
+                checked += 1
+    assert checked >= 40
+    # the book's anchor: P(1 mm) ≈ 2.0 N
+    assert float(ChannelModel().hertz(1e-3)) == pytest.approx(2.0, rel=0.02)
+
+
+@pytest.mark.slow
+def test_channel_gait_stays_between_walls() -> None:
+    """20 s PD gait in the channel: every link stays inside (penetration < 3 mm), no warning."""
+    plant = MujocoPlant(kind="channel")
+    n, c = plant.n, plant.channel
+    model = ChannelModel(plant.robot, c)
+    plant.reset(BookState(np.full(n, np.pi / 2), np.array([c.width / 2, 0.0]), np.zeros(n), np.zeros(2)))
+    i = np.arange(n - 1)
+    worst, warnings, touched = 1.0, 0, 0
+    for k in range(20000):
+        t = k * 1e-3
+        s = plant.observe()
+        ramp = min(t / 2.0, 1.0)
+        ref = ramp * 0.35 * np.sin(t + i * 1.048)
+        ref_dot = ramp * 0.35 * np.cos(t + i * 1.048)
+        plant.step(20.0 * (ref + np.diff(s.theta)) + 0.5 * (ref_dot + np.diff(s.theta_dot)))
+        warnings += plant.health().warnings
+        if k % 50 == 0:
+            w = model.wall_contacts(plant.observe().to_vector())
+            worst = min(worst, float(w["g_l"].min()), float(w["g_r"].min()))
+            touched += int(np.any(plant.contact_normals() > 0))
+    assert worst > -3e-3
+    assert touched > 100
+    assert warnings == 0
