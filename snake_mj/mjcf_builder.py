@@ -218,6 +218,9 @@ class ChannelMJCF:
             penetration by under 0.06 mm at 5 cm/s (measured; see the tests).
         impratio: frictional-to-normal impedance ratio (global option); large, so that friction
             saturates at low slip although its reference damping is small.
+        hertz_schedule: the plant reschedules each wall pair's stiffness every control step so
+            that the force follows the Hertz law exactly at every penetration
+            (:func:`snake_mj.contact_fit.secant_solref`); the XML keeps the static fit.
         margin: contact margin (m); contact engages within r_rub of the wall as in spec 20.
     """
 
@@ -227,6 +230,7 @@ class ChannelMJCF:
     wall_solimp: tuple[float, float, float, float, float] = (0.0, 0.95, 0.003, 0.5, 2.0)
     wall_solreffriction: tuple[float, float] = (-1.0, -10.0)
     impratio: float = 1000.0
+    hertz_schedule: bool = True
     margin: float | None = None
     solver: str = "Newton"
     iterations: int = 100

@@ -95,6 +95,11 @@ class MujocoPlant(Plant):
         if kind == "channel":
             self.analytic = ChannelModel(self.robot, self.channel)
             self.z_rest = np.zeros(self.n)
+            self._pair_inv = np.maximum(m.body_invweight0[m.geom_bodyid[m.pair_geom1], 0],
+                                        m.body_invweight0[m.geom_bodyid[m.pair_geom2], 0])
+            if self.opts.hertz_schedule:
+                d = contact_fit.SCHEDULE_IMPEDANCE
+                m.pair_solimp[:, 0] = m.pair_solimp[:, 1] = d
         else:
             self.z_rest = self._rest_height()
         self._warn0 = 0
@@ -197,7 +202,7 @@ class MujocoPlant(Plant):
         self._warn0 = self._warning_count()
         self._last_warnings = 0
         if self.kind == "channel":
-            self._update_wall_friction()
+            self._update_walls()
 
     def observe(self) -> BookState:
         d, n = self.data, self.n
@@ -226,11 +231,17 @@ class MujocoPlant(Plant):
         f = self.model.pair_friction[self.pairs[0]]
         return float(f[0]), float(f[1])
 
-    def _update_wall_friction(self) -> None:
-        """Spec 20: each link-wall coefficient from its contact point's slip direction."""
+    def _update_walls(self) -> None:
+        """Per control step (spec 20): each link-wall friction coefficient from its contact
+        point's slip direction and, with ``hertz_schedule``, each pair's stiffness from its
+        penetration (see :mod:`snake_mj.contact_fit`)."""
         x = self.observe().to_vector()
         k = self.analytic.wall_contacts(x)
         c = self.channel
+        if self.opts.hertz_schedule:
+            inv_l, inv_r = self._pair_inv[self.pairs_l], self._pair_inv[self.pairs_r]
+            self.model.pair_solref[self.pairs_l] = contact_fit.secant_solref(self.analytic, k["g_l"], inv_l)
+            self.model.pair_solref[self.pairs_r] = contact_fit.secant_solref(self.analytic, k["g_r"], inv_r)
         if c.wall_law == "book":
             mu_l = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_l"]))
             mu_r = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_r"]))
@@ -248,7 +259,7 @@ class MujocoPlant(Plant):
         tau = self.saturate(tau)
         m, d = self.model, self.data
         if self.kind == "channel":
-            self._update_wall_friction()
+            self._update_walls()
         d.ctrl[self.act] = tau
         for _ in range(self.n_sub):
             mujoco.mj_step(m, d)

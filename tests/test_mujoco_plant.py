@@ -177,38 +177,56 @@ def test_divergence_raises_with_time_and_quantity() -> None:
     assert ei.value.time > 0 and ei.value.quantity
 
 
-def _press_chain(F: float, plant: MujocoPlant) -> tuple[np.ndarray, np.ndarray]:
-    """Lay the channel snake along the left wall, push every link with F (−x), settle."""
-    n = plant.n
-    c = plant.channel
-    s = BookState(np.full(n, np.pi / 2), np.array([c.a + 0.5e-3, 0.0]), np.zeros(n), np.zeros(2))
-    plant.reset(s)
+def _static_wall_forces(plant: MujocoPlant, x: float) -> np.ndarray:
+    """Static wall force on each link of the straight snake lying x (m) deep in the left wall's
+    r_rub layer: MuJoCo's inverse dynamics with zero velocity and zero acceleration gives the
+    contact force that holds each link there (the force of a link pressed into the wall)."""
+    n, c = plant.n, plant.channel
+    gap = c.r_rub - x
+    plant.reset(BookState(np.full(n, np.pi / 2), np.array([c.a + gap, 0.0]), np.zeros(n), np.zeros(2)))
     d = plant.data
-    d.xfrc_applied[plant.body, 0] = -F
-    for _ in range(3000):
-        mujoco.mj_step(plant.model, d)
-    X, _ = plant.chain.link_positions(plant.observe().theta, plant.observe().p)
-    gap = X - c.a  # extreme point of a link along the wall is at x − a
-    return c.r_rub - gap, plant.contact_normals()
+    d.qacc[:] = 0.0
+    mujoco.mj_inverse(plant.model, d)
+    return plant.contact_normals()
+
+
+@pytest.mark.parametrize("schedule", [False, True], ids=["static-fit", "scheduled"])
+def test_channel_wall_force_follows_hertz(schedule: bool) -> None:
+    """Force against penetration within 10 % of spec 20's Hertz law P(δ(g)) on 0.2-3 mm for every
+    link of the chain (per-body stiffness scaling); with the per-step schedule (the plant's
+    default) within 1 % from 0.2 to 10 mm. Cross-checked against a dynamic press below."""
+    from snake_mj.contact_fit import fitted_channel_mjcf
+
+    plant = MujocoPlant(kind="channel", channel_mjcf=fitted_channel_mjcf(hertz_schedule=schedule))
+    c = plant.channel
+    for x in np.geomspace(FIT_RANGE_M[0], 1e-2, 25):
+        N = _static_wall_forces(plant, x)
+        P = float(target_force(x, c))
+        if x <= FIT_RANGE_M[1]:
+            assert np.allclose(N, P, rtol=0.10), (x, N / P)
+        if schedule:
+            assert np.allclose(N, P, rtol=0.01), (x, N / P)
+    assert float(ChannelModel().hertz(1e-3)) == pytest.approx(2.0, rel=0.02)  # the book's anchor
 
 
 @pytest.mark.slow
-def test_channel_wall_force_follows_hertz() -> None:
-    """Pressed ellipsoids: force against penetration within 10 % of spec 20's Hertz law
-    P(δ(g)) on 0.2-3 mm, for every link of the chain (per-body stiffness scaling)."""
+def test_channel_dynamic_press_settles_on_the_static_law() -> None:
+    """One ellipsoid link of the chain pressed by a constant force settles where P(δ) = F."""
     plant = MujocoPlant(kind="channel")
-    c = plant.channel
-    checked = 0
-    for F in (0.2, 0.5, 1.0, 2.0, 4.0, 8.0, 12.0):
-        x, N = _press_chain(F, plant)
-        assert np.allclose(N, F, rtol=0.02)  # settled: each link holds its push
-        for xi, ni in zip(x, N):
-            if FIT_RANGE_M[0] <= xi <= FIT_RANGE_M[1]:
-                assert ni == pytest.approx(float(target_force(xi, c)), rel=0.10)
-                checked += 1
-    assert checked >= 40
-    # the book's anchor: P(1 mm) ≈ 2.0 N
-    assert float(ChannelModel().hertz(1e-3)) == pytest.approx(2.0, rel=0.02)
+    n, c = plant.n, plant.channel
+    for F in (0.5, 2.0, 8.0):
+        plant.reset(BookState(np.full(n, np.pi / 2), np.array([c.a + 0.5e-3, 0.0]), np.zeros(n), np.zeros(2)))
+        plant.data.xfrc_applied[plant.body, 0] = -F
+        plant.model.dof_damping[:] = 2.0
+        plant.model.dof_damping[[plant.v_x, plant.v_y, plant.v_yaw]] = 20.0  # rig damper
+        for _ in range(8000):
+            plant.step(np.zeros(n - 1))
+        s = plant.observe()
+        X, _ = plant.chain.link_positions(s.theta, s.p)
+        x = c.r_rub - (X - c.a)
+        N = plant.contact_normals()
+        assert np.allclose(N, F, rtol=0.03)
+        assert np.allclose(target_force(x, c), F, rtol=0.03)
 
 
 @pytest.mark.slow

@@ -205,6 +205,21 @@ def constraint_terms(
     )
 
 
+def joint_acceleration_torque(
+    M: np.ndarray, bias: np.ndarray, ops: Operators, phi_ddot: np.ndarray
+) -> np.ndarray:
+    """The torque that gives the joint accelerations φ̈ = D θ̈ on the model (head unactuated)::
+
+        τ = (D M⁻¹ Dᵀ)⁻¹ [ φ̈ − D M⁻¹ bias ]
+
+    from M θ̈ = bias + Dᵀ τ (book eq. 1.8). One factorization of M serves both solves.
+    """
+    sol = np.linalg.solve(M, np.column_stack([bias, ops.D.T]))
+    DMinv_bias = -np.diff(sol[:, 0])
+    DMDt = -np.diff(sol[:, 1:], axis=0)
+    return np.linalg.solve(DMDt, phi_ddot - DMinv_bias)
+
+
 def body_shape_torque(
     terms: ConstraintTerms,
     ops: Operators,
@@ -218,15 +233,10 @@ def body_shape_torque(
 
         τ = (D M⁻¹ Dᵀ)⁻¹ [ −D M⁻¹ bias + Φ'' λ̇² + Φ' u_λ + b u_φ0 − K_P h − K_D ḣ ]
 
-    ``ops`` supplies D and the offset vector b. K_P, K_D may be scalars (times I) or (n−1)×(n−1) matrices. With zero gains it is the
-    torque that enforces ḧ = 0.
+    ``ops`` supplies D and the offset vector b. K_P, K_D may be scalars (times I) or
+    (n−1)×(n−1) matrices. With zero gains it is the torque that enforces ḧ = 0.
     """
-    M, b = terms.M, ops.b
-    # D M⁻¹ [bias, Dᵀ]: one factorization for both right-hand sides
-    sol = np.linalg.solve(M, np.column_stack([terms.bias, ops.D.T]))
-    DMinv_bias = -np.diff(sol[:, 0])
-    DMDt = -np.diff(sol[:, 1:], axis=0)
     KPh = KP @ terms.h if np.ndim(KP) == 2 else KP * terms.h
     KDh = KD @ terms.h_dot if np.ndim(KD) == 2 else KD * terms.h_dot
-    rhs = -DMinv_bias + terms.ddPhi * lam_dot**2 + terms.dPhi * u_lam + b * u_phi0 - KPh - KDh
-    return np.linalg.solve(DMDt, rhs)
+    phi_ddot = terms.ddPhi * lam_dot**2 + terms.dPhi * u_lam + ops.b * u_phi0 - KPh - KDh
+    return joint_acceleration_torque(terms.M, terms.bias, ops, phi_ddot)

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# One-shot set-up on a fresh Debian/Ubuntu machine: Mesa's EGL (off-screen rendering) when it is
+# missing, then a virtual environment in .venv with snake_mj and its test extra installed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if command -v apt-get >/dev/null 2>&1 && ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
+  SUDO=""
+  if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
+  echo "installing Mesa EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) for off-screen rendering" >&2
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends \
+    libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 >/dev/null
+fi
+
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  "$PY" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e '.[test]'

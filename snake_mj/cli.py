@@ -1,0 +1,168 @@
+"""``snake-mj`` command line (spec 60). Exit status: 0 success, 2 bad input, 3 diverged run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import snake_mj
+from snake_mj.errors import ControlPeriodError, ParameterError, RenderUnavailable, ScenarioError
+
+EXIT_OK, EXIT_INPUT, EXIT_DIVERGED = 0, 2, 3
+
+
+class InputError(Exception):
+    """Bad command-line input (exit 2)."""
+
+
+def _fail(msg: str, code: int) -> int:
+    print(f"snake-mj: {msg}", file=sys.stderr)
+    return code
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from controllers import PLANNED
+    from snake_mj.scenarios import catalog_names, load
+
+    width = max(len(n) for n in catalog_names())
+    for name in catalog_names():
+        sc = load(name)
+        kind = sc.controller_kind
+        avail = "unavailable (not implemented yet)" if kind in PLANNED else "available"
+        print(f"{name:<{width}}  engines={','.join(sc['engines']):<16} controller={kind:<18} {avail}  "
+              f"{sc['description']}")
+    return EXIT_OK
+
+
+def _progress(total_steps: int, quiet: bool):
+    if quiet or not sys.stderr.isatty():
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total_steps, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True)
+    last = [0]
+
+    def update(k: int) -> None:
+        bar.update(k - last[0])
+        last[0] = k
+
+    return update, bar
+
+
+def _print_metrics(m: dict[str, Any], out: Path) -> None:
+    from snake_mj.metrics import MAIN_KEYS
+
+    for k in MAIN_KEYS:
+        v = m[k]
+        if isinstance(v, list):
+            v = "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+        elif isinstance(v, float):
+            v = f"{v:.4g}"
+        print(f"  {k:<28} {v}")
+    print(f"  {'status':<28} {m['status']}")
+    print(f"output: {out}")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from snake_mj import api
+    from snake_mj.scenarios import load
+
+    overrides = list(args.set or [])
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    if args.duration is not None:
+        if not (args.duration > 0) or not math.isfinite(args.duration):
+            raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+        overrides.append(f"duration_s={args.duration!r}")
+    sc = load(args.scenario, overrides)
+    from snake_mj import build
+
+    plant = build.make_plant(sc, args.engine)
+    controller = build.make_controller(sc)
+    out = Path(args.out) if args.out else api.default_out_dir(sc, args.engine)
+    steps = int(round(sc["duration_s"] / sc["control_dt_s"]))
+    update, bar = _progress(steps, args.quiet)
+    from snake_mj.runner import run_loop
+
+    try:
+        res = run_loop(sc, args.engine, plant, controller, build.schedule(sc), build.initial_state(sc),
+                       progress=update)
+    finally:
+        if bar is not None:
+            bar.close()
+    ro = api.write_run(res, out, rrd=not args.no_rrd, video=args.video)
+    if not args.quiet:
+        print(f"{sc.name} on {args.engine}: {res.steps} control steps in {res.wall_time_s:.1f} s")
+        _print_metrics(ro.metrics, out)
+    if res.status == "diverged":
+        return _fail(f"{res.reason} (partial outputs saved in {out})", EXIT_DIVERGED)
+    return EXIT_OK
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from snake_mj.compare import compare
+
+    res = compare([Path(d) for d in args.run_dirs], Path(args.out))
+    print(res.read_text() if res.suffix == ".md" else res)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="snake-mj", description="MuJoCo benchmark for planar snake-robot control "
+                                 "(Mukherjee, Kar, Mukherjee 2021).")
+    ap.add_argument("--version", action="version", version=f"snake-mj {snake_mj.__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("list", help="list the scenario catalog")
+    p.set_defaults(func=cmd_list)
+    p = sub.add_parser("run", help="run a scenario and write its run folder")
+    p.add_argument("scenario", help="catalog name or path to a scenario TOML file")
+    p.add_argument("--engine", choices=("mujoco", "analytic"), default="mujoco")
+    p.add_argument("--duration", type=float, help="simulated seconds (overrides duration_s)")
+    p.add_argument("--out", help="output folder (default runs/<scenario>-<engine>-<UTC stamp>/)")
+    p.add_argument("--seed", type=int, help="seed of the random friction schedule")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (TOML value)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd")
+    p.add_argument("--video", action="store_true", help="also render video.mp4 off-screen (EGL)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("compare", help="overlay two or more runs: figures and a metrics table")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_compare)
+    for extra in _EXTRA_COMMANDS:
+        extra(sub)
+    return ap
+
+
+_EXTRA_COMMANDS: list = []
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"snake-mj: warning: {message}", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.showwarning = _show_warning
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if args.command == "compare" and len(args.run_dirs) < 2:
+        return _fail("compare needs at least two run folders", EXIT_INPUT)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return int(args.func(args))
+    except (ScenarioError, ParameterError, ControlPeriodError, InputError, RenderUnavailable) as e:
+        return _fail(str(e), EXIT_INPUT)
+    except FileNotFoundError as e:
+        return _fail(f"{e.filename}: no such file or folder", EXIT_INPUT)
+    except KeyboardInterrupt:
+        return _fail("interrupted", 130)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

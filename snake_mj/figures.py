@@ -1,0 +1,115 @@
+"""Book-style figures of one run or of several runs overlaid (the only matplotlib import).
+
+Each figure is one quantity against time (or the CM path in the plane), SI units on the axes,
+one line per run: the book's "proposed vs existing" plots when several runs are given.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+GAIT_FREQUENCY_LIMIT = 2.0  # rad/s, book §2.5.4
+
+_STYLE = {"figure.figsize": (6.4, 3.6), "axes.grid": True, "grid.alpha": 0.3, "font.size": 10,
+          "axes.spines.top": False, "axes.spines.right": False, "savefig.dpi": 130}
+
+
+def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=None, logy=False,
+               hlines: tuple[tuple[float, str], ...] = ()) -> bool:
+    have = [(lab, ts) for lab, ts in runs if key in ts]
+    if not have:
+        return False
+    fig, ax = plt.subplots()
+    for lab, ts in have:
+        y = ts[key] if transform is None else transform(ts[key])
+        ax.plot(ts["t"], y, lw=1.0, label=lab)
+    for y, lab in hlines:
+        ax.axhline(y, color="k", ls="--", lw=0.8, label=lab)
+    if logy and any(np.any(np.asarray(l.get_ydata()) > 0) for l in ax.get_lines()):
+        ax.set_yscale("log")
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if len(have) > 1 or hlines:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
+
+
+def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for lab, ts in runs:
+        p = ts["p"]
+        ax.plot(p[:, 0], p[:, 1], lw=1.2, label=f"CM {lab}".strip())
+    p0 = runs[0][1]["p"][0]
+    span = max(1e-3, max(float(np.ptp(ts["p"], axis=0).max()) for _, ts in runs))
+    heading = meta.get("heading_rad")
+    if heading is not None:
+        L = 1.2 * span
+        ax.plot([p0[0], p0[0] + L * math.cos(heading)], [p0[1], p0[1] + L * math.sin(heading)], "k--", lw=0.8,
+                label="reference heading")
+    width = meta.get("channel_width_m")
+    if width is not None:
+        for x in (0.0, width):
+            ax.axvline(x, color="0.4", lw=2)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Centre-of-mass path")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any]) -> list[Path]:
+    """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    made: list[Path] = []
+    norm = lambda a: np.linalg.norm(a, axis=1) if a.ndim == 2 else np.abs(a)  # noqa: E731
+    with plt.rc_context(_STYLE):
+        _cm_path(runs, meta, out / "cm_path.png")
+        made.append(out / "cm_path.png")
+        specs = [
+            ("head_angle_error", "θ̃_n = θ_n − θ_ref [rad]", "Head-angle error", None, False, ()),
+            ("vt_error", "ṽ_t = v_t − v_ref [m/s]", "Tangential-velocity error", None, False, ()),
+            ("lam_dot", "λ̇ [rad/s]", "Gait frequency", None, False,
+             ((GAIT_FREQUENCY_LIMIT, "book limit 2 rad/s"),)),
+            ("phi0", "φ0 [rad]", "Gait offset", None, False, ()),
+            ("h", "‖h‖ [rad]", "VHC error norm", norm, True, ()),
+            ("tau", "‖τ‖ [N m]", "Joint torque norm", norm, False, ()),
+        ]
+        for key, ylabel, title, tf, logy, hl in specs:
+            name = {"h": "vhc_norm", "tau": "torque_norm", "lam_dot": "gait_frequency", "phi0": "offset"}.get(key, key)
+            if _time_plot(runs, key, ylabel, title, out / f"{name}.png", tf, logy, hl):
+                made.append(out / f"{name}.png")
+        for gain in ("eta", "eta_h", "eta_sigma", "eta0"):
+            if _time_plot(runs, gain, f"{gain} [-]", f"Switching gain {gain}", out / f"gain_{gain}.png"):
+                made.append(out / f"gain_{gain}.png")
+        if meta.get("channel_width_m") is not None:
+            return made  # no ground friction in the channel
+        fkeys = ("mu_t", "mu_n", "μ [-]") if "mu_t" in runs[0][1] else ("ct", "cn", "c [N s/m]")
+        fig, ax = plt.subplots()
+        for lab, ts in runs:
+            if fkeys[0] in ts:
+                ax.plot(ts["t"], ts[fkeys[0]], lw=1.0, label=f"tangential {lab}".strip())
+                ax.plot(ts["t"], ts[fkeys[1]], lw=1.0, label=f"normal {lab}".strip())
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel(fkeys[2])
+        ax.set_title("Ground friction coefficients (true plant)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "friction.png")
+        plt.close(fig)
+        made.append(out / "friction.png")
+    return made

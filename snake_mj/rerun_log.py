@@ -1,0 +1,169 @@
+"""Rerun recording of a run (the only rerun import).
+
+Entities (timeline ``sim_time``, a duration in seconds):
+
+| entity | content |
+|---|---|
+| ``world/ground`` or ``world/walls`` | the floor (planar) or the two channel walls (static) |
+| ``world/snake/links`` | the links as capsules (planar) or ellipsoids (channel), posed over time |
+| ``world/cm``, ``world/head`` | current CM and head-link CM points over time |
+| ``world/cm_path``, ``world/head_path`` | the whole CM and head paths (static) |
+| ``world/reference`` | the reference heading line (static) |
+| ``plots/<signal>`` | scalar time series (``send_columns``) |
+
+The default blueprint opens on the 3-D scene beside the head-angle, velocity, VHC and torque plots.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+POSE_DT_S = 0.05
+"""Sampling period of the link poses in the recording (s)."""
+
+PLOTS = ("head_angle_error", "vt_error", "vt", "lam_dot", "phi0", "vhc_norm", "torque_norm", "ct", "cn",
+         "mu_t", "mu_n", "u_lam", "u_phi0", "psi3")
+
+
+def _quat_z(theta: np.ndarray) -> np.ndarray:
+    """xyzw quaternions of rotations by θ about z."""
+    h = 0.5 * theta
+    return np.stack([np.zeros_like(h), np.zeros_like(h), np.sin(h), np.cos(h)], axis=-1)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def blueprint() -> rrb.Blueprint:
+    """The default layout: scene on the left, key plots on the right."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="/world", name="snake"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/plots/head_angle_error", name="head-angle error [rad]"),
+                rrb.TimeSeriesView(origin="/plots/vt_error", name="ṽ_t [m/s]"),
+                rrb.TimeSeriesView(origin="/plots/vhc_norm", name="‖h‖ [rad]"),
+                rrb.TimeSeriesView(origin="/plots/torque_norm", name="‖τ‖ [N m]"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recording_id: str,
+              frames: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+    """Write the recording of one run to ``path``.
+
+    Args:
+        ts: the run's time series (see :mod:`snake_mj.runner`).
+        meta: ``kind`` ("planar"/"channel"), ``half_length_m``, ``radius_m`` or ``a_m``,
+            ``channel_width_m``, ``heading_rad``, ``scenario``, ``engine``.
+        recording_id: a stable id (the same seed and scenario give the same id).
+        frames: optional (times, RGB frames) rendered off-screen, logged as images.
+    """
+    rec = rr.RecordingStream("snake_mj", recording_id=recording_id, send_properties=False)
+    rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
+    t = ts["t"]
+    theta, p = ts["theta"], ts["p"]
+    n = theta.shape[1]
+    l = meta["half_length_m"]
+    channel = meta["kind"] == "channel"
+    # link CM positions from the chain kinematics (X = −l Nᵀ cos θ + p_x, spec 10)
+    from snake_mj.analytic.operators import operators
+
+    Nt = operators(n).Nt
+    X = -l * np.cos(theta) @ Nt.T + p[:, :1]
+    Y = -l * np.sin(theta) @ Nt.T + p[:, 1:]
+    z = meta.get("radius_m", 0.02) if not channel else 0.0
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    span = float(max(np.ptp(p[:, 0]), np.ptp(p[:, 1]), 4 * n * l))
+    cx, cy = float(p[:, 0].mean()), float(p[:, 1].mean())
+    if channel:
+        d = meta["channel_width_m"]
+        ylo, yhi = float(Y.min()) - 1.0, float(Y.max()) + 1.0
+        rec.log("world/walls", rr.Boxes3D(centers=[[-0.005, (ylo + yhi) / 2, 0.0], [d + 0.005, (ylo + yhi) / 2, 0.0]],
+                                          half_sizes=[[0.005, (yhi - ylo) / 2, 0.03]] * 2,
+                                          colors=[[140, 150, 165, 160]] * 2, fill_mode="solid"), static=True)
+    else:
+        rec.log("world/ground", rr.Boxes3D(centers=[[cx, cy, -0.001]], half_sizes=[[span, span, 0.001]],
+                                           colors=[[40, 60, 80, 255]], fill_mode="solid"), static=True)
+    heading = meta.get("heading_rad")
+    if heading is not None:
+        L = 1.2 * span
+        rec.log("world/reference", rr.LineStrips3D([[[p[0, 0], p[0, 1], z], [p[0, 0] + L * math.cos(heading),
+                                                    p[0, 1] + L * math.sin(heading), z]]],
+                                                   colors=[[40, 220, 80]], radii=0.004), static=True)
+    rec.log("world/cm_path", rr.LineStrips3D([np.column_stack([p, np.full(len(p), z)])], colors=[[255, 200, 0]],
+                                             radii=0.003), static=True)
+    rec.log("world/head_path", rr.LineStrips3D([np.column_stack([X[:, -1], Y[:, -1], np.full(len(p), z)])],
+                                               colors=[[230, 80, 60]], radii=0.002), static=True)
+    # poses every POSE_DT_S
+    stride = max(1, int(round(POSE_DT_S / max(float(t[1] - t[0]), 1e-12)))) if len(t) > 1 else 1
+    idx = np.arange(0, len(t), stride)
+    tp = t[idx]
+    colors = [[220, 140, 50]] * (n - 1) + [[220, 60, 50]]
+    if channel:
+        a = meta["a_m"]
+        rec.log("world/snake/links", rr.Ellipsoids3D(half_sizes=[[l, a, a]] * n, colors=colors, fill_mode="solid"),
+                static=True)
+        centers = np.stack([X[idx], Y[idx], np.zeros_like(X[idx])], axis=-1).reshape(-1, 3)
+        quats = _quat_z(theta[idx]).reshape(-1, 4)
+        rec.send_columns("world/snake/links", indexes=[rr.TimeColumn("sim_time", duration=tp)],
+                         columns=rr.Ellipsoids3D.columns(centers=centers, quaternions=quats).partition([n] * len(idx)))
+    else:
+        r = meta.get("radius_m", 0.02)
+        rec.log("world/snake/links", rr.Capsules3D(lengths=[2 * (l - r)] * n, radii=[r] * n, colors=colors), static=True)
+        c, s = np.cos(theta[idx]), np.sin(theta[idx])
+        back = np.stack([X[idx] - (l - r) * c, Y[idx] - (l - r) * s, np.full_like(c, r)], axis=-1).reshape(-1, 3)
+        q_y = np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])  # capsule z → link x
+        quats = _quat_mul(_quat_z(theta[idx]), np.broadcast_to(q_y, theta[idx].shape + (4,))).reshape(-1, 4)
+        rec.send_columns("world/snake/links", indexes=[rr.TimeColumn("sim_time", duration=tp)],
+                         columns=rr.Capsules3D.columns(translations=back, quaternions=quats).partition([n] * len(idx)))
+    rec.send_columns("world/cm", indexes=[rr.TimeColumn("sim_time", duration=tp)],
+                     columns=rr.Points3D.columns(positions=np.column_stack([p[idx], np.full(len(idx), z + 0.01)])))
+    rec.send_columns("world/head", indexes=[rr.TimeColumn("sim_time", duration=tp)],
+                     columns=rr.Points3D.columns(positions=np.column_stack([X[idx, -1], Y[idx, -1],
+                                                                           np.full(len(idx), z + 0.01)])))
+    series = dict(ts)
+    if "h" in ts and ts["h"].ndim == 2:
+        series["vhc_norm"] = np.linalg.norm(ts["h"], axis=1)
+    if "tau" in ts:
+        series["torque_norm"] = np.linalg.norm(ts["tau"], axis=1)
+    for name in PLOTS:
+        y = series.get(name)
+        if y is None or y.ndim != 1:
+            continue
+        ok = np.isfinite(y)
+        if not ok.any():
+            continue
+        rec.send_columns(f"plots/{name}", indexes=[rr.TimeColumn("sim_time", duration=t[ok])],
+                         columns=rr.Scalars.columns(scalars=y[ok]))
+    if frames is not None:
+        ft, imgs = frames
+        for ti, img in zip(ft, imgs):
+            rec.set_time("sim_time", duration=float(ti))
+            rec.log("camera/image", rr.Image(img).compress(jpeg_quality=85))
+    rec.save(path, default_blueprint=blueprint())
+    return path
+
+
+def read_entities(path: Path) -> set[str]:
+    """Entity paths stored in an ``.rrd`` (for checks), read with ``rerun.chunk.RrdReader``."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    out: set[str] = set()
+    for chunk in reader.stream():
+        out.add(str(chunk.entity_path))
+    return out

@@ -1,0 +1,283 @@
+"""The scenario catalog: one TOML file per book scenario, strict keys, ``--set`` overrides.
+
+A scenario is data. :func:`load` reads a catalog name or a path, merges it over the defaults
+of its robot kind and controller kind, applies dotted ``--set`` overrides (values parsed as TOML)
+and validates every key and type; the result (:class:`Scenario`) is fully resolved, so it can
+be written back (:meth:`Scenario.to_toml`) and repeated exactly. Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from snake_mj.errors import ScenarioError
+
+ENGINES = ("analytic", "mujoco")
+
+_COMMON: dict[str, Any] = {
+    "name": "",
+    "description": "",
+    "book": "",
+    "duration_s": 300.0,
+    "control_dt_s": 0.001,
+    "physics_dt_s": 0.001,
+    "t_settle_s": 20.0,
+    "log_dt_s": 0.01,
+    "seed": 0,
+    "engines": ["analytic", "mujoco"],
+    "reference": {"heading_rad": -math.pi / 4, "speed_mps": 0.05},
+    "gait": {"alpha_rad": math.radians(30.0), "delta_rad": math.radians(72.0)},
+    "initial": {"heading_rad": 0.0, "p_m": [0.0, 0.0]},
+    "friction": {"schedule": "ch2", "ct": 0.5, "cn": 3.0, "resample_s": 1.0, "kappa": 0.2, "wall": "book"},
+    "analytic": {"friction_law": "viscous", "substeps": "auto", "eps_v": 1e-4, "contact_s": 0.0},
+    "mujoco": {"solver": "", "iterations": 0, "impratio": 0.0},
+    "controller": {"kind": "gait"},
+}
+
+_PLANAR_ROBOT: dict[str, Any] = {
+    "kind": "planar", "n": 10, "mass_kg": 1.0, "link_length_m": 0.14, "inertia_kgm2": 0.0016,
+    "offset": "neck", "torque_limit_nm": 7.0, "contact": "point", "radius_m": 0.02,
+}
+_CHANNEL_ROBOT: dict[str, Any] = {
+    "kind": "channel", "n": 10, "mass_kg": 1.0, "link_length_m": 0.2, "inertia_kgm2": 0.0026,
+    "offset": "neck", "torque_limit_nm": math.inf, "contact": "point", "radius_m": 0.02,
+}
+_CHANNEL: dict[str, Any] = {
+    "width_m": 0.15, "a_m": 0.02, "modulus_pa": 0.05e6, "poisson": 0.49, "r_rub_m": 0.001,
+    "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-3,
+}
+ROBOT_KINDS = ("planar", "channel")
+
+
+def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> dict[str, Any]:
+    """The complete default tree for a robot kind (and the controller's own keys)."""
+    if robot_kind not in ROBOT_KINDS:
+        raise ScenarioError("robot.kind", f"{robot_kind!r} is not one of {ROBOT_KINDS}")
+    d = copy.deepcopy(_COMMON)
+    d["robot"] = copy.deepcopy(_PLANAR_ROBOT if robot_kind == "planar" else _CHANNEL_ROBOT)
+    if robot_kind == "channel":
+        d["channel"] = copy.deepcopy(_CHANNEL)
+        d["reference"] = {"heading_rad": math.pi / 2, "speed_mps": 0.07}
+        d["gait"] = {"alpha_rad": 0.35, "delta_rad": 1.048}
+        d["initial"] = {"heading_rad": math.pi / 2, "p_m": [_CHANNEL["width_m"] / 2, 0.0]}
+        d["friction"]["schedule"] = "constant"
+    if controller_kind is not None:
+        d["controller"] = {"kind": controller_kind, **controller_defaults(controller_kind)}
+    return d
+
+
+def controller_defaults(kind: str) -> dict[str, Any]:
+    """Default keys of an implemented controller; {} for a planned one; error if unknown."""
+    from controllers import PLANNED, REGISTRY
+
+    if kind in REGISTRY:
+        return REGISTRY[kind].param_defaults()
+    if kind in PLANNED:
+        return {}
+    raise ScenarioError("controller.kind", f"unknown controller {kind!r}; known: "
+                        f"{sorted(REGISTRY) + sorted(PLANNED)}")
+
+
+def _type_ok(default: Any, value: Any) -> bool:
+    if isinstance(default, bool) or isinstance(value, bool):
+        return isinstance(default, bool) and isinstance(value, bool)
+    if isinstance(default, float):
+        return isinstance(value, (int, float))
+    if isinstance(default, int):
+        return isinstance(value, int)
+    if isinstance(default, str):
+        return isinstance(value, str) or (default == "auto" and isinstance(value, int))
+    if isinstance(default, list):
+        return isinstance(value, list) and (not default or len(value) == len(default) or isinstance(default[0], str))
+    return type(default) is type(value)
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any], prefix: str, open_keys: bool) -> None:
+    for key, value in over.items():
+        dotted = f"{prefix}{key}"
+        if key not in base:
+            if open_keys:
+                base[key] = value
+                continue
+            raise ScenarioError(dotted, "unknown key")
+        if isinstance(base[key], dict):
+            if not isinstance(value, dict):
+                raise ScenarioError(dotted, f"must be a table, got {value!r}")
+            _merge(base[key], value, dotted + ".", open_keys and key == "controller")
+            continue
+        if not _type_ok(base[key], value):
+            raise ScenarioError(dotted, f"bad value {value!r}: expected {type(base[key]).__name__} "
+                                f"like {base[key]!r}")
+        base[key] = float(value) if isinstance(base[key], float) and not isinstance(value, bool) else value
+
+
+def parse_override(item: str) -> tuple[list[str], Any]:
+    """``dotted.key=value`` → (path, value parsed as TOML; a bare word is a string)."""
+    if "=" not in item:
+        raise ScenarioError(item, "an override must look like dotted.key=value")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ScenarioError(item, "empty key in override")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        if raw.strip() and all(ch.isalnum() or ch in "-_." for ch in raw.strip()):
+            value = raw.strip()
+        else:
+            raise ScenarioError(key, f"value {raw!r} is not valid TOML") from None
+    return key.split("."), value
+
+
+def _nest(path: list[str], value: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {path[-1]: value}
+    for part in reversed(path[:-1]):
+        out = {part: out}
+    return out
+
+
+def _deep_update(a: dict[str, Any], b: dict[str, Any]) -> None:
+    for k, v in b.items():
+        if isinstance(v, dict) and isinstance(a.get(k), dict):
+            _deep_update(a[k], v)
+        else:
+            a[k] = v
+
+
+@dataclass
+class Scenario:
+    """A fully resolved scenario (the nested TOML tree) and where it came from."""
+
+    data: dict[str, Any]
+    source: str
+
+    @property
+    def name(self) -> str:
+        return str(self.data["name"])
+
+    @property
+    def robot_kind(self) -> str:
+        return str(self.data["robot"]["kind"])
+
+    @property
+    def controller_kind(self) -> str:
+        return str(self.data["controller"]["kind"])
+
+    def __getitem__(self, key: str) -> Any:
+        return self.data[key]
+
+    def to_toml(self) -> str:
+        """TOML text of the resolved scenario (every default filled in)."""
+        import tomli_w
+
+        return tomli_w.dumps(self.data)
+
+
+def catalog_dir() -> Path:
+    """Folder of the shipped scenario files."""
+    return Path(str(resources.files("snake_mj.scenarios")))
+
+
+def catalog_names() -> list[str]:
+    """Names of the shipped scenarios, sorted."""
+    return sorted(p.stem for p in catalog_dir().glob("*.toml"))
+
+
+def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
+    """Resolve a catalog name or a TOML path with ``--set`` overrides (see the module docstring).
+
+    Raises:
+        ScenarioError: unknown scenario, unknown key, bad value type, invalid TOML.
+    """
+    path = Path(name_or_path)
+    if path.suffix == ".toml" and path.exists():
+        text, source = path.read_text(), str(path)
+    elif (catalog_dir() / f"{name_or_path}.toml").exists():
+        text, source = (catalog_dir() / f"{name_or_path}.toml").read_text(), f"catalog:{name_or_path}"
+    else:
+        raise ScenarioError(name_or_path, f"unknown scenario (catalog: {', '.join(catalog_names())})")
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(source, f"invalid TOML: {e}") from None
+    for item in overrides:
+        p, v = parse_override(item)
+        _deep_update(raw, _nest(p, v))
+    robot_kind = raw.get("robot", {}).get("kind", "planar") if isinstance(raw.get("robot"), dict) else "planar"
+    ctrl = raw.get("controller", {})
+    ctrl_kind = ctrl.get("kind", "gait") if isinstance(ctrl, dict) else "gait"
+    if not isinstance(ctrl_kind, str):
+        raise ScenarioError("controller.kind", f"bad value {ctrl_kind!r}: expected a string")
+    tree = defaults(str(robot_kind), ctrl_kind)
+    from controllers import PLANNED
+
+    if ctrl_kind in PLANNED:
+        _merge_planned(tree, raw)
+    else:
+        _merge(tree, raw, "", open_keys=False)
+    if not tree["name"]:
+        tree["name"] = path.stem if source != f"catalog:{name_or_path}" else name_or_path
+    _validate(tree)
+    return Scenario(tree, source)
+
+
+def _merge_planned(tree: dict[str, Any], raw: dict[str, Any]) -> None:
+    """Planned controllers: their gains are kept as written (validated once implemented)."""
+    raw = copy.deepcopy(raw)
+    ctrl = raw.pop("controller", {})
+    _merge(tree, raw, "", open_keys=False)
+    tree["controller"].update(ctrl)
+
+
+def _validate(t: dict[str, Any]) -> None:
+    """Value checks the type check cannot make (ranges, enumerations, divisibility)."""
+    def positive(key: str, v: float) -> None:
+        if not (v > 0) or not math.isfinite(v):
+            raise ScenarioError(key, f"bad value {v!r}: must be a positive finite number")
+
+    for key in ("duration_s", "control_dt_s", "physics_dt_s", "log_dt_s"):
+        positive(key, t[key])
+    if not (t["t_settle_s"] >= 0):
+        raise ScenarioError("t_settle_s", f"bad value {t['t_settle_s']!r}: must be >= 0")
+    for e in t["engines"]:
+        if e not in ENGINES:
+            raise ScenarioError("engines", f"bad value {e!r}: must be in {ENGINES}")
+    r = t["robot"]
+    if r["n"] < 2:
+        raise ScenarioError("robot.n", f"bad value {r['n']!r}: a snake needs n >= 2 links")
+    from snake_mj.mjcf_builder import CONTACT_OPTIONS
+    from snake_mj.params import OFFSETS, WALL_LAWS
+    from snake_mj.schedules import SCHEDULES
+
+    if r["offset"] not in OFFSETS:
+        raise ScenarioError("robot.offset", f"bad value {r['offset']!r}: must be one of {OFFSETS}")
+    if r["contact"] not in CONTACT_OPTIONS:
+        raise ScenarioError("robot.contact", f"bad value {r['contact']!r}: must be one of {CONTACT_OPTIONS}")
+    f = t["friction"]
+    if f["schedule"] not in SCHEDULES:
+        raise ScenarioError("friction.schedule", f"bad value {f['schedule']!r}: must be one of {SCHEDULES}")
+    if f["wall"] not in WALL_LAWS:
+        raise ScenarioError("friction.wall", f"bad value {f['wall']!r}: must be one of {WALL_LAWS}")
+    a = t["analytic"]
+    if a["friction_law"] not in ("viscous", "coulomb"):
+        raise ScenarioError("analytic.friction_law", f"bad value {a['friction_law']!r}: 'viscous' or 'coulomb'")
+    if a["substeps"] != "auto" and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
+        raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: 'auto' or an integer >= 1")
+    k = t["control_dt_s"] / t["physics_dt_s"]
+    if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
+        raise ScenarioError("control_dt_s", f"bad value {t['control_dt_s']!r}: not a whole multiple of "
+                            f"physics_dt_s = {t['physics_dt_s']!r}")
+    ratio = t["log_dt_s"] / t["control_dt_s"]
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        raise ScenarioError("log_dt_s", f"bad value {t['log_dt_s']!r}: must be a whole multiple of "
+                            f"control_dt_s = {t['control_dt_s']!r}")
+
+
+__all__ = ["ENGINES", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults", "load",
+           "parse_override"]

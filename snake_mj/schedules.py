@@ -1,0 +1,64 @@
+"""True plant friction schedules c(t) = (c_t, c_n) in N s/m (spec 40, "Friction schedules").
+
+- ``ch2``: the book's polynomial profile (§2.5.1, Fig. 2.3), continuous at 100 s and 200 s,
+  held at its 300 s value afterwards.
+- ``ch4-random``: c_t ~ U[0.1, 0.5], c_n ~ U[0.6, 3] (Table 4.1), redrawn every ``resample_s``
+  from a generator seeded by the scenario seed, held in between.
+- ``constant``: fixed (c_t, c_n).
+
+MuJoCo and the Coulomb analytic law use μ = κ c(t) (the plant applies κ).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from snake_mj.errors import ParameterError
+
+SCHEDULES = ("ch2", "ch4-random", "constant")
+
+
+def ch2_polynomial(t: float) -> tuple[float, float]:
+    """Book §2.5.1 friction profile (N s/m) at time t (s)."""
+    t = min(max(t, 0.0), 300.0)
+    if t <= 100.0:
+        return (-8e-7 * t**3 + 1.2e-4 * t**2 + 0.1, -4.8e-6 * t**3 + 7.2e-4 * t**2 + 0.6)
+    if t <= 200.0:
+        return (0.5, 3.0)
+    return (8e-7 * t**3 - 6e-4 * t**2 + 0.144 * t - 10.7, 4.8e-6 * t**3 - 0.0036 * t**2 + 0.864 * t - 64.2)
+
+
+class FrictionSchedule:
+    """c(t) for one run.
+
+    Args:
+        kind: ``"ch2"``, ``"ch4-random"`` or ``"constant"``.
+        ct, cn: the constant schedule's coefficients (N s/m).
+        resample_s: hold time of the random schedule (s).
+        seed: seed of the random schedule's generator.
+    """
+
+    def __init__(self, kind: str = "constant", ct: float = 0.5, cn: float = 3.0,
+                 resample_s: float = 1.0, seed: int = 0) -> None:
+        if kind not in SCHEDULES:
+            raise ParameterError("friction.schedule", kind, f"must be one of {SCHEDULES}")
+        if kind == "ch4-random" and not (resample_s > 0 and math.isfinite(resample_s)):
+            raise ParameterError("friction.resample_s", resample_s, "must be a positive finite number")
+        for name, v in (("ct", ct), ("cn", cn)):
+            if not (v >= 0) or not math.isfinite(v):
+                raise ParameterError(f"friction.{name}", v, "must be a non-negative finite number")
+        self.kind, self.ct, self.cn, self.resample_s, self.seed = kind, ct, cn, resample_s, seed
+        self._draws: list[tuple[float, float]] = []
+        self._rng = np.random.default_rng(seed)
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        if self.kind == "ch2":
+            return ch2_polynomial(t)
+        if self.kind == "constant":
+            return (self.ct, self.cn)
+        k = int(math.floor(t / self.resample_s + 1e-9))
+        while len(self._draws) <= k:  # draws happen in time order: reproducible for a seed
+            self._draws.append((float(self._rng.uniform(0.1, 0.5)), float(self._rng.uniform(0.6, 3.0))))
+        return self._draws[k]

@@ -1,0 +1,210 @@
+"""The control loop, the scenario catalog, run outputs and the command line (issue 5)."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_mj import api
+from snake_mj.cli import main
+from snake_mj.errors import ScenarioError
+from snake_mj.scenarios import catalog_names, load
+from snake_mj.schedules import FrictionSchedule, ch2_polynomial
+
+METRIC_KEYS = [
+    "scenario", "engine", "controller", "duration_s", "control_dt_s", "physics_dt_s", "seed", "offset", "kappa",
+    "version", "final_cm", "distance_m", "path_length_m", "mean_vt_mps", "rms_head_angle_error_rad",
+    "max_abs_head_angle_error_rad", "rms_vt_error_mps", "mean_vt_error_mps", "rms_vhc_norm_rad",
+    "final_vhc_norm_rad", "mean_torque_norm_nm", "max_torque_norm_nm", "torque_saturation_fraction",
+    "mechanical_energy_j", "max_gait_frequency_radps", "mean_gait_frequency_radps", "wall_time_s",
+    "real_time_factor", "control_steps", "min_total_normal_force_ratio", "max_total_normal_force_ratio",
+    "contact_loss_fraction", "nan_detected", "scenario_file", "rms_head_angle_error_rad_all",
+    "rms_vt_error_mps_all",
+]
+SPEC_CATALOG = ["gait", "ch2-baseline", "ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-tdc", "ch4-artdc", "ch5-baseline",
+                "ch5-flat", "ch5-flat-arc", "ch6-channel", "ch6-channel-arc", "ex-double-pendulum",
+                "ex-wmr-circle", "ex-wmr-cubic"]
+RERUN = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+
+
+def _run(tmp: Path, name: str, engine: str, *sets: str, duration: float = 1.0) -> Path:
+    out = tmp / f"{name}-{engine}"
+    rc = main(["run", name, "--engine", engine, "--duration", str(duration), "--out", str(out), "--quiet",
+               *[a for s in sets for a in ("--set", s)]])
+    assert rc == 0
+    return out
+
+
+def test_catalog_has_every_spec_scenario() -> None:
+    assert sorted(SPEC_CATALOG) == catalog_names()
+    for name in SPEC_CATALOG:
+        load(name)  # every file resolves with strict keys
+
+
+def test_ch2_schedule_is_continuous_and_bounded() -> None:
+    """Book §2.5.1 (Fig. 2.3): continuous at 100 s and 200 s, c_t ∈ [0.1, 0.5], c_n ∈ [0.6, 3]."""
+    for tb in (100.0, 200.0):
+        a, b = ch2_polynomial(tb - 1e-9), ch2_polynomial(tb + 1e-9)
+        assert a == pytest.approx(b, abs=1e-6)
+    ts = np.linspace(0, 300, 3001)
+    c = np.array([ch2_polynomial(t) for t in ts])
+    assert c[:, 0].min() == pytest.approx(0.1) and c[:, 0].max() == pytest.approx(0.5, abs=1e-9)
+    assert c[:, 1].min() == pytest.approx(0.6) and c[:, 1].max() == pytest.approx(3.0, abs=1e-9)
+    assert ch2_polynomial(400.0) == ch2_polynomial(300.0)
+
+
+def test_ch4_random_is_seeded_and_in_range() -> None:
+    a = FrictionSchedule("ch4-random", resample_s=1.0, seed=7)
+    b = FrictionSchedule("ch4-random", resample_s=1.0, seed=7)
+    c = FrictionSchedule("ch4-random", resample_s=1.0, seed=8)
+    ts = np.arange(0, 50, 0.25)
+    va, vb, vc = ([s(t) for t in ts] for s in (a, b, c))
+    assert va == vb and va != vc
+    v = np.array(va)
+    assert v[:, 0].min() >= 0.1 and v[:, 0].max() <= 0.5 and v[:, 1].min() >= 0.6 and v[:, 1].max() <= 3.0
+    assert v[0].tolist() == v[3].tolist() and v[0].tolist() != v[4].tolist()  # held for 1 s
+
+
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_same_seed_same_timeseries(tmp_path: Path, engine: str) -> None:
+    """Reproducible runs: the same seed gives bit-identical timeseries.npz (random friction)."""
+    sets = ("friction.schedule=ch4-random", "seed=3")
+    a = _run(tmp_path / "a", "ch2-baseline", engine, *sets)
+    b = _run(tmp_path / "b", "ch2-baseline", engine, *sets)
+    c = _run(tmp_path / "c", "ch2-baseline", engine, "friction.schedule=ch4-random", "seed=4")
+    with np.load(a / "timeseries.npz") as za, np.load(b / "timeseries.npz") as zb, np.load(c / "timeseries.npz") as zc:
+        assert za.files == zb.files
+        for k in za.files:
+            assert np.array_equal(za[k], zb[k], equal_nan=True), k
+        assert not np.array_equal(za["ct"], zc["ct"])
+
+
+def test_outputs_are_complete(tmp_path: Path) -> None:
+    """metrics.json has every key (finite), timeseries.npz the spec arrays, scenario.toml resolves."""
+    for name, engine in (("gait", "mujoco"), ("ch2-baseline", "analytic"), ("ch6-channel", "mujoco")):
+        out = _run(tmp_path, name, engine, duration=0.5)
+        m = json.loads((out / "metrics.json").read_text())
+        for k in METRIC_KEYS:
+            assert k in m, k
+            v = m[k]
+            for x in v if isinstance(v, list) else [v]:
+                if isinstance(x, float):
+                    assert math.isfinite(x), k
+        assert m["status"] == "completed" and m["engine"] == engine
+        with np.load(out / "timeseries.npz") as z:
+            for k in ("t", "theta", "theta_dot", "p", "p_dot", "tau", "h", "lam", "lam_dot", "head_angle_error",
+                      "vt", "vn", "vt_error", "ct", "cn"):
+                assert k in z.files, (name, k)
+            n = z["theta"].shape[1]
+            assert z["tau"].shape[1] == n - 1 and z["p"].shape[1] == 2
+            assert np.allclose(np.diff(z["t"]), 0.01)
+        again = load(str(out / "scenario.toml"))
+        assert again.data == tomllib.loads(m["scenario_file"])
+        figs = {p.name for p in (out / "figures").glob("*.png")}
+        assert {"cm_path.png", "head_angle_error.png", "vt_error.png", "vhc_norm.png", "torque_norm.png"} <= figs
+
+
+def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
+    """run.rrd passes `rerun rrd verify` and holds the scene and plot entities."""
+    from snake_mj.rerun_log import read_entities
+
+    for name in ("gait", "ch6-channel"):
+        out = _run(tmp_path, name, "mujoco", duration=0.5)
+        r = subprocess.run([RERUN, "rrd", "verify", str(out / "run.rrd")], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        ents = read_entities(out / "run.rrd")
+        need = {"/world/snake/links", "/world/cm_path", "/world/head_path", "/world/reference",
+                "/plots/head_angle_error", "/plots/vt_error", "/plots/torque_norm"}
+        need |= {"/world/walls"} if name == "ch6-channel" else {"/world/ground"}
+        assert need <= ents, need - ents
+
+
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["run", "no-such-scenario"], "no-such-scenario: unknown scenario"),
+        (["run", "gait", "--set", "robot.wings=2"], "robot.wings: unknown key"),
+        (["run", "gait", "--set", "controller.kp_x=2"], "controller.kp_x: unknown key"),
+        (["run", "gait", "--set", "robot.n=ten"], "robot.n: bad value 'ten'"),
+        (["run", "gait", "--set", "duration_s=[1, 2]"], "duration_s: bad value"),
+        (["run", "gait", "--set", "robot.n=1"], "robot.n: bad value 1"),
+        (["run", "gait", "--duration", "-5"], "--duration -5.0"),
+        (["run", "gait", "--set", "control_dt_s=0.0015"], "control_dt_s: bad value 0.0015"),
+        (["run", "gait", "--set", "robot.mass_kg=-1"], "robot.mass_kg"),
+        (["run", "ch2-smc"], "controller.kind: 'smc'"),
+        (["run", "gait", "--engine", "analytic", "--set", "analytic.substeps=0"], "analytic.substeps"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path: Path) -> None:
+    rc = main([*argv, "--out", str(tmp_path / "x"), "--quiet"] if argv[0] == "run" else argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len([e for e in err if "warning" not in e]) == 1 and needle in err[-1]
+    assert "Traceback" not in "\n".join(err)
+
+
+def test_bad_input_in_a_subprocess_has_no_traceback() -> None:
+    r = subprocess.run([sys.executable, "-m", "snake_mj", "run", "gait", "--set", "robot.n=1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_unstable_gain_exits_3_and_keeps_partial_outputs(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "div"
+    rc = main(["run", "gait", "--engine", "analytic", "--set", "controller.kd_t=50", "--set",
+               "robot.torque_limit_nm=inf", "--duration", "5", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 3 and "diverged" in err and "theta_dot" in err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "diverged" and m["control_steps"] < 5000
+    with np.load(out / "timeseries.npz") as z:
+        assert len(z["t"]) >= 1
+    assert (out / "run.rrd").exists() and (out / "figures" / "cm_path.png").exists()
+
+
+def test_compare_overlays_runs(tmp_path: Path) -> None:
+    a = _run(tmp_path, "gait", "mujoco", duration=0.5)
+    b = _run(tmp_path, "gait", "analytic", duration=0.5)
+    assert main(["compare", str(a), str(b), "--out", str(tmp_path / "cmp")]) == 0
+    md = (tmp_path / "cmp" / "compare.md").read_text()
+    assert "gait (mujoco)" in md and "gait (analytic)" in md
+    table = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert len(table) == 2 and table[0]["distance_m"] != table[1]["distance_m"]
+    assert (tmp_path / "cmp" / "figures" / "cm_path.png").exists()
+
+
+def test_controllers_do_not_import_mujoco() -> None:
+    code = "import sys, controllers; assert 'mujoco' not in sys.modules, 'controllers imported mujoco'"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_controller_reset_restarts_identically() -> None:
+    from controllers import Measurement
+    from snake_mj import build
+
+    sc = load("ch2-baseline")
+    c = build.make_controller(sc)
+    meas = Measurement(0.0, np.zeros(10), np.zeros(10), np.zeros(2), np.zeros(2))
+    first = c.step(meas).tau
+    for _ in range(5):
+        c.step(meas)
+    c.reset()
+    assert np.array_equal(c.step(meas).tau, first)
+
+
+def test_override_parsing() -> None:
+    sc = load("ch2-baseline", ["controller.KP=20", "friction.schedule=constant", "reference.speed_mps=0.1",
+                               "robot.torque_limit_nm=inf"])
+    assert sc["controller"]["KP"] == 20.0 and sc["friction"]["schedule"] == "constant"
+    assert math.isinf(sc["robot"]["torque_limit_nm"])
+    with pytest.raises(ScenarioError, match="friction.schedule"):
+        load("ch2-baseline", ["friction.schedule=weekly"])
