@@ -139,7 +139,37 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-_EXTRA_COMMANDS: list = []
+def cmd_crosscheck(args: argparse.Namespace) -> int:
+    from snake_mj import crosscheck
+
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    out = Path(args.out or "runs/crosscheck")
+    cases = crosscheck.cases_for(args.scenario)
+    res = crosscheck.run(cases, args.duration, out, workers=args.workers)
+    cols = ("distance_mujoco_m", "distance_analytic_m", "max_cm_gap_ratio", "rms_head_angle_gap_rad",
+            "forward_speed_ratio")
+    width = max(len(k) for k in res.cases)
+    print(f"{'case':<{width}}  " + "  ".join(f"{c:>22}" for c in cols) + "  verdict")
+    for name, g in res.cases.items():
+        verdict = "ok" if g["passed"] else "MISS"
+        if g["threshold"] is None:
+            verdict = "reported"
+        print(f"{name:<{width}}  " + "  ".join(f"{g[c]:>22.4g}" for c in cols) + f"  {verdict}")
+    print(f"worst max_cm_gap_ratio {res.worst_max_cm_gap_ratio:.4g}; {res.wall_time_s:.0f} s; output: {out}")
+    return EXIT_OK if res.passed else 1
+
+
+def _add_crosscheck(sub) -> None:
+    p = sub.add_parser("crosscheck", help="same inputs on MuJoCo and on the analytic model, gaps quantified")
+    p.add_argument("scenario", nargs="?", help="one scenario instead of the default case set")
+    p.add_argument("--duration", type=float, help="simulated seconds per case (default: the scenario's)")
+    p.add_argument("--out", help="output folder (default runs/crosscheck)")
+    p.add_argument("--workers", type=int, help="parallel processes (default: CPU count)")
+    p.set_defaults(func=cmd_crosscheck)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -46,7 +46,30 @@ def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=No
     return True
 
 
+def _channel_path(runs, meta: dict[str, Any], path: Path) -> None:
+    """Channel: distance along the channel (y) horizontally, across (x) vertically, walls drawn."""
+    fig, ax = plt.subplots(figsize=(7.2, 3.2))
+    width = meta["channel_width_m"]
+    for lab, ts in runs:
+        p = ts["p"]
+        ax.plot(p[:, 1], 1e3 * p[:, 0], lw=1.0, label=f"CM {lab}".strip())
+    for x in (0.0, width):
+        ax.axhline(1e3 * x, color="0.35", lw=2.5)
+    ax.axhline(1e3 * width / 2, color="k", ls="--", lw=0.8, label="channel centre line")
+    ax.set_ylim(-5, 1e3 * width + 5)
+    ax.set_xlabel("y, along the channel [m]")
+    ax.set_ylabel("x, across [mm]")
+    ax.set_title("Centre-of-mass path in the channel")
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
+    if meta.get("channel_width_m") is not None:
+        _channel_path(runs, meta, path)
+        return
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     for lab, ts in runs:
         p = ts["p"]
@@ -58,10 +81,6 @@ def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
         L = 1.2 * span
         ax.plot([p0[0], p0[0] + L * math.cos(heading)], [p0[1], p0[1] + L * math.sin(heading)], "k--", lw=0.8,
                 label="reference heading")
-    width = meta.get("channel_width_m")
-    if width is not None:
-        for x in (0.0, width):
-            ax.axvline(x, color="0.4", lw=2)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("Centre-of-mass path")
@@ -112,4 +131,41 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
         fig.savefig(out / "friction.png")
         plt.close(fig)
         made.append(out / "friction.png")
+    return made
+
+
+def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray], out: Path,
+                       channel_width_m: float | None = None) -> list[Path]:
+    """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case)."""
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [("MuJoCo", ts_m), ("analytic", ts_a)]
+    k = min(len(ts_m["t"]), len(ts_a["t"]))
+    made = []
+    with plt.rc_context(_STYLE):
+        meta: dict[str, Any] = {"channel_width_m": channel_width_m}
+        _cm_path(runs, meta, out / f"{name}_cm_path.png")
+        made.append(out / f"{name}_cm_path.png")
+        fig, ax = plt.subplots()
+        for lab, ts in runs:
+            ax.plot(ts["t"], ts["theta"][:, -1], lw=1.0, label=lab)
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel("head angle θ_n [rad]")
+        ax.set_title(f"{name}: head angle")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / f"{name}_head_angle.png")
+        plt.close(fig)
+        made.append(out / f"{name}_head_angle.png")
+        gap = -np.diff(ts_m["theta"][:k], axis=1) + np.diff(ts_a["theta"][:k], axis=1)
+        fig, ax = plt.subplots()
+        ax.plot(ts_m["t"][:k], np.sqrt(np.mean(gap**2, axis=1)), lw=1.0, label="RMS over joints")
+        ax.plot(ts_m["t"][:k], np.max(np.abs(gap), axis=1), lw=0.8, alpha=0.7, label="max over joints")
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel("φ_MuJoCo − φ_analytic [rad]")
+        ax.set_title(f"{name}: joint-angle gap")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / f"{name}_joint_gap.png")
+        plt.close(fig)
+        made.append(out / f"{name}_joint_gap.png")
     return made

@@ -18,7 +18,7 @@ Units are SI throughout:
 | ``ChannelParams.mu_tau`` | μ_τ | N m s/rad | 0.4 |
 | ``ChannelParams.k_con`` / ``k_fric`` | | 1/m, s/m | 1000, 150 |
 | ``ChannelParams.wall_law`` | | | ``"book"`` (also ``"coulomb"``, ``"ratchet"``) |
-| ``ChannelParams.eps_slip`` | | m/s | 1e-3 (slip regularization of ``"ratchet"``) |
+| ``ChannelParams.eps_slip`` | | m/s | 1e-4 (slip regularization of ``"ratchet"``) |
 | ``GroundFriction.ct`` / ``cn`` | c_t, c_n | N s/m (viscous) | 0.5, 3 |
 | ``GroundFriction.mu_t`` / ``mu_n`` | μ_t, μ_n | 1 (Coulomb) | 0.1, 0.6 |
 | ``GroundFriction.eps_v`` | ε_v | m/s | 1e-4 |
@@ -157,7 +157,7 @@ class ChannelParams:
     k_con: float = 1000.0
     k_fric: float = 150.0
     wall_law: str = "book"
-    eps_slip: float = 1e-3
+    eps_slip: float = 1e-4
 
     def __post_init__(self) -> None:
         p = "channel"

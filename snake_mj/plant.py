@@ -242,7 +242,7 @@ class MujocoPlant(Plant):
             inv_l, inv_r = self._pair_inv[self.pairs_l], self._pair_inv[self.pairs_r]
             self.model.pair_solref[self.pairs_l] = contact_fit.secant_solref(self.analytic, k["g_l"], inv_l)
             self.model.pair_solref[self.pairs_r] = contact_fit.secant_solref(self.analytic, k["g_r"], inv_r)
-        if c.wall_law == "book":
+        if c.wall_law in ("book", "ratchet"):  # MuJoCo: Coulomb with a slip-direction coefficient
             mu_l = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_l"]))
             mu_r = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_r"]))
         else:

@@ -15,10 +15,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake_mj.analytic.operators import Operators, apply_Dt, operators
+from scipy.linalg.lapack import dposv as _dposv
+
+from snake_mj.analytic.operators import Operators, operators
 from snake_mj.params import RobotParams
 
 CosSin = tuple[np.ndarray, np.ndarray]
+
+
+def solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve M x = b for the symmetric positive definite M (LAPACK dposv: Cholesky).
+
+    About 4× faster than ``np.linalg.solve`` for the small matrices of the hot path; falls
+    back to LU if M is not numerically positive definite.
+    """
+    _, x, info = _dposv(M, b)
+    if info != 0:
+        return np.linalg.solve(M, b)
+    return x
 
 
 class ChainModel:
@@ -37,6 +51,8 @@ class ChainModel:
         self.ops: Operators = operators(robot.n, robot.offset)
         self._ml2V = self.m * self.l**2 * self.ops.V
         self._JI = self.J * np.eye(self.n)
+        self._Dt = np.ascontiguousarray(self.ops.D.T)
+        self._inv_nm = 1.0 / (self.n * self.m)
 
     # ----------------------------------------------------------------- state layout
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -122,9 +138,9 @@ class ChainModel:
     ) -> tuple[np.ndarray, np.ndarray]:
         """θ̈ and p̈ of book eq. 1.8 with general link loads (forces at CM, moments τ_e)."""
         M, W = self.mw(theta, cs)
-        rhs = W @ (theta_dot * theta_dot) + self.generalized_load(theta, Fx, Fy, cs) + tau_e + apply_Dt(tau)
-        theta_ddot = np.linalg.solve(M, rhs)
-        p_ddot = np.array([Fx.sum(), Fy.sum()]) / (self.n * self.m)
+        rhs = W @ (theta_dot * theta_dot) + self.generalized_load(theta, Fx, Fy, cs) + tau_e + self._Dt @ tau
+        theta_ddot = solve_spd(M, rhs)
+        p_ddot = np.array((Fx.sum(), Fy.sum())) * self._inv_nm
         return theta_ddot, p_ddot
 
     # ----------------------------------------------------------------- energy

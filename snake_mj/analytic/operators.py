@@ -77,11 +77,3 @@ def operators(n: int, offset: str = "neck") -> Operators:
     Hb.setflags(write=False)
     return Operators(n=n, A=A, D=D, e=e, E=E, N=N, V=V, H=H, b=b, Nt=Nt, Hb=Hb)
 
-
-def apply_Dt(tau: np.ndarray) -> np.ndarray:
-    """Dᵀ τ without forming D: (Dᵀτ)_j = τ_j − τ_{j−1} (τ_0 = τ_n = 0)."""
-    tau = np.asarray(tau, dtype=float)
-    out = np.zeros(tau.shape[0] + 1)
-    out[:-1] += tau
-    out[1:] -= tau
-    return out

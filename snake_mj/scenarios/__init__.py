@@ -50,7 +50,7 @@ _CHANNEL_ROBOT: dict[str, Any] = {
 }
 _CHANNEL: dict[str, Any] = {
     "width_m": 0.15, "a_m": 0.02, "modulus_pa": 0.05e6, "poisson": 0.49, "r_rub_m": 0.001,
-    "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-3,
+    "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-4,
 }
 ROBOT_KINDS = ("planar", "channel")
 

@@ -1,0 +1,156 @@
+"""``snake-mj crosscheck``: the same inputs on both engines, with the analytic model set to
+MuJoCo's assumptions, and the gap between them quantified.
+
+Matched assumptions per case: the same controller, initial state and friction coefficients; the
+analytic ground law is the Coulomb friction ellipse with μ = κ c (MuJoCo's elliptic cone), its
+contact points match the MJCF contact geometry (the link CM for ``contact="point"``, ±(l − r) for
+``contact="capsule"``, whose two plane contacts sit at the segment ends); in the channel both
+engines have the same joint damping and the analytic wall law is ``"ratchet"`` (Coulomb with the
+book's slip-direction coefficient), which is what MuJoCo implements.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from snake_mj.scenarios import Scenario, load
+
+
+@dataclass(frozen=True)
+class Case:
+    """One cross-check case: a scenario plus overrides (applied to both engines)."""
+
+    name: str
+    scenario: str
+    overrides: tuple[str, ...] = ()
+    threshold: float | None = 0.05
+    """Required max_cm_gap_ratio (None: reported only)."""
+    head_threshold: float | None = 0.05
+
+
+DEFAULT_CASES: tuple[Case, ...] = (
+    Case("gait-mu-0.1-0.6", "gait"),
+    Case("gait-mu-0.05-0.3", "gait", ("friction.ct=0.25", "friction.cn=1.5")),
+    Case("gait-mu-0.2-0.4", "gait", ("friction.ct=1.0", "friction.cn=2.0")),
+    Case("gait-n5", "gait", ("robot.n=5",)),
+    Case("gait-n15", "gait", ("robot.n=15",)),
+    Case("gait-capsule", "gait", ("robot.contact=capsule",), threshold=None, head_threshold=None),
+    Case("channel-gait", "gait", ("robot.kind=channel", "friction.wall=ratchet"), threshold=None,
+         head_threshold=None),
+)
+
+
+def matched(sc: Scenario) -> Scenario:
+    """The analytic engine set to MuJoCo's assumptions (see the module docstring)."""
+    if sc.robot_kind == "planar":
+        a = sc.data["analytic"]
+        a["friction_law"] = "coulomb"
+        r = sc.data["robot"]
+        a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
+    elif sc.data["friction"]["wall"] == "book":
+        sc.data["friction"]["wall"] = "ratchet"
+    return sc
+
+
+def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, np.ndarray]:
+    from snake_mj.api import simulate
+
+    scenario, overrides, engine, duration = args
+    sc = matched(load(scenario, overrides))
+    res = simulate(sc, engine, duration)
+    if res.status != "completed":
+        raise RuntimeError(f"{scenario} {overrides} on {engine}: {res.reason}")
+    return {**res.timeseries, "_wall": np.array(res.wall_time_s)}
+
+
+def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, float]:
+    """The cross-check numbers of one case (MuJoCo m vs analytic a on the same time grid)."""
+    k = min(len(ts_m["t"]), len(ts_a["t"]))
+    pm, pa = ts_m["p"][:k], ts_a["p"][:k]
+    gap = np.linalg.norm(pm - pa, axis=1)
+    dist_m = float(np.linalg.norm(pm[-1] - pm[0]))
+    dist_a = float(np.linalg.norm(pa[-1] - pa[0]))
+    head = ts_m["theta"][:k, -1] - ts_a["theta"][:k, -1]
+    phi = -np.diff(ts_m["theta"][:k], axis=1) + np.diff(ts_a["theta"][:k], axis=1)
+    t = ts_m["t"][:k]
+    half = t >= t[-1] / 2
+    vm, va = float(np.mean(ts_m["vt"][:k][half])), float(np.mean(ts_a["vt"][:k][half]))
+    return {
+        "distance_mujoco_m": dist_m,
+        "distance_analytic_m": dist_a,
+        "max_cm_gap_m": float(gap.max()),
+        "final_cm_gap_m": float(gap[-1]),
+        "max_cm_gap_ratio": float(gap.max() / dist_m) if dist_m > 0 else float("inf"),
+        "rms_head_angle_gap_rad": float(np.sqrt(np.mean(head**2))),
+        "rms_joint_angle_gap_rad": float(np.sqrt(np.mean(phi**2))),
+        "mean_forward_speed_mujoco_mps": vm,
+        "mean_forward_speed_analytic_mps": va,
+        "forward_speed_ratio": va / vm if vm != 0 else float("inf"),
+    }
+
+
+@dataclass
+class CrosscheckResult:
+    cases: dict[str, dict[str, Any]] = field(default_factory=dict)
+    worst_max_cm_gap_ratio: float = 0.0
+    wall_time_s: float = 0.0
+    passed: bool = True
+
+
+def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None, out: Path | None = None,
+        workers: int | None = None) -> CrosscheckResult:
+    """Run every case on both engines (in parallel processes) and write the outputs to ``out``."""
+    t0 = time.perf_counter()
+    jobs = [(c.scenario, c.overrides, e, duration_s) for c in cases for e in ("mujoco", "analytic")]
+    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
+    if workers == 1:
+        series = [_simulate(j) for j in jobs]
+    else:
+        # the slow analytic jobs first, so that the pool stays busy
+        order = sorted(range(len(jobs)), key=lambda i: jobs[i][2] != "analytic")
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            done = dict(zip(order, pool.map(_simulate, [jobs[i] for i in order])))
+        series = [done[i] for i in range(len(jobs))]
+    res = CrosscheckResult()
+    for i, c in enumerate(cases):
+        ts_m, ts_a = series[2 * i], series[2 * i + 1]
+        g = gaps(ts_m, ts_a)
+        g.update(scenario=c.scenario, overrides=list(c.overrides), threshold=c.threshold,
+                 head_threshold=c.head_threshold, wall_time_mujoco_s=float(ts_m["_wall"]),
+                 wall_time_analytic_s=float(ts_a["_wall"]))
+        ok = (c.threshold is None or g["max_cm_gap_ratio"] <= c.threshold) and (
+            c.head_threshold is None or g["rms_head_angle_gap_rad"] <= c.head_threshold)
+        g["passed"] = bool(ok)
+        res.passed &= ok
+        res.cases[c.name] = g
+        if out is not None:
+            from snake_mj.figures import crosscheck_figures
+
+            sc = load(c.scenario, c.overrides)
+            crosscheck_figures(c.name, ts_m, ts_a, out / "figures",
+                               sc["channel"]["width_m"] if sc.robot_kind == "channel" else None)
+    res.worst_max_cm_gap_ratio = max(c["max_cm_gap_ratio"] for c in res.cases.values())
+    res.wall_time_s = time.perf_counter() - t0
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        doc = {"cases": res.cases, "worst_max_cm_gap_ratio": res.worst_max_cm_gap_ratio,
+               "passed": res.passed, "wall_time_s": res.wall_time_s,
+               "duration_s": duration_s}
+        (out / "crosscheck.json").write_text(json.dumps(doc, indent=2))
+    return res
+
+
+def cases_for(scenario: str | None) -> tuple[Case, ...]:
+    """The default set, or one case for a named scenario (reported, not thresholded)."""
+    if scenario is None:
+        return DEFAULT_CASES
+    load(scenario)  # fail early with the scenario error
+    return (Case(Path(scenario).stem, scenario, (), threshold=None, head_threshold=None),)

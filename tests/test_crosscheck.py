@@ -1,0 +1,58 @@
+"""Engine cross-check: MuJoCo against the analytic model under matched assumptions (issue 4).
+
+A shortened case set (6 s instead of 20 s, for CI time) with the thresholds of the full check:
+planar point contact max CM gap ≤ 5 % of the distance travelled, head-angle RMS gap ≤ 0.05 rad.
+The full default set runs with ``snake-mj crosscheck`` (see the README's model-fidelity section).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from snake_mj import crosscheck
+from snake_mj.cli import main
+from snake_mj.crosscheck import Case
+
+SHORT = (
+    Case("gait-mu-0.1-0.6", "gait"),
+    Case("gait-mu-0.05-0.3", "gait", ("friction.ct=0.25", "friction.cn=1.5")),
+    Case("gait-n5", "gait", ("robot.n=5",)),
+    Case("channel-gait", "gait", ("robot.kind=channel", "friction.wall=ratchet"), threshold=None,
+         head_threshold=None),
+)
+
+
+@pytest.mark.slow
+def test_short_crosscheck_meets_thresholds(tmp_path: Path) -> None:
+    res = crosscheck.run(SHORT, duration_s=6.0, out=tmp_path)
+    for name, g in res.cases.items():
+        assert g["distance_mujoco_m"] > 0.005, name  # something to compare
+        if name.startswith("gait"):
+            assert g["max_cm_gap_ratio"] <= 0.05, (name, g["max_cm_gap_ratio"])
+            assert g["rms_head_angle_gap_rad"] <= 0.05, (name, g["rms_head_angle_gap_rad"])
+            assert g["forward_speed_ratio"] == pytest.approx(1.0, abs=0.05)
+    doc = json.loads((tmp_path / "crosscheck.json").read_text())
+    assert doc["worst_max_cm_gap_ratio"] == max(c["max_cm_gap_ratio"] for c in doc["cases"].values())
+    for name in res.cases:
+        for kind in ("cm_path", "head_angle", "joint_gap"):
+            assert (tmp_path / "figures" / f"{name}_{kind}.png").exists()
+
+
+def test_matched_assumptions() -> None:
+    from snake_mj.scenarios import load
+
+    sc = crosscheck.matched(load("gait", ["robot.contact=capsule"]))
+    assert sc["analytic"]["friction_law"] == "coulomb"
+    assert sc["analytic"]["contact_s"] == pytest.approx(0.07 - 0.02)
+    sc = crosscheck.matched(load("gait", ["robot.kind=channel"]))
+    assert sc["friction"]["wall"] == "ratchet"
+
+
+def test_crosscheck_cli_rejects_bad_input(capsys) -> None:
+    assert main(["crosscheck", "no-such", "--out", "/tmp/x"]) == 2
+    assert main(["crosscheck", "--duration", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown scenario" in err and "--duration" in err
