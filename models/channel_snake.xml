@@ -1,9 +1,9 @@
 <mujoco model="channel_snake">
   <compiler angle="radian"/>
   <option timestep="0.001" impratio="1000" tolerance="1e-10" gravity="0 0 0" integrator="Euler" cone="elliptic" solver="Newton" iterations="100"/>
+  <statistic extent="2" center="0 0 0"/>
   <visual>
     <global offwidth="1920" offheight="1080"/>
-    <quality shadowsize="2048"/>
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
   </visual>
   <default>
@@ -11,16 +11,18 @@
   </default>
   <asset>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.5 0.6 0.7" width="512" height="512"/>
-    <material name="grid" class="/" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.05"/>
+    <material name="grid" class="/" texture="grid" texrepeat="4 4" texuniform="true" reflectance="0"/>
     <material name="link" class="/" rgba="0.85 0.55 0.2 1"/>
     <material name="head" class="/" rgba="0.85 0.25 0.2 1"/>
     <material name="wall" class="/" rgba="0.55 0.6 0.65 0.5"/>
   </asset>
   <worldbody>
-    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" size="0 0 0.05" material="grid" pos="0 0 -0.02"/>
-    <light name="sun" class="/" directional="true" pos="0.075 0 4" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
-    <geom name="wall_left" class="/" type="plane" contype="0" conaffinity="0" size="0.05 50 0.01" material="wall" pos="0 0 0" zaxis="1 0 0"/>
-    <geom name="wall_right" class="/" type="plane" contype="0" conaffinity="0" size="0.05 50 0.01" material="wall" pos="0.15 0 0" zaxis="-1 0 0"/>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" size="5 100 0.05" material="grid" pos="0 0 -0.02"/>
+    <light name="sun" class="/" directional="true" castshadow="false" pos="0.075 0 4" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
+    <geom name="wall_left" class="/" type="plane" contype="0" conaffinity="0" group="3" size="0.05 50 0.01" material="wall" pos="0 0 0" euler="0 1.570796327 0"/>
+    <geom name="wall_right" class="/" type="plane" contype="0" conaffinity="0" group="3" size="0.05 50 0.01" material="wall" pos="0.15 0 0" euler="0 -1.570796327 0"/>
+    <geom name="wall_left_visual" class="/" type="box" contype="0" conaffinity="0" group="1" size="0.005 50 0.03" material="wall" pos="-0.005 0 0"/>
+    <geom name="wall_right_visual" class="/" type="box" contype="0" conaffinity="0" group="1" size="0.005 50 0.03" material="wall" pos="0.155 0 0"/>
     <body name="link_10" pos="0 0 0">
       <joint name="root_x" class="/" type="slide" axis="1 0 0" limited="false"/>
       <joint name="root_y" class="/" type="slide" axis="0 1 0" limited="false"/>
@@ -72,7 +74,8 @@
       </body>
       <inertial pos="0 0 0" mass="1" diaginertia="0.0026 0.0026 0.0026"/>
       <geom name="ellipse_10" class="/" type="ellipsoid" contype="0" conaffinity="0" size="0.1 0.02 0.02" material="head" mass="0" margin="0.001"/>
-      <camera name="track" class="/" fovy="45" pos="0 -0.9 1.4" xyaxes="1 0 0 0 0.84 0.54" mode="trackcom"/>
+      <camera name="track" class="/" fovy="50" pos="-0.9 -0.9 0.75" xyaxes="1 0 0 0 0.64 0.77" mode="trackcom"/>
+      <camera name="top" class="/" fovy="45" pos="-0.9 0 1.6" xyaxes="1 0 0 0 1 0" mode="trackcom"/>
     </body>
     <site name="heading_ref" class="/" type="box" group="2" pos="0.075 0 -0.0194" size="0.004 50 0.0005" rgba="0.1 0.9 0.3 0.8"/>
   </worldbody>

@@ -1,9 +1,9 @@
 <mujoco model="planar_snake">
   <compiler angle="radian"/>
   <option timestep="0.001" impratio="1" tolerance="1e-10" gravity="0 0 -9.81" integrator="Euler" cone="elliptic" solver="CG" iterations="100"/>
+  <statistic extent="2" center="0 0 0"/>
   <visual>
     <global offwidth="1920" offheight="1080"/>
-    <quality shadowsize="2048"/>
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
   </visual>
   <default>
@@ -11,14 +11,14 @@
   </default>
   <asset>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.5 0.6 0.7" width="512" height="512"/>
-    <material name="grid" class="/" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.05"/>
+    <material name="grid" class="/" texture="grid" texrepeat="4 4" texuniform="true" reflectance="0"/>
     <material name="link" class="/" rgba="0.85 0.55 0.2 1"/>
     <material name="head" class="/" rgba="0.85 0.25 0.2 1"/>
     <material name="wall" class="/" rgba="0.55 0.6 0.65 0.5"/>
   </asset>
   <worldbody>
-    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" size="0 0 0.05" material="grid"/>
-    <light name="sun" class="/" directional="true" pos="0 0 4" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" size="100 100 0.05" material="grid"/>
+    <light name="sun" class="/" directional="true" castshadow="false" pos="0 0 4" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
     <body name="link_10" pos="0 0 0.02">
       <joint name="root_x" class="/" type="slide" axis="1 0 0" limited="false"/>
       <joint name="root_y" class="/" type="slide" axis="0 1 0" limited="false"/>
@@ -90,9 +90,10 @@
       <inertial pos="0 0 0" mass="1" diaginertia="0.0016 0.0016 0.0016"/>
       <geom name="visual_10" class="/" type="capsule" contype="0" conaffinity="0" group="1" size="0.02 0.05" material="head" mass="0" euler="0 1.570796327 0"/>
       <geom name="contact_10" class="/" type="capsule" contype="0" conaffinity="0" group="3" size="0.02 0.0001" mass="0" euler="0 1.570796327 0" rgba="0.2 0.8 0.2 0.3"/>
-      <camera name="track" class="/" fovy="45" pos="0 0 2.2" xyaxes="1 0 0 0 1 0" mode="trackcom"/>
+      <camera name="track" class="/" fovy="45" pos="-0.63 0 2.2" xyaxes="1 0 0 0 1 0" mode="trackcom"/>
+      <camera name="oblique" class="/" fovy="45" pos="-0.63 -1.6 1.3" xyaxes="1 0 0 0 0.63 0.78" mode="trackcom"/>
     </body>
-    <site name="heading_ref" class="/" type="box" group="2" pos="0 0 0.0006" size="1.5 0.004 0.0005" rgba="0.1 0.9 0.3 0.8"/>
+    <site name="heading_ref" class="/" type="box" group="2" pos="0 0 0.002" size="3 0.006 0.002" rgba="0.1 0.9 0.3 1"/>
   </worldbody>
   <contact>
     <pair name="ground_1" class="/" geom1="contact_1" geom2="floor" condim="3" friction="0.1 0.6 0 0 0" solref="0.002 1" solimp="0 0.95 0.0005 0.5 2"/>

@@ -78,7 +78,8 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
     if video:
         from snake_mj import render
 
-        vid = render.render_run(out_dir, out_dir / "video.mp4", timeseries=res.timeseries, scenario=sc)
+        vid = render.render_timeseries(sc, res.timeseries, out_dir / "video.mp4",
+                                       label=f"{sc.name} ({res.engine})")
         m["video"] = str(vid.path)
         m["render_fps"] = vid.fps_rendered
         frames = (vid.rrd_times, vid.rrd_frames)

@@ -80,6 +80,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
         overrides.append(f"duration_s={args.duration!r}")
     sc = load(args.scenario, overrides)
+    if args.video:  # fail before simulating, not after
+        from snake_mj.render import check_backend
+
+        check_backend()
     from snake_mj import build
 
     plant = build.make_plant(sc, args.engine)
@@ -127,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="seed of the random friction schedule")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (TOML value)")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd")
-    p.add_argument("--video", action="store_true", help="also render video.mp4 off-screen (EGL)")
+    p.add_argument("--video", action="store_true", help="also render video.mp4 off-screen (EGL), at most 60 s long")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("compare", help="overlay two or more runs: figures and a metrics table")
@@ -169,7 +173,61 @@ def _add_crosscheck(sub) -> None:
     p.set_defaults(func=cmd_crosscheck)
 
 
-_EXTRA_COMMANDS: list = [_add_crosscheck]
+def _parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
+    return w, h
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from snake_mj import api, render
+
+    render.check_backend()
+    size = _parse_size(args.size)
+    target = Path(args.target)
+    if (target / "metrics.json").exists():
+        run_dir = target
+    else:  # a scenario: run it first
+        from snake_mj.scenarios import load
+
+        overrides = [f"duration_s={args.duration!r}"] if args.duration else []
+        sc = load(args.target, overrides)
+        run_dir = api.default_out_dir(sc, args.engine)
+        res = api.simulate(sc, args.engine)
+        api.write_run(res, run_dir, rrd=True)
+        if res.status == "diverged":
+            return _fail(f"{res.reason} (partial outputs saved in {run_dir})", EXIT_DIVERGED)
+    ghost = Path(args.ghost) if args.ghost else None
+    if ghost is not None and not (ghost / "metrics.json").exists():
+        raise InputError(f"{ghost}: not a run folder (metrics.json expected)")
+    out = Path(args.out) if args.out else run_dir / "video.mp4"
+    try:
+        v = render.render_run(run_dir, out, ghost_dir=ghost, fps=args.fps, size=size, camera=args.camera,
+                              speed=args.speed)
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    print(f"{out}: {v.frames} frames {v.size[0]}x{v.size[1]} at {v.fps:g} fps "
+          f"(rendered at {v.fps_rendered:.1f} frames/s)")
+    return EXIT_OK
+
+
+def _add_render(sub) -> None:
+    p = sub.add_parser("render", help="off-screen (EGL) MP4 video of a run folder or of a scenario")
+    p.add_argument("target", metavar="RUN_DIR|SCENARIO")
+    p.add_argument("ghost", nargs="?", metavar="RUN_DIR2", help="overlay a second run as a translucent ghost")
+    p.add_argument("--out", help="output MP4 (default RUN_DIR/video.mp4)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of the video (default 30)")
+    p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels (even numbers, default 640x480)")
+    p.add_argument("--camera", default="track", help="camera name (planar: track, oblique; channel: track, top)")
+    p.add_argument("--speed", type=float, help="playback speed-up (default: real time, at most 60 s of video)")
+    p.add_argument("--engine", choices=("mujoco", "analytic"), default="mujoco", help="for a SCENARIO")
+    p.add_argument("--duration", type=float, help="for a SCENARIO: simulated seconds")
+    p.set_defaults(func=cmd_render)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

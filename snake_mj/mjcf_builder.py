@@ -98,13 +98,16 @@ def _fmt_root(model: str, timestep: float, gravity: float, solver: str, iteratio
     root.option.impratio = impratio
     root.visual.headlight.ambient = [0.4, 0.4, 0.4]
     root.visual.headlight.diffuse = [0.6, 0.6, 0.6]
-    root.visual.quality.shadowsize = 2048
+    # the walls and floors are long: a fixed extent keeps the near clip plane close to the cameras
+    root.statistic.extent = 2.0
+    root.statistic.center = [0.0, 0.0, 0.0]
     root.visual.get_children("global").offwidth = 1920
     root.visual.get_children("global").offheight = 1080
     root.asset.add("texture", name="grid", type="2d", builtin="checker", rgb1=[0.2, 0.3, 0.4],
                    rgb2=[0.1, 0.2, 0.3], width=512, height=512, mark="edge", markrgb=[0.5, 0.6, 0.7])
-    root.asset.add("material", name="grid", texture="grid", texrepeat=[1, 1], texuniform=True,
-                   reflectance=0.05)
+    # no reflections and no shadows: they cost 4× the rendering time in software EGL (Mesa llvmpipe)
+    root.asset.add("material", name="grid", texture="grid", texrepeat=[4, 4], texuniform=True,
+                   reflectance=0.0)
     root.asset.add("material", name="link", rgba=[0.85, 0.55, 0.2, 1.0])
     root.asset.add("material", name="head", rgba=[0.85, 0.25, 0.2, 1.0])
     root.asset.add("material", name="wall", rgba=[0.55, 0.6, 0.65, 0.5])
@@ -168,10 +171,10 @@ def build_planar(robot: RobotParams | None = None, opts: PlanarMJCF | None = Non
         raise ParameterError("mujoco.radius", r, f"must be smaller than the half link length {l}")
     root = _fmt_root("planar_snake", opts.timestep, GRAVITY, opts.solver, opts.iterations,
                      opts.tolerance, opts.integrator)
-    floor = root.worldbody.add("geom", name="floor", type="plane", size=[0, 0, 0.05],
+    floor = root.worldbody.add("geom", name="floor", type="plane", size=[100, 100, 0.05],
                                material="grid", contype=0, conaffinity=0)
     root.worldbody.add("light", name="sun", pos=[0, 0, 4], dir=[0, 0, -1], directional=True,
-                       diffuse=[0.5, 0.5, 0.5])
+                       diffuse=[0.5, 0.5, 0.5], castshadow=False)
     half = POINT_HALF_LENGTH if opts.contact == "point" else l - r
     contact_geoms = []
 
@@ -192,9 +195,13 @@ def build_planar(robot: RobotParams | None = None, opts: PlanarMJCF | None = Non
                          friction=[mu_t, mu_n, 0.0, 0.0, 0.0], solref=list(opts.solref),
                          solimp=list(opts.solimp))
     head = root.worldbody.find("body", f"link_{robot.n}")
-    head.add("camera", name="track", mode="trackcom", pos=[0, 0, 2.2], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
-    root.worldbody.add("site", name="heading_ref", type="box", size=[1.5, 0.004, 0.0005],
-                       pos=[0, 0, 0.0006], rgba=[0.1, 0.9, 0.3, 0.8], group=2)
+    # trackcom keeps the offset to the chain's CM that the camera has at qpos0 (CM at −(n−1) l)
+    cm0 = -(robot.n - 1) * l
+    head.add("camera", name="track", mode="trackcom", pos=[cm0, 0, 2.2], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
+    head.add("camera", name="oblique", mode="trackcom", pos=[cm0, -1.6, 1.3], xyaxes=[1, 0, 0, 0, 0.63, 0.78],
+             fovy=45)
+    root.worldbody.add("site", name="heading_ref", type="box", size=[3.0, 0.006, 0.002],
+                       pos=[0, 0, 0.002], rgba=[0.1, 0.9, 0.3, 1.0], group=2)
     return root
 
 
@@ -260,15 +267,19 @@ def build_channel(
     d = channel.width
     margin = channel.r_rub if opts.margin is None else opts.margin
     # visual floor only: the channel has no ground friction and no gravity
-    root.worldbody.add("geom", name="floor", type="plane", size=[0, 0, 0.05], pos=[0, 0, -opts.thickness],
+    root.worldbody.add("geom", name="floor", type="plane", size=[5, 100, 0.05], pos=[0, 0, -opts.thickness],
                        material="grid", contype=0, conaffinity=0)
     root.worldbody.add("light", name="sun", pos=[d / 2, 0, 4], dir=[0, 0, -1], directional=True,
-                       diffuse=[0.5, 0.5, 0.5])
+                       diffuse=[0.5, 0.5, 0.5], castshadow=False)
     # wall planes: normal +x at x = 0, normal −x at x = d (plane normal is its local z axis)
+    # (rotations about y keep the plane's local y along the channel: size = 0.05 m up, 50 m along)
     left = root.worldbody.add("geom", name="wall_left", type="plane", pos=[0, 0, 0], size=[0.05, 50, 0.01],
-                              zaxis=[1, 0, 0], material="wall", contype=0, conaffinity=0)
+                              euler=[0, math.pi / 2, 0], material="wall", contype=0, conaffinity=0, group=3)
     right = root.worldbody.add("geom", name="wall_right", type="plane", pos=[d, 0, 0], size=[0.05, 50, 0.01],
-                               zaxis=[-1, 0, 0], material="wall", contype=0, conaffinity=0)
+                               euler=[0, -math.pi / 2, 0], material="wall", contype=0, conaffinity=0, group=3)
+    for name, x in (("wall_left_visual", -0.005), ("wall_right_visual", d + 0.005)):  # what the camera sees
+        root.worldbody.add("geom", name=name, type="box", pos=[x, 0, 0.0], size=[0.005, 50, opts.thickness + 0.01],
+                           material="wall", contype=0, conaffinity=0, group=1)
     links = []
 
     def geom(body, i):
@@ -287,7 +298,12 @@ def build_channel(
                              solreffriction=list(opts.wall_solreffriction))
     _scale_wall_pairs(root, opts)
     head = root.worldbody.find("body", f"link_{robot.n}")
-    head.add("camera", name="track", mode="trackcom", pos=[0, -0.9, 1.4], xyaxes=[1, 0, 0, 0, 0.84, 0.54], fovy=45)
+    # trackcom keeps the world-frame offset to the CM that the camera has at qpos0 (chain along x,
+    # CM at x = −(n−1) l); the snake runs along +y in the channel: look along +y from behind
+    cm0 = -(robot.n - 1) * robot.half_length
+    head.add("camera", name="track", mode="trackcom", pos=[cm0, -0.9, 0.75], xyaxes=[1, 0, 0, 0, 0.64, 0.77],
+             fovy=50)
+    head.add("camera", name="top", mode="trackcom", pos=[cm0, 0, 1.6], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
     root.worldbody.add("site", name="heading_ref", type="box", size=[0.004, 50, 0.0005],
                        pos=[d / 2, 0, -opts.thickness + 0.0006], rgba=[0.1, 0.9, 0.3, 0.8], group=2)
     return root
