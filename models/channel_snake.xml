@@ -74,7 +74,7 @@
       </body>
       <inertial pos="0 0 0" mass="1" diaginertia="0.0026 0.0026 0.0026"/>
       <geom name="ellipse_10" class="/" type="ellipsoid" contype="0" conaffinity="0" size="0.1 0.02 0.02" material="head" mass="0" margin="0.001"/>
-      <camera name="track" class="/" fovy="50" pos="-0.9 -0.9 0.75" xyaxes="1 0 0 0 0.64 0.77" mode="trackcom"/>
+      <camera name="track" class="/" fovy="50" pos="-0.9 -1.25 2" xyaxes="1 0 0 0 0.87 0.5" mode="trackcom"/>
       <camera name="top" class="/" fovy="45" pos="-0.9 0 1.6" xyaxes="1 0 0 0 1 0" mode="trackcom"/>
     </body>
     <site name="heading_ref" class="/" type="box" group="2" pos="0.075 0 -0.0194" size="0.004 50 0.0005" rgba="0.1 0.9 0.3 0.8"/>

@@ -97,8 +97,7 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
             from snake_mj.contact_fit import fitted_channel_mjcf
 
             ch = channel_params(sc)
-            extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"]),
-                                       ("impratio", mj["impratio"])) if v}
+            extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}
             opts = fitted_channel_mjcf(ch, timestep=sc["physics_dt_s"], **extra)
             return MujocoPlant("channel", robot, dt, channel=ch, channel_mjcf=opts, kappa=kappa)
         extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}

@@ -227,7 +227,22 @@ def _add_render(sub) -> None:
     p.set_defaults(func=cmd_render)
 
 
-_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render]
+def cmd_bench(args: argparse.Namespace) -> int:
+    from snake_mj import bench
+
+    rows = bench.run(quick=args.quick, out=Path(args.out) if args.out else None)
+    print(bench.table(rows))
+    return EXIT_OK
+
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser("bench", help="performance table with ratios to a baseline measured in the same run")
+    p.add_argument("--quick", action="store_true", help="short measurements (seconds instead of a minute)")
+    p.add_argument("--out", help="folder for bench.json")
+    p.set_defaults(func=cmd_bench)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -301,7 +301,7 @@ def build_channel(
     # trackcom keeps the world-frame offset to the CM that the camera has at qpos0 (chain along x,
     # CM at x = −(n−1) l); the snake runs along +y in the channel: look along +y from behind
     cm0 = -(robot.n - 1) * robot.half_length
-    head.add("camera", name="track", mode="trackcom", pos=[cm0, -0.9, 0.75], xyaxes=[1, 0, 0, 0, 0.64, 0.77],
+    head.add("camera", name="track", mode="trackcom", pos=[cm0, -1.25, 2.0], xyaxes=[1, 0, 0, 0, 0.87, 0.5],
              fovy=50)
     head.add("camera", name="top", mode="trackcom", pos=[cm0, 0, 1.6], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
     root.worldbody.add("site", name="heading_ref", type="box", size=[0.004, 50, 0.0005],

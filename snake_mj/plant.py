@@ -307,8 +307,7 @@ class MujocoPlant(Plant):
                 warnings=self._last_warnings,
                 nan=nan,
             )
-        return Health(warnings=self._last_warnings, nan=nan,
-                      extra={"wall_force_total_n": float(normals.sum())})
+        return Health(warnings=self._last_warnings, nan=nan, extra={"wall_force_total_n": float(normals.sum())})
 
 
 def book_state_error(a: BookState, b: BookState) -> float:

@@ -198,8 +198,6 @@ class AnalyticPlant(Plant):
         return BookState.from_vector(self._x)
 
     def health(self) -> Health:
-        extra: dict[str, float] = {}
-        if isinstance(self.model, ChannelModel):
-            k = self.model.wall_contacts(self._x)
-            extra = {"wall_force_left_n": float(np.sum(k["N_l"])), "wall_force_right_n": float(-np.sum(k["N_r"]))}
-        return Health(nan=not bool(np.all(np.isfinite(self._x))), extra=extra)
+        """The analytic planar model carries exactly m g per link; only NaN can go wrong here
+        (an exploding state raises in :meth:`step`)."""
+        return Health(nan=not bool(np.all(np.isfinite(self._x))))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -50,7 +50,6 @@ class RunResult:
     wall_time_s: float
     steps: int
     physics_dt_s: float
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class Recorder:

@@ -208,3 +208,12 @@ def test_override_parsing() -> None:
     assert math.isinf(sc["robot"]["torque_limit_nm"])
     with pytest.raises(ScenarioError, match="friction.schedule"):
         load("ch2-baseline", ["friction.schedule=weekly"])
+
+
+def test_bench_quick_prints_ratios(tmp_path: Path, capsys) -> None:
+    """`bench --quick` measures every row against the baseline of the same run (no timing asserts)."""
+    assert main(["bench", "--quick", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "bench.json").read_text())
+    assert rows[0]["name"].endswith("(baseline)") and rows[0]["cost_in_baseline_steps"] == 1.0
+    assert all(r["rate"] > 0 for r in rows if "error" not in r)
+    assert "cost / baseline step" in capsys.readouterr().out

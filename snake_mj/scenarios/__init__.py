@@ -36,7 +36,7 @@ _COMMON: dict[str, Any] = {
     "initial": {"heading_rad": 0.0, "p_m": [0.0, 0.0]},
     "friction": {"schedule": "ch2", "ct": 0.5, "cn": 3.0, "resample_s": 1.0, "kappa": 0.2, "wall": "book"},
     "analytic": {"friction_law": "viscous", "substeps": "auto", "eps_v": 1e-4, "contact_s": 0.0},
-    "mujoco": {"solver": "", "iterations": 0, "impratio": 0.0},
+    "mujoco": {"solver": "", "iterations": 0},  # "" / 0: the model's own (CG planar, Newton channel; 100)
     "controller": {"kind": "gait"},
 }
 
