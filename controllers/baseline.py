@@ -61,6 +61,24 @@ def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: flo
     return terms.f2
 
 
+def c1_law(ctx: ControlContext, comp: Compensator, terms: ConstraintTerms, ops, meas: Measurement, f2: float,
+           eps: float, kn: float, k1: float, k2: float, Kz: float, Klam: float, KP: float, KD: float) -> ControlOutput:
+    """The three C1 laws (eqs. 1.31, 1.40, 1.45) on evaluated constraint terms; advances ``comp``.
+
+    Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
+    """
+    th_err = float(meas.theta[-1] - ctx.heading_ref)
+    th_err_dot = float(meas.theta_dot[-1])  # θ_ref constant
+    vt_err = terms.vt - ctx.speed_ref
+    u_phi0 = -(th_err_dot + kn * th_err) / (eps * terms.psi3) - k1 * comp.phi0 - k2 * comp.phi0_dot
+    u_lam = -Kz * (comp.lam_dot + Klam * vt_err) - Klam * f2  # v̇_ref = 0
+    tau = body_shape_torque(terms, ops, comp.lam_dot, u_lam, u_phi0, KP, KD)
+    signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
+                   phi0_dot=comp.phi0_dot, h=terms.h, head_angle_error=th_err, vt_error=vt_err, psi3=terms.psi3)
+    comp.advance(u_lam, u_phi0, ctx.control_dt)
+    return ControlOutput(tau=tau, signals=signals)
+
+
 class BaselineController(Controller):
     """C1 (see the module docstring)."""
 
@@ -85,16 +103,7 @@ class BaselineController(Controller):
                                 c.lam, c.lam_dot, c.phi0, c.phi0_dot)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        p, c, ctx = self.params, self.comp, self.ctx
+        p, c = self.params, self.comp
         t = self.terms(meas)
-        th_err = float(meas.theta[-1] - ctx.heading_ref)
-        th_err_dot = float(meas.theta_dot[-1])  # θ_ref constant
-        vt_err = t.vt - ctx.speed_ref
-        u_phi0 = -(th_err_dot + p.kn * th_err) / (p.eps * t.psi3) - p.k1 * c.phi0 - p.k2 * c.phi0_dot
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
-        u_lam = -p.Kz * (c.lam_dot + p.Klam * vt_err) - p.Klam * f2  # v̇_ref = 0
-        tau = body_shape_torque(t, self.model.ops, c.lam_dot, u_lam, u_phi0, p.KP, p.KD)
-        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0,
-                       phi0_dot=c.phi0_dot, h=t.h, head_angle_error=th_err, vt_error=vt_err, psi3=t.psi3)
-        c.advance(u_lam, u_phi0, ctx.control_dt)
-        return ControlOutput(tau=tau, signals=signals)
+        return c1_law(self.ctx, c, t, self.model.ops, meas, f2, p.eps, p.kn, p.k1, p.k2, p.Kz, p.Klam, p.KP, p.KD)

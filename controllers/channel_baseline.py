@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import Compensator, ControlContext, ControlOutput, Controller, Measurement
-from snake_mj.analytic import ChannelModel, Serpenoid, body_shape_torque, constraint_terms
+from controllers.baseline import c1_law
+from snake_mj.analytic import ChannelModel, Serpenoid, constraint_terms
 from snake_mj.params import ChannelParams
 
 
@@ -58,18 +59,10 @@ class ChannelBaselineController(Controller):
         self.comp = Compensator()
 
     def step(self, meas: Measurement) -> ControlOutput:
-        p, c, ctx, m = self.params, self.comp, self.ctx, self.model
+        p, c, m = self.params, self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         t = constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
-        th_err = float(meas.theta[-1] - ctx.heading_ref)
-        th_err_dot = float(meas.theta_dot[-1])
-        vt_err = t.vt - ctx.speed_ref
-        u_phi0 = -(th_err_dot + p.kN * th_err) / (p.eps * t.psi3) - p.k1 * c.phi0 - p.k2 * c.phi0_dot
-        u_lam = -p.kz * (c.lam_dot + p.klam * vt_err) - p.klam * t.f2
-        tau = body_shape_torque(t, m.ops, c.lam_dot, u_lam, u_phi0, p.KP, p.KD)
-        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0,
-                       phi0_dot=c.phi0_dot, h=t.h, head_angle_error=th_err, vt_error=vt_err, psi3=t.psi3)
-        c.advance(u_lam, u_phi0, ctx.control_dt)
-        return ControlOutput(tau=tau, signals=signals)
+        # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads
+        return c1_law(self.ctx, c, t, m.ops, meas, t.f2, p.eps, p.kN, p.k1, p.k2, p.kz, p.klam, p.KP, p.KD)
