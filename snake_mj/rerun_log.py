@@ -5,7 +5,7 @@ Entities (timeline ``sim_time``, a duration in seconds):
 | entity | content |
 |---|---|
 | ``world/ground`` or ``world/walls`` | the floor (planar) or the two channel walls (static) |
-| ``world/snake/links`` | the links as capsules (planar) or ellipsoids (channel), posed over time |
+| ``world/snake/link_<i>`` | link i as a capsule (planar) or ellipsoid (channel) with a Transform3D over time |
 | ``world/cm``, ``world/head`` | current CM and head-link CM points over time |
 | ``world/cm_path``, ``world/head_path`` | the whole CM and head paths (static) |
 | ``world/reference`` | the reference heading line (static) |
@@ -35,13 +35,6 @@ def _quat_z(theta: np.ndarray) -> np.ndarray:
     """xyzw quaternions of rotations by θ about z."""
     h = 0.5 * theta
     return np.stack([np.zeros_like(h), np.zeros_like(h), np.sin(h), np.cos(h)], axis=-1)
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=-1)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -112,24 +105,23 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     stride = max(1, int(round(POSE_DT_S / max(float(t[1] - t[0]), 1e-12)))) if len(t) > 1 else 1
     idx = np.arange(0, len(t), stride)
     tp = t[idx]
-    colors = [[220, 140, 50]] * (n - 1) + [[220, 60, 50]]
-    if channel:
-        a = meta["a_m"]
-        rec.log("world/snake/links", rr.Ellipsoids3D(half_sizes=[[l, a, a]] * n, colors=colors, fill_mode="solid"),
-                static=True)
-        centers = np.stack([X[idx], Y[idx], np.zeros_like(X[idx])], axis=-1).reshape(-1, 3)
-        quats = _quat_z(theta[idx]).reshape(-1, 4)
-        rec.send_columns("world/snake/links", indexes=[rr.TimeColumn("sim_time", duration=tp)],
-                         columns=rr.Ellipsoids3D.columns(centers=centers, quaternions=quats).partition([n] * len(idx)))
-    else:
-        r = meta.get("radius_m", 0.02)
-        rec.log("world/snake/links", rr.Capsules3D(lengths=[2 * (l - r)] * n, radii=[r] * n, colors=colors), static=True)
-        c, s = np.cos(theta[idx]), np.sin(theta[idx])
-        back = np.stack([X[idx] - (l - r) * c, Y[idx] - (l - r) * s, np.full_like(c, r)], axis=-1).reshape(-1, 3)
-        q_y = np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])  # capsule z → link x
-        quats = _quat_mul(_quat_z(theta[idx]), np.broadcast_to(q_y, theta[idx].shape + (4,))).reshape(-1, 4)
-        rec.send_columns("world/snake/links", indexes=[rr.TimeColumn("sim_time", duration=tp)],
-                         columns=rr.Capsules3D.columns(translations=back, quaternions=quats).partition([n] * len(idx)))
+    # each link is an entity with a static shape in its own frame (CM origin, x along the link)
+    # and a Transform3D over time (translation = link CM, rotation = θ about z)
+    quats = _quat_z(theta[idx])
+    times = [rr.TimeColumn("sim_time", duration=tp)]
+    q_y = [0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)]  # capsule z axis → link x axis
+    r = meta.get("radius_m", 0.02)
+    for i in range(n):
+        color = [220, 60, 50] if i == n - 1 else [220, 140, 50]
+        entity = f"world/snake/link_{i + 1}"
+        if channel:
+            shape = rr.Ellipsoids3D(half_sizes=[[l, meta["a_m"], meta["a_m"]]], colors=[color], fill_mode="solid")
+        else:
+            shape = rr.Capsules3D(lengths=[2 * (l - r)], radii=[r], translations=[[-(l - r), 0.0, 0.0]],
+                                  quaternions=[q_y], colors=[color])
+        rec.log(entity, shape, static=True)
+        pos = np.column_stack([X[idx, i], Y[idx, i], np.full(len(idx), z)])
+        rec.send_columns(entity, indexes=times, columns=rr.Transform3D.columns(translation=pos, quaternion=quats[:, i]))
     rec.send_columns("world/cm", indexes=[rr.TimeColumn("sim_time", duration=tp)],
                      columns=rr.Points3D.columns(positions=np.column_stack([p[idx], np.full(len(idx), z + 0.01)])))
     rec.send_columns("world/head", indexes=[rr.TimeColumn("sim_time", duration=tp)],

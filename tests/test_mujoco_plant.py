@@ -109,6 +109,23 @@ def test_engine_defaults_chatter() -> None:
     assert lost > 0 or swing > 0.2, (lost, swing)
 
 
+def test_single_z_slide_shifts_load_between_links() -> None:
+    """Re-measure why every link has its own z slide: with one slide for the whole chain the
+    solver redistributes the normal load along the body (measured: single links carry up to
+    ±52 % of m g, and the snake travels 6 % farther in 6 s); per link it stays within 0.5 %."""
+    out = {}
+    for vertical in ("per_link", "root"):
+        plant = MujocoPlant(planar=PlanarMJCF(vertical=vertical))
+        dev = 0.0
+        for t, s, h in pd_serpenoid(plant, 6.0):
+            if t > 2.0:
+                dev = max(dev, float(np.abs(plant.contact_normals() / G - 1.0).max()))
+        out[vertical] = (dev, float(np.linalg.norm(s.p)))
+    assert out["per_link"][0] < 0.005
+    assert out["root"][0] > 0.2
+    assert out["root"][1] > 1.03 * out["per_link"][1]
+
+
 def test_state_round_trip(rng) -> None:
     """reset(s) then observe() returns s to 1e-9, planar and channel."""
     for plant in (MujocoPlant(), MujocoPlant(kind="channel")):

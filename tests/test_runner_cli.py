@@ -121,7 +121,7 @@ def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
         r = subprocess.run([RERUN, "rrd", "verify", str(out / "run.rrd")], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         ents = read_entities(out / "run.rrd")
-        need = {"/world/snake/links", "/world/cm_path", "/world/head_path", "/world/reference",
+        need = {"/world/snake/link_1", "/world/snake/link_10", "/world/cm_path", "/world/head_path", "/world/reference",
                 "/plots/head_angle_error", "/plots/vt_error", "/plots/torque_norm"}
         need |= {"/world/walls"} if name == "ch6-channel" else {"/world/ground"}
         assert need <= ents, need - ents
