@@ -205,7 +205,7 @@ class MujocoPlant(Plant):
             self._update_walls()
 
     def observe(self) -> BookState:
-        d, n = self.data, self.n
+        d = self.data
         phi = d.qpos[self.q_phi]
         phi_dot = d.qvel[self.v_phi]
         theta = d.qpos[self.q_yaw] + np.concatenate([np.cumsum(phi[::-1])[::-1], [0.0]])

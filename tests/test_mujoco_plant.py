@@ -12,7 +12,7 @@ from snake_mj.analytic import ChannelModel
 from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import PlanarMJCF, build_drag_probe, compile_model
-from snake_mj.params import ChannelParams, RobotParams
+from snake_mj.params import RobotParams
 from snake_mj.plant import MujocoPlant, book_state_error
 from snake_mj.state import BookState
 

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_mj import api
 from snake_mj.cli import main
 from snake_mj.errors import ScenarioError
 from snake_mj.scenarios import catalog_names, load
