@@ -90,12 +90,3 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
     (out_dir / "metrics.json").write_text(json.dumps(m, indent=2, sort_keys=True))
     return RunOutput(out_dir, m, res)
 
-
-def run_scenario(sc: Scenario, engine: str, out_dir: Path | None = None, duration_s: float | None = None,
-                 rrd: bool = True, video: bool = False,
-                 progress: Callable[[int], None] | None = None) -> RunOutput:
-    """Simulate and write the run folder (see the module docstring)."""
-    if duration_s is not None:
-        sc.data["duration_s"] = float(duration_s)
-    res = simulate(sc, engine, None, progress)
-    return write_run(res, out_dir or default_out_dir(sc, engine), rrd=rrd, video=video)

@@ -92,15 +92,14 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
     from snake_mj.plant import MujocoPlant
 
     mj = sc["mujoco"]
+    extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}  # "" / 0: model's
     try:
         if sc.robot_kind == "channel":
             from snake_mj.contact_fit import fitted_channel_mjcf
 
             ch = channel_params(sc)
-            extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}
             opts = fitted_channel_mjcf(ch, timestep=sc["physics_dt_s"], **extra)
             return MujocoPlant("channel", robot, dt, channel=ch, channel_mjcf=opts, kappa=kappa)
-        extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}
         opts = PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"],
                           timestep=sc["physics_dt_s"], **extra)
         return MujocoPlant("planar", robot, dt, planar=opts, kappa=kappa)

@@ -83,18 +83,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         from snake_mj.render import check_backend
 
         check_backend()
-    from snake_mj import build
-
-    plant = build.make_plant(sc, args.engine)
-    controller = build.make_controller(sc)
     out = Path(args.out) if args.out else api.default_out_dir(sc, args.engine)
     steps = int(round(sc["duration_s"] / sc["control_dt_s"]))
     update, bar = _progress(steps, args.quiet)
-    from snake_mj.runner import run_loop
-
     try:
-        res = run_loop(sc, args.engine, plant, controller, build.schedule(sc), build.initial_state(sc),
-                       progress=update)
+        res = api.simulate(sc, args.engine, progress=update)
     finally:
         if bar is not None:
             bar.close()

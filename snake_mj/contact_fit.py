@@ -112,16 +112,21 @@ def fit_wall_softness(channel: ChannelParams = ChannelParams()) -> tuple[float, 
     return k, si, best[0]
 
 
+def wall_damping(model: ChannelModel, damping_ratio: float = WALL_DAMPING_RATIO) -> float:
+    """Damping coefficient c (N s/m) of the wall contact: ``damping_ratio`` of critical for a unit
+    mass on the Hertz stiffness at 1 mm (1.5 P/x). Very light on purpose: the Hertz law has none,
+    and a velocity-proportional damping would dominate small forces."""
+    x1 = 1e-3
+    k1 = 1.5 * float(model.normal_force(model.channel.r_rub - x1)) / x1
+    return 2.0 * damping_ratio * float(np.sqrt(k1))
+
+
 @lru_cache(maxsize=8)
 def fitted_channel_mjcf(channel: ChannelParams = ChannelParams(), **kw: object) -> ChannelMJCF:
     """Channel MJCF options with the fitted wall softness (unit inverse weight: scaled per pair)."""
     k, si, _ = fit_wall_softness(channel)
-    # very light damping (1 % of critical for a unit mass on the 1 mm tangent stiffness): the
-    # Hertz law has none, and a velocity-proportional damping would dominate small forces
-    x1 = 1e-3
-    k1 = float((target_force(x1 * 1.01, channel) - target_force(x1 * 0.99, channel)) / (0.02 * x1))
-    d1 = float(mujoco_impedance(x1, si))
-    c = 2 * WALL_DAMPING_RATIO * np.sqrt(k1)
+    d1 = float(mujoco_impedance(1e-3, si))
+    c = wall_damping(ChannelModel(channel=channel))
     b = c * (1 - d1) / d1 * si[1]  # B·d/((1−d)Â) = c with B = b/d_max, Â = 1
     return ChannelMJCF(wall_solref=(-k, -b), wall_solimp=si, margin=channel.r_rub, **kw)  # type: ignore[arg-type]
 
@@ -144,8 +149,5 @@ def secant_solref(model: ChannelModel, gap: np.ndarray, inv_weight: np.ndarray, 
     x = np.maximum(r - np.asarray(gap, dtype=float), SCHEDULE_FLOOR_M)
     P = model.normal_force(r - x)
     k = P * (1.0 - d) * inv_weight / x
-    x1 = 1e-3
-    k1 = 1.5 * float(model.normal_force(r - x1)) / x1
-    c = 2.0 * damping_ratio * np.sqrt(k1)
-    b = c * (1.0 - d) * inv_weight
+    b = wall_damping(model, damping_ratio) * (1.0 - d) * inv_weight
     return np.column_stack([-k, -np.broadcast_to(b, k.shape)])

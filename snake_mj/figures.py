@@ -22,6 +22,19 @@ _STYLE = {"figure.figsize": (6.4, 3.6), "axes.grid": True, "grid.alpha": 0.3, "f
           "axes.spines.top": False, "axes.spines.right": False, "savefig.dpi": 130}
 
 
+def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, legend: bool = True) -> Path:
+    """Label, add the legend, save and close one figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=None, logy=False,
                hlines: tuple[tuple[float, str], ...] = ()) -> bool:
     have = [(lab, ts) for lab, ts in runs if key in ts]
@@ -33,16 +46,9 @@ def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=No
         ax.plot(ts["t"], y, lw=1.0, label=lab)
     for y, lab in hlines:
         ax.axhline(y, color="k", ls="--", lw=0.8, label=lab)
-    if logy and any(np.any(np.asarray(l.get_ydata()) > 0) for l in ax.get_lines()):
+    if logy and any(np.any(np.asarray(line.get_ydata()) > 0) for line in ax.get_lines()):
         ax.set_yscale("log")
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    if len(have) > 1 or hlines:
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, ax, path, "time t [s]", ylabel, title, legend=len(have) > 1 or bool(hlines))
     return True
 
 
@@ -57,13 +63,7 @@ def _channel_path(runs, meta: dict[str, Any], path: Path) -> None:
         ax.axhline(1e3 * x, color="0.35", lw=2.5)
     ax.axhline(1e3 * width / 2, color="k", ls="--", lw=0.8, label="channel centre line")
     ax.set_ylim(-5, 1e3 * width + 5)
-    ax.set_xlabel("y, along the channel [m]")
-    ax.set_ylabel("x, across [mm]")
-    ax.set_title("Centre-of-mass path in the channel")
-    ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, ax, path, "y, along the channel [m]", "x, across [mm]", "Centre-of-mass path in the channel")
 
 
 def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
@@ -81,14 +81,8 @@ def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
         L = 1.2 * span
         ax.plot([p0[0], p0[0] + L * math.cos(heading)], [p0[1], p0[1] + L * math.sin(heading)], "k--", lw=0.8,
                 label="reference heading")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("Centre-of-mass path")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, ax, path, "x [m]", "y [m]", "Centre-of-mass path")
 
 
 def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any]) -> list[Path]:
@@ -123,14 +117,8 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
             if fkeys[0] in ts:
                 ax.plot(ts["t"], ts[fkeys[0]], lw=1.0, label=f"tangential {lab}".strip())
                 ax.plot(ts["t"], ts[fkeys[1]], lw=1.0, label=f"normal {lab}".strip())
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel(fkeys[2])
-        ax.set_title("Ground friction coefficients (true plant)")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "friction.png")
-        plt.close(fig)
-        made.append(out / "friction.png")
+        made.append(_finish(fig, ax, out / "friction.png", "time t [s]", fkeys[2],
+                            "Ground friction coefficients (true plant)"))
     return made
 
 
@@ -148,24 +136,12 @@ def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, n
         fig, ax = plt.subplots()
         for lab, ts in runs:
             ax.plot(ts["t"], ts["theta"][:, -1], lw=1.0, label=lab)
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel("head angle θ_n [rad]")
-        ax.set_title(f"{name}: head angle")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / f"{name}_head_angle.png")
-        plt.close(fig)
-        made.append(out / f"{name}_head_angle.png")
+        made.append(_finish(fig, ax, out / f"{name}_head_angle.png", "time t [s]", "head angle θ_n [rad]",
+                            f"{name}: head angle"))
         gap = -np.diff(ts_m["theta"][:k], axis=1) + np.diff(ts_a["theta"][:k], axis=1)
         fig, ax = plt.subplots()
         ax.plot(ts_m["t"][:k], np.sqrt(np.mean(gap**2, axis=1)), lw=1.0, label="RMS over joints")
         ax.plot(ts_m["t"][:k], np.max(np.abs(gap), axis=1), lw=0.8, alpha=0.7, label="max over joints")
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel("φ_MuJoCo − φ_analytic [rad]")
-        ax.set_title(f"{name}: joint-angle gap")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / f"{name}_joint_gap.png")
-        plt.close(fig)
-        made.append(out / f"{name}_joint_gap.png")
+        made.append(_finish(fig, ax, out / f"{name}_joint_gap.png", "time t [s]", "φ_MuJoCo − φ_analytic [rad]",
+                            f"{name}: joint-angle gap"))
     return made

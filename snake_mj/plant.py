@@ -43,6 +43,33 @@ def whole_multiple(control_dt: float, physics_dt: float) -> int:
     return int(k)
 
 
+class ChainPose:
+    """qpos/qvel addresses of one snake's planar joints (optionally under a name prefix) and the
+    map book state → MuJoCo state: head-link CM from the chain kinematics, yaw θ_n, φ = Dθ.
+    Used by the plant and, for kinematic posing, by :mod:`snake_mj.render`."""
+
+    def __init__(self, model, robot: RobotParams, prefix: str = "") -> None:
+        jid = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + name)  # noqa: E731
+        q = lambda name: int(model.jnt_qposadr[jid(name)])  # noqa: E731
+        v = lambda name: int(model.jnt_dofadr[jid(name)])  # noqa: E731
+        joints = [f"joint_{i}" for i in range(1, robot.n)]  # joint i = φ_i, book order
+        self.q_x, self.q_y, self.q_yaw = q("root_x"), q("root_y"), q("root_yaw")
+        self.v_x, self.v_y, self.v_yaw = v("root_x"), v("root_y"), v("root_yaw")
+        self.q_phi = np.array([q(j) for j in joints])
+        self.v_phi = np.array([v(j) for j in joints])
+        self.chain = ChainModel(robot)
+
+    def write(self, qpos: np.ndarray, s: BookState, qvel: np.ndarray | None = None) -> None:
+        """Write the planar pose (and, given ``qvel``, the rates) of book state ``s``."""
+        X, Y = self.chain.link_positions(s.theta, s.p)
+        qpos[self.q_x], qpos[self.q_y], qpos[self.q_yaw] = X[-1], Y[-1], s.theta[-1]
+        qpos[self.q_phi] = -np.diff(s.theta)
+        if qvel is not None:
+            Xd, Yd = self.chain.link_velocities(s.theta, s.theta_dot, s.p_dot)
+            qvel[self.v_x], qvel[self.v_y], qvel[self.v_yaw] = Xd[-1], Yd[-1], s.theta_dot[-1]
+            qvel[self.v_phi] = -np.diff(s.theta_dot)
+
+
 class MujocoPlant(Plant):
     """A MuJoCo snake (planar on flat ground, or in the channel) in book coordinates.
 
@@ -89,9 +116,9 @@ class MujocoPlant(Plant):
         self.control_dt = float(control_dt)
         self.n_sub = whole_multiple(self.control_dt, m.opt.timestep)
         self.torque_limit = self.robot.torque_limit
-        self.chain = ChainModel(self.robot)
         self.time = 0.0
         self._index()
+        self.chain = self.pose.chain
         if kind == "channel":
             self.analytic = ChannelModel(self.robot, self.channel)
             self.z_rest = np.zeros(self.n)
@@ -110,13 +137,10 @@ class MujocoPlant(Plant):
     def _index(self) -> None:
         m, n = self.model, self.n
         jid = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-        self.q_x, self.q_y = m.jnt_qposadr[jid("root_x")], m.jnt_qposadr[jid("root_y")]
-        self.q_yaw = m.jnt_qposadr[jid("root_yaw")]
-        self.v_x, self.v_y = m.jnt_dofadr[jid("root_x")], m.jnt_dofadr[jid("root_y")]
-        self.v_yaw = m.jnt_dofadr[jid("root_yaw")]
-        # joint i = φ_i, i = 1..n−1 (book order)
-        self.q_phi = np.array([m.jnt_qposadr[jid(f"joint_{i}")] for i in range(1, n)])
-        self.v_phi = np.array([m.jnt_dofadr[jid(f"joint_{i}")] for i in range(1, n)])
+        self.pose = ChainPose(m, self.robot)
+        p = self.pose
+        self.q_x, self.q_y, self.q_yaw, self.q_phi = p.q_x, p.q_y, p.q_yaw, p.q_phi
+        self.v_x, self.v_y, self.v_yaw, self.v_phi = p.v_x, p.v_y, p.v_yaw, p.v_phi
         self.act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor_{i}")
                              for i in range(1, n)])
         self.body = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link_{i}")
@@ -150,13 +174,7 @@ class MujocoPlant(Plant):
         """Set the MuJoCo state from a book state; ``z`` are the links' height offsets (planar)."""
         m, d, n = self.model, self.data, self.n
         mujoco.mj_resetData(m, d)
-        th, thd = state.theta, state.theta_dot
-        X, Y = self.chain.link_positions(th, state.p)
-        Xd, Yd = self.chain.link_velocities(th, thd, state.p_dot)
-        d.qpos[self.q_x], d.qpos[self.q_y], d.qpos[self.q_yaw] = X[-1], Y[-1], th[-1]
-        d.qpos[self.q_phi] = -np.diff(th)
-        d.qvel[self.v_x], d.qvel[self.v_y], d.qvel[self.v_yaw] = Xd[-1], Yd[-1], thd[-1]
-        d.qvel[self.v_phi] = -np.diff(thd)
+        self.pose.write(d.qpos, state, d.qvel)
         if self.kind == "planar":
             z = np.broadcast_to(np.asarray(z, dtype=float), (n,))
             d.qpos[self.q_z] = z[-1]

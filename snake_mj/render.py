@@ -62,26 +62,6 @@ class VideoResult:
     rrd_frames: list[np.ndarray] = field(default_factory=list)
 
 
-class _Poser:
-    """Writes a book state into the qpos of one snake (optionally under a name prefix)."""
-
-    def __init__(self, model, robot, prefix: str = "") -> None:
-        import mujoco
-
-        from snake_mj.analytic.chain import ChainModel
-
-        jid = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + name)  # noqa: E731
-        adr = lambda name: int(model.jnt_qposadr[jid(name)])  # noqa: E731
-        self.chain = ChainModel(robot)
-        self.x, self.y, self.yaw = adr("root_x"), adr("root_y"), adr("root_yaw")
-        self.phi = np.array([adr(f"joint_{i}") for i in range(1, robot.n)])
-
-    def pose(self, qpos: np.ndarray, s: BookState) -> None:
-        X, Y = self.chain.link_positions(s.theta, s.p)
-        qpos[self.x], qpos[self.y], qpos[self.yaw] = X[-1], Y[-1], s.theta[-1]
-        qpos[self.phi] = -np.diff(s.theta)
-
-
 def _ghostify(root) -> None:
     """Make every visible geom of a model translucent blue-grey."""
     for mat in root.asset.get_children("material"):
@@ -129,9 +109,11 @@ class SceneRenderer:
             root.worldbody.attach(g)
         self.model = mujoco.MjModel.from_xml_string(to_xml(root))
         self.data = mujoco.MjData(self.model)
-        self.posers = [_Poser(self.model, robot)]
+        from snake_mj.plant import ChainPose
+
+        self.posers = [ChainPose(self.model, robot)]
         if ghost:
-            self.posers.append(_Poser(self.model, robot, "ghost/"))
+            self.posers.append(ChainPose(self.model, robot, "ghost/"))
         names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(self.model.ncam)]
         if camera not in names:
             raise RenderUnavailable(f"camera {camera!r} not in the model (cameras: {names})")
@@ -161,7 +143,7 @@ class SceneRenderer:
         import mujoco
 
         for poser, s in zip(self.posers, states):
-            poser.pose(self.data.qpos, s)
+            poser.write(self.data.qpos, s)
         mujoco.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera)
         img = self.renderer.render()

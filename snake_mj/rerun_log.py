@@ -72,12 +72,11 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     n = theta.shape[1]
     l = meta["half_length_m"]
     channel = meta["kind"] == "channel"
-    # link CM positions from the chain kinematics (X = −l Nᵀ cos θ + p_x, spec 10)
-    from snake_mj.analytic.operators import operators
+    # link CM positions from the chain kinematics (spec 10), all samples at once: (T, n)
+    from snake_mj.analytic.chain import ChainModel
+    from snake_mj.params import RobotParams
 
-    Nt = operators(n).Nt
-    X = -l * np.cos(theta) @ Nt.T + p[:, :1]
-    Y = -l * np.sin(theta) @ Nt.T + p[:, 1:]
+    X, Y = (a.T for a in ChainModel(RobotParams(n=n, half_length=l)).link_positions(theta.T, p.T))
     z = meta.get("radius_m", 0.02) if not channel else 0.0
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     span = float(max(np.ptp(p[:, 0]), np.ptp(p[:, 1]), 4 * n * l))
