@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 import snake_mj  # noqa: F401  (sets MUJOCO_GL before dm_control is imported)
-from snake_mj.contact_fit import fitted_channel_mjcf
 from snake_mj.mjcf_builder import build_channel, build_planar, to_xml
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
@@ -22,7 +21,7 @@ def model_texts() -> dict[str, str]:
     """File name → MJCF text for every shipped model."""
     return {
         "planar_snake.xml": to_xml(build_planar()),
-        "channel_snake.xml": to_xml(build_channel(opts=fitted_channel_mjcf())),
+        "channel_snake.xml": to_xml(build_channel()),
     }
 
 

@@ -44,9 +44,7 @@ def run(quick: bool = False, out: Path | None = None) -> list[dict]:
     d = mujoco.MjData(m)
     baseline = _rate(lambda: mujoco.mj_step(m, d), min_time)
     rows.append(dict(name="mj_step planar n=10 (baseline)", rate=baseline, unit="steps/s"))
-    from snake_mj.contact_fit import fitted_channel_mjcf
-
-    mc = compile_model(build_channel(opts=fitted_channel_mjcf()))
+    mc = compile_model(build_channel())
     dc = mujoco.MjData(mc)
     rows.append(dict(name="mj_step channel n=10", rate=_rate(lambda: mujoco.mj_step(mc, dc), min_time),
                      unit="steps/s"))

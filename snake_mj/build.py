@@ -95,10 +95,10 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
     extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}  # "" / 0: model's
     try:
         if sc.robot_kind == "channel":
-            from snake_mj.contact_fit import fitted_channel_mjcf
+            from snake_mj.mjcf_builder import ChannelMJCF
 
             ch = channel_params(sc)
-            opts = fitted_channel_mjcf(ch, timestep=sc["physics_dt_s"], **extra)
+            opts = ChannelMJCF(timestep=sc["physics_dt_s"], **extra)
             return MujocoPlant("channel", robot, dt, channel=ch, channel_mjcf=opts, kappa=kappa)
         opts = PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"],
                           timestep=sc["physics_dt_s"], **extra)

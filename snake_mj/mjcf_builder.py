@@ -212,9 +212,10 @@ class ChannelMJCF:
         thickness: vertical semi-axis of the ellipsoid links (m); it does not enter the planar
             contact (walls are vertical) and only sets the look.
         timestep: physics step (s).
-        wall_solref, wall_solimp: softness of the wall pairs fitted to the Hertz law
-            (:mod:`snake_mj.contact_fit`): a direct stiffness and damping per unit inverse weight,
-            written into each pair scaled by its link's ``body_invweight0``.
+        wall_solref, wall_solimp: softness of the wall pairs: a direct stiffness and damping per
+            unit inverse weight, written into each pair scaled by its link's ``body_invweight0``.
+            None (the default): the Hertz fit of :func:`snake_mj.contact_fit.wall_softness` for the
+            channel being built (no fit is computed when the stiffness is scheduled).
         wall_solreffriction: direct reference (−k, −b) of the friction rows, b per unit inverse
             weight (scaled per pair like the normal stiffness). Friction rows need their own
             reference: with the normal row's light damping wall friction would be a weak viscous
@@ -232,8 +233,8 @@ class ChannelMJCF:
 
     thickness: float = 0.02
     timestep: float = 1e-3
-    wall_solref: tuple[float, float] = (-1.0, -1.0)
-    wall_solimp: tuple[float, float, float, float, float] = (0.0, 0.95, 0.003, 0.5, 2.0)
+    wall_solref: tuple[float, float] | None = None
+    wall_solimp: tuple[float, float, float, float, float] | None = None
     wall_solreffriction: tuple[float, float] = (-1.0, -10.0)
     impratio: float = 1000.0
     hertz_schedule: bool = True
@@ -263,6 +264,13 @@ def build_channel(
                              f"must equal the ellipse semi-major axis channel.b = {channel.b}")
     root = _fmt_root("channel_snake", opts.timestep, 0.0, opts.solver, opts.iterations,
                      opts.tolerance, opts.integrator, opts.impratio)
+    if opts.wall_solref is None or opts.wall_solimp is None:
+        from dataclasses import replace
+
+        from snake_mj.contact_fit import wall_softness
+
+        solref, solimp = wall_softness(channel, scheduled=opts.hertz_schedule)
+        opts = replace(opts, wall_solref=opts.wall_solref or solref, wall_solimp=opts.wall_solimp or solimp)
     d = channel.width
     margin = channel.r_rub if opts.margin is None else opts.margin
     # visual floor only: the channel has no ground friction and no gravity

@@ -107,7 +107,7 @@ class MujocoPlant(Plant):
         else:
             self.channel = channel or ChannelParams()
             self.robot = robot or channel_robot()
-            self.opts = channel_mjcf or contact_fit.fitted_channel_mjcf()
+            self.opts = channel_mjcf or ChannelMJCF()
             self.model = compile_model(build_channel(self.robot, self.channel, self.opts))
         m = self.model
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET

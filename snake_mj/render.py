@@ -89,10 +89,8 @@ class SceneRenderer:
         self.sc = sc
         robot = build.robot_params(sc)
         if sc.robot_kind == "channel":
-            from snake_mj.contact_fit import fitted_channel_mjcf
-
             ch = build.channel_params(sc)
-            make = lambda: build_channel(robot, ch, fitted_channel_mjcf(ch))  # noqa: E731
+            make = lambda: build_channel(robot, ch)  # noqa: E731
         else:
             opts = PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"])
             make = lambda: build_planar(robot, opts)  # noqa: E731

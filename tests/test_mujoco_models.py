@@ -23,23 +23,81 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import generate_models  # noqa: E402
 
 NUM = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
+WALL_FORCE_RTOL = 1e-6
+"""Shipped vs builder wall force curves (N, per pair, on 0.2-10 mm): the fit moves by about 2e-9
+from one machine to the next (tests/test_contact_fit.py), the file keeps 10 digits."""
+OTHER_RTOL = 1e-7
+"""Every other number of the shipped files (geometry, inertia, the per-body scaled friction
+references, which depend on MuJoCo's body_invweight0): equal up to printing, not last digits."""
 
 
-def _same_up_to_rounding(a: str, b: str) -> bool:
-    """Equal text, numbers compared to 1e-6 relative (the fit may round differently)."""
-    if NUM.sub("#", a) != NUM.sub("#", b):
-        return False
-    x = np.array([float(v) for v in NUM.findall(a)])
-    y = np.array([float(v) for v in NUM.findall(b)])
-    return x.shape == y.shape and np.allclose(x, y, rtol=1e-6, atol=1e-12)
+def _structure(text: str) -> str:
+    return NUM.sub("#", text)
+
+
+def _wall_force_curves(model: mujoco.MjModel) -> np.ndarray:
+    """Static force of every wall pair at penetrations 0.2-10 mm (rows: pairs)."""
+    from snake_mj.contact_fit import mujoco_static_force
+
+    xs = np.geomspace(2e-4, 1e-2, 40)
+    inv = np.maximum(model.body_invweight0[model.geom_bodyid[model.pair_geom1], 0],
+                     model.body_invweight0[model.geom_bodyid[model.pair_geom2], 0])  # the link's (walls: 0)
+    return np.array([mujoco_static_force(xs, -model.pair_solref[i, 0], tuple(model.pair_solimp[i]), inv[i])
+                     for i in range(model.npair)])
+
+
+def model_drift(shipped: str, built: str) -> list[str]:
+    """What differs between a shipped MJCF text and the builder's: the same elements and attributes
+    exactly (numbers masked), the wall contacts' static force curves within WALL_FORCE_RTOL, every
+    other number within OTHER_RTOL. Empty when they agree."""
+    if _structure(shipped) != _structure(built):
+        return ["structure differs"]
+    problems = []
+    ship, new = mujoco.MjModel.from_xml_string(shipped), mujoco.MjModel.from_xml_string(built)
+    wall = [i for i in range(ship.npair) if mujoco.mj_id2name(ship, mujoco.mjtObj.mjOBJ_PAIR, i).startswith("wall")]
+    if wall:
+        a, b = _wall_force_curves(ship)[wall], _wall_force_curves(new)[wall]
+        worst = float(np.max(np.abs(a / b - 1.0)))
+        if worst > WALL_FORCE_RTOL:
+            problems.append(f"wall force curves differ by {worst:.2e} relative")
+    # every other number: the wall pairs' solref/solimp are masked (compared through behaviour above)
+    mask = re.compile(r'(<pair name="wall[^>]*?)(solref="[^"]*")([^>]*?)(solimp="[^"]*")')
+    x = np.array([float(v) for v in NUM.findall(mask.sub(r"\1\3", shipped))])
+    y = np.array([float(v) for v in NUM.findall(mask.sub(r"\1\3", built))])
+    bad = ~np.isclose(x, y, rtol=OTHER_RTOL, atol=1e-12)
+    if bad.any():
+        problems.append(f"{int(bad.sum())} numbers differ, first {x[bad][0]!r} vs {y[bad][0]!r}")
+    return problems
 
 
 def test_shipped_models_match_builder() -> None:
-    """models/*.xml are what scripts/generate_models.py writes (no hand edits, no drift)."""
+    """models/*.xml are what scripts/generate_models.py writes (no hand edits, no drift), compared
+    by structure and behaviour, never by last digits (see :func:`model_drift`)."""
     for name, text in generate_models.model_texts().items():
         path = ROOT / "models" / name
         assert path.exists(), f"{path} missing: run scripts/generate_models.py"
-        assert _same_up_to_rounding(path.read_text(), text), f"{name} drifted: run scripts/generate_models.py"
+        assert not model_drift(path.read_text(), text), f"{name} drifted ({model_drift(path.read_text(), text)}): " \
+                                                        "run scripts/generate_models.py"
+
+
+def test_drift_check_catches_real_changes() -> None:
+    """The drift check is not vacuous: a 1e-4 change of one wall stiffness, of the fitted width, of
+    a link mass, or a removed attribute is reported; a change of the wall stiffness at 1e-8 (what a
+    refit on another CPU moves) is not."""
+    text = (ROOT / "models" / "channel_snake.xml").read_text()
+    m = re.search(r'(<pair name="wall_left_3"[^>]*?solref=")(-?[\d.eE+-]+)', text)
+    stiffer = text[: m.start(2)] + repr(float(m.group(2)) * (1 + 1e-4)) + text[m.end(2):]
+    assert model_drift(stiffer, text) and "wall force" in model_drift(stiffer, text)[0]
+    w = re.search(r'solimp="\S+ \S+ (\S+)', text).group(1)
+    wider = text.replace(f" {w} ", f" {float(w) * (1 + 1e-4)!r} ")
+    assert model_drift(wider, text)
+    mass = re.search(r'mass="([\d.]+)"', text)
+    heavier = text[: mass.start(1)] + repr(float(mass.group(1)) * (1 + 1e-4)) + text[mass.end(1):]
+    assert any("numbers differ" in p for p in model_drift(heavier, text))
+    last_digits = text[: m.start(2)] + repr(float(m.group(2)) * (1 + 1e-8)) + text[m.end(2):]
+    assert model_drift(last_digits, text) == []
+    assert model_drift(text.replace(' margin="0.001"', "", 1), text) == ["structure differs"]
+    assert model_drift(text, text) == []
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "models").glob("*.xml")), ids=lambda p: p.name)

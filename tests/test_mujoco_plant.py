@@ -11,7 +11,7 @@ import pytest
 from snake_mj.analytic import ChannelModel
 from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
-from snake_mj.mjcf_builder import PlanarMJCF, build_drag_probe, compile_model
+from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
 from snake_mj.params import RobotParams
 from snake_mj.plant import MujocoPlant, book_state_error
 from snake_mj.state import BookState
@@ -212,9 +212,7 @@ def test_channel_wall_force_follows_hertz(schedule: bool) -> None:
     """Force against penetration within 10 % of spec 20's Hertz law P(δ(g)) on 0.2-3 mm for every
     link of the chain (per-body stiffness scaling); with the per-step schedule (the plant's
     default) within 1 % from 0.2 to 10 mm. Cross-checked against a dynamic press below."""
-    from snake_mj.contact_fit import fitted_channel_mjcf
-
-    plant = MujocoPlant(kind="channel", channel_mjcf=fitted_channel_mjcf(hertz_schedule=schedule))
+    plant = MujocoPlant(kind="channel", channel_mjcf=ChannelMJCF(hertz_schedule=schedule))
     c = plant.channel
     for x in np.geomspace(FIT_RANGE_M[0], 1e-2, 25):
         N = _static_wall_forces(plant, x)
