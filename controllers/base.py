@@ -1,13 +1,25 @@
-"""The controller interface: explicit state, ``reset()``, one ``step`` per control period.
+"""The controller protocol: what a controller sees, what it returns, what it declares.
 
-A controller sees only the measurement (t, θ, θ̇, p, ṗ) and its own nominal model; it never
-imports MuJoCo or a plant. Each controller declares its parameters as a frozen dataclass
-(``Params``), whose field names are the scenario's ``[controller]`` keys (the symbols of spec 30).
+A controller sees only the :class:`Measurement` (time, the measured state, the torque it knows
+was applied during the last period after the actuator's saturation, and the task's
+:class:`Reference`) and its own nominal model from :mod:`snake_mj.analytic`; it never imports
+MuJoCo or a plant. Each controller class declares:
+
+- ``kind``: its name in the registry (``[controller] kind``);
+- ``Params``: a frozen dataclass whose field names are the scenario's ``[controller]`` keys
+  (spelled as the book's tables spell the gains; each docstring gives symbol, unit and table);
+- ``signals``: the :class:`Signal` s it logs, with unit and label; the metrics, figures and the
+  rerun writer iterate over these declarations;
+- ``robot_kinds``: the robots it can drive.
+
+``reset()`` returns every internal state to its initial value; ``step(meas)`` computes the torque
+for the coming period and advances internal states. A user's own controller is a subclass in any
+module, run with ``[controller] kind = "package.module:ClassName"`` or ``"path/to/file.py:ClassName"``
+(see :func:`controllers.resolve` and the README).
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, fields
@@ -23,41 +35,92 @@ class ControllerWarning(UserWarning):
 
 
 @dataclass(frozen=True)
+class Reference:
+    """The task's reference at one instant (book §1.6: θ_ref, v_ref; constant in the book's snake
+    scenarios, time-varying for tasks that change heading).
+
+    Attributes:
+        heading: θ_ref (rad); heading_dot: θ̇_ref (rad/s); heading_ddot: θ̈_ref (rad/s²).
+        speed: v_ref (m/s); speed_dot: v̇_ref (m/s²).
+    """
+
+    heading: float
+    heading_dot: float = 0.0
+    heading_ddot: float = 0.0
+    speed: float = 0.0
+    speed_dot: float = 0.0
+
+
+@dataclass(frozen=True)
 class Measurement:
-    """What a controller may see at time t (s): θ, θ̇ (rad, rad/s), p, ṗ (m, m/s), book order."""
+    """What a controller may see at time t (s), book order.
+
+    Attributes:
+        t: time (s).
+        theta, theta_dot: link angles (rad) and rates (rad/s).
+        p, p_dot: CM position (m) and velocity (m/s).
+        tau_applied: the torque applied during the last period after the actuator's saturation
+            (N m, zeros at t = 0): what a real controller knows it sent (time-delay control).
+        reference: the task's reference at t.
+    """
 
     t: float
     theta: np.ndarray
     theta_dot: np.ndarray
     p: np.ndarray
     p_dot: np.ndarray
+    tau_applied: np.ndarray | None = None
+    reference: Reference | None = None
 
 
 @dataclass
 class ControlOutput:
-    """Torque command τ (N m, book order) and the signals the controller wants logged."""
+    """Torque command τ (N m, book order) and the declared signals' values this period."""
 
     tau: np.ndarray
     signals: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
+class Signal:
+    """A logged signal: name (the time-series key), unit, label, and how it is summarized.
+
+    Attributes:
+        name: key in ``timeseries.npz`` and in the rerun plots.
+        unit: SI unit ("rad", "m/s", "N m", "-", ...).
+        label: axis label (book symbol).
+        plot: draw it as a time plot (vectors are drawn as their norm).
+        figure: figure file stem ("" = the name).
+        summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min_abs".
+        logy: logarithmic y axis.
+    """
+
+    name: str
+    unit: str
+    label: str
+    plot: bool = False
+    figure: str = ""
+    summary: tuple[str, ...] = ()
+    logy: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"unit": self.unit, "label": self.label, "plot": self.plot, "figure": self.figure or self.name,
+                "summary": list(self.summary), "logy": self.logy}
+
+
+@dataclass(frozen=True)
 class ControlContext:
-    """Everything a controller is told about the task (never the plant's true friction).
+    """What a controller is told about the task at construction (never the plant's truth).
 
     Attributes:
         robot: link count, mass, length, inertia, offset option (the nominal robot).
         gait: serpenoid amplitude and phase lag.
-        heading_ref: θ_ref (rad).
-        speed_ref: v_ref (m/s).
         control_dt: control period Te (s).
         channel: nominal channel parameters (channel controllers only).
     """
 
     robot: RobotParams
     gait: GaitParams
-    heading_ref: float
-    speed_ref: float
     control_dt: float
     channel: ChannelParams | None = None
 
@@ -65,7 +128,7 @@ class ControlContext:
 @dataclass
 class Compensator:
     """Double-integrator compensator states λ, λ̇, φ0, φ̇0 (book eqs. 1.30), exactly integrated
-    over one period with the input held: x += ẋ Te + ½ u Te², ẋ += u Te (spec 30)."""
+    over one period with the input held: x += ẋ Te + ½ u Te², ẋ += u Te."""
 
     lam: float = 0.0
     lam_dot: float = 0.0
@@ -80,10 +143,11 @@ class Compensator:
 
 
 class Controller(ABC):
-    """Base class. Subclasses set ``kind``, ``Params`` and implement ``reset`` and ``step``."""
+    """Base class. Subclasses set ``kind``, ``Params``, ``signals`` and implement ``reset``/``step``."""
 
     kind: ClassVar[str]
     Params: ClassVar[type]
+    signals: ClassVar[tuple[Signal, ...]] = ()
     robot_kinds: ClassVar[tuple[str, ...]] = ("planar",)
 
     def __init__(self, ctx: ControlContext, params: Any | None = None) -> None:
@@ -106,11 +170,18 @@ class Controller(ABC):
         """Compute τ for the coming period from the measurement; advance internal states."""
 
 
-def check_finite_gain(name: str, value: float) -> None:
-    """Raise ValueError for a NaN or infinite gain, naming it."""
-    if not math.isfinite(value):
-        raise ValueError(f"controller.{name} = {value!r}: must be finite")
-
-
 def warn(msg: str) -> None:
     warnings.warn(msg, ControllerWarning, stacklevel=3)
+
+
+COMPENSATOR_SIGNALS = (
+    Signal("lam", "rad", "λ"),
+    Signal("lam_dot", "rad/s", "λ̇ [rad/s]", plot=True, figure="gait_frequency"),
+    Signal("phi0", "rad", "φ0 [rad]", plot=True, figure="offset"),
+    Signal("phi0_dot", "rad/s", "φ̇0"),
+    Signal("u_lam", "rad/s²", "u_λ"),
+    Signal("u_phi0", "rad/s²", "u_φ0"),
+    Signal("h", "rad", "‖h‖ [rad]", plot=True, figure="vhc_norm", logy=True),
+    Signal("psi3", "-", "ψ3", summary=("min_abs",)),
+)
+"""Signals of every VHC controller (book eqs. 1.29-1.30): compensator states, inputs, VHC error."""

@@ -1,16 +1,11 @@
 """C1: the state-of-the-art maneuvering controller (book §1.5-1.6; Mohammadi et al. 2016).
 
-Three laws on the nominal (viscous) model, spec 30 "C1"::
-
-    body shape (1.31):  τ = (D M⁻¹ Dᵀ)⁻¹ [ −D M⁻¹ (W θ̇² + l SCθᵀ f̂_R) + Φ'' λ̇² + Φ' u_λ + b u_φ0
-                                            − K_P h − K_D ḣ ]
-    head angle (1.40):  u_φ0 = −(θ̃̇_n + k_n θ̃_n) / (ε ψ3) − k1 φ0 − k2 φ̇0
-    velocity   (1.45):  u_λ  = −K_z (λ̇ + K_λ ṽ_t) − K_λ (f2 − v̇_ref)
-
-Table 2.3 gains (with the lost ε row read as 0.1). ``f2_form`` chooses how f2 = v̇_t is
-evaluated: ``"manifold"`` uses the book's eq. 1.37 with Ψ4…ψ7 and the compensator rates
-(λ̇, φ̇0) (the constraint system, valid on h = 0), ``"state"`` uses p̈ = (1/nm) Eᵀ f̂_R at the
-measured state. Both agree on the manifold.
+The three laws of :mod:`controllers.laws` on the nominal (viscous) model: body shape (1.31),
+head angle (1.40), velocity (1.45). Table 2.3 gains; the extracted text of Table 2.3 lost the
+ε row, and ε = 0.1 is the project's reading (it reproduces the book's Fig. 2.4; see the README's
+modelling decisions). ``f2_form`` chooses how f2 = v̇_t is evaluated: ``"manifold"`` uses the
+book's eq. 1.37 with Ψ4…ψ7 and the compensator rates (λ̇, φ̇0) (the constraint system, valid on
+h = 0), ``"state"`` uses p̈ = (1/nm) Eᵀ f̂_R at the measured state. Both agree on the manifold.
 """
 
 from __future__ import annotations
@@ -19,15 +14,32 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import Compensator, ControlContext, ControlOutput, Controller, Measurement
-from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque, constraint_terms
+from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
+from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
+                              velocity_law)
+from snake_mj.analytic import PlanarModel, Serpenoid, constraint_terms
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.params import GroundFriction
 
 
 @dataclass(frozen=True)
 class BaselineParams:
-    """Scenario keys of C1 (book Table 2.3) and its nominal friction (Table 2.2)."""
+    """Scenario keys of C1 (book Table 2.3 gains, Table 2.2 nominal friction).
+
+    Attributes:
+        KP: K_P (1/s²), body-shape proportional gain (times I), Table 2.3: 10.
+        KD: K_D (1/s), body-shape derivative gain (times I), Table 2.3: 10.
+        eps: ε (-), singular-perturbation parameter of the head-angle law, 0.1 (row lost in the
+            text; the project's reading).
+        kn: k_n (1/s), head-angle error gain, Table 2.3: 10.
+        k1: k1 (1/s²), offset compensator stiffness, Table 2.3: 1.
+        k2: k2 (1/s), offset compensator damping, Table 2.3: 1.
+        Kz: K_z (1/s), velocity law gain, Table 2.3: 30.
+        Klam: K_λ (rad/m), velocity error gain, Table 2.3: 12.
+        nominal_ct, nominal_cn: ĉ_t, ĉ_n (N s/m), the nominal model's friction, Table 2.2: 1, 4.
+        nominal_law: "viscous" (the book's) or "coulomb" (nominal μ = ĉ).
+        f2_form: "manifold" (eq. 1.37) or "state" (see the module docstring).
+    """
 
     KP: float = 10.0
     KD: float = 10.0
@@ -47,8 +59,19 @@ class BaselineParams:
             raise ValueError(f"controller.f2_form = {self.f2_form!r}: must be 'manifold' or 'state'")
         if self.nominal_law not in ("viscous", "coulomb"):
             raise ValueError(f"controller.nominal_law = {self.nominal_law!r}: must be 'viscous' or 'coulomb'")
-        if self.eps <= 0:
-            raise ValueError(f"controller.eps = {self.eps!r}: must be > 0")
+        HeadingGains(self.eps, self.kn, self.k1, self.k2)  # validates ε > 0
+
+    @property
+    def heading(self) -> HeadingGains:
+        return HeadingGains(self.eps, self.kn, self.k1, self.k2)
+
+    @property
+    def velocity(self) -> VelocityGains:
+        return VelocityGains(self.Kz, self.Klam)
+
+    @property
+    def body(self) -> BodyShapeGains:
+        return BodyShapeGains(self.KP, self.KD)
 
 
 def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: float, theta_n: float,
@@ -61,21 +84,22 @@ def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: flo
     return terms.f2
 
 
-def c1_law(ctx: ControlContext, comp: Compensator, terms: ConstraintTerms, ops, meas: Measurement, f2: float,
-           eps: float, kn: float, k1: float, k2: float, Kz: float, Klam: float, KP: float, KD: float) -> ControlOutput:
-    """The three C1 laws (eqs. 1.31, 1.40, 1.45) on evaluated constraint terms; advances ``comp``.
+def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains, dt: float, comp: Compensator,
+            terms: ConstraintTerms, ops, meas: Measurement, f2: float) -> ControlOutput:
+    """One period of C1's three laws on evaluated constraint terms; advances ``comp``.
 
     Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
     """
-    th_err = float(meas.theta[-1] - ctx.heading_ref)
-    th_err_dot = float(meas.theta_dot[-1])  # θ_ref constant
-    vt_err = terms.vt - ctx.speed_ref
-    u_phi0 = -(th_err_dot + kn * th_err) / (eps * terms.psi3) - k1 * comp.phi0 - k2 * comp.phi0_dot
-    u_lam = -Kz * (comp.lam_dot + Klam * vt_err) - Klam * f2  # v̇_ref = 0
-    tau = body_shape_torque(terms, ops, comp.lam_dot, u_lam, u_phi0, KP, KD)
+    ref = meas.reference
+    th_err = float(meas.theta[-1] - ref.heading)
+    th_err_dot = float(meas.theta_dot[-1] - ref.heading_dot)
+    vt_err = terms.vt - ref.speed
+    u_phi0 = head_angle_law(heading, comp, terms.psi3, th_err, th_err_dot)
+    u_lam = velocity_law(velocity, comp, vt_err, f2, ref.speed_dot)
+    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0)
     signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
-                   phi0_dot=comp.phi0_dot, h=terms.h, head_angle_error=th_err, vt_error=vt_err, psi3=terms.psi3)
-    comp.advance(u_lam, u_phi0, ctx.control_dt)
+                   phi0_dot=comp.phi0_dot, h=terms.h, psi3=terms.psi3)
+    comp.advance(u_lam, u_phi0, dt)
     return ControlOutput(tau=tau, signals=signals)
 
 
@@ -84,6 +108,7 @@ class BaselineController(Controller):
 
     kind = "baseline"
     Params = BaselineParams
+    signals = COMPENSATOR_SIGNALS
 
     def __init__(self, ctx: ControlContext, params: BaselineParams | None = None) -> None:
         p = params or BaselineParams()
@@ -92,6 +117,7 @@ class BaselineController(Controller):
         self.model = PlanarModel(ctx.robot, fr)
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
+        self._gains = (p.heading, p.velocity, p.body)
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -106,4 +132,4 @@ class BaselineController(Controller):
         p, c = self.params, self.comp
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
-        return c1_law(self.ctx, c, t, self.model.ops, meas, f2, p.eps, p.kn, p.k1, p.k2, p.Kz, p.Klam, p.KP, p.KD)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2)

@@ -1,4 +1,4 @@
-"""C8: the in-channel controller (book ch. 6, eqs. 6.27, 6.29, 6.33; spec 30 "C8-C9").
+"""C8: the in-channel controller (book ch. 6, eqs. 6.27, 6.29, 6.33).
 
 C1 with the channel model's loads in place of ground friction: the nominal wall forces F̂, their
 moments τ̂_e and the joint damping d̂(θ̇) come from the analytic channel model evaluated at the
@@ -8,8 +8,9 @@ measured state with the nominal parameters (Table 6.1 here: C8 assumes a known s
     u_φ0 = −(θ̃̇_n + k_N θ̃_n)/(ε ψ3) − k1 φ0 − k2 φ̇0,     u_λ = −k_z (λ̇ + k_λ ṽ_t) − k_λ f_v
 
 with f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n (= f2 from the nominal loads). Table 6.2 gains. The book says the
-gait (6.25) has no offset while the head-angle loop uses φ0: we read this as the serpenoid
-having no constant term, the VHC keeping b φ0 as in C1 (otherwise u_φ0 would act on nothing).
+gait (6.25) has no offset while the head-angle loop uses φ0: the project reads this as the
+serpenoid having no constant term, the VHC keeping b φ0 as in C1 (otherwise u_φ0 would act on
+nothing; see the README's modelling decisions).
 """
 
 from __future__ import annotations
@@ -18,15 +19,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import Compensator, ControlContext, ControlOutput, Controller, Measurement
-from controllers.baseline import c1_law
+from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
+from controllers.baseline import c1_step
+from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
 from snake_mj.analytic import ChannelModel, Serpenoid, constraint_terms
 from snake_mj.params import ChannelParams
 
 
 @dataclass(frozen=True)
 class ChannelBaselineParams:
-    """Scenario keys of C8 (book Table 6.2)."""
+    """Scenario keys of C8 (book Table 6.2).
+
+    Attributes:
+        KP: K_P (1/s²), body-shape proportional gain (times I), Table 6.2: 10.
+        KD: K_D (1/s), body-shape derivative gain (times I), Table 6.2: 10.
+        eps: ε (-), head-angle singular-perturbation parameter, 0.1 (row lost in the text).
+        kN: k_N (1/s), head-angle error gain, Table 6.2: 20.
+        k1: k1 (1/s²), offset compensator stiffness, Table 6.2: 1.
+        k2: k2 (1/s), offset compensator damping, Table 6.2: 1.
+        kz: k_z (1/s), velocity law gain, Table 6.2: 30.
+        klam: k_λ (rad/m), velocity error gain, Table 6.2: 15.
+    """
 
     KP: float = 10.0
     KD: float = 10.0
@@ -38,8 +51,7 @@ class ChannelBaselineParams:
     klam: float = 15.0
 
     def __post_init__(self) -> None:
-        if self.eps <= 0:
-            raise ValueError(f"controller.eps = {self.eps!r}: must be > 0")
+        HeadingGains(self.eps, self.kN, self.k1, self.k2)  # validates ε > 0
 
 
 class ChannelBaselineController(Controller):
@@ -47,6 +59,7 @@ class ChannelBaselineController(Controller):
 
     kind = "channel-baseline"
     Params = ChannelBaselineParams
+    signals = COMPENSATOR_SIGNALS
     robot_kinds = ("channel",)
 
     def __init__(self, ctx: ControlContext, params: ChannelBaselineParams | None = None) -> None:
@@ -54,15 +67,17 @@ class ChannelBaselineController(Controller):
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
         super().__init__(ctx, params)
+        p = self.params
+        self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
 
     def reset(self) -> None:
         self.comp = Compensator()
 
     def step(self, meas: Measurement) -> ControlOutput:
-        p, c, m = self.params, self.comp, self.model
+        c, m = self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         t = constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
         # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads
-        return c1_law(self.ctx, c, t, m.ops, meas, t.f2, p.eps, p.kN, p.k1, p.k2, p.kz, p.klam, p.KP, p.KD)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2)

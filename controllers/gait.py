@@ -1,4 +1,4 @@
-"""Fixed serpenoid gait (spec 60, "The gait controller"): no heading or speed loop.
+"""Fixed serpenoid gait (book eq. 1.28 as a fixed joint reference): no heading or speed loop.
 
 φ_ref,i(t) = a(t) α sin(ω t + (i−1) δ) + offset, with the amplitude ramp a(t) = min(t/ramp_s, 1).
 
@@ -9,8 +9,8 @@
 
 Sampled-data stability of the PD mode: with the torque held for Te, the fastest joint mode has
 inertia 1/λ_max(D M⁻¹ Dᵀ) (λ_max ≈ 2346 1/(kg m²) for Table 2.1), and the derivative loop is
-stable only for kd_t Te λ_max < 2, i.e. kd_t < 0.85 N m s/rad at 1 ms. Spec 40's kd_t = 2 N m s/rad
-violates it (measured on the analytic model: torques chatter at the 7 N m limit and the snake
+stable only for kd_t Te λ_max < 2, i.e. kd_t < 0.85 N m s/rad at 1 ms. The design brief's
+kd_t = 2 N m s/rad violates it (measured on the analytic model: torques chatter at the 7 N m limit and the snake
 travels 0.30 m instead of 0.47 m in 20 s), so the default here is kd_t = 0.5 and the controller
 warns when the bound is broken.
 """
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, ControlOutput, Controller, Measurement, warn
+from controllers.base import ControlContext, ControlOutput, Controller, Measurement, Signal, warn
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.params import GroundFriction
@@ -29,7 +29,18 @@ from snake_mj.params import GroundFriction
 
 @dataclass(frozen=True)
 class GaitControllerParams:
-    """Scenario keys of the ``gait`` controller (units in the names)."""
+    """Scenario keys of the ``gait`` controller (the project's own rig, not a book controller).
+
+    Attributes:
+        omega_radps: ω (rad/s), gait frequency.
+        offset_rad: constant joint offset (rad).
+        ramp_s: amplitude ramp time (s), 0 = none.
+        torque_mode: "pd" (joint PD in torque units) or "computed" (computed torque, book eq. 1.8).
+        kp_t: joint stiffness (N m/rad) of the PD mode.
+        kd_t: joint damping (N m s/rad) of the PD mode (sampled-data bound in the module docstring).
+        kp, kd: φ̈ gains (1/s², 1/s) of the computed-torque mode.
+        nominal_ct, nominal_cn: nominal viscous friction (N s/m) of the computed-torque mode.
+    """
 
     omega_radps: float = 1.0
     offset_rad: float = 0.0
@@ -54,6 +65,12 @@ class GaitController(Controller):
 
     kind = "gait"
     Params = GaitControllerParams
+    signals = (
+        Signal("h", "rad", "‖φ − φ_ref‖ [rad]", plot=True, figure="vhc_norm", logy=True),
+        Signal("phi_ref", "rad", "φ_ref"),
+        Signal("lam", "rad", "ω t"),
+        Signal("lam_dot", "rad/s", "λ̇ [rad/s]", plot=True, figure="gait_frequency"),
+    )
     robot_kinds = ("planar", "channel")
 
     def __init__(self, ctx: ControlContext, params: GaitControllerParams | None = None) -> None:

@@ -1,7 +1,9 @@
-"""Scenario (data) → parameters, plant, controller and friction schedule.
+"""Scenario (data) → task, plant, controller, run configuration and scene description.
 
-The only place where scenario keys are turned into objects; everything downstream sees typed
-parameters. Errors name the scenario key (exit 2 on the command line).
+The only module that reads scenario keys: everything downstream sees typed parameters, a
+:class:`snake_mj.task.Task`, a :class:`snake_mj.runner.RunConfig` and a scene dict. Errors name
+the scenario key (exit 2 on the command line). Robot kinds, engines and tasks are looked up in
+registries (:data:`TASK_BUILDERS`, :data:`PLANT_BUILDERS`), not chosen by ``if`` branches.
 """
 
 from __future__ import annotations
@@ -9,16 +11,17 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import fields
-from typing import Any
+from typing import Any, Callable
 
-
-from controllers import PLANNED, REGISTRY, ControlContext, Controller
-from snake_mj.errors import ParameterError, ScenarioError
+from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
+from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
-from snake_mj.plant_base import AnalyticPlant, Plant
+from snake_mj.plant_base import Plant
+from snake_mj.runner import RunConfig
 from snake_mj.scenarios import Scenario
 from snake_mj.schedules import FrictionSchedule
 from snake_mj.state import BookState
+from snake_mj.task import TASKS, Task
 
 
 def robot_params(sc: Scenario) -> RobotParams:
@@ -66,75 +69,206 @@ def initial_state(sc: Scenario) -> BookState:
     return BookState.straight(sc["robot"]["n"], ini["heading_rad"], tuple(ini["p_m"]))
 
 
+def run_config(sc: Scenario, duration_s: float | None = None) -> RunConfig:
+    """Duration, control and logging periods, settling time."""
+    return RunConfig(duration_s=sc["duration_s"] if duration_s is None else float(duration_s),
+                     control_dt_s=sc["control_dt_s"], log_dt_s=sc["log_dt_s"], t_settle_s=sc["t_settle_s"])
+
+
+# ----------------------------------------------------------------------------- tasks
+def _planar_task(sc: Scenario) -> dict[str, Any]:
+    return dict(friction=schedule(sc), kappa=sc["friction"]["kappa"])
+
+
+def _channel_task(sc: Scenario) -> dict[str, Any]:
+    return {}
+
+
+TASK_BUILDERS: dict[str, Callable[[Scenario], dict[str, Any]]] = {"planar": _planar_task, "channel": _channel_task}
+"""Robot kind → the task's kind-specific constructor arguments."""
+
+
+def make_task(sc: Scenario) -> Task:
+    """The scenario's task (initial state, reference, friction schedule, errors, metrics)."""
+    ref = sc["reference"]
+    return TASKS[sc.robot_kind](initial_state(sc), ref["heading_rad"], ref["speed_mps"],
+                                **TASK_BUILDERS[sc.robot_kind](sc))
+
+
+# ----------------------------------------------------------------------------- plants
+def _analytic_planar(sc: Scenario, robot: RobotParams) -> Plant:
+    from snake_mj.analytic import PlanarModel
+    from snake_mj.plant_base import AnalyticPlanarPlant
+
+    a = sc["analytic"]
+    try:
+        fr = GroundFriction(law=a["friction_law"], eps_v=a["eps_v"])
+        model = PlanarModel(robot, fr, contact_s=a["contact_s"] or None)
+    except ParameterError as e:
+        raise ScenarioError(f"analytic.{e.field.split('.')[-1]}", str(e)) from None
+    return AnalyticPlanarPlant(model, sc["control_dt_s"], substeps=a["substeps"], kappa=sc["friction"]["kappa"])
+
+
+def _analytic_channel(sc: Scenario, robot: RobotParams) -> Plant:
+    from snake_mj.analytic import ChannelModel
+    from snake_mj.plant_base import AnalyticChannelPlant
+
+    return AnalyticChannelPlant(ChannelModel(robot, channel_params(sc)), sc["control_dt_s"],
+                                substeps=sc["analytic"]["substeps"])
+
+
+def _solver_overrides(sc: Scenario) -> dict[str, Any]:
+    mj = sc["mujoco"]
+    return {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}  # "" / 0: model's
+
+
+def planar_mjcf(sc: Scenario, with_solver: bool = True):
+    """The planar MJCF options of a scenario."""
+    from snake_mj.mjcf_builder import PlanarMJCF
+
+    extra = _solver_overrides(sc) if with_solver else {}
+    return PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"], timestep=sc["physics_dt_s"],
+                      **extra)
+
+
+def _mujoco_planar(sc: Scenario, robot: RobotParams) -> Plant:
+    from snake_mj.plant import MujocoPlanarPlant
+
+    return MujocoPlanarPlant(robot, sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"])
+
+
+def _mujoco_channel(sc: Scenario, robot: RobotParams) -> Plant:
+    from snake_mj.mjcf_builder import ChannelMJCF
+    from snake_mj.plant import MujocoChannelPlant
+
+    opts = ChannelMJCF(timestep=sc["physics_dt_s"], **_solver_overrides(sc))
+    return MujocoChannelPlant(robot, sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts)
+
+
+PLANT_BUILDERS: dict[tuple[str, str], Callable[[Scenario, RobotParams], Plant]] = {
+    ("planar", "analytic"): _analytic_planar,
+    ("channel", "analytic"): _analytic_channel,
+    ("planar", "mujoco"): _mujoco_planar,
+    ("channel", "mujoco"): _mujoco_channel,
+}
+"""(robot kind, engine) → plant builder."""
+
+
 def make_plant(sc: Scenario, engine: str) -> Plant:
     """The analytic or MuJoCo plant of a scenario."""
     if engine not in sc["engines"]:
         raise ScenarioError("engine", f"{engine!r} is not supported by scenario {sc.name!r} "
                             f"(engines: {sc['engines']})")
+    builder = PLANT_BUILDERS.get((sc.robot_kind, engine))
+    if builder is None:
+        raise ScenarioError("engine", f"no {engine!r} plant for robot kind {sc.robot_kind!r}")
     robot = robot_params(sc)
-    dt = sc["control_dt_s"]
-    kappa = sc["friction"]["kappa"]
-    if engine == "analytic":
-        from snake_mj.analytic import ChannelModel, PlanarModel
-
-        a = sc["analytic"]
-        if sc.robot_kind == "channel":
-            model = ChannelModel(robot, channel_params(sc))
-        else:
-            try:
-                fr = GroundFriction(law=a["friction_law"], eps_v=a["eps_v"])
-                model = PlanarModel(robot, fr, contact_s=a["contact_s"] or None)
-            except ParameterError as e:
-                raise ScenarioError(f"analytic.{e.field.split('.')[-1]}", str(e)) from None
-        return AnalyticPlant(model, dt, substeps=a["substeps"], kappa=kappa)
-    from snake_mj.errors import ControlPeriodError
-    from snake_mj.mjcf_builder import PlanarMJCF
-    from snake_mj.plant import MujocoPlant
-
-    mj = sc["mujoco"]
-    extra = {k: v for k, v in (("solver", mj["solver"]), ("iterations", mj["iterations"])) if v}  # "" / 0: model's
     try:
-        if sc.robot_kind == "channel":
-            from snake_mj.mjcf_builder import ChannelMJCF
-
-            ch = channel_params(sc)
-            opts = ChannelMJCF(timestep=sc["physics_dt_s"], **extra)
-            return MujocoPlant("channel", robot, dt, channel=ch, channel_mjcf=opts, kappa=kappa)
-        opts = PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"],
-                          timestep=sc["physics_dt_s"], **extra)
-        return MujocoPlant("planar", robot, dt, planar=opts, kappa=kappa)
+        return builder(sc, robot)
     except ControlPeriodError as e:
         raise ScenarioError("control_dt_s", str(e)) from None
     except ParameterError as e:
         raise ScenarioError(e.field, str(e)) from None
 
 
-def make_controller(sc: Scenario) -> Controller:
-    """The scenario's controller with its ``[controller]`` parameters."""
-    kind = sc.controller_kind
+# ----------------------------------------------------------------------------- controllers
+def controller_class(kind: str) -> type[Controller]:
+    """The controller class of a ``controller.kind`` (error naming the key)."""
     if kind in PLANNED:
         raise ScenarioError("controller.kind", f"{kind!r} ({PLANNED[kind]}) is not implemented yet")
-    cls = REGISTRY[kind]
+    try:
+        return resolve(kind)
+    except ControllerNotFound as e:
+        raise ScenarioError("controller.kind", str(e)) from None
+
+
+def make_controller(sc: Scenario) -> Controller:
+    """The scenario's controller with its ``[controller]`` parameters (unknown keys are errors)."""
+    kind = sc.controller_kind
+    cls = controller_class(kind)
     if sc.robot_kind not in cls.robot_kinds:
-        raise ScenarioError("controller.kind", f"{kind!r} does not drive a {sc.robot_kind!r} robot")
+        raise ScenarioError("controller.kind", f"{kind!r} does not drive a {sc.robot_kind!r} robot "
+                            f"(it drives {list(cls.robot_kinds)})")
     values: dict[str, Any] = {k: v for k, v in sc["controller"].items() if k != "kind"}
     names = {f.name for f in fields(cls.Params)}
-    try:
-        params = cls.Params(**{k: v for k, v in values.items() if k in names})
-    except ValueError as e:
-        raise ScenarioError("controller", str(e)) from None
     for k, v in values.items():
+        if k not in names:
+            raise ScenarioError(f"controller.{k}", f"unknown key for controller {kind!r} (keys: {sorted(names)})")
         if isinstance(v, float) and not math.isfinite(v):
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be finite")
-    ctx = ControlContext(
-        robot=robot_params(sc), gait=gait_params(sc), heading_ref=sc["reference"]["heading_rad"],
-        speed_ref=sc["reference"]["speed_mps"], control_dt=sc["control_dt_s"],
-        channel=channel_params(sc) if sc.robot_kind == "channel" else None,
-    )
+    try:
+        params = cls.Params(**values)
+    except (ValueError, TypeError) as e:
+        raise ScenarioError("controller", str(e)) from None
+    ctx = ControlContext(robot=robot_params(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
+                         channel=channel_params(sc) if sc.robot_kind == "channel" else None)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
-        return cls(ctx, params)
+        try:
+            return cls(ctx, params)
+        except (ValueError, TypeError, ParameterError) as e:
+            raise ScenarioError("controller", f"{kind!r} rejected its parameters: {e}") from None
 
 
-__all__ = ["channel_params", "gait_params", "initial_state", "make_controller", "make_plant", "robot_params",
-           "schedule"]
+# ----------------------------------------------------------------------------- descriptions
+def scene(sc: Scenario) -> dict[str, Any]:
+    """What figures, recordings and videos need to know about the scene (JSON-ready)."""
+    meta: dict[str, Any] = {
+        "kind": sc.robot_kind, "scenario": sc.name, "heading_rad": sc["reference"]["heading_rad"],
+        "half_length_m": sc["robot"]["link_length_m"] / 2, "radius_m": sc["robot"]["radius_m"],
+        "n": sc["robot"]["n"],
+    }
+    if sc.robot_kind == "channel":
+        meta.update(channel_width_m=sc["channel"]["width_m"], a_m=sc["channel"]["a_m"])
+    return meta
+
+
+def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
+    """Labels of a run for its metrics (scenario, engine, controller, seed, options)."""
+    return {"scenario": sc.name, "engine": engine, "controller": sc.controller_kind, "seed": sc["seed"],
+            "offset": sc["robot"]["offset"], "kappa": sc["friction"]["kappa"], "robot_kind": sc.robot_kind,
+            "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(), "scene": scene(sc)}
+
+
+def matched_assumptions(sc: Scenario) -> Scenario:
+    """The analytic engine set to MuJoCo's assumptions (the engine cross-check): Coulomb ellipse
+    with contact points matching the MJCF geometry on flat ground; the ``ratchet`` wall law (what
+    MuJoCo implements) in the channel. Modifies and returns ``sc``."""
+    if sc.robot_kind == "planar":
+        a = sc.data["analytic"]
+        a["friction_law"] = "coulomb"
+        r = sc.data["robot"]
+        a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
+    elif sc.data["friction"]["wall"] == "book":
+        sc.data["friction"]["wall"] = "ratchet"
+    return sc
+
+
+def _planar_root(sc: Scenario, robot: RobotParams) -> Callable[[], Any]:
+    from snake_mj.mjcf_builder import build_planar
+
+    opts = planar_mjcf(sc, with_solver=False)
+    return lambda: build_planar(robot, opts)
+
+
+def _channel_root(sc: Scenario, robot: RobotParams) -> Callable[[], Any]:
+    from snake_mj.mjcf_builder import build_channel
+
+    ch = channel_params(sc)
+    return lambda: build_channel(robot, ch)
+
+
+MODEL_BUILDERS: dict[str, Callable[[Scenario, RobotParams], Callable[[], Any]]] = {
+    "planar": _planar_root, "channel": _channel_root}
+"""Robot kind → a factory of the MJCF root (for posing a run's model in a video)."""
+
+
+def render_models(sc: Scenario) -> tuple[RobotParams, Callable[[], Any]]:
+    """(robot, factory of a fresh MJCF root) for posing a run's model in a video."""
+    robot = robot_params(sc)
+    return robot, MODEL_BUILDERS[sc.robot_kind](sc, robot)
+
+
+__all__ = ["MODEL_BUILDERS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class", "gait_params", "initial_state",
+           "make_controller", "make_plant", "make_task", "matched_assumptions", "render_models", "robot_params",
+           "run_config", "run_info", "scene", "schedule"]

@@ -1,4 +1,4 @@
-"""``snake-mj`` command line (spec 60). Exit status: 0 success, 2 bad input, 3 diverged run."""
+"""``snake-mj`` command line. Exit status: 0 success, 2 bad input, 3 diverged or failed run."""
 
 from __future__ import annotations
 
@@ -33,8 +33,8 @@ def cmd_list(args: argparse.Namespace) -> int:
         sc = load(name)
         kind = sc.controller_kind
         avail = "unavailable (not implemented yet)" if kind in PLANNED else "available"
-        print(f"{name:<{width}}  engines={','.join(sc['engines']):<16} controller={kind:<18} {avail}  "
-              f"{sc['description']}")
+        print(f"{name:<{width}}  engines={','.join(sc.engines):<16} controller={kind:<18} {avail}  "
+              f"{sc.description}")
     return EXIT_OK
 
 
@@ -57,8 +57,10 @@ def _print_metrics(m: dict[str, Any], out: Path) -> None:
     from snake_mj.metrics import MAIN_KEYS
 
     for k in MAIN_KEYS:
-        v = m[k]
-        if isinstance(v, list):
+        v = m.get(k)
+        if v is None:
+            v = "null"
+        elif isinstance(v, list):
             v = "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
         elif isinstance(v, float):
             v = f"{v:.4g}"
@@ -84,19 +86,22 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         check_backend()
     out = Path(args.out) if args.out else api.default_out_dir(sc, args.engine)
-    steps = int(round(sc["duration_s"] / sc["control_dt_s"]))
+    from snake_mj.build import run_config
+
+    cfg = run_config(sc)
+    steps = int(round(cfg.duration_s / cfg.control_dt_s))
     update, bar = _progress(steps, args.quiet)
     try:
         res = api.simulate(sc, args.engine, progress=update)
     finally:
         if bar is not None:
             bar.close()
-    ro = api.write_run(res, out, rrd=not args.no_rrd, video=args.video)
+    ro = api.write_run(res, out, rrd=not args.no_rrd, video=args.video, scenario=sc)
     if not args.quiet:
         print(f"{sc.name} on {args.engine}: {res.steps} control steps in {res.wall_time_s:.1f} s")
         _print_metrics(ro.metrics, out)
-    if res.status == "diverged":
-        return _fail(f"{res.reason} (partial outputs saved in {out})", EXIT_DIVERGED)
+    if res.status != "completed":  # diverged or failed: the reason, outputs kept
+        return _fail(f"{res.status}: {res.reason} (partial outputs saved in {out})", EXIT_DIVERGED)
     return EXIT_OK
 
 
@@ -188,9 +193,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         sc = load(args.target, overrides)
         run_dir = api.default_out_dir(sc, args.engine)
         res = api.simulate(sc, args.engine)
-        api.write_run(res, run_dir, rrd=True)
-        if res.status == "diverged":
-            return _fail(f"{res.reason} (partial outputs saved in {run_dir})", EXIT_DIVERGED)
+        api.write_run(res, run_dir, rrd=True, scenario=sc)
+        if res.status != "completed":
+            return _fail(f"{res.status}: {res.reason} (partial outputs saved in {run_dir})", EXIT_DIVERGED)
     ghost = Path(args.ghost) if args.ghost else None
     if ghost is not None and not (ghost / "metrics.json").exists():
         raise InputError(f"{ghost}: not a run folder (metrics.json expected)")

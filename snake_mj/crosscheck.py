@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from snake_mj.scenarios import Scenario, load
+from snake_mj.scenarios import load
 
 
 @dataclass(frozen=True)
@@ -48,23 +48,12 @@ DEFAULT_CASES: tuple[Case, ...] = (
 )
 
 
-def matched(sc: Scenario) -> Scenario:
-    """The analytic engine set to MuJoCo's assumptions (see the module docstring)."""
-    if sc.robot_kind == "planar":
-        a = sc.data["analytic"]
-        a["friction_law"] = "coulomb"
-        r = sc.data["robot"]
-        a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
-    elif sc.data["friction"]["wall"] == "book":
-        sc.data["friction"]["wall"] = "ratchet"
-    return sc
-
-
 def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, np.ndarray]:
     from snake_mj.api import simulate
+    from snake_mj.build import matched_assumptions
 
     scenario, overrides, engine, duration = args
-    sc = matched(load(scenario, overrides))
+    sc = matched_assumptions(load(scenario, overrides))
     res = simulate(sc, engine, duration)
     if res.status != "completed":
         raise RuntimeError(f"{scenario} {overrides} on {engine}: {res.reason}")
@@ -132,11 +121,11 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
         res.passed &= ok
         res.cases[c.name] = g
         if out is not None:
+            from snake_mj.build import scene
             from snake_mj.figures import crosscheck_figures
 
-            sc = load(c.scenario, c.overrides)
             crosscheck_figures(c.name, ts_m, ts_a, out / "figures",
-                               sc["channel"]["width_m"] if sc.robot_kind == "channel" else None)
+                               scene(load(c.scenario, c.overrides)).get("channel_width_m"))
     res.worst_max_cm_gap_ratio = max(c["max_cm_gap_ratio"] for c in res.cases.values())
     res.wall_time_s = time.perf_counter() - t0
     if out is not None:

@@ -85,30 +85,33 @@ def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
     _finish(fig, ax, path, "x [m]", "y [m]", "Centre-of-mass path")
 
 
-def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any]) -> list[Path]:
-    """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths."""
+HLINES: dict[str, tuple[tuple[float, str], ...]] = {
+    "gait_frequency": ((GAIT_FREQUENCY_LIMIT, "book limit 2 rad/s"),)}
+"""Reference lines by figure name."""
+
+
+def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any],
+                  signals: dict[str, dict[str, Any]]) -> list[Path]:
+    """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths.
+
+    One time plot per declared signal with ``plot`` set (vectors as their norm), titled by its
+    label and unit; the CM path; the true ground friction when the runs have it.
+    """
     out.mkdir(parents=True, exist_ok=True)
     made: list[Path] = []
     norm = lambda a: np.linalg.norm(a, axis=1) if a.ndim == 2 else np.abs(a)  # noqa: E731
     with plt.rc_context(_STYLE):
         _cm_path(runs, meta, out / "cm_path.png")
         made.append(out / "cm_path.png")
-        specs = [
-            ("head_angle_error", "θ̃_n = θ_n − θ_ref [rad]", "Head-angle error", None, False, ()),
-            ("vt_error", "ṽ_t = v_t − v_ref [m/s]", "Tangential-velocity error", None, False, ()),
-            ("lam_dot", "λ̇ [rad/s]", "Gait frequency", None, False,
-             ((GAIT_FREQUENCY_LIMIT, "book limit 2 rad/s"),)),
-            ("phi0", "φ0 [rad]", "Gait offset", None, False, ()),
-            ("h", "‖h‖ [rad]", "VHC error norm", norm, True, ()),
-            ("tau", "‖τ‖ [N m]", "Joint torque norm", norm, False, ()),
-        ]
-        for key, ylabel, title, tf, logy, hl in specs:
-            name = {"h": "vhc_norm", "tau": "torque_norm", "lam_dot": "gait_frequency", "phi0": "offset"}.get(key, key)
-            if _time_plot(runs, key, ylabel, title, out / f"{name}.png", tf, logy, hl):
+        for key, s in signals.items():
+            if not s.get("plot"):
+                continue
+            name = s.get("figure") or key
+            vector = any(key in ts and ts[key].ndim == 2 for _, ts in runs)
+            title = f"{s['label'].split(' [')[0]} ({s['unit']})" if s.get("unit") else s["label"]
+            if _time_plot(runs, key, s["label"], title, out / f"{name}.png", norm if vector else None,
+                          bool(s.get("logy")), HLINES.get(name, ())):
                 made.append(out / f"{name}.png")
-        for gain in ("eta", "eta_h", "eta_sigma", "eta0"):
-            if _time_plot(runs, gain, f"{gain} [-]", f"Switching gain {gain}", out / f"gain_{gain}.png"):
-                made.append(out / f"gain_{gain}.png")
         if meta.get("channel_width_m") is not None:
             return made  # no ground friction in the channel
         fkeys = ("mu_t", "mu_n", "μ [-]") if "mu_t" in runs[0][1] else ("ct", "cn", "c [N s/m]")

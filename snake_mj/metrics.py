@@ -1,9 +1,12 @@
-"""Run metrics (spec 40, "Metrics every run reports").
+"""Run metrics: the loop's own (status, torque, energy, health, timing), the task's (tracking,
+distance; :meth:`snake_mj.task.Task.metrics`) and the declared signals' summaries.
 
-Settling window: t ≥ ``t_settle_s`` (the ``_all`` variants use the whole run); a run shorter than
-``t_settle_s`` uses its second half. Units are in the key names. Health keys for engines without
-a floor contact to measure: the analytic planar model carries exactly m g per link (ratio 1, no
-contact loss); the channel has no floor contact at all (ratios 0).
+Honest numbers: a value that is not finite, or does not apply (an empty settling window, a
+signal the controller does not have, a health quantity the engine cannot measure), is ``None``
+(``null`` in metrics.json), never 0. Settling window: t ≥ ``t_settle_s`` (the ``_all`` variants
+use the whole run); a run shorter than ``t_settle_s`` uses its second half. Units are in the key
+names. Health: the analytic planar model carries exactly m g per link (ratio 1, no contact
+loss, no lift), the channel has no floor contact (null).
 """
 
 from __future__ import annotations
@@ -13,105 +16,132 @@ from typing import Any
 
 import numpy as np
 
-import snake_mj
+from snake_mj.provenance import METRICS_SCHEMA_VERSION, provenance
 from snake_mj.runner import RunResult
 
-CONTROLLER_GAINS = ("eta", "eta_h", "eta_sigma", "eta0")
+
+def _finite_or_none(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, list):
+        return [_finite_or_none(x) for x in v]
+    return v
 
 
-def _rms(x: np.ndarray) -> float:
+def _mean(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x**2))) if x.size else 0.0
+    return float(np.mean(x)) if x.size else None
 
 
-def _mean(x: np.ndarray) -> float:
+def _rms(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
-    return float(np.mean(x)) if x.size else 0.0
+    return float(np.sqrt(np.mean(x**2))) if x.size else None
 
 
-def _maxabs(x: np.ndarray) -> float:
+def _maxabs(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
-    return float(np.max(np.abs(x))) if x.size else 0.0
+    return float(np.max(np.abs(x))) if x.size else None
+
+
+def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
+    """t ≥ t_settle, or the second half of a run shorter than that."""
+    if t.size == 0:
+        return np.zeros(0, bool)
+    return t >= t_settle if t[-1] > t_settle else t >= t[-1] / 2
+
+
+def _health(res: RunResult, steps: int) -> dict[str, Any]:
+    tot = res.totals
+    if res.info.get("robot_kind") == "channel":
+        return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
+                    max_link_lift_m=None)
+    if math.isinf(tot["ratio_min"]):
+        if res.engine == "analytic":  # exactly m g per link, by the model
+            return dict(min_total_normal_force_ratio=1.0, max_total_normal_force_ratio=1.0, contact_loss_fraction=0.0,
+                        max_link_lift_m=0.0)
+        return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
+                    max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
+    return dict(min_total_normal_force_ratio=float(tot["ratio_min"]), max_total_normal_force_ratio=float(tot["ratio_max"]),
+                contact_loss_fraction=tot["contact_loss_steps"] / steps,
+                max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
+
+
+def signal_summaries(res: RunResult) -> dict[str, Any]:
+    """final_/max_/min_abs_ metrics of the declared signals that ask for them."""
+    out: dict[str, Any] = {}
+    ts = res.timeseries
+    for name, s in res.signals.items():
+        if not s.summary or name not in ts:
+            continue
+        y = ts[name]
+        y = y[np.isfinite(y)] if y.ndim == 1 else y
+        for kind in s.summary:
+            key = f"{kind}_{name}"
+            if y.size == 0 or y.ndim != 1:
+                out[key] = None
+            elif kind == "final":
+                out[key] = float(y[-1])
+            elif kind == "max":
+                out[key] = float(np.max(y))
+            elif kind == "min_abs":
+                out[key] = float(np.min(np.abs(y)))
+            else:
+                raise ValueError(f"signal {name!r}: unknown summary {kind!r} (final, max, min_abs)")
+    return out
 
 
 def compute(res: RunResult) -> dict[str, Any]:
-    """All metrics of a run as a JSON-ready dict of finite numbers and strings."""
-    sc, ts, tot = res.scenario, res.timeseries, res.totals
-    t = ts["t"]
-    t_settle = sc["t_settle_s"]
-    win = t >= t_settle if t[-1] > t_settle else t >= t[-1] / 2
-    p = ts["p"]
-    tau = ts.get("tau", np.zeros((len(t), tot["n"] - 1)))
-    tau_norm = np.linalg.norm(np.nan_to_num(tau), axis=1)
+    """All metrics of a run as a JSON-ready dict (numbers, strings, lists and null)."""
+    ts, tot, info = res.timeseries, res.totals, res.info
+    t = ts.get("t", np.zeros(0))
+    n = int(tot["n"])
+    win = settling_window(t, res.config.t_settle_s)
+    tau = ts.get("tau", np.full((len(t), n - 1), np.nan))
     valid_tau = np.all(np.isfinite(tau), axis=1)
+    tau_norm = np.linalg.norm(np.nan_to_num(tau), axis=1)
     h = ts.get("h")
     h_norm = np.linalg.norm(h, axis=1) if h is not None and h.ndim == 2 else np.full(len(t), np.nan)
+    finite_h = h_norm[np.isfinite(h_norm)]
     lam_dot = ts.get("lam_dot", np.full(len(t), np.nan))
     steps = max(res.steps, 1)
     m: dict[str, Any] = {
-        "scenario": sc.name,
+        "metrics_schema": METRICS_SCHEMA_VERSION,
+        "scenario": info.get("scenario"),
         "engine": res.engine,
-        "controller": sc.controller_kind,
+        "controller": info.get("controller"),
         "status": res.status,
         "reason": res.reason,
-        "duration_s": float(t[-1]),
-        "control_dt_s": sc["control_dt_s"],
+        "duration_s": float(t[-1]) if t.size else 0.0,
+        "control_dt_s": res.config.control_dt_s,
         "physics_dt_s": res.physics_dt_s,
-        "seed": sc["seed"],
-        "offset": sc["robot"]["offset"],
-        "kappa": sc["friction"]["kappa"],
-        "version": snake_mj.__version__,
-        "final_cm": [float(p[-1, 0]), float(p[-1, 1])],
-        "distance_m": float(np.linalg.norm(p[-1] - p[0])),
-        "path_length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
-        "mean_vt_mps": _mean(ts["vt"][win]),
-        "rms_head_angle_error_rad": _rms(ts["head_angle_error"][win]),
-        "max_abs_head_angle_error_rad": _maxabs(ts["head_angle_error"][win]),
-        "rms_head_angle_error_rad_all": _rms(ts["head_angle_error"]),
-        "max_abs_head_angle_error_rad_all": _maxabs(ts["head_angle_error"]),
-        "rms_vt_error_mps": _rms(ts["vt_error"][win]),
-        "mean_vt_error_mps": _mean(ts["vt_error"][win]),
-        "rms_vt_error_mps_all": _rms(ts["vt_error"]),
-        "mean_vt_error_mps_all": _mean(ts["vt_error"]),
+        "seed": info.get("seed"),
+        "offset": info.get("offset"),
+        "kappa": info.get("kappa"),
+        "version": provenance()["snake_mj"],
+        "provenance": provenance(),
         "rms_vhc_norm_rad": _rms(h_norm[win]),
         "rms_vhc_norm_rad_all": _rms(h_norm),
-        "final_vhc_norm_rad": float(h_norm[np.isfinite(h_norm)][-1]) if np.isfinite(h_norm).any() else 0.0,
+        "final_vhc_norm_rad": float(finite_h[-1]) if finite_h.size else None,
         "mean_torque_norm_nm": _mean(tau_norm[win & valid_tau]),
         "mean_torque_norm_nm_all": _mean(tau_norm[valid_tau]),
-        "max_torque_norm_nm": float(tot["max_tau_norm"]),
+        "max_torque_norm_nm": float(tot["max_tau_norm"]) if res.steps else None,
         "torque_saturation_fraction": tot["sat_steps"] / steps,
-        "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * (tot["n"] - 1)),
+        "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * (n - 1)),
         "mechanical_energy_j": float(tot["energy"]),
         "max_gait_frequency_radps": _maxabs(lam_dot),
         "mean_gait_frequency_radps": _mean(lam_dot[win]),
         "wall_time_s": res.wall_time_s,
-        "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 else 0.0,
+        "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,
-        "mujoco_warnings": int(tot["warnings"]),
+        "mujoco_warnings": int(tot["warnings"]) if res.engine == "mujoco" else None,
         "nan_detected": bool(res.status == "diverged" and "NaN" in res.reason),
+        "signals": {name: s.as_dict() for name, s in res.signals.items() if name in ts},
     }
-    if sc.robot_kind == "channel":
-        ratio_min = ratio_max = 0.0
-        loss = 0.0
-    elif math.isinf(tot["ratio_min"]):  # analytic: exactly m g per link
-        ratio_min = ratio_max = 1.0
-        loss = 0.0
-    else:
-        ratio_min, ratio_max = tot["ratio_min"], tot["ratio_max"]
-        loss = tot["contact_loss_steps"] / steps
-    m.update(min_total_normal_force_ratio=float(ratio_min), max_total_normal_force_ratio=float(ratio_max),
-             contact_loss_fraction=float(loss),
-             max_link_lift_m=float(tot["max_lift"]) if math.isfinite(tot["max_lift"]) else 0.0)
-    if "psi3" in ts:
-        m["min_abs_psi3"] = float(np.nanmin(np.abs(ts["psi3"])))
-    for g in CONTROLLER_GAINS:
-        if g in ts:
-            m[f"final_{g}"] = float(ts[g][np.isfinite(ts[g])][-1])
-            m[f"max_{g}"] = float(np.nanmax(ts[g]))
-    for k, v in m.items():  # never write NaN/Inf into metrics.json
-        if isinstance(v, float) and not math.isfinite(v):
-            m[k] = 0.0
-    return m
+    if t.size:
+        m.update(res.task.metrics(ts, win))
+    m.update(_health(res, steps))
+    m.update(signal_summaries(res))
+    return {k: _finite_or_none(v) for k, v in m.items()}
 
 
 MAIN_KEYS = ("distance_m", "final_cm", "mean_vt_mps", "rms_head_angle_error_rad", "mean_vt_error_mps",

@@ -21,7 +21,7 @@ aligned with the link, whose plane contact frame keeps its first tangent along t
 
 Channel model: ellipsoid links, two wall planes at x = 0 and x = d, no gravity and no floor (the
 book's channel has no ground friction, so nothing must touch a floor), joint damping μ_τ, and
-wall pairs whose softness follows the Hertz law of spec 20 (see :mod:`snake_mj.contact_fit`).
+wall pairs whose softness follows the Hertz law of book eqs. 6.8-6.10 (see :mod:`snake_mj.contact_fit`).
 """
 
 from __future__ import annotations
@@ -228,7 +228,7 @@ class ChannelMJCF:
         hertz_schedule: the plant reschedules each wall pair's stiffness every control step so
             that the force follows the Hertz law exactly at every penetration
             (:func:`snake_mj.contact_fit.secant_solref`); the XML keeps the static fit.
-        margin: contact margin (m); contact engages within r_rub of the wall as in spec 20.
+        margin: contact margin (m); contact engages within r_rub of the wall (book eqs. 6.8-6.9).
     """
 
     thickness: float = 0.02

@@ -107,7 +107,7 @@ def channel_robot(n: int = 10, **kw: object) -> RobotParams:
 
 @dataclass(frozen=True)
 class GroundFriction:
-    """Anisotropic ground friction of the planar model (spec 10, "Ground friction").
+    """Anisotropic ground friction of the planar model (book eqs. 1.6-1.7; the Coulomb ellipse is the project's MuJoCo-matched law).
 
     ``law="viscous"`` uses (ct, cn) in N s/m (book eqs. 1.6-1.7); ``law="coulomb"`` uses the
     friction ellipse with (mu_t, mu_n), normal load m g per link and regularization eps_v.
@@ -144,7 +144,7 @@ class GroundFriction:
 
 @dataclass(frozen=True)
 class ChannelParams:
-    """Channel, link-ellipse and wall-contact parameters of book Table 6.1 (spec 20)."""
+    """Channel, link-ellipse and wall-contact parameters of book Table 6.1 (eqs. 6.8-6.10)."""
 
     a: float = 0.02
     b: float = 0.1
@@ -204,12 +204,10 @@ class GaitParams:
         _check_finite(self, "gait")
 
 
-BOOK_ROBOT = RobotParams()
 BOOK_CHANNEL = ChannelParams()
 
 __all__ = [
     "BOOK_CHANNEL",
-    "BOOK_ROBOT",
     "ChannelParams",
     "FrictionWarning",
     "GRAVITY",

@@ -1,20 +1,40 @@
-"""The MuJoCo plant, and the factory that builds either plant for a scenario.
+"""The MuJoCo plants, and the registry of every plant class by robot kind and engine.
 
-The MuJoCo plant drives the MJCF models of :mod:`snake_mj.mjcf_builder` in the book's
-coordinates (see :mod:`snake_mj.plant_base` for the interface):
+Shape (see :mod:`snake_mj.plant_base` for the interface and the analytic plants):
 
-- ``reset`` writes θ, p, θ̇, ṗ exactly (head-link CM from the chain kinematics, joint angles
-  φ = Dθ) and puts every link at its resting height on the floor (no drop);
-- ``step`` saturates τ at the actuator limit (``ctrlrange``), holds it for one control period
-  (a whole number of physics steps, else :class:`ControlPeriodError`), and updates the ground
-  pair friction μ = κ c(t) or, in the channel, each link-wall pair's coefficient from the slip
-  direction of its contact point (spec 20);
-- ``observe`` returns copies; p and ṗ come from the head link and the exact chain kinematics,
-  which equal ``mj_subtreeVel``'s subtree CM velocity (a test checks both) without the staleness
-  of ``data.subtree_linvel`` after ``mj_step``;
-- ``health`` reports the total ground normal force over n m g, links without contact, the
-  highest link above its resting height, new MuJoCo warnings and NaN. Auto-reset on bad
-  accelerations is disabled: a diverging run raises :class:`SimulationDiverged` instead.
+- :class:`MujocoPlant`: robot-independent MuJoCo base. Owns the compiled model and data,
+  disables auto-reset (a diverging run raises :class:`SimulationDiverged` instead), steps a
+  whole number of physics steps per control period (else :class:`ControlPeriodError`), checks
+  for NaN and explosions after every step, counts MuJoCo warnings and reports per-link contact
+  normal forces. A robot gives its actuators, ``observe`` and the ``geom_to_link`` map.
+- :class:`SnakeMujocoPlant`: a chain of n links on a planar root (``root_x``, ``root_y``,
+  ``root_yaw``, joints φ_i, motors) in book coordinates through :class:`ChainPose`:
+  ``reset`` writes θ, p, θ̇, ṗ exactly (head-link CM from the chain kinematics, φ = Dθ);
+  ``observe`` returns copies, with p and ṗ from the head link and the exact chain kinematics,
+  which equal ``mj_subtreeVel``'s subtree CM velocity (a test checks both) without the
+  staleness of ``data.subtree_linvel`` after ``mj_step``.
+- :class:`MujocoPlanarPlant` (flat ground, a :class:`GroundFrictionPlant`): every link rests at
+  its own height on the floor after ``reset`` (no drop); ``set_ground_friction`` sets the ground
+  pair friction μ = κ c(t); ``health`` reports Σ normal force / (n m g), links without contact,
+  the highest link above its resting height, new MuJoCo warnings and NaN.
+- :class:`MujocoChannelPlant` (between two walls, no ground friction): before every step each
+  link-wall pair's coefficient follows the slip direction of its contact point (wall laws
+  ``book`` and ``ratchet`` of :meth:`ChannelModel.wall_friction`) and, with ``hertz_schedule``,
+  its stiffness the Hertz law at its penetration.
+
+``PLANTS[(robot_kind, engine)]`` is the class to build for a scenario.
+
+The per-step Python around ``mj_step`` is kept lean. Measured (CPU time per control step of a
+PD gait at n = 10, set_ground_friction + observe + step, against a bare replay of the same
+torques and pair coefficients with ``mj_step``): planar 470 µs before against 44 µs bare, now
+125 µs; channel 830 µs against 30 µs, now 225 µs. The old cost was mostly a Python loop over
+``data.warning`` every step (about 140 µs) and building the book state two or three times per
+step. Now pair coefficients are written with one array assignment (planar: only when they
+change), index arrays and constants are precomputed, the divergence check runs on qpos/qvel
+bounds and builds the book state only when a bound nears its limit, and warnings are counted
+when ``health`` is asked. The numbers are unchanged: everything that feeds ``mj_step`` is the
+same floating-point operations in the same order as before (checked bit for bit against the
+previous plants over 3000 steps, planar and channel, with several options).
 """
 
 from __future__ import annotations
@@ -29,7 +49,15 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
-from snake_mj.plant_base import Health, Plant
+from snake_mj.plant_base import (
+    MAX_RATE,
+    MAX_SPEED,
+    AnalyticChannelPlant,
+    AnalyticPlanarPlant,
+    GroundFrictionPlant,
+    Health,
+    Plant,
+)
 from snake_mj.state import BookState
 
 
@@ -43,10 +71,29 @@ def whole_multiple(control_dt: float, physics_dt: float) -> int:
     return int(k)
 
 
+def _index_or_slice(idx: np.ndarray) -> np.ndarray | slice:
+    """``idx`` as a slice when it is a contiguous increasing range (cheaper to index with)."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
+def _owned_state(theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> BookState:
+    """A :class:`BookState` around freshly computed arrays of the right shapes, without the
+    constructor's defensive copies and checks (7 of about 30 µs per ``observe`` at n = 10)."""
+    s = object.__new__(BookState)
+    object.__setattr__(s, "theta", theta)
+    object.__setattr__(s, "p", p)
+    object.__setattr__(s, "theta_dot", theta_dot)
+    object.__setattr__(s, "p_dot", p_dot)
+    return s
+
+
 class ChainPose:
     """qpos/qvel addresses of one snake's planar joints (optionally under a name prefix) and the
-    map book state → MuJoCo state: head-link CM from the chain kinematics, yaw θ_n, φ = Dθ.
-    Used by the plant and, for kinematic posing, by :mod:`snake_mj.render`."""
+    maps between the book state and the MuJoCo state: head-link CM from the chain kinematics,
+    yaw θ_n, φ = Dθ. Used by the plants and, for kinematic posing, by :mod:`snake_mj.render`."""
 
     def __init__(self, model, robot: RobotParams, prefix: str = "") -> None:
         jid = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + name)  # noqa: E731
@@ -58,6 +105,15 @@ class ChainPose:
         self.q_phi = np.array([q(j) for j in joints])
         self.v_phi = np.array([v(j) for j in joints])
         self.chain = ChainModel(robot)
+        n = robot.n
+        # read() gathers from [qpos, qvel, −0.0] rows [−0.0, φ_{n−1} … φ_1, θ_n, x_h, y_h] and their rates
+        nq, nv = model.nq, model.nv
+        row = lambda adr, yaw, phi, x, y: [adr, *phi[::-1], yaw, x, y]  # noqa: E731
+        self._read_idx = np.array([row(nq + nv, self.q_yaw, self.q_phi, self.q_x, self.q_y),
+                                   row(nq + nv, nq + self.v_yaw, nq + self.v_phi, nq + self.v_x, nq + self.v_y)])
+        self._neg_zero = np.array([-0.0])  # the exact additive identity: the running sums start at φ_{n−1}
+        self._lNt = self.chain.l * self.chain.ops.Nt[-1]  # l Nᵀ row of the head, as in cm_from_head
+        self._n = n
 
     def write(self, qpos: np.ndarray, s: BookState, qvel: np.ndarray | None = None) -> None:
         """Write the planar pose (and, given ``qvel``, the rates) of book state ``s``."""
@@ -69,118 +125,237 @@ class ChainPose:
             qvel[self.v_x], qvel[self.v_y], qvel[self.v_yaw] = Xd[-1], Yd[-1], s.theta_dot[-1]
             qvel[self.v_phi] = -np.diff(s.theta_dot)
 
+    def read(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The book state (θ, p, θ̇, ṗ) as new arrays: inverse of :meth:`write`.
+
+        θ_i = θ_n + Σ_{j ≥ i} φ_j (summed from the head) and ``ChainModel.cm_from_head``, in the
+        same floating-point operations and order (bit-identical to them; a test checks it).
+        """
+        return self._read(qpos, qvel)[:4]
+
+    def _read(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`read` and the (cos θ, sin θ) it computed."""
+        n = self._n
+        g = np.concatenate((qpos, qvel, self._neg_zero))[self._read_idx]
+        acc = np.add.accumulate(g[:, :n], axis=1)  # [−0.0, φ_{n−1}, φ_{n−1} + φ_{n−2}, …]
+        acc[:, 0] = 0.0  # θ_n = θ_n + 0.0
+        tt = acc[:, ::-1] + g[:, n : n + 1]
+        theta, theta_dot = tt[0], tt[1]
+        c, s = np.cos(theta), np.sin(theta)
+        dot = self._lNt.dot  # the same BLAS ddot as ``@``, with less call overhead
+        (x, y), (vx, vy) = g[:, n + 1 :].tolist()
+        p = np.array([x + dot(c), y + dot(s)])
+        p_dot = np.array([vx - dot(s * theta_dot), vy + dot(c * theta_dot)])
+        return theta, p, theta_dot, p_dot, c, s
+
 
 class MujocoPlant(Plant):
-    """A MuJoCo snake (planar on flat ground, or in the channel) in book coordinates.
+    """Robot-independent MuJoCo plant: compiled model, stepping, divergence check, warnings.
+
+    A subclass sets ``kind``, ``n``, implements ``reset`` and ``observe`` and fills
+    ``geom_to_link`` (geom id → link index, −1 for other geoms) for :meth:`contact_normals`.
+    It may override :meth:`_before_step` (per-step model updates) and :meth:`_state_bounded`
+    (a cheap sufficient test that the state cannot fail :meth:`_check`).
 
     Args:
-        kind: ``"planar"`` or ``"channel"``.
-        robot: robot parameters (Table 2.1 planar, Table 6.1 channel by default).
-        control_dt: control period (s), a whole multiple of the physics step.
-        planar: planar MJCF options (contact geometry, softness, solver).
-        channel: channel parameters (Table 6.1) for ``kind="channel"``.
-        channel_mjcf: channel MJCF options.
-        kappa: Coulomb coefficient per unit viscous coefficient (s/m), μ = κ c.
+        model: the compiled model (auto-reset is disabled on it).
+        control_dt: control period (s), a whole multiple of the model's timestep.
+        torque_limit: actuator limit (N m).
+        actuators: actuator ids, in the order of the torque vector.
     """
 
     engine = "mujoco"
 
-    def __init__(
-        self,
-        kind: str = "planar",
-        robot: RobotParams | None = None,
-        control_dt: float = 1e-3,
-        planar: PlanarMJCF | None = None,
-        channel: ChannelParams | None = None,
-        channel_mjcf: ChannelMJCF | None = None,
-        kappa: float = 0.2,
-    ) -> None:
-        if kind not in ("planar", "channel"):
-            raise ValueError(f"kind = {kind!r}: must be 'planar' or 'channel'")
-        self.kind = kind
-        self.kappa = float(kappa)
-        if kind == "planar":
-            self.robot = robot or RobotParams()
-            self.opts = planar or PlanarMJCF()
-            self.model = compile_model(build_planar(self.robot, self.opts))
-            self.channel = None
-        else:
-            self.channel = channel or ChannelParams()
-            self.robot = robot or channel_robot()
-            self.opts = channel_mjcf or ChannelMJCF()
-            self.model = compile_model(build_channel(self.robot, self.channel, self.opts))
-        m = self.model
-        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-        self.data = mujoco.MjData(m)
-        self.n = self.robot.n
+    def __init__(self, model: mujoco.MjModel, control_dt: float, torque_limit: float, actuators: np.ndarray) -> None:
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        self.model = model
+        self.data = mujoco.MjData(model)
         self.control_dt = float(control_dt)
-        self.n_sub = whole_multiple(self.control_dt, m.opt.timestep)
-        self.torque_limit = self.robot.torque_limit
+        self.n_sub = whole_multiple(self.control_dt, model.opt.timestep)
+        self.torque_limit = torque_limit
+        self.act = np.asarray(actuators, dtype=int)
+        self._ctrl = _index_or_slice(self.act)
+        self.geom_to_link = np.full(model.ngeom, -1)
         self.time = 0.0
-        self._index()
-        self.chain = self.pose.chain
-        if kind == "channel":
-            self.analytic = ChannelModel(self.robot, self.channel)
-            self.z_rest = np.zeros(self.n)
-            self._pair_inv = np.maximum(m.body_invweight0[m.geom_bodyid[m.pair_geom1], 0],
-                                        m.body_invweight0[m.geom_bodyid[m.pair_geom2], 0])
-            if self.opts.hertz_schedule:
-                d = contact_fit.SCHEDULE_IMPEDANCE
-                m.pair_solimp[:, 0] = m.pair_solimp[:, 1] = d
-        else:
-            self.z_rest = self._rest_height()
         self._warn0 = 0
-        self._last_warnings = 0
-        self._last_fric: tuple[float, float] | None = None
-
-    # ----------------------------------------------------------------- indexing
-    def _index(self) -> None:
-        m, n = self.model, self.n
-        jid = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-        self.pose = ChainPose(m, self.robot)
-        p = self.pose
-        self.q_x, self.q_y, self.q_yaw, self.q_phi = p.q_x, p.q_y, p.q_yaw, p.q_phi
-        self.v_x, self.v_y, self.v_yaw, self.v_phi = p.v_x, p.v_y, p.v_yaw, p.v_phi
-        self.act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor_{i}")
-                             for i in range(1, n)])
-        self.body = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link_{i}")
-                              for i in range(1, n + 1)])
-        if self.kind == "planar":
-            self.q_z = m.jnt_qposadr[jid("root_z")]
-            self.v_z = m.jnt_dofadr[jid("root_z")]
-            per_link = self.opts.vertical == "per_link"
-            lifts = [jid(f"lift_{i}") for i in range(1, n)] if per_link else []
-            self.q_lift = np.array([m.jnt_qposadr[j] for j in lifts], int)
-            self.v_lift = np.array([m.jnt_dofadr[j] for j in lifts], int)
-            self.pairs = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, f"ground_{i}")
-                                   for i in range(1, n + 1)])
-            self.contact_geom = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"contact_{i}")
-                                          for i in range(1, n + 1)])
-        else:
-            self.pairs_l = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, f"wall_left_{i}")
-                                     for i in range(1, n + 1)])
-            self.pairs_r = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, f"wall_right_{i}")
-                                     for i in range(1, n + 1)])
-            self.contact_geom = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"ellipse_{i}")
-                                          for i in range(1, n + 1)])
-        self.geom_to_link = np.full(m.ngeom, -1)
-        self.geom_to_link[self.contact_geom] = np.arange(n)
 
     def physics_dt(self) -> float:
         return float(self.model.opt.timestep)
 
+    # ----------------------------------------------------------------- stepping
+    def _before_step(self) -> None:
+        """Per-control-step model updates before the physics steps (none here)."""
+
+    def _state_bounded(self) -> bool:
+        """True when the state certainly passes the divergence check (default: never known)."""
+        return False
+
+    def _full_check(self) -> None:
+        """NaN/Inf in qpos/qvel, then the book-state check :meth:`_check`."""
+        d = self.data
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            bad = "qpos" if not np.all(np.isfinite(d.qpos)) else "qvel"
+            raise SimulationDiverged(self.time, f"MuJoCo {bad}", "NaN/Inf")
+        self._check(self.observe().to_vector())
+
+    def step(self, tau: np.ndarray) -> np.ndarray:
+        tau = self.saturate(tau)
+        self._before_step()
+        m, d = self.model, self.data
+        d.ctrl[self._ctrl] = tau
+        for _ in range(self.n_sub):
+            mujoco.mj_step(m, d)
+        self.time += self.control_dt
+        if not self._state_bounded():
+            self._full_check()
+        return tau
+
+    # ----------------------------------------------------------------- health
+    def _warning_count(self) -> int:
+        return int(self.data.warning.number.sum())
+
+    def _new_warnings(self) -> int:
+        """MuJoCo warnings since the previous call (or the reset)."""
+        w = self._warning_count()
+        new, self._warn0 = w - self._warn0, w
+        return new
+
+    def _nan(self) -> bool:
+        d = self.data
+        return not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+
+    def contact_normals(self) -> np.ndarray:
+        """Normal force (N) on each link from its contacts (``geom_to_link``) at the last step."""
+        d = self.data
+        if d.ncon == 0:
+            return np.zeros(self.n)
+        con = d.contact
+        l1 = self.geom_to_link[con.geom1]
+        link = np.where(l1 >= 0, l1, self.geom_to_link[con.geom2])
+        adr = con.efc_address
+        ok = (link >= 0) & (adr >= 0)
+        # bincount adds in contact order from 0, as np.add.at did
+        return np.bincount(link[ok], weights=d.efc_force[adr[ok]], minlength=self.n)
+
+    def health(self) -> Health:
+        return Health(warnings=self._new_warnings(), nan=self._nan())
+
+
+class SnakeMujocoPlant(MujocoPlant):
+    """A MuJoCo snake (links ``link_i``, joints as in :class:`ChainPose`, motors ``motor_i``,
+    contact geoms ``<contact_geom>_i``) in book coordinates.
+
+    Args:
+        robot: robot parameters.
+        model: the compiled model.
+        control_dt: control period (s).
+        contact_geom: name prefix of each link's contact geom.
+    """
+
+    def __init__(self, robot: RobotParams, model: mujoco.MjModel, control_dt: float, contact_geom: str) -> None:
+        name2id = lambda typ, name: mujoco.mj_name2id(model, typ, name)  # noqa: E731
+        n = robot.n
+        act = [name2id(mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor_{i}") for i in range(1, n)]
+        super().__init__(model, control_dt, robot.torque_limit, act)
+        self.robot = robot
+        self.n = n
+        self.pose = p = ChainPose(model, robot)
+        self.chain = p.chain
+        self.q_x, self.q_y, self.q_yaw, self.q_phi = p.q_x, p.q_y, p.q_yaw, p.q_phi
+        self.v_x, self.v_y, self.v_yaw, self.v_phi = p.v_x, p.v_y, p.v_yaw, p.v_phi
+        links = range(1, n + 1)
+        self.body = np.array([name2id(mujoco.mjtObj.mjOBJ_BODY, f"link_{i}") for i in links])
+        self.contact_geom = np.array([name2id(mujoco.mjtObj.mjOBJ_GEOM, f"{contact_geom}_{i}") for i in links])
+        self.geom_to_link[self.contact_geom] = np.arange(n)
+        # Divergence bounds on |qvel| (θ̇_i = θ̇_n + Σ_{k ≥ i} φ̇_k): |θ̇_i| ≤ Σ|qvel|, and with
+        # ṗ = head velocity ∓ l Nᵀ_n (sin/cos θ ∘ θ̇),
+        # |ṗ_x| + |ṗ_y| ≤ Σ|qvel| + 2 Σ_i |l N_ni| |θ̇_i|
+        #               ≤ Σ|qvel| + 2 (‖l N_n‖₁ |θ̇_n| + Σ_k |φ̇_k| Σ_{i ≤ k} |l N_ni|).
+        # One weight vector bounds both over their limits; no weight is zero, so the bound is NaN
+        # or Inf whenever a qvel is.
+        rate = np.ones(model.nv)
+        speed = np.ones(model.nv)
+        cum = np.cumsum(np.abs(p._lNt))
+        speed[p.v_yaw] += 2.0 * cum[-1]
+        speed[p.v_phi] += 2.0 * cum[:-1]
+        self._bound_w = np.maximum(rate / MAX_RATE, speed / MAX_SPEED)
+        self._ones_q = np.ones(model.nq)
+
+    def _state_bounded(self) -> bool:
+        """Both divergence bounds under half their limit and Σ|qpos| finite (so are θ and p): then
+        :meth:`_check` cannot raise and the book state is not built. Otherwise (about 2 % of the
+        steps of a PD gait from rest, measured) the full check runs and raises exactly as before."""
+        d = self.data
+        return bool(self._bound_w.dot(np.abs(d.qvel)) < 0.5 and self._ones_q.dot(np.abs(d.qpos)) < 1e300)
+
     # ----------------------------------------------------------------- state I/O
-    def _write(self, state: BookState, z: np.ndarray | float) -> None:
+    def _write(self, state: BookState, z: np.ndarray | float | None = None) -> None:
         """Set the MuJoCo state from a book state; ``z`` are the links' height offsets (planar)."""
-        m, d, n = self.model, self.data, self.n
+        m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self.pose.write(d.qpos, state, d.qvel)
-        if self.kind == "planar":
-            z = np.broadcast_to(np.asarray(z, dtype=float), (n,))
-            d.qpos[self.q_z] = z[-1]
-            if self.q_lift.size:
-                d.qpos[self.q_lift] = z[:-1] - z[1:]  # lift_i: link i relative to link i+1
+        self._write_heights(d.qpos, z)
         mujoco.mj_forward(m, d)
+
+    def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
+        """Write the vertical pose (none: the snake has no vertical joints)."""
+
+    def reset(self, state: BookState) -> None:
+        if state.n != self.n:
+            raise ValueError(f"state has n = {state.n} links, plant has {self.n}")
+        self._write(state)
+        self.time = 0.0
+        self._warn0 = self._warning_count()
+
+    def observe(self) -> BookState:
+        d = self.data
+        return _owned_state(*self.pose.read(d.qpos, d.qvel))
+
+
+class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
+    """The MuJoCo planar snake on flat ground with anisotropic Coulomb ground friction.
+
+    Args:
+        robot: robot parameters (Table 2.1 by default).
+        control_dt: control period (s), a whole multiple of the physics step.
+        planar: planar MJCF options (contact geometry, softness, solver).
+        kappa: Coulomb coefficient per unit viscous coefficient (s/m), μ = κ c.
+    """
+
+    kind = "planar"
+    coulomb = True
+
+    def __init__(
+        self,
+        robot: RobotParams | None = None,
+        control_dt: float = 1e-3,
+        planar: PlanarMJCF | None = None,
+        kappa: float = 0.2,
+    ) -> None:
+        robot = robot or RobotParams()
+        self.opts = planar or PlanarMJCF()
+        self.kappa = float(kappa)
+        m = compile_model(build_planar(robot, self.opts))
+        super().__init__(robot, m, control_dt, "contact")
+        n = self.n
+        jid = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
+        self.q_z = m.jnt_qposadr[jid("root_z")]
+        self.v_z = m.jnt_dofadr[jid("root_z")]
+        lifts = [jid(f"lift_{i}") for i in range(1, n)] if self.opts.vertical == "per_link" else []
+        self.q_lift = np.array([m.jnt_qposadr[j] for j in lifts], int)
+        self.v_lift = np.array([m.jnt_dofadr[j] for j in lifts], int)
+        self.pairs = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, f"ground_{i}") for i in range(1, n + 1)])
+        # every ground pair gets the same (μ_t, μ_n): write them as one block when it is one
+        self._pair_rows = _index_or_slice(np.sort(self.pairs))
+        self._pair_friction = m.pair_friction
+        self._last_fric: tuple[float, float] | None = None
+        self.z_rest = self._rest_height()
+
+    def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
+        z = np.broadcast_to(np.asarray(self.z_rest if z is None else z, dtype=float), (self.n,))
+        qpos[self.q_z] = z[-1]
+        if self.q_lift.size:
+            qpos[self.q_lift] = z[:-1] - z[1:]  # lift_i: link i relative to link i+1
 
     def _rest_height(self) -> np.ndarray:
         """Per-link height offsets (m, from the touching height) at which each link rests.
@@ -212,35 +387,10 @@ class MujocoPlant(Plant):
             raise RuntimeError(f"resting height search failed: {sol.message}")
         return sol.x
 
-    def reset(self, state: BookState) -> None:
-        if state.n != self.n:
-            raise ValueError(f"state has n = {state.n} links, plant has {self.n}")
-        self._write(state, self.z_rest)
-        self.time = 0.0
-        self._warn0 = self._warning_count()
-        self._last_warnings = 0
-        if self.kind == "channel":
-            self._update_walls()
-
-    def observe(self) -> BookState:
-        d = self.data
-        phi = d.qpos[self.q_phi]
-        phi_dot = d.qvel[self.v_phi]
-        theta = d.qpos[self.q_yaw] + np.concatenate([np.cumsum(phi[::-1])[::-1], [0.0]])
-        theta_dot = d.qvel[self.v_yaw] + np.concatenate([np.cumsum(phi_dot[::-1])[::-1], [0.0]])
-        head = np.array([d.qpos[self.q_x], d.qpos[self.q_y]])
-        head_v = np.array([d.qvel[self.v_x], d.qvel[self.v_y]])
-        p, p_dot = self.chain.cm_from_head(theta, theta_dot, head, head_v)
-        return BookState(theta, p, theta_dot, p_dot)
-
-    # ----------------------------------------------------------------- friction
     def set_ground_friction(self, ct: float, cn: float) -> None:
-        if self.kind != "planar":
-            return
         mu = (self.kappa * ct, self.kappa * cn)
         if mu != self._last_fric:
-            self.model.pair_friction[self.pairs, 0] = mu[0]
-            self.model.pair_friction[self.pairs, 1] = mu[1]
+            self._pair_friction[self._pair_rows, :2] = mu
             self._last_fric = mu
 
     @property
@@ -249,64 +399,8 @@ class MujocoPlant(Plant):
         f = self.model.pair_friction[self.pairs[0]]
         return float(f[0]), float(f[1])
 
-    def _update_walls(self) -> None:
-        """Per control step (spec 20): each link-wall friction coefficient from its contact
-        point's slip direction and, with ``hertz_schedule``, each pair's stiffness from its
-        penetration (see :mod:`snake_mj.contact_fit`)."""
-        x = self.observe().to_vector()
-        k = self.analytic.wall_contacts(x)
-        c = self.channel
-        if self.opts.hertz_schedule:
-            inv_l, inv_r = self._pair_inv[self.pairs_l], self._pair_inv[self.pairs_r]
-            self.model.pair_solref[self.pairs_l] = contact_fit.secant_solref(self.analytic, k["g_l"], inv_l)
-            self.model.pair_solref[self.pairs_r] = contact_fit.secant_solref(self.analytic, k["g_r"], inv_r)
-        if c.wall_law in ("book", "ratchet"):  # MuJoCo: Coulomb with a slip-direction coefficient
-            mu_l = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_l"]))
-            mu_r = c.mu_fric * (1.0 - np.tanh(c.k_fric * k["v_r"]))
-        else:
-            mu_l = mu_r = np.full(self.n, c.mu_fric)
-        pf = self.model.pair_friction
-        pf[self.pairs_l, 0] = pf[self.pairs_l, 1] = mu_l
-        pf[self.pairs_r, 0] = pf[self.pairs_r, 1] = mu_r
-
-    # ----------------------------------------------------------------- stepping
-    def _warning_count(self) -> int:
-        return int(sum(w.number for w in self.data.warning))
-
-    def step(self, tau: np.ndarray) -> np.ndarray:
-        tau = self.saturate(tau)
-        m, d = self.model, self.data
-        if self.kind == "channel":
-            self._update_walls()
-        d.ctrl[self.act] = tau
-        for _ in range(self.n_sub):
-            mujoco.mj_step(m, d)
-        self.time += self.control_dt
-        w = self._warning_count()
-        self._last_warnings, self._warn0 = w - self._warn0, w
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            bad = "qpos" if not np.all(np.isfinite(d.qpos)) else "qvel"
-            raise SimulationDiverged(self.time, f"MuJoCo {bad}", "NaN/Inf")
-        self._check(self.observe().to_vector())
-        return tau
-
-    # ----------------------------------------------------------------- health
-    def contact_normals(self) -> np.ndarray:
-        """Normal force (N) on each link from its ground / wall contacts at the last step."""
-        d = self.data
-        out = np.zeros(self.n)
-        if d.ncon == 0:
-            return out
-        con = d.contact
-        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
-        link = np.where(self.geom_to_link[g1] >= 0, self.geom_to_link[g1], self.geom_to_link[g2])
-        adr = np.asarray(con.efc_address)
-        ok = (link >= 0) & (adr >= 0)
-        np.add.at(out, link[ok], d.efc_force[adr[ok]])
-        return out
-
     def link_heights(self) -> np.ndarray:
-        """Height offset of each link CM (tail → head) from the touching height (planar model)."""
+        """Height offset of each link CM (tail → head) from the touching height."""
         d = self.data
         if self.q_lift.size == 0:
             return np.full(self.n, d.qpos[self.q_z])
@@ -315,17 +409,116 @@ class MujocoPlant(Plant):
 
     def health(self) -> Health:
         normals = self.contact_normals()
-        nan = not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel)))
-        if self.kind == "planar":
-            w = self.robot.mass * GRAVITY
-            return Health(
-                normal_force_ratio=float(normals.sum() / (self.n * w)),
-                links_without_contact=int(np.sum(normals <= 0.0)),
-                max_lift_m=float(np.max(self.link_heights() - self.z_rest)),
-                warnings=self._last_warnings,
-                nan=nan,
-            )
-        return Health(warnings=self._last_warnings, nan=nan, extra={"wall_force_total_n": float(normals.sum())})
+        w = self.robot.mass * GRAVITY
+        return Health(
+            normal_force_ratio=float(normals.sum() / (self.n * w)),
+            links_without_contact=int((normals <= 0.0).sum()),
+            max_lift_m=float((self.link_heights() - self.z_rest).max()),
+            warnings=self._new_warnings(),
+            nan=self._nan(),
+        )
+
+
+class MujocoChannelPlant(SnakeMujocoPlant):
+    """The MuJoCo snake of ellipsoid links between two walls (book ch. 6); no ground friction.
+
+    Args:
+        robot: robot parameters (Table 6.1 by default).
+        control_dt: control period (s), a whole multiple of the physics step.
+        channel: channel parameters (Table 6.1).
+        channel_mjcf: channel MJCF options (by default the Hertz wall fit and the per-step
+            stiffness schedule).
+    """
+
+    kind = "channel"
+
+    def __init__(
+        self,
+        robot: RobotParams | None = None,
+        control_dt: float = 1e-3,
+        channel: ChannelParams | None = None,
+        channel_mjcf: ChannelMJCF | None = None,
+    ) -> None:
+        self.channel = c = channel or ChannelParams()
+        robot = robot or channel_robot()
+        self.opts = channel_mjcf or ChannelMJCF()
+        m = compile_model(build_channel(robot, c, self.opts))
+        super().__init__(robot, m, control_dt, "ellipse")
+        n = self.n
+        self.analytic = ChannelModel(self.robot, c)
+        pair = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, name)  # noqa: E731
+        self.pairs_l = np.array([pair(f"wall_left_{i}") for i in range(1, n + 1)])
+        self.pairs_r = np.array([pair(f"wall_right_{i}") for i in range(1, n + 1)])
+        self._pairs = np.array([self.pairs_l, self.pairs_r])  # 2 × n: left wall row, right wall row
+        self._pair_inv = np.maximum(m.body_invweight0[m.geom_bodyid[m.pair_geom1], 0],
+                                    m.body_invweight0[m.geom_bodyid[m.pair_geom2], 0])
+        self._inv = self._pair_inv[self._pairs]
+        if self.opts.hertz_schedule:
+            d = contact_fit.SCHEDULE_IMPEDANCE
+            m.pair_solimp[:, 0] = m.pair_solimp[:, 1] = d
+        self._slip_mu = c.wall_law in ("book", "ratchet")  # MuJoCo: Coulomb with a slip-direction coefficient
+        self._pair_friction, self._pair_solref = m.pair_friction, m.pair_solref
+        an = self.analytic
+        self._Nt, self._l, self._aa, self._bb = an.ops.Nt, an.l, c.a * c.a, c.b * c.b
+        self._sides = np.array([[-1.0], [1.0]])  # X ∓ w = X + (∓1) w exactly
+        self._neg_inv = -self._inv  # P (1 − d)(−Â)/x = −(P (1 − d) Â / x) exactly (IEEE is sign-symmetric)
+
+    def reset(self, state: BookState) -> None:
+        super().reset(state)
+        if not self._slip_mu:
+            self._pair_friction[self._pairs, :2] = self.channel.mu_fric  # constant: set once
+        if self.opts.hertz_schedule:  # both columns once; per step only the stiffness changes
+            g, _ = self._wall_gaps_slips()
+            self._pair_solref[self._pairs.ravel()] = contact_fit.secant_solref(self.analytic, g.ravel(),
+                                                                             self._inv.ravel())
+        self._update_walls()
+
+    def _before_step(self) -> None:
+        self._update_walls()
+
+    def _wall_gaps_slips(self) -> tuple[np.ndarray, np.ndarray]:
+        """Gap g and slip velocity v (+Y) of each link's extreme point, 2 × n (left wall row,
+        right wall row): ``ChannelModel.wall_contacts``' g_l, g_r, v_l, v_r in the same
+        floating-point operations, without the forces (a test checks it)."""
+        d = self.data
+        theta, p, theta_dot, p_dot, c, s = self.pose._read(d.qpos, d.qvel)
+        Nt, l = self._Nt, self._l
+        X = -l * Nt.dot(c) + p[0]  # Nt.dot: the same BLAS gemv as ``Nt @``
+        Yd = -l * Nt.dot(c * theta_dot) + p_dot[1]
+        w = np.sqrt(self._bb * c * c + self._aa * s * s)
+        ext = X + self._sides * w  # [x_l; x_r]
+        g = ext.copy()
+        g[1] = self.channel.width - ext[1]
+        v = Yd + theta_dot * (ext - X)
+        return g, v
+
+    def _scheduled_stiffness(self, g: np.ndarray) -> np.ndarray:
+        """The stiffness column −k of :func:`contact_fit.secant_solref` at the gaps g, in its
+        floating-point operations (its damping column is constant; a test checks both)."""
+        r = self.channel.r_rub
+        x = np.maximum(r - g, contact_fit.SCHEDULE_FLOOR_M)
+        P = self.analytic.normal_force(r - x)
+        return P * (1.0 - contact_fit.SCHEDULE_IMPEDANCE) * self._neg_inv / x
+
+    def _update_walls(self) -> None:
+        """Per control step: each link-wall friction coefficient from its contact point's slip
+        direction (wall laws ``book``, ``ratchet``; constant otherwise, set at reset) and, with
+        ``hertz_schedule``, each pair's stiffness from its penetration (see
+        :mod:`snake_mj.contact_fit`)."""
+        if not (self.opts.hertz_schedule or self._slip_mu):
+            return
+        g, v = self._wall_gaps_slips()
+        if self.opts.hertz_schedule:
+            self._pair_solref[self._pairs, 0] = self._scheduled_stiffness(g)
+        if self._slip_mu:
+            c = self.channel
+            mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * v))
+            self._pair_friction[self._pairs, :2] = mu[..., None]
+
+    def health(self) -> Health:
+        normals = self.contact_normals()
+        return Health(warnings=self._new_warnings(), nan=self._nan(),
+                      extra={"wall_force_total_n": float(normals.sum())})
 
 
 def book_state_error(a: BookState, b: BookState) -> float:
@@ -333,4 +526,14 @@ def book_state_error(a: BookState, b: BookState) -> float:
     return float(np.max(np.abs(a.to_vector() - b.to_vector())))
 
 
-__all__ = ["MujocoPlant", "book_state_error", "whole_multiple"]
+PLANTS: dict[tuple[str, str], type[Plant]] = {
+    ("planar", "analytic"): AnalyticPlanarPlant,
+    ("channel", "analytic"): AnalyticChannelPlant,
+    ("planar", "mujoco"): MujocoPlanarPlant,
+    ("channel", "mujoco"): MujocoChannelPlant,
+}
+"""Plant class by (robot kind, engine)."""
+
+
+__all__ = ["PLANTS", "ChainPose", "MujocoChannelPlant", "MujocoPlanarPlant", "MujocoPlant", "SnakeMujocoPlant",
+           "book_state_error", "whole_multiple"]

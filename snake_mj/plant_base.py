@@ -1,21 +1,38 @@
-"""The small interface every plant implements, and the analytic plant.
+"""The interface every plant implements, the ground-friction mixin, and the analytic plants.
 
 A plant is driven by the one control loop (:mod:`snake_mj.runner`) in the book's coordinates:
-``reset(state)`` → repeatedly ``set_ground_friction(ct, cn)``, ``step(tau)``, ``observe()``,
+``reset(state)`` → repeatedly ``step(tau)``, ``observe()`` and, at the logging stride,
 ``health()``. Torques are in book order (τ_i acts on link i from link i+1, i = 1..n−1, N m) and
 are saturated at the actuator limit by the plant. ``step`` advances exactly one control period
-with the torque held.
+with the torque held, and raises :class:`SimulationDiverged` on NaN or an exploding state at
+every step (``health`` is a report, not the divergence check).
+
+Shape (one class per robot and engine, no branching on the robot inside a plant):
+
+- :class:`Plant`: the robot-independent interface (``kind``, ``engine``, ``n``, ``control_dt``,
+  ``torque_limit``, ``time``; ``reset``, ``step``, ``observe``, ``health``, ``physics_dt``,
+  ``saturate``, ``_check``).
+- :class:`GroundFrictionPlant`: mixin of the plants on a floor whose friction the schedule sets
+  every control step (``set_ground_friction``, ``coulomb``, ``kappa``). Channel plants are not
+  ground-friction plants: a control loop calls ``set_ground_friction`` only on instances of it.
+- :class:`AnalyticPlant`: the book's analytic model integrated with fixed-step RK4 (shared
+  stepping, state I/O, health); :class:`AnalyticPlanarPlant` (:class:`PlanarModel`, viscous or
+  Coulomb ground friction) and :class:`AnalyticChannelPlant` (:class:`ChannelModel`).
+
+The MuJoCo plants are in :mod:`snake_mj.plant`, with the registry ``PLANTS`` of all four.
 """
 
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from snake_mj.analytic import ChannelModel, PlanarModel
+from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.state import BookState
@@ -28,13 +45,15 @@ MAX_SPEED = 1e2
 
 @dataclass
 class Health:
-    """Per-step health report of a plant (NaN where a quantity does not apply).
+    """Health report of a plant (NaN where a quantity does not apply).
 
     Attributes:
-        normal_force_ratio: Σ ground normal force / (n m g) (MuJoCo planar).
-        links_without_contact: links with no active ground contact (MuJoCo planar).
-        max_lift_m: highest link above its resting height (m).
-        warnings: number of new MuJoCo warnings during the last step.
+        normal_force_ratio: Σ ground normal force / (n m g) at the last step (MuJoCo planar).
+        links_without_contact: links with no active ground contact at the last step (MuJoCo planar).
+        max_lift_m: highest link above its resting height at the last step (m).
+        warnings: number of new MuJoCo warnings since the previous ``health()`` call (or the
+            reset): the last step's when it is called every step, none lost when it is called
+            only at the logging stride.
         nan: a NaN/Inf appeared in the state.
         extra: engine-specific signals (wall forces, pair coefficients, ...).
     """
@@ -48,10 +67,19 @@ class Health:
 
 
 class Plant(ABC):
-    """One snake plant in book coordinates (see the module docstring)."""
+    """One plant in book coordinates (see the module docstring); robot-independent.
 
-    kind: str  # "planar" or "channel"
-    engine: str  # "analytic" or "mujoco"
+    Attributes:
+        kind: the robot kind the plant simulates (``"planar"`` or ``"channel"``).
+        engine: ``"analytic"`` or ``"mujoco"``.
+        n: number of links.
+        control_dt: control period (s).
+        torque_limit: actuator limit (N m).
+        time: simulated time since the last reset (s).
+    """
+
+    kind: str
+    engine: str
     n: int
     control_dt: float
     torque_limit: float
@@ -63,20 +91,18 @@ class Plant(ABC):
 
     @abstractmethod
     def step(self, tau: np.ndarray) -> np.ndarray:
-        """Hold ``tau`` (saturated) for one control period; return the applied torque."""
+        """Hold ``tau`` (saturated) for one control period; return the applied torque.
+
+        Raises:
+            SimulationDiverged: NaN/Inf or an exploding state after the step (checked every step).
+        """
 
     @abstractmethod
     def observe(self) -> BookState:
         """The current state θ, p, θ̇, ṗ (copies)."""
 
-    def set_ground_friction(self, ct: float, cn: float) -> None:
-        """Set the true ground friction from the book's viscous coefficients (N s/m).
-
-        Coulomb plants use μ = κ c (spec 40, "MuJoCo mapping"). Channel plants ignore it.
-        """
-
     def health(self) -> Health:
-        """Health of the last step."""
+        """Health of the last step (see :class:`Health`)."""
         return Health()
 
     def physics_dt(self) -> float:
@@ -88,10 +114,14 @@ class Plant(ABC):
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.n - 1,):
             raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
+        # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), without
+        # np.clip's Python-level argument handling (about half of its cost at n = 10)
+        lim = self.torque_limit
+        return np.minimum(np.maximum(tau, -lim), lim)
 
     def _check(self, x: np.ndarray) -> None:
-        """Raise :class:`SimulationDiverged` on NaN/Inf or an exploding state."""
+        """Raise :class:`SimulationDiverged` on NaN/Inf or an exploding flat book state ``x``
+        (layout of :mod:`snake_mj.state`; a robot with another state overrides this)."""
         n = self.n
         if not np.all(np.isfinite(x)):
             bad = int(np.flatnonzero(~np.isfinite(x))[0])
@@ -104,17 +134,36 @@ class Plant(ABC):
             raise SimulationDiverged(self.time, "|p_dot| (m/s)", speed)
 
 
+class GroundFrictionPlant(ABC):
+    """Mixin of the plants whose ground friction the schedule sets every control step.
+
+    Attributes:
+        coulomb: the plant's ground friction is Coulomb (μ = κ c: every MuJoCo planar plant, the
+            analytic planar plant with law ``"coulomb"``); False for the viscous law.
+        kappa: Coulomb coefficient per unit viscous coefficient (s/m), μ = κ c.
+    """
+
+    coulomb: bool
+    kappa: float
+
+    @abstractmethod
+    def set_ground_friction(self, ct: float, cn: float) -> None:
+        """Set the true ground friction from the book's viscous coefficients (N s/m).
+
+        Coulomb plants use μ = κ c (κ: ``friction.kappa`` of the scenario), viscous ones c.
+        """
+
+
 class AnalyticPlant(Plant):
     """The book's analytic model integrated with fixed-step RK4, torque held per period.
 
+    Shared stepping, state I/O and health; a subclass gives the held-torque right-hand side
+    (:meth:`_rhs`) and the automatic substep count (:meth:`_auto_substeps`).
+
     Args:
-        model: a :class:`PlanarModel` (viscous or Coulomb ground friction) or a
-            :class:`ChannelModel`.
+        model: the analytic model (a :class:`ChainModel` with ``rhs``).
         control_dt: control period (s).
-        substeps: RK4 steps per period, or ``"auto"``: enough for stability of the current
-            friction coefficients (1 for the book's viscous law at 1 ms; about 20 for the
-            Coulomb law at ε_v = 1e-4 m/s), 4 for the channel.
-        kappa: Coulomb coefficients μ = κ c (s/m) when the planar law is Coulomb.
+        substeps: RK4 steps per period, or ``"auto"`` (see the subclasses).
         torque_limit: actuator limit (N m); the robot's own when None.
     """
 
@@ -122,10 +171,9 @@ class AnalyticPlant(Plant):
 
     def __init__(
         self,
-        model: PlanarModel | ChannelModel,
+        model: ChainModel,
         control_dt: float = 1e-3,
         substeps: int | str = "auto",
-        kappa: float = 0.2,
         torque_limit: float | None = None,
     ) -> None:
         if not (control_dt > 0) or not math.isfinite(control_dt):
@@ -133,23 +181,26 @@ class AnalyticPlant(Plant):
         if substeps != "auto" and (not isinstance(substeps, int) or substeps < 1):
             raise ParameterError("analytic.substeps", substeps, "must be 'auto' or an integer >= 1")
         self.model = model
-        self.kind = "channel" if isinstance(model, ChannelModel) else "planar"
         self.n = model.n
         self.control_dt = float(control_dt)
-        self.kappa = float(kappa)
         self.torque_limit = model.robot.torque_limit if torque_limit is None else float(torque_limit)
         self._substeps_opt = substeps
-        self._coef: tuple[float, float] | None = None
         self._substeps = self._pick_substeps()
         self._x = np.zeros(2 * self.n + 4)
         self.time = 0.0
 
+    @abstractmethod
+    def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        """The autonomous right-hand side ẋ = f(x) with ``tau`` (and the friction) held."""
+
+    @abstractmethod
+    def _auto_substeps(self) -> int:
+        """RK4 steps per period that keep the integration stable (``substeps="auto"``)."""
+
     def _pick_substeps(self) -> int:
         if self._substeps_opt != "auto":
             return int(self._substeps_opt)
-        if isinstance(self.model, ChannelModel):
-            return max(4, stable_substeps(self.model.stiffness_rate(), self.control_dt))
-        return stable_substeps(self.model.stiffness_rate(self._coef), self.control_dt)
+        return self._auto_substeps()
 
     @property
     def substeps(self) -> int:
@@ -159,21 +210,6 @@ class AnalyticPlant(Plant):
     def physics_dt(self) -> float:
         return self.control_dt / self._substeps
 
-    @property
-    def coefficients(self) -> tuple[float, float] | None:
-        """The ground friction pair in the law's own units (None: the model default)."""
-        return self._coef
-
-    def set_ground_friction(self, ct: float, cn: float) -> None:
-        if self.kind != "planar":
-            return
-        assert isinstance(self.model, PlanarModel)
-        coef = (ct, cn) if self.model.law == "viscous" else (self.kappa * ct, self.kappa * cn)
-        if coef != self._coef:
-            self._coef = coef
-            if self._substeps_opt == "auto":
-                self._substeps = self._pick_substeps()
-
     def reset(self, state: BookState) -> None:
         if state.n != self.n:
             raise ValueError(f"state has n = {state.n} links, plant has {self.n}")
@@ -182,11 +218,7 @@ class AnalyticPlant(Plant):
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         tau = self.saturate(tau)
-        model, coef = self.model, self._coef
-        if isinstance(model, PlanarModel):
-            f = lambda y: model.rhs(y, tau, coef)
-        else:
-            f = lambda y: model.rhs(y, tau)
+        f = self._rhs(tau)
         with np.errstate(all="ignore"):
             x = rk4_hold(f, self._x, self.control_dt, self._substeps)
         self.time += self.control_dt
@@ -201,3 +233,85 @@ class AnalyticPlant(Plant):
         """The analytic planar model carries exactly m g per link; only NaN can go wrong here
         (an exploding state raises in :meth:`step`)."""
         return Health(nan=not bool(np.all(np.isfinite(self._x))))
+
+
+class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
+    """The planar snake on flat ground (:class:`PlanarModel`, viscous or Coulomb friction law).
+
+    Args:
+        model: the planar model; its law decides what :meth:`set_ground_friction` sets.
+        control_dt: control period (s).
+        substeps: RK4 steps per period, or ``"auto"``: enough for stability of the current
+            friction coefficients (1 for the book's viscous law at 1 ms; about 20 for the
+            Coulomb law at ε_v = 1e-4 m/s), re-picked when the coefficients change.
+        kappa: Coulomb coefficients μ = κ c (s/m) when the law is Coulomb.
+        torque_limit: actuator limit (N m); the robot's own when None.
+    """
+
+    kind = "planar"
+
+    def __init__(
+        self,
+        model: PlanarModel,
+        control_dt: float = 1e-3,
+        substeps: int | str = "auto",
+        kappa: float = 0.2,
+        torque_limit: float | None = None,
+    ) -> None:
+        self.kappa = float(kappa)
+        self.coulomb = model.law == "coulomb"
+        self._coef: tuple[float, float] | None = None
+        super().__init__(model, control_dt, substeps, torque_limit)
+
+    def _auto_substeps(self) -> int:
+        return stable_substeps(self.model.stiffness_rate(self._coef), self.control_dt)
+
+    def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        model, coef = self.model, self._coef
+        return lambda y: model.rhs(y, tau, coef)
+
+    @property
+    def coefficients(self) -> tuple[float, float] | None:
+        """The ground friction pair in the law's own units (None: the model default)."""
+        return self._coef
+
+    def set_ground_friction(self, ct: float, cn: float) -> None:
+        coef = (self.kappa * ct, self.kappa * cn) if self.coulomb else (ct, cn)
+        if coef != self._coef:
+            self._coef = coef
+            if self._substeps_opt == "auto":
+                self._substeps = self._pick_substeps()
+
+
+class AnalyticChannelPlant(AnalyticPlant):
+    """The snake of elliptical links in the channel (:class:`ChannelModel`); no ground friction.
+
+    Args:
+        model: the channel model.
+        control_dt: control period (s).
+        substeps: RK4 steps per period, or ``"auto"``: at least 4, more if the wall stiffness
+            needs it.
+        torque_limit: actuator limit (N m); the robot's own when None.
+    """
+
+    kind = "channel"
+
+    def __init__(
+        self,
+        model: ChannelModel,
+        control_dt: float = 1e-3,
+        substeps: int | str = "auto",
+        torque_limit: float | None = None,
+    ) -> None:
+        super().__init__(model, control_dt, substeps, torque_limit)
+
+    def _auto_substeps(self) -> int:
+        return max(4, stable_substeps(self.model.stiffness_rate(), self.control_dt))
+
+    def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        model = self.model
+        return lambda y: model.rhs(y, tau)
+
+
+__all__ = ["MAX_RATE", "MAX_SPEED", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant",
+           "GroundFrictionPlant", "Health", "Plant"]

@@ -84,16 +84,13 @@ class SceneRenderer:
         import mujoco
 
         from snake_mj import build
-        from snake_mj.mjcf_builder import PlanarMJCF, build_channel, build_planar, to_xml
+        from snake_mj.mjcf_builder import to_xml
 
         self.sc = sc
-        robot = build.robot_params(sc)
-        if sc.robot_kind == "channel":
-            ch = build.channel_params(sc)
-            make = lambda: build_channel(robot, ch)  # noqa: E731
-        else:
-            opts = PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"])
-            make = lambda: build_planar(robot, opts)  # noqa: E731
+        robot, make = build.render_models(sc)
+        self.kind = sc.robot_kind
+        self.heading_ref = float(build.scene(sc)["heading_rad"])
+        self.p0 = build.initial_state(sc).p
         root = make()
         self._place_reference(root)
         if ghost:
@@ -128,10 +125,10 @@ class SceneRenderer:
         """Put the green reference line along θ_ref from the start (planar; the channel's is its
         centre line). Done in the MJCF: MuJoCo does not re-orient world-body sites at run time."""
         site = root.find("site", "heading_ref")
-        if site is None or self.sc.robot_kind == "channel":
+        if site is None or self.kind == "channel":
             return
-        h = self.sc["reference"]["heading_rad"]
-        p0 = np.array(self.sc["initial"]["p_m"], dtype=float)
+        h = self.heading_ref
+        p0 = np.array(self.p0, dtype=float)
         half = float(site.size[0])
         c = p0 + half * np.array([math.cos(h), math.sin(h)])
         site.pos = [float(c[0]), float(c[1]), float(site.pos[2])]
@@ -216,24 +213,15 @@ def render_timeseries(sc: Scenario, ts: dict[str, np.ndarray], out: Path, fps: f
                        np.array(rrd_t), rrd_f)
 
 
-def render_run(run_dir: Path, out: Path, timeseries: dict[str, np.ndarray] | None = None,
-               scenario: Scenario | None = None, ghost_dir: Path | None = None, **kw) -> VideoResult:
-    """Render a run folder (or the given run) to ``out``; ``ghost_dir`` overlays a second run."""
-    from snake_mj.compare import load_run
+def render_run(run_dir: Path, out: Path, ghost_dir: Path | None = None, **kw) -> VideoResult:
+    """Render a run folder to ``out``; ``ghost_dir`` overlays a second run."""
+    from snake_mj import runfolder
 
-    if timeseries is None or scenario is None:
-        import tomllib
-
-        m, timeseries = load_run(run_dir)
-        scenario = Scenario(tomllib.loads(m["scenario_file"]), str(run_dir))
-        label = f"{m['scenario']} ({m['engine']})"
-    else:
-        label = scenario.name
+    run = runfolder.read_run(run_dir)
+    label = f"{run.metrics['scenario']} ({run.metrics['engine']})"
     ghost = None
     if ghost_dir is not None:
-        import tomllib
-
-        gm, gts = load_run(ghost_dir)
-        ghost = (Scenario(tomllib.loads(gm["scenario_file"]), str(ghost_dir)), gts)
-        label += f"  vs ghost: {gm['scenario']} ({gm['engine']})"
-    return render_timeseries(scenario, timeseries, out, ghost=ghost, label=label, **kw)
+        g = runfolder.read_run(ghost_dir)
+        ghost = (g.scenario, g.timeseries)
+        label += f"  vs ghost: {g.metrics['scenario']} ({g.metrics['engine']})"
+    return render_timeseries(run.scenario, run.timeseries, out, ghost=ghost, label=label, **kw)

@@ -27,8 +27,6 @@ import rerun.blueprint as rrb
 POSE_DT_S = 0.05
 """Sampling period of the link poses in the recording (s)."""
 
-PLOTS = ("head_angle_error", "vt_error", "vt", "lam_dot", "phi0", "vhc_norm", "torque_norm", "ct", "cn",
-         "mu_t", "mu_n", "u_lam", "u_phi0", "psi3")
 
 
 def _quat_z(theta: np.ndarray) -> np.ndarray:
@@ -37,17 +35,12 @@ def _quat_z(theta: np.ndarray) -> np.ndarray:
     return np.stack([np.zeros_like(h), np.zeros_like(h), np.sin(h), np.cos(h)], axis=-1)
 
 
-def blueprint() -> rrb.Blueprint:
-    """The default layout: scene on the left, key plots on the right."""
+def blueprint(plots: list[tuple[str, str]]) -> rrb.Blueprint:
+    """The default layout: scene on the left, the declared plotted signals on the right."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="snake"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin="/plots/head_angle_error", name="head-angle error [rad]"),
-                rrb.TimeSeriesView(origin="/plots/vt_error", name="ṽ_t [m/s]"),
-                rrb.TimeSeriesView(origin="/plots/vhc_norm", name="‖h‖ [rad]"),
-                rrb.TimeSeriesView(origin="/plots/torque_norm", name="‖τ‖ [N m]"),
-            ),
+            rrb.Vertical(*[rrb.TimeSeriesView(origin=f"/plots/{name}", name=label) for name, label in plots[:6]]),
             column_shares=[3, 2],
         ),
         collapse_panels=True,
@@ -55,7 +48,8 @@ def blueprint() -> rrb.Blueprint:
 
 
 def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recording_id: str,
-              frames: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+              frames: tuple[np.ndarray, np.ndarray] | None = None,
+              signals: dict[str, dict[str, Any]] | None = None) -> Path:
     """Write the recording of one run to ``path``.
 
     Args:
@@ -64,6 +58,8 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
             ``channel_width_m``, ``heading_rad``, ``scenario``, ``engine``.
         recording_id: a stable id (the same seed and scenario give the same id).
         frames: optional (times, RGB frames) rendered off-screen, logged as images.
+        signals: the run's signal declarations: every scalar signal is logged under
+            ``plots/<name>``, a plotted vector as its norm under ``plots/<figure>``.
     """
     rec = rr.RecordingStream("snake_mj", recording_id=recording_id, send_properties=False)
     rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
@@ -72,7 +68,7 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     n = theta.shape[1]
     l = meta["half_length_m"]
     channel = meta["kind"] == "channel"
-    # link CM positions from the chain kinematics (spec 10), all samples at once: (T, n)
+    # link CM positions from the chain kinematics (book eq. 1.3), all samples at once: (T, n)
     from snake_mj.analytic.chain import ChainModel
     from snake_mj.params import RobotParams
 
@@ -126,26 +122,27 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     rec.send_columns("world/head", indexes=[rr.TimeColumn("sim_time", duration=tp)],
                      columns=rr.Points3D.columns(positions=np.column_stack([X[idx, -1], Y[idx, -1],
                                                                            np.full(len(idx), z + 0.01)])))
-    series = dict(ts)
-    if "h" in ts and ts["h"].ndim == 2:
-        series["vhc_norm"] = np.linalg.norm(ts["h"], axis=1)
-    if "tau" in ts:
-        series["torque_norm"] = np.linalg.norm(ts["tau"], axis=1)
-    for name in PLOTS:
-        y = series.get(name)
-        if y is None or y.ndim != 1:
+    plots: list[tuple[str, str]] = []
+    for key, sdecl in (signals or {}).items():
+        y = ts.get(key)
+        if y is None or key == "t" or (y.ndim == 2 and not sdecl.get("plot")) or y.ndim > 2:
             continue
+        name = key if y.ndim == 1 else (sdecl.get("figure") or key)
+        if y.ndim == 2:
+            y = np.linalg.norm(y, axis=1)
         ok = np.isfinite(y)
         if not ok.any():
             continue
         rec.send_columns(f"plots/{name}", indexes=[rr.TimeColumn("sim_time", duration=t[ok])],
                          columns=rr.Scalars.columns(scalars=y[ok]))
+        if sdecl.get("plot"):
+            plots.append((name, sdecl.get("label", name)))
     if frames is not None:
         ft, imgs = frames
         for ti, img in zip(ft, imgs):
             rec.set_time("sim_time", duration=float(ti))
             rec.log("camera/image", rr.Image(img).compress(jpeg_quality=85))
-    rec.save(path, default_blueprint=blueprint())
+    rec.save(path, default_blueprint=blueprint(plots))
     return path
 
 

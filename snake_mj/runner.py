@@ -1,31 +1,71 @@
 """The control loop: the only loop that drives a plant with a controller.
 
-scenario (data) → plant + controller → this loop → sinks (time series, metrics, rerun, figures,
-video). Per control period k (t = k Te):
+scenario (data) → :mod:`snake_mj.build` → task + plant + controller → :func:`run_loop` → sinks
+(:mod:`snake_mj.runfolder`: metrics, time series, rerun, figures, video). Per control period k
+(t = k Te) the loop only steps and records:
 
-1. the true friction c(t) is applied to the plant (MuJoCo: μ = κ c);
-2. the controller gets the measurement (t, θ, θ̇, p, ṗ) and returns τ and its signals;
+1. the task changes the plant (``task.before_step``: the true friction c(t), ...);
+2. the controller gets the measurement (t, θ, θ̇, p, ṗ, the torque applied during the last
+   period, the task's reference) and returns τ and its declared signals;
 3. the plant saturates τ at the actuator limit and holds it for Te (a whole number of physics
    steps), then reports its health.
 
-Samples are logged every ``log_dt_s``. A diverging run (NaN/Inf, exploding state, non-finite
-torque) stops with a reason and keeps every sample computed so far.
+Samples are logged every ``log_dt_s``. A run ends ``completed``, ``diverged`` (the state blew up:
+time and reason) or ``failed`` (the controller raised, returned a torque of the wrong shape or a
+non-finite torque, or logged an undeclared signal: reason); every sample computed so far is kept.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from controllers import Controller, Measurement
+from controllers import Controller, Measurement, Signal
 from snake_mj.errors import SimulationDiverged
 from snake_mj.plant_base import Plant
-from snake_mj.scenarios import Scenario
-from snake_mj.schedules import FrictionSchedule
+from snake_mj.task import Task
+
+STATE_SIGNALS = (
+    Signal("t", "s", "time t [s]"),
+    Signal("theta", "rad", "θ [rad]"),
+    Signal("theta_dot", "rad/s", "θ̇ [rad/s]"),
+    Signal("p", "m", "p [m]"),
+    Signal("p_dot", "m/s", "ṗ [m/s]"),
+    Signal("tau_cmd", "N m", "τ commanded [N m]"),
+    Signal("tau", "N m", "‖τ‖ [N m]", plot=True, figure="torque_norm"),
+)
+"""Signals the loop itself records."""
+CONTROLLER_PREFIX = "ctrl_"
+"""Prefix of a controller signal whose name a task or the loop already uses (kept, not dropped)."""
+
+
+class ControllerFailed(RuntimeError):
+    """The controller raised, or returned a bad torque or an undeclared signal."""
+
+    def __init__(self, time: float, controller: str, reason: str) -> None:
+        self.time = time
+        super().__init__(f"controller {controller!r} failed at t = {time:.4f} s: {reason}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How long and how finely a run is stepped and logged.
+
+    Attributes:
+        duration_s: simulated time (s).
+        control_dt_s: control period Te (s).
+        log_dt_s: logging period (s), a whole multiple of Te.
+        t_settle_s: start of the settling window of the metrics (s).
+    """
+
+    duration_s: float
+    control_dt_s: float
+    log_dt_s: float
+    t_settle_s: float
 
 
 @dataclass
@@ -35,14 +75,17 @@ class RunResult:
     Attributes:
         timeseries: arrays sampled every ``log_dt_s`` (see :class:`Recorder`).
         totals: control-rate accumulators (energy, saturation, max torque, health extremes).
-        status: ``"completed"`` or ``"diverged"``.
-        reason: one-line divergence reason ("" when completed).
+        status: ``"completed"``, ``"diverged"`` or ``"failed"``.
+        reason: one-line reason ("" when completed).
         wall_time_s: wall-clock time of the loop.
         steps: control steps taken.
+        physics_dt_s: the plant's internal step.
+        signals: declarations of every logged signal (loop, task, controller).
+        config: the run configuration.
+        task: the task (it computes its own metrics).
+        info: labels of the run from the builder (scenario name, engine, controller, seed, ...).
     """
 
-    scenario: Scenario
-    engine: str
     timeseries: dict[str, np.ndarray]
     totals: dict[str, float]
     status: str
@@ -50,6 +93,14 @@ class RunResult:
     wall_time_s: float
     steps: int
     physics_dt_s: float
+    signals: dict[str, Signal]
+    config: RunConfig
+    task: Task
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def engine(self) -> str:
+        return str(self.info.get("engine", ""))
 
 
 class Recorder:
@@ -74,33 +125,59 @@ class Recorder:
         return {k: np.stack(v) if v else np.zeros(0) for k, v in self._cols.items()}
 
 
-def head_frame_velocity(theta_n: float, p_dot: np.ndarray) -> tuple[float, float]:
-    """(v_t, v_n): CM velocity along / across the head link (spec 10)."""
-    c, s = math.cos(theta_n), math.sin(theta_n)
-    return c * p_dot[0] + s * p_dot[1], -s * p_dot[0] + c * p_dot[1]
+def declared_signals(task: Task, controller: Controller) -> tuple[dict[str, Signal], dict[str, str]]:
+    """All signal declarations of a run, and the controller's name → logged name map (a name
+    the loop or the task already uses gets :data:`CONTROLLER_PREFIX`)."""
+    sig = {s.name: s for s in STATE_SIGNALS + task.signals}
+    rename: dict[str, str] = {}
+    for s in controller.signals:
+        name = CONTROLLER_PREFIX + s.name if s.name in sig else s.name
+        rename[s.name] = name
+        sig[name] = Signal(name, s.unit, s.label, s.plot, s.figure, s.summary, s.logy)
+    return sig, rename
+
+
+def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rename: dict[str, str]):
+    """Call the controller; check its torque and signals (raise :class:`ControllerFailed`)."""
+    name = type(controller).__name__
+    try:
+        out = controller.step(meas)
+        tau = np.asarray(out.tau, dtype=float)
+    except Exception as e:  # the user's code: any exception ends the run as failed
+        raise ControllerFailed(meas.t, name, f"{type(e).__name__}: {e}") from e
+    if tau.shape != (n_tau,):
+        raise ControllerFailed(meas.t, name, f"torque has shape {tau.shape}, expected ({n_tau},)")
+    if not np.all(np.isfinite(tau)):
+        raise ControllerFailed(meas.t, name, f"non-finite torque {tau[~np.isfinite(tau)][0]!r}")
+    for k in out.signals:
+        if k not in rename:
+            raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
+    return out, tau
+
+
+def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dict[str, Any]:
+    row: dict[str, Any] = dict(t=t, theta=s.theta, theta_dot=s.theta_dot, p=s.p, p_dot=s.p_dot)
+    row.update(task.errors(s, ref))
+    row.update(plant_row)
+    return row
 
 
 def run_loop(
-    sc: Scenario,
-    engine: str,
     plant: Plant,
     controller: Controller,
-    friction: FrictionSchedule,
-    initial,
-    duration_s: float | None = None,
+    task: Task,
+    config: RunConfig,
     progress: Callable[[int], None] | None = None,
+    info: dict[str, Any] | None = None,
 ) -> RunResult:
-    """Run one scenario to its end or to divergence (see the module docstring)."""
-    dt = sc["control_dt_s"]
-    T = sc["duration_s"] if duration_s is None else duration_s
-    steps = int(round(T / dt))
-    stride = int(round(sc["log_dt_s"] / dt))
-    heading, speed = sc["reference"]["heading_rad"], sc["reference"]["speed_mps"]
+    """Run one task to its end, to divergence or to a controller failure (module docstring)."""
+    dt = config.control_dt_s
+    steps = int(round(config.duration_s / dt))
+    stride = int(round(config.log_dt_s / dt))
     limit = plant.torque_limit
-    coulomb = engine == "mujoco" or getattr(getattr(plant, "model", None), "law", "") == "coulomb"
-    kappa = sc["friction"]["kappa"]
     n = plant.n
-    plant.reset(initial)
+    signals, rename = declared_signals(task, controller)
+    plant.reset(task.initial_state())
     controller.reset()
     rec = Recorder()
     tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
@@ -108,39 +185,34 @@ def run_loop(
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
-    meas = None
+    tau_applied = np.zeros(n - 1)
     try:
         for k in range(steps + 1):
             t = k * dt
-            ct, cn = friction(t)
-            plant.set_ground_friction(ct, cn)
+            plant_row = task.before_step(plant, t)
             s = plant.observe()
-            meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot)
-            if k == steps:  # final sample only
-                out = None
-            else:
-                out = controller.step(meas)
-                tau_cmd = np.asarray(out.tau, dtype=float)
-                if not np.all(np.isfinite(tau_cmd)):
-                    raise SimulationDiverged(t, "controller torque", tau_cmd[~np.isfinite(tau_cmd)][0])
-            if k % stride == 0 or k == steps:
-                vt, vn = head_frame_velocity(s.theta[-1], s.p_dot)
-                row: dict[str, Any] = dict(t=t, theta=s.theta, theta_dot=s.theta_dot, p=s.p, p_dot=s.p_dot,
-                                           head_angle_error=s.theta[-1] - heading, vt=vt, vn=vn,
-                                           vt_error=vt - speed)
-                if coulomb and plant.kind == "planar":
-                    row.update(mu_t=kappa * ct, mu_n=kappa * cn)
-                row.update(ct=ct, cn=cn)
+            ref = task.reference(t)
+            out = None
+            logged = k % stride == 0 or k == steps
+            row: dict[str, Any] = _state_row(t, s, task, ref, plant_row) if logged else {}
+            if k < steps:  # the final sample has no control step
+                meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot, tau_applied, ref)
+                try:
+                    out, tau_cmd = _controller_step(controller, meas, n - 1, rename)
+                except ControllerFailed:
+                    rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
+                    raise
+            if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
                     row["tau"] = np.clip(tau_cmd, -limit, limit)
                     for name, v in out.signals.items():
-                        if name not in row:
-                            row[name] = v
+                        row[rename[name]] = v
                 rec.add(row)
             if out is None:
                 break
             applied = plant.step(tau_cmd)
+            tau_applied = applied
             phi_dot = -np.diff(s.theta_dot)
             tot["energy"] += abs(float(applied @ phi_dot)) * dt
             over = np.abs(tau_cmd) > limit
@@ -161,8 +233,14 @@ def run_loop(
                 progress(k)
     except SimulationDiverged as e:
         status, reason = "diverged", str(e)
+    except ControllerFailed as e:
+        status, reason = "failed", str(e)
     wall = time.perf_counter() - t0
     ts = rec.arrays()
-    done = k if status == "diverged" else steps
-    return RunResult(sc, engine, ts, {**tot, "n": n}, status, reason, wall, done, plant.physics_dt())
+    done = k if status != "completed" else steps
+    return RunResult(ts, {**tot, "n": n}, status, reason, wall, done, plant.physics_dt(), signals, config, task,
+                     dict(info or {}))
 
+
+__all__ = ["ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS", "declared_signals",
+           "run_loop"]

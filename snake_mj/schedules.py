@@ -1,4 +1,4 @@
-"""True plant friction schedules c(t) = (c_t, c_n) in N s/m (spec 40, "Friction schedules").
+"""True plant friction schedules c(t) = (c_t, c_n) in N s/m (book §2.5.1, Table 4.1).
 
 - ``ch2``: the book's polynomial profile (§2.5.1, Fig. 2.3), continuous at 100 s and 200 s,
   held at its 300 s value afterwards.

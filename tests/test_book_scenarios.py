@@ -2,7 +2,7 @@
 
 - ``ch2-baseline`` for 300 s: the "existing method" of Figs. 2.4-2.11 — the CM path ends near
   (3.1, −1.1) m, ṽ_t settles near −0.04 m/s, λ̇ ≈ 0.45-0.5 rad/s, ‖h(0)‖ = 1.06 rad.
-- ``ch6-channel`` for 60 s against spec 20's last section (and Figs. 6.5-6.16): the snake
+- ``ch6-channel`` for 60 s against Figs. 6.5-6.16 and an independent implementation of the channel model: the snake
   advances, stays between the walls, the CM follows a limit cycle of about 13 mm, λ̇ settles at
   k_λ |ṽ_t| (the velocity loop's steady error), ‖h‖ of 1e-2 to 5e-2 rad, torques of 12-21 N m.
 
@@ -67,11 +67,11 @@ def test_ch6_channel_advances_between_the_walls(book_runs) -> None:
         gaps.append(min(xl.min(), d - xr.max()))
     assert min(gaps) > -0.010  # virtual penetration of the soft walls stays under 10 mm
     vt = float(np.mean(ts["vt"][settle]))
-    assert 0.02 < vt < 0.05  # spec 20: about 0.035 m/s (the book's v_ref = 0.07 is not reached)
+    assert 0.02 < vt < 0.05  # an independent implementation: about 0.035 m/s (the book's v_ref = 0.07 is not reached)
     lam_dot = float(np.nanmean(ts["lam_dot"][settle]))
     assert lam_dot == pytest.approx(15.0 * abs(vt - 0.07), rel=0.1)  # λ̇ settles at k_λ |ṽ_t|
     amp = 0.5 * float(np.ptp(p[settle, 0]))
-    assert 0.010 < amp < 0.016  # CM limit cycle across the channel: book 13 mm, spec 11 mm
+    assert 0.010 < amp < 0.016  # CM limit cycle across the channel: book 13 mm
     h = np.linalg.norm(ts["h"][settle], axis=1)
     assert 1e-2 < float(np.sqrt(np.nanmean(h**2))) < 5e-2
     tau = np.linalg.norm(ts["tau"][settle], axis=1)

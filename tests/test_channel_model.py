@@ -1,4 +1,4 @@
-"""Identities of the analytic channel model (book ch. 6, spec 20)."""
+"""Identities of the analytic channel model (book ch. 6)."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def test_extreme_points_match_brute_force(rng) -> None:
 
 
 def test_hertz_force_at_one_millimetre() -> None:
-    """Spec 20 / Table 6.1: P(1 mm) ≈ 2.0 N (E* = E/(1−ν²), R = b²/a)."""
+    """Table 6.1: P(1 mm) ≈ 2.0 N (E* = E/(1−ν²), R = b²/a)."""
     m = ChannelModel()
     assert float(m.hertz(1e-3)) == pytest.approx(2.0, rel=0.02)
     assert float(m.hertz(-1e-3)) == 0.0

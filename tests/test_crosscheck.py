@@ -42,12 +42,13 @@ def test_short_crosscheck_meets_thresholds(tmp_path: Path) -> None:
 
 
 def test_matched_assumptions() -> None:
+    from snake_mj.build import matched_assumptions
     from snake_mj.scenarios import load
 
-    sc = crosscheck.matched(load("gait", ["robot.contact=capsule"]))
+    sc = matched_assumptions(load("gait", ["robot.contact=capsule"]))
     assert sc["analytic"]["friction_law"] == "coulomb"
     assert sc["analytic"]["contact_s"] == pytest.approx(0.07 - 0.02)
-    sc = crosscheck.matched(load("gait", ["robot.kind=channel"]))
+    sc = matched_assumptions(load("gait", ["robot.kind=channel"]))
     assert sc["friction"]["wall"] == "ratchet"
 
 

@@ -1,4 +1,4 @@
-"""Fixed-step RK4 against DOP853 (scipy solve_ivp), for held-torque gaits (spec 10, eq. 1.8)."""
+"""Fixed-step RK4 against DOP853 (scipy solve_ivp), for held-torque gaits (book eq. 1.8)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from snake_mj.analytic import PlanarModel
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.params import GroundFriction, RobotParams
-from snake_mj.plant_base import AnalyticPlant
+from snake_mj.plant_base import AnalyticPlanarPlant, AnalyticPlant
 from snake_mj.state import BookState
 
 DT = 1e-3
@@ -52,7 +52,7 @@ def replay_dop853(model: PlanarModel, taus, coef=None) -> np.ndarray:
 def test_viscous_rk4_one_step_per_period_matches_dop853() -> None:
     """20 s of a held-torque serpenoid: RK4 (1 step / 1 ms) CM error < 1e-4 m vs DOP853."""
     model = PlanarModel(RobotParams(), GroundFriction(ct=0.5, cn=3.0))
-    plant = AnalyticPlant(model, DT, substeps=1)
+    plant = AnalyticPlanarPlant(model, DT, substeps=1)
     cm, taus = run_fixed(plant, 20.0)
     ref = replay_dop853(model, taus)
     assert np.linalg.norm(ref[-1]) > 0.3  # the gait really moves the snake
@@ -66,7 +66,7 @@ def test_substeps_for_stiff_coulomb() -> None:
     rate = model.stiffness_rate()
     assert rate == pytest.approx(0.6**2 * 9.81 / 1e-4)
     assert stable_substeps(rate, DT) == 19
-    assert AnalyticPlant(model, DT).substeps == 19
+    assert AnalyticPlanarPlant(model, DT).substeps == 19
 
 
 @pytest.mark.slow
@@ -76,14 +76,14 @@ def test_coulomb_auto_substeps_stable_and_accurate() -> None:
     reference (measured: 4.5 mm CM error after 1.5 s against 1.6 cm travelled)."""
     model = PlanarModel(RobotParams(), GroundFriction(law="coulomb", eps_v=1e-4))
     coef = (0.1, 0.6)
-    plant = AnalyticPlant(model, DT)
+    plant = AnalyticPlanarPlant(model, DT)
     plant.set_ground_friction(0.5, 3.0)  # κ = 0.2 → μ = (0.1, 0.6)
     assert plant.coefficients == pytest.approx(coef)
     cm, taus = run_fixed(plant, 1.5)
     ref = replay_dop853(model, taus, coef)
     assert np.linalg.norm(ref[-1]) > 1e-3
     assert np.max(np.linalg.norm(cm - ref, axis=1)) < 1e-5
-    one = AnalyticPlant(model, DT, substeps=1)
+    one = AnalyticPlanarPlant(model, DT, substeps=1)
     one.set_ground_friction(0.5, 3.0)
     cm1, taus1 = run_fixed(one, 1.5)
     ref1 = replay_dop853(model, taus1, coef)

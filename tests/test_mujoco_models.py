@@ -15,7 +15,7 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ParameterError
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
-from snake_mj.plant import MujocoPlant
+from snake_mj.plant import MujocoPlanarPlant
 from snake_mj.state import BookState
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -130,7 +130,7 @@ def test_hinge_angle_is_book_joint_angle_and_motor_is_book_torque() -> None:
     rng = np.random.default_rng(3)
     theta = rng.uniform(-1, 1, 4)
     theta_dot = rng.normal(size=4)
-    plant = MujocoPlant(robot=robot)
+    plant = MujocoPlanarPlant(robot=robot)
     plant.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     plant.model.opt.gravity[:] = 0
     plant._write(BookState(theta, [0.3, -0.2], theta_dot, [0.1, 0.05]), 0.0)
@@ -156,7 +156,7 @@ def test_hinge_angle_is_book_joint_angle_and_motor_is_book_torque() -> None:
 def test_contact_frame_first_tangent_along_link() -> None:
     """Capsule-on-plane contacts keep the first tangent along the link at any yaw."""
     for contact in ("point", "capsule"):
-        plant = MujocoPlant(planar=PlanarMJCF(contact=contact))
+        plant = MujocoPlanarPlant(planar=PlanarMJCF(contact=contact))
         theta = np.linspace(0, 2.5, 10)
         plant.reset(BookState(theta, [0, 0], np.zeros(10), np.zeros(2)))
         d = plant.data

@@ -1,4 +1,5 @@
-"""The MuJoCo plant: anisotropic contact that follows the friction law, health, state I/O (issue 3)."""
+"""The MuJoCo plants: anisotropic contact that follows the friction law, health, state I/O (issue 3);
+the lean per-step paths equal the reference formulas bit for bit; the plant registry."""
 
 from __future__ import annotations
 
@@ -9,11 +10,13 @@ import numpy as np
 import pytest
 
 from snake_mj.analytic import ChannelModel
+from snake_mj import contact_fit
 from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
 from snake_mj.params import RobotParams
-from snake_mj.plant import MujocoPlant, book_state_error
+from snake_mj.plant import PLANTS, MujocoChannelPlant, MujocoPlanarPlant, MujocoPlant, book_state_error
+from snake_mj.plant_base import GroundFrictionPlant, Plant
 from snake_mj.state import BookState
 
 G = 9.81
@@ -80,7 +83,7 @@ def pd_serpenoid(plant, seconds: float, kd: float = 0.5, ct_cn=(0.5, 3.0)):
 def test_pd_serpenoid_keeps_every_link_on_the_floor() -> None:
     """20 s PD serpenoid, μ = (0.1, 0.6): Σ N within 5 % of n m g after 0.1 s, no link loses
     contact, lift < 0.5 mm, no MuJoCo warning; and the snake really travels."""
-    plant = MujocoPlant()
+    plant = MujocoPlanarPlant()
     ratios, lost, lift, warnings = [], 0, 0.0, 0
     for t, s, h in pd_serpenoid(plant, 20.0):
         warnings += h.warnings
@@ -99,7 +102,8 @@ def test_pd_serpenoid_keeps_every_link_on_the_floor() -> None:
 def test_engine_defaults_chatter() -> None:
     """Re-measure why the defaults are not used: MuJoCo's default solref/solimp on the same gait
     loses contacts and swings the total normal force far from n m g."""
-    plant = MujocoPlant(planar=PlanarMJCF(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0), solver="Newton"))
+    opts = PlanarMJCF(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0), solver="Newton")
+    plant = MujocoPlanarPlant(planar=opts)
     ratios, lost = [], 0
     for t, s, h in pd_serpenoid(plant, 4.0):
         if t > 0.1:
@@ -115,7 +119,7 @@ def test_single_z_slide_shifts_load_between_links() -> None:
     ±52 % of m g, and the snake travels 6 % farther in 6 s); per link it stays within 0.5 %."""
     out = {}
     for vertical in ("per_link", "root"):
-        plant = MujocoPlant(planar=PlanarMJCF(vertical=vertical))
+        plant = MujocoPlanarPlant(planar=PlanarMJCF(vertical=vertical))
         dev = 0.0
         for t, s, h in pd_serpenoid(plant, 6.0):
             if t > 2.0:
@@ -128,7 +132,7 @@ def test_single_z_slide_shifts_load_between_links() -> None:
 
 def test_state_round_trip(rng) -> None:
     """reset(s) then observe() returns s to 1e-9, planar and channel."""
-    for plant in (MujocoPlant(), MujocoPlant(kind="channel")):
+    for plant in (MujocoPlanarPlant(), MujocoChannelPlant()):
         n = plant.n
         for _ in range(5):
             s = BookState(rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-0.5, 0.5, n)), rng.normal(size=2),
@@ -142,7 +146,7 @@ def test_state_round_trip(rng) -> None:
 
 def test_cm_velocity_equals_subtree_velocity(rng) -> None:
     """The observed p, ṗ equal MuJoCo's subtree CM and mj_subtreeVel's velocity (after a step)."""
-    plant = MujocoPlant()
+    plant = MujocoPlanarPlant()
     n = plant.n
     plant.reset(BookState(np.cumsum(rng.uniform(-0.4, 0.4, n)), [0.2, 0.1], rng.normal(size=n), [0.05, -0.02]))
     plant.set_ground_friction(0.5, 3.0)
@@ -160,7 +164,7 @@ def test_cm_velocity_equals_subtree_velocity(rng) -> None:
 def test_rest_without_drop() -> None:
     """After reset every link rests on the floor at its own resting height (no drop): over 0.5 s
     at rest nothing moves and each link carries its weight."""
-    plant = MujocoPlant()
+    plant = MujocoPlanarPlant()
     plant.reset(BookState.straight(10))
     worst = 0.0
     for _ in range(500):
@@ -173,12 +177,12 @@ def test_rest_without_drop() -> None:
 
 def test_control_period_must_be_whole_multiple() -> None:
     with pytest.raises(ControlPeriodError, match="control_dt_s = 0.0015"):
-        MujocoPlant(control_dt=0.0015, planar=PlanarMJCF(timestep=0.001))
-    assert MujocoPlant(control_dt=0.002).n_sub == 2
+        MujocoPlanarPlant(control_dt=0.0015, planar=PlanarMJCF(timestep=0.001))
+    assert MujocoPlanarPlant(control_dt=0.002).n_sub == 2
 
 
 def test_torque_saturates_at_actuator_limit() -> None:
-    plant = MujocoPlant()
+    plant = MujocoPlanarPlant()
     plant.reset(BookState.straight(10))
     applied = plant.step(np.full(9, 100.0))
     assert np.allclose(applied, 7.0)
@@ -186,7 +190,7 @@ def test_torque_saturates_at_actuator_limit() -> None:
 
 
 def test_divergence_raises_with_time_and_quantity() -> None:
-    plant = MujocoPlant(robot=RobotParams(torque_limit=math.inf))
+    plant = MujocoPlanarPlant(robot=RobotParams(torque_limit=math.inf))
     plant.reset(BookState.straight(10))
     with pytest.raises(SimulationDiverged) as ei:
         for _ in range(1000):
@@ -194,7 +198,7 @@ def test_divergence_raises_with_time_and_quantity() -> None:
     assert ei.value.time > 0 and ei.value.quantity
 
 
-def _static_wall_forces(plant: MujocoPlant, x: float) -> np.ndarray:
+def _static_wall_forces(plant: MujocoChannelPlant, x: float) -> np.ndarray:
     """Static wall force on each link of the straight snake lying x (m) deep in the left wall's
     r_rub layer: MuJoCo's inverse dynamics with zero velocity and zero acceleration gives the
     contact force that holds each link there (the force of a link pressed into the wall)."""
@@ -209,10 +213,10 @@ def _static_wall_forces(plant: MujocoPlant, x: float) -> np.ndarray:
 
 @pytest.mark.parametrize("schedule", [False, True], ids=["static-fit", "scheduled"])
 def test_channel_wall_force_follows_hertz(schedule: bool) -> None:
-    """Force against penetration within 10 % of spec 20's Hertz law P(δ(g)) on 0.2-3 mm for every
+    """Force against penetration within 10 % of the Hertz law P(δ(g)) (book eqs. 6.8-6.10) on 0.2-3 mm for every
     link of the chain (per-body stiffness scaling); with the per-step schedule (the plant's
     default) within 1 % from 0.2 to 10 mm. Cross-checked against a dynamic press below."""
-    plant = MujocoPlant(kind="channel", channel_mjcf=ChannelMJCF(hertz_schedule=schedule))
+    plant = MujocoChannelPlant(channel_mjcf=ChannelMJCF(hertz_schedule=schedule))
     c = plant.channel
     for x in np.geomspace(FIT_RANGE_M[0], 1e-2, 25):
         N = _static_wall_forces(plant, x)
@@ -227,7 +231,7 @@ def test_channel_wall_force_follows_hertz(schedule: bool) -> None:
 @pytest.mark.slow
 def test_channel_dynamic_press_settles_on_the_static_law() -> None:
     """One ellipsoid link of the chain pressed by a constant force settles where P(δ) = F."""
-    plant = MujocoPlant(kind="channel")
+    plant = MujocoChannelPlant()
     n, c = plant.n, plant.channel
     for F in (0.5, 2.0, 8.0):
         plant.reset(BookState(np.full(n, np.pi / 2), np.array([c.a + 0.5e-3, 0.0]), np.zeros(n), np.zeros(2)))
@@ -247,7 +251,7 @@ def test_channel_dynamic_press_settles_on_the_static_law() -> None:
 @pytest.mark.slow
 def test_channel_gait_stays_between_walls() -> None:
     """20 s PD gait in the channel: every link stays inside (penetration < 3 mm), no warning."""
-    plant = MujocoPlant(kind="channel")
+    plant = MujocoChannelPlant()
     n, c = plant.n, plant.channel
     model = ChannelModel(plant.robot, c)
     plant.reset(BookState(np.full(n, np.pi / 2), np.array([c.width / 2, 0.0]), np.zeros(n), np.zeros(2)))
@@ -268,3 +272,109 @@ def test_channel_gait_stays_between_walls() -> None:
     assert worst > -3e-3
     assert touched > 100
     assert warnings == 0
+
+
+def _random_state(rng, n: int, x0: float = 0.0) -> BookState:
+    return BookState(rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-0.5, 0.5, n)),
+                     [x0 + rng.normal(scale=1e-3), rng.normal()], rng.normal(size=n), rng.normal(scale=0.1, size=2))
+
+
+def _reference_observe(plant: MujocoPlant) -> np.ndarray:
+    """The book state by the plain formulas (cumulative sums from the head, ``cm_from_head``)."""
+    d = plant.data
+    phi, phi_dot = d.qpos[plant.q_phi], d.qvel[plant.v_phi]
+    theta = d.qpos[plant.q_yaw] + np.concatenate([np.cumsum(phi[::-1])[::-1], [0.0]])
+    theta_dot = d.qvel[plant.v_yaw] + np.concatenate([np.cumsum(phi_dot[::-1])[::-1], [0.0]])
+    head = np.array([d.qpos[plant.q_x], d.qpos[plant.q_y]])
+    head_v = np.array([d.qvel[plant.v_x], d.qvel[plant.v_y]])
+    p, p_dot = plant.chain.cm_from_head(theta, theta_dot, head, head_v)
+    return np.concatenate([theta, p, theta_dot, p_dot])
+
+
+@pytest.mark.parametrize("n", [3, 10, 20])
+def test_observe_is_the_chain_kinematics_bit_for_bit(rng, n: int) -> None:
+    """The lean ``observe`` equals the plain formulas exactly, after reset and after steps."""
+    plant = MujocoPlanarPlant(robot=RobotParams(n=n))
+    for _ in range(3):
+        plant.reset(_random_state(rng, n))
+        plant.set_ground_friction(0.5, 3.0)
+        for _ in range(5):
+            assert np.array_equal(plant.observe().to_vector(), _reference_observe(plant))
+            plant.step(rng.normal(size=n - 1))
+
+
+def test_channel_wall_update_is_the_analytic_contact(rng) -> None:
+    """Gaps, slips, scheduled solref and slip-direction friction written by the channel plant
+    equal ``ChannelModel.wall_contacts`` and ``contact_fit.secant_solref`` exactly."""
+    plant = MujocoChannelPlant()
+    n, c, m = plant.n, plant.channel, plant.model
+    for _ in range(5):
+        plant.reset(BookState(np.pi / 2 + rng.uniform(-0.4, 0.4, n), [c.width / 2 + rng.normal(scale=5e-3), 0.0],
+                              rng.normal(size=n), rng.normal(scale=0.05, size=2)))
+        plant.step(np.zeros(n - 1))
+        plant._update_walls()
+        x = _reference_observe(plant)
+        k = plant.analytic.wall_contacts(x)
+        g, v = plant._wall_gaps_slips()
+        assert np.array_equal(g, [k["g_l"], k["g_r"]]) and np.array_equal(v, [k["v_l"], k["v_r"]])
+        for pairs, gap, slip in ((plant.pairs_l, k["g_l"], k["v_l"]), (plant.pairs_r, k["g_r"], k["v_r"])):
+            sol = contact_fit.secant_solref(plant.analytic, gap, plant._pair_inv[pairs])
+            assert np.array_equal(m.pair_solref[pairs], sol)
+            mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * slip))
+            assert np.array_equal(m.pair_friction[pairs, 0], mu) and np.array_equal(m.pair_friction[pairs, 1], mu)
+
+
+def test_ground_friction_is_one_block_written_on_change() -> None:
+    plant = MujocoPlanarPlant(kappa=0.3)
+    plant.set_ground_friction(0.5, 3.0)
+    assert np.array_equal(plant.model.pair_friction[plant.pairs, :2], np.tile([0.3 * 0.5, 0.3 * 3.0], (10, 1)))
+    plant.model.pair_friction[plant.pairs[3], 0] = 9.0
+    plant.set_ground_friction(0.5, 3.0)  # unchanged: not rewritten
+    assert plant.model.pair_friction[plant.pairs[3], 0] == 9.0
+    plant.set_ground_friction(0.4, 3.0)
+    assert plant.ground_mu == pytest.approx((0.12, 0.9))
+
+
+@pytest.mark.parametrize("where", ["qpos", "qvel", "rate", "speed"])
+def test_divergence_detected_every_step(where: str) -> None:
+    """NaN or an exploding rate / CM speed raises in the step it appears, with the quantity."""
+    plant = MujocoChannelPlant()  # no ground: the state keeps what is written
+    n, c = plant.n, plant.channel
+    s = BookState(np.full(n, np.pi / 2), [c.width / 2, 0.0], np.zeros(n), np.zeros(2))
+    plant.reset(s)
+    plant.step(np.zeros(n - 1))
+    d = plant.data
+    if where == "rate":
+        plant.reset(BookState(s.theta, s.p, np.r_[np.zeros(n - 1), 1.2e3], s.p_dot))
+    elif where == "speed":
+        plant.reset(BookState(s.theta, s.p, s.theta_dot, [0.0, 150.0]))
+    else:
+        getattr(d, where)[plant.v_yaw if where == "qvel" else plant.q_yaw] = math.nan
+    t0 = plant.time
+    with pytest.raises(SimulationDiverged) as ei:
+        plant.step(np.zeros(n - 1))
+    quantity = {"qpos": "MuJoCo qpos", "qvel": "MuJoCo q", "rate": "theta_dot", "speed": "p_dot"}[where]
+    assert quantity in ei.value.quantity and ei.value.time == pytest.approx(t0 + plant.control_dt)
+
+
+def test_warnings_counted_since_last_health() -> None:
+    """health() reports the warnings since the previous call: none lost at a logging stride."""
+    plant = MujocoPlanarPlant()
+    plant.reset(BookState.straight(10))
+    for _ in range(3):
+        plant.step(np.zeros(9))
+    plant.data.warning[0].number += 2
+    plant.step(np.zeros(9))
+    plant.data.warning[1].number += 1
+    assert plant.health().warnings == 3
+    assert plant.health().warnings == 0
+
+
+def test_registry_by_robot_kind_and_engine() -> None:
+    """PLANTS names one class per (kind, engine); only the planar ones take ground friction."""
+    assert set(PLANTS) == {(k, e) for k in ("planar", "channel") for e in ("analytic", "mujoco")}
+    for (kind, engine), cls in PLANTS.items():
+        assert issubclass(cls, Plant) and cls.kind == kind and cls.engine == engine
+        assert issubclass(cls, GroundFrictionPlant) == (kind == "planar")
+        assert hasattr(cls, "set_ground_friction") == (kind == "planar")
+    assert MujocoPlanarPlant.coulomb

@@ -1,4 +1,4 @@
-"""Identities of the analytic planar model (book eq. 1.8, spec 10)."""
+"""Identities of the analytic planar model (book eq. 1.8)."""
 
 from __future__ import annotations
 
@@ -19,13 +19,13 @@ def test_operator_identities() -> None:
     o = m.ops
     assert np.allclose(o.D @ o.H, np.eye(9))
     assert np.allclose(o.D @ o.e, 0)
-    assert np.allclose(o.N @ o.N.T, o.V)  # spec 10: N Nᵀ = V
+    assert np.allclose(o.N @ o.N.T, o.V)  # N Nᵀ = V (book §1.2)
     th = np.random.default_rng(1).normal(size=10)
     assert np.allclose(o.H @ (o.D @ th) + o.e * th[-1], th)  # θ = Hφ + e θ_n
 
 
 def test_chain_geometry(rng) -> None:
-    """Spec 10 kinematics: joints coincide and the mean of the link CMs is p."""
+    """Book eq. 1.3 kinematics: joints coincide and the mean of the link CMs is p."""
     for n in (2, 5, 10, 31):
         m = PlanarModel(RobotParams(n=n))
         x = random_state(rng, n)
@@ -56,7 +56,7 @@ def test_mass_matrix_spd(rng) -> None:
 
 
 def test_energy_conserved_without_friction_and_torque(rng) -> None:
-    """Spec 10: with f_R = 0 and τ = 0, T is conserved and ṗ is constant (eq. 1.8)."""
+    """Book eq. 1.8: with f_R = 0 and τ = 0, T is conserved and ṗ is constant (eq. 1.8)."""
     m = PlanarModel()
     x = random_state(rng, 10)
     n = m.n
@@ -97,7 +97,7 @@ def _point_power(m: PlanarModel, x: np.ndarray, coef) -> float:
      ("viscous", (0.5, 3.0), 0.05), ("coulomb", (0.1, 0.6), 0.06)],
 )
 def test_power_balance(rng, law, coef, contact_s) -> None:
-    """dT/dt = f·v + τ·Dθ̇ (spec 10) for random states, both laws, CM and point contacts."""
+    """dT/dt = f·v + τ·Dθ̇ (book eq. 1.8) for random states, both laws, CM and point contacts."""
     m = PlanarModel(BOOK, GroundFriction(law=law, eps_v=1e-2), contact_s=contact_s)
     n = m.n
     T = lambda y: m.kinetic_energy(y[:n], y[n + 2 : 2 * n + 2], y[2 * n + 2 :])
@@ -162,7 +162,7 @@ def test_constraint_system_matches_full_model(rng, offset, law) -> None:
 
 
 def test_cm_dynamics_on_manifold(rng) -> None:
-    """Spec 10 / book eq. 1.34: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0 = (1/nm) Eᵀ f_R (viscous)."""
+    """Book eq. 1.34: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0 = (1/nm) Eᵀ f_R (viscous)."""
     m = PlanarModel(BOOK, GroundFriction(ct=1.0, cn=4.0))
     gait = Serpenoid(np.radians(30), np.radians(72), m.n)
     for _ in range(10):
@@ -175,7 +175,7 @@ def test_cm_dynamics_on_manifold(rng) -> None:
 
 
 def test_psi3_bounded_over_gait_cycle() -> None:
-    """Book ch. 2 (Theorem 2.1) and spec 10: with the neck offset ψ3 ∈ [−1.00, −0.96]."""
+    """Book ch. 2 (Theorem 2.1): with the neck offset ψ3 ∈ [−1.00, −0.96]."""
     m = PlanarModel()
     gait = Serpenoid(np.radians(30), np.radians(72), m.n)
     vals = []
@@ -184,7 +184,7 @@ def test_psi3_bounded_over_gait_cycle() -> None:
             theta, theta_dot = manifold_state(m, gait, 0.0, 0.0, lam, 0.0, phi0, 0.0)
             vals.append(constraint_terms(m, gait, theta, theta_dot, np.zeros(2), lam, 0, phi0, 0).psi3)
     assert -1.00 <= min(vals) and max(vals) <= -0.96
-    # with the offset on every joint ψ3 is about −4.5 (spec 10)
+    # with the offset on every joint ψ3 is about −4.5 (measured)
     m_all = PlanarModel(RobotParams(offset="all"))
     th, thd = manifold_state(m_all, gait, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert constraint_terms(m_all, gait, th, thd, np.zeros(2), 0, 0, 0, 0).psi3 == pytest.approx(-4.5, abs=0.6)

@@ -87,7 +87,7 @@ def test_same_seed_same_timeseries(tmp_path: Path, engine: str) -> None:
 
 
 def test_outputs_are_complete(tmp_path: Path) -> None:
-    """metrics.json has every key (finite), timeseries.npz the spec arrays, scenario.toml resolves."""
+    """metrics.json has every key (finite or null), timeseries.npz the arrays, scenario.toml resolves."""
     for name, engine in (("gait", "mujoco"), ("ch2-baseline", "analytic"), ("ch6-channel", "mujoco")):
         out = _run(tmp_path, name, engine, duration=0.5)
         m = json.loads((out / "metrics.json").read_text())
@@ -95,12 +95,13 @@ def test_outputs_are_complete(tmp_path: Path) -> None:
             assert k in m, k
             v = m[k]
             for x in v if isinstance(v, list) else [v]:
-                if isinstance(x, float):
-                    assert math.isfinite(x), k
+                assert x is None or not isinstance(x, float) or math.isfinite(x), k
         assert m["status"] == "completed" and m["engine"] == engine
+        assert m["provenance"]["packages"]["mujoco"] and m["metrics_schema"] >= 2
         with np.load(out / "timeseries.npz") as z:
+            planar = ("ct", "cn") if name != "ch6-channel" else ()
             for k in ("t", "theta", "theta_dot", "p", "p_dot", "tau", "h", "lam", "lam_dot", "head_angle_error",
-                      "vt", "vn", "vt_error", "ct", "cn"):
+                      "vt", "vn", "vt_error", *planar):
                 assert k in z.files, (name, k)
             n = z["theta"].shape[1]
             assert z["tau"].shape[1] == n - 1 and z["p"].shape[1] == 2
@@ -187,12 +188,13 @@ def test_controllers_do_not_import_mujoco() -> None:
 
 
 def test_controller_reset_restarts_identically() -> None:
-    from controllers import Measurement
+    from controllers import Measurement, Reference
     from snake_mj import build
 
     sc = load("ch2-baseline")
     c = build.make_controller(sc)
-    meas = Measurement(0.0, np.zeros(10), np.zeros(10), np.zeros(2), np.zeros(2))
+    meas = Measurement(0.0, np.zeros(10), np.zeros(10), np.zeros(2), np.zeros(2), np.zeros(9),
+                       Reference(heading=-0.785, speed=0.05))
     first = c.step(meas).tau
     for _ in range(5):
         c.step(meas)

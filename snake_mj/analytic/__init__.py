@@ -1,4 +1,4 @@
-"""Analytic reference models of the book, in numpy (spec 10 and spec 20)."""
+"""Analytic reference models of the book, in numpy (book ch. 1 and ch. 6)."""
 
 from snake_mj.analytic.channel import ChannelModel
 from snake_mj.analytic.constraint import ConstraintTerms, Serpenoid, body_shape_torque, constraint_terms

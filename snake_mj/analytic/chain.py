@@ -1,6 +1,6 @@
-"""The rigid n-link chain common to both analytic models (book eq. 1.8, spec 10).
+"""The rigid n-link chain common to both analytic models (book eq. 1.8).
 
-Equations of motion with general link loads (spec 10, "General external loads")::
+Equations of motion with general link loads (book eq. 1.8, with the loads generalized to per-link forces and moments)::
 
     M(θ) θ̈ = W(θ) θ̇² + l (Sθ N F_x − Cθ N F_y) + τ_e + Dᵀ τ
     p̈      = (1/(n m)) [eᵀ F_x; eᵀ F_y]
@@ -62,28 +62,20 @@ class ChainModel:
 
     # ----------------------------------------------------------------- kinematics
     def link_positions(self, theta: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Link CM positions X = −l Nᵀ cos θ + e p_x, Y = −l Nᵀ sin θ + e p_y (spec 10)."""
+        """Link CM positions X = −l Nᵀ cos θ + e p_x, Y = −l Nᵀ sin θ + e p_y (book eq. 1.3)."""
         Nt = self.ops.Nt
         return -self.l * (Nt @ np.cos(theta)) + p[0], -self.l * (Nt @ np.sin(theta)) + p[1]
 
     def link_velocities(
         self, theta: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray, cs: CosSin | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Ẋ = l Nᵀ Sθ θ̇ + e ṗ_x, Ẏ = −l Nᵀ Cθ θ̇ + e ṗ_y (spec 10).
+        """Ẋ = l Nᵀ Sθ θ̇ + e ṗ_x, Ẏ = −l Nᵀ Cθ θ̇ + e ṗ_y (book eq. 1.4).
 
         ``cs`` optionally passes (cos θ, sin θ) already computed by the caller.
         """
         c, s = cs if cs is not None else (np.cos(theta), np.sin(theta))
         Nt = self.ops.Nt
         return self.l * (Nt @ (s * theta_dot)) + p_dot[0], -self.l * (Nt @ (c * theta_dot)) + p_dot[1]
-
-    def joint_positions(self, theta: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Positions (n+1)×2 of the tail end, the n−1 joints and the head end."""
-        X, Y = self.link_positions(theta, p)
-        c, s = np.cos(theta), np.sin(theta)
-        back = np.stack([X - self.l * c, Y - self.l * s], axis=1)
-        head = np.array([[X[-1] + self.l * c[-1], Y[-1] + self.l * s[-1]]])
-        return np.concatenate([back, head], axis=0)
 
     def cm_from_head(
         self, theta: np.ndarray, theta_dot: np.ndarray, head_pos: np.ndarray, head_vel: np.ndarray
@@ -106,11 +98,6 @@ class ChainModel:
         """M(θ) = J I + m l² (Sθ V Sθ + Cθ V Cθ) (book eq. 1.8)."""
         c, s = np.cos(theta), np.sin(theta)
         return self._JI + self._ml2V * (np.outer(c, c) + np.outer(s, s))
-
-    def coriolis_matrix(self, theta: np.ndarray) -> np.ndarray:
-        """W(θ) = m l² (Cθ V Sθ − Sθ V Cθ) (book eq. 1.8), multiplying θ̇²."""
-        c, s = np.cos(theta), np.sin(theta)
-        return self._ml2V * (np.outer(c, s) - np.outer(s, c))
 
     def mw(self, theta: np.ndarray, cs: CosSin | None = None) -> tuple[np.ndarray, np.ndarray]:
         """M(θ) and W(θ) from one evaluation of the trigonometric products."""
@@ -145,6 +132,6 @@ class ChainModel:
 
     # ----------------------------------------------------------------- energy
     def kinetic_energy(self, theta: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> float:
-        """T = ½ m (|Ẋ|² + |Ẏ|²) + ½ J |θ̇|² (spec 10)."""
+        """T = ½ m (|Ẋ|² + |Ẏ|²) + ½ J |θ̇|² (book §1.2)."""
         Xd, Yd = self.link_velocities(theta, theta_dot, p_dot)
         return 0.5 * self.m * float(Xd @ Xd + Yd @ Yd) + 0.5 * self.J * float(theta_dot @ theta_dot)

@@ -1,4 +1,4 @@
-"""Snake of elliptical links inside a straight channel (book ch. 6, spec 20).
+"""Snake of elliptical links inside a straight channel (book ch. 6).
 
 Walls at x = 0 (left) and x = d (right); the channel runs along +Y; no ground friction.
 Each link is an ellipse (semi-axes b along the link, a across it) with its joints at the link
@@ -20,7 +20,7 @@ from snake_mj.params import ChannelParams, RobotParams, channel_robot
 
 
 class ChannelModel(ChainModel):
-    """Analytic channel model (book eqs. 6.2-6.24 as restated in spec 20).
+    """Analytic channel model (book eqs. 6.2-6.24).
 
     Args:
         robot: the channel robot (Table 6.1); its half length must equal the ellipse's b.
@@ -55,7 +55,7 @@ class ChannelModel(ChainModel):
 
     # ----------------------------------------------------------------- contact laws
     def gated_penetration(self, gap: np.ndarray) -> np.ndarray:
-        """δ(g) = (r − g) · ½ [1 + tanh(k_con (r − g))], clipped at 0 (spec 20).
+        """δ(g) = (r − g) · ½ [1 + tanh(k_con (r − g))], clipped at 0 (the project's reading of eqs. 6.8-6.9).
 
         This is an interpretation of the book's garbled eqs. 6.8-6.9: contact engages when the
         extreme point comes within r_rub of the wall and the gate opens over about 1/k_con.
@@ -130,7 +130,7 @@ class ChannelModel(ChainModel):
         """Per-link wall loads (F_x, F_y, τ_e) plus joint damping folded into τ_e.
 
         τ_e = Σ_c (x_c − x_i) F_y,c − (y_c − y_i) F_x,c (exact arms), and the joint damping
-        τ_damp = −Dᵀ(μ_τ D θ̇) (spec 20: joint form, the book's eq. 6.22 writes it on θ̇).
+        τ_damp = −Dᵀ(μ_τ D θ̇) (joint form; the book's eq. 6.22 writes it on θ̇: the project's reading).
         """
         k = self.wall_contacts(x, mu)
         theta_dot = self.split(x)[2]

@@ -1,4 +1,4 @@
-"""Serpenoid VHC and the constraint system on the VHC manifold (book eqs. 1.28-1.38, spec 10).
+"""Serpenoid VHC and the constraint system on the VHC manifold (book eqs. 1.28-1.38).
 
 On the manifold h ≡ 0 the head angle obeys ``θ̈_n = ψ1 + ψ2 u_λ + ψ3 u_φ0`` and, for viscous
 friction at the link CM, the CM obeys ``p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0``. The body-frame
@@ -35,10 +35,6 @@ class Serpenoid:
     def dphi(self, lam: float) -> np.ndarray:
         """Φ'(λ) = α cos(λ + (i−1)δ)."""
         return self.alpha * np.cos(self._arg(lam))
-
-    def ddphi(self, lam: float) -> np.ndarray:
-        """Φ''(λ) = −Φ(λ)."""
-        return -self.phi(lam)
 
 
 @dataclass(frozen=True)
@@ -114,7 +110,7 @@ def manifold_state(
 
 
 def _qbar(model: PlanarModel, theta: np.ndarray, coef: tuple[float, float], vx: np.ndarray, vy: np.ndarray):
-    """Q̄θ [vx; vy] for the viscous law (spec 10, law 1): returns the two halves."""
+    """Q̄θ [vx; vy] for the viscous law (book eq. 1.7): returns the two halves."""
     ct, cn = coef
     c, s = np.cos(theta), np.sin(theta)
     xx = ct * c * c + cn * s * s

@@ -14,19 +14,38 @@ Public API (wrappers; the models are treated as immutable after construction)::
     channel_rhs(model, x, tau, mu=None) -> ẋ         # = ChannelModel.rhs         (book eqs. 6.23-6.24)
     rk4_channel(model, x, tau, dt, substeps, mu=None) -> x(t + dt)
     constraint_terms(model, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot,
-                     loads=None, coef=None) -> ConstraintTerms        (book eqs. 1.31-1.38)
+                     loads=None, coef=None) -> ConstraintTerms        (book eqs. 1.29-1.38)
     body_shape_torque(terms, ops, lam_dot, u_lam, u_phi0, KP=0.0, KD=0.0) -> τ   (book eq. 1.31)
     joint_acceleration_torque(M, bias, ops, phi_ddot) -> τ
 
-The raw kernels (``planar_rhs_kernel``, ``rk4_hold_planar``, ``channel_rhs_kernel``,
-``rk4_hold_channel``, ``constraint_kernel``, ``body_shape_kernel``,
-``joint_acceleration_kernel``) take float64 arrays and scalars only; ``prepare`` builds their
-parameter arrays. Arrays passed in should be float64 and C-contiguous (other layouts work but
-compile one more specialization on first use).
+Example (one control step of a user's controller and of the analytic plant)::
+
+    from snake_mj.analytic import fast
+    terms = fast.constraint_terms(nominal, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot)
+    tau = fast.body_shape_torque(terms, nominal.ops, lam_dot, u_lam, u_phi0, KP, KD)
+    x = fast.rk4_planar(plant_model, x, tau, coef, dt, substeps)
+
+The compiled kernels (callable from a user's own ``numba.njit`` code too) take float64 arrays
+and scalars only; ``prepare(model)`` builds their constant arrays once per model::
+
+    rk4_hold_chain(x, tau, prm, c1, c2, dt, substeps) -> x(t + dt), or ẋ when substeps = 0
+        planar: prm = prepare(m).prm, (c1, c2) = (c_t, c_n); channel: (c1, c2) = (μ, 0).
+        ``rk4_hold_planar`` is the same kernel. One kernel serves both models so that the RK4
+        driver and the O(n) chain solve compile once.
+    constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0,
+                      phi0_dot, loads, want_psi) -> (M, W, vec)   (vec sliced by vec_layout(n))
+    torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, kp, kd, KP, KD, given) -> τ
+        body-shape law from constraint_kernel's vec v, or (given) v = [bias; φ̈]
+
+Arrays should be float64 and C-contiguous (other layouts or dtypes work but compile one more
+specialization on first use). Kernels compile lazily on first use and are cached on disk
+(numba's ``__pycache__`` next to this file, or ``NUMBA_CACHE_DIR``); no fastmath, and
+``error_model="numpy"`` (division by zero gives inf/nan as in numpy, no exception checks).
 
 How the kernels map to the book's equations (n links, x = (θ, p, θ̇, ṗ), length 2n + 4):
 
-* Link CM velocities ``Ẋ = l Nᵀ Sθ θ̇ + e ṗ_x``, ``Ẏ = −l Nᵀ Cθ θ̇ + e ṗ_y`` in O(n): with
+* Link CM velocities ``Ẋ = l Nᵀ Sθ θ̇ + e ṗ_x``, ``Ẏ = −l Nᵀ Cθ θ̇ + e ṗ_y`` (book eq. 1.4)
+  and positions (eq. 1.3) in O(n): with
   N = Aᵀ(DDᵀ)⁻¹D one has D Nᵀ = A and eᵀ Nᵀ = 0, so y = Nᵀ w is the zero-mean solution of
   y_{k+1} = y_k − (w_k + w_{k+1}) (a cumulative sum, then the mean removed). Transposing,
   N u = Lᵀ(u − ū) is a suffix sum: (N u)_j = −(S_j + S_{j+1}), S_j = Σ_{k≥j} (u_k − ū).
@@ -49,10 +68,13 @@ How the kernels map to the book's equations (n links, x = (θ, p, θ̇, ṗ), le
   ``p̈ = (1/nm) [eᵀF_x; eᵀF_y]`` as in the book.
 * Ground friction (book eqs. 1.6-1.7, viscous; or the Coulomb ellipse) at the CM or at the two
   points ±s, in the same arithmetic order as :class:`~snake_mj.analytic.planar.PlanarModel`.
-* RK4 (``rk4_hold_*``): the arithmetic of :func:`snake_mj.integrate.rk4_hold` step by step.
+* Channel loads (book eqs. 6.2-6.22 as read in :mod:`snake_mj.analytic.channel`): extreme
+  points, gated Hertz force, wall friction law, exact moment arms, joint damping.
+* RK4: the arithmetic of :func:`snake_mj.integrate.rk4_hold` step by step (stage states
+  x + (h/2) k, final x + (h/6)(k1 + 2 k2 + 2 k3 + k4)).
 * Constraint terms (book eqs. 1.29, 1.31, 1.33, 1.36-1.37): M, W are built densely (O(n²),
-  they are returned); e M H is a prefix sum of e M and H v a suffix sum, so ψ1..ψ3 and
-  Ψ4..ψ7 cost O(n) on top.
+  they are returned) with cos(θ_i − θ_j) = cos θ_i cos θ_j + sin θ_i sin θ_j; eᵀ M H is a
+  prefix sum of eᵀ M and H v a suffix sum, so ψ1..ψ3 and Ψ4..ψ7 cost O(n) on top.
 * Joint-acceleration torque ``τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias]`` without any factorization:
   it is the τ of the unique solution of ``M θ̈ = bias + Dᵀ τ``, ``D θ̈ = φ̈``. With
   θ̈ = H φ̈ + e θ̈_n (D H = I, D e = 0), eᵀ Dᵀ = 0 gives
@@ -62,6 +84,7 @@ How the kernels map to the book's equations (n links, x = (θ, p, θ̇, ṗ), le
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 from typing import NamedTuple
@@ -77,43 +100,48 @@ from snake_mj.analytic.planar import PlanarModel
 
 __all__ = [
     "Prepared",
-    "body_shape_kernel",
     "body_shape_torque",
     "channel_rhs",
-    "channel_rhs_kernel",
     "constraint_kernel",
     "constraint_terms",
-    "joint_acceleration_kernel",
     "joint_acceleration_torque",
     "planar_rhs",
-    "planar_rhs_kernel",
     "prepare",
     "rk4_channel",
-    "rk4_hold_channel",
+    "rk4_hold_chain",
     "rk4_hold_planar",
     "rk4_planar",
+    "torque_kernel",
+    "vec_layout",
 ]
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+_jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+# internal helpers are only called from compiled code: no CPython/cfunc wrappers to build
+_jit_inner = numba.njit(
+    cache=True, fastmath=False, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True
+)
 
 # ---------------------------------------------------------------------------- parameter layout
-# planar prm: [m, l, J, normal_load, eps_v², contact_s (0 = CM), law (0 viscous, 1 coulomb)]
-_P_M, _P_L, _P_J, _P_NLOAD, _P_EPS2, _P_S, _P_LAW = range(7)
-# channel prm: [m, l, J, a, b, width, r_rub, k_con, hertz_c, mu_fric, k_fric, eps_slip, mu_tau, law]
-_C_M, _C_L, _C_J, _C_A, _C_B, _C_W, _C_RRUB, _C_KCON, _C_HERTZ, _C_MU, _C_KFRIC, _C_EPS, _C_MUTAU, _C_LAW = range(14)
+# prm[0] is the model kind: 0 planar, 1 channel, 2 any other chain (constraint terms with loads)
+_KIND_PLANAR, _KIND_CHANNEL, _KIND_CHAIN = 0.0, 1.0, 2.0
+# planar prm: [kind, m, l, J, normal_load, eps_v², contact_s (0 = CM), law (0 viscous, 1 coulomb)]
+_P_KIND, _P_M, _P_L, _P_J, _P_NLOAD, _P_EPS2, _P_S, _P_LAW = range(8)
+# channel prm: [kind, m, l, J, a, b, width, r_rub, k_con, hertz_c, mu_fric, k_fric, eps_slip, mu_tau, law]
+(_C_KIND, _C_M, _C_L, _C_J, _C_A, _C_B, _C_W, _C_RRUB, _C_KCON, _C_HERTZ, _C_MU, _C_KFRIC, _C_EPS, _C_MUTAU,
+ _C_LAW) = range(15)
 _WALL_LAWS = {"book": 0.0, "coulomb": 1.0, "ratchet": 2.0}
-_N_WORK = 16  # rows of the per-call workspace (each of length n)
+_N_WORK = 18  # the per-call workspace is one flat array of _N_WORK·n floats
 
 
 # ============================================================================ O(n) chain pieces
-@_jit
+@_jit_inner
 def _nt_apply(w: np.ndarray, out: np.ndarray) -> None:
     """out = Nᵀ w in O(n): zero-mean solution of out_{k+1} = out_k − (w_k + w_{k+1})."""
     n = w.shape[0]
     out[0] = 0.0
-    acc = 0.0
     for k in range(n - 1):
         out[k + 1] = out[k] - (w[k] + w[k + 1])
+    acc = 0.0
     for k in range(n):
         acc += out[k]
     mean = acc / n
@@ -121,7 +149,7 @@ def _nt_apply(w: np.ndarray, out: np.ndarray) -> None:
         out[k] -= mean
 
 
-@_jit
+@_jit_inner
 def _n_apply(u: np.ndarray, out: np.ndarray) -> None:
     """out = N u in O(n): (N u)_j = −(S_j + S_{j+1}), S_j = Σ_{k≥j} (u_k − ū), S_n = 0."""
     n = u.shape[0]
@@ -136,49 +164,50 @@ def _n_apply(u: np.ndarray, out: np.ndarray) -> None:
         s_next = s_j
 
 
-@_jit
-def _link_velocities(c, s, theta_dot, pdx, pdy, l, Xd, Yd, tmp) -> None:
-    """Ẋ = l Nᵀ(Sθ θ̇) + ṗ_x, Ẏ = −l Nᵀ(Cθ θ̇) + ṗ_y (spec 10), O(n)."""
-    n = c.shape[0]
-    for i in range(n):
-        tmp[i] = s[i] * theta_dot[i]
-    _nt_apply(tmp, Xd)
-    for i in range(n):
-        Xd[i] = l * Xd[i] + pdx
-        tmp[i] = c[i] * theta_dot[i]
-    _nt_apply(tmp, Yd)
-    for i in range(n):
-        Yd[i] = -l * Yd[i] + pdy
+@_jit_inner
+def _chain_accel(c, s, theta_dot, Fx, Fy, tau_e, tau, m, l, J, out, work) -> None:
+    """θ̈ (into out[n+2 : 2n+2]) and p̈ (out[2n+2 :]) of book eq. 1.8 for per-link loads.
 
-
-@_jit
-def _chain_theta_ddot(c, s, theta_dot, Fx, Fy, Q, m, l, J, out, G, z, lam) -> None:
-    """θ̈ of book eq. 1.8 by the O(n) block-tridiagonal joint-force solve (module docstring).
-
-    ``Q`` = τ_e + Dᵀτ (per-link moments); ``G`` (4·(n−1)), ``z``, ``lam`` (2·(n−1)) are work.
+    O(n) block-tridiagonal joint-force solve (see the module docstring); ``work`` holds at
+    least 9 n floats. Q = τ_e + Dᵀτ.
     """
     n = c.shape[0]
     nj = n - 1
+    Q = work[0:n]
+    G = work[n : 5 * n]
+    z = work[5 * n : 7 * n]
+    lam = work[7 * n : 9 * n]
+    for i in range(n):
+        d = 0.0
+        if i < nj:
+            d += tau[i]
+        if i > 0:
+            d -= tau[i - 1]
+        Q[i] = tau_e[i] + d
     im = 1.0 / m
     k = l * l / J
     lJ = l / J
-    # previous joint's G = S⁻¹ B and z = S⁻¹ y
-    gxx = gxy = gyx = gyy = 0.0
-    zx = zy = 0.0
+    gxx = 0.0
+    gxy = 0.0
+    gyx = 0.0
+    gyy = 0.0
+    zx = 0.0
+    zy = 0.0
     for j in range(nj):
-        uxa, uya = -s[j], c[j]
-        uxb, uyb = -s[j + 1], c[j + 1]
-        # diagonal block D_j
+        uxa = -s[j]
+        uya = c[j]
+        uxb = -s[j + 1]
+        uyb = c[j + 1]
+        # diagonal block D_j and right-hand side r_j
         sxx = 2.0 * im + k * (uxa * uxa + uxb * uxb)
         sxy = k * (uxa * uya + uxb * uyb)
         syy = 2.0 * im + k * (uya * uya + uyb * uyb)
-        # right-hand side r_j
         wa = theta_dot[j] * theta_dot[j]
         wb = theta_dot[j + 1] * theta_dot[j + 1]
         rx = l * (c[j] * wa + c[j + 1] * wb) - (Fx[j] - Fx[j + 1]) * im - lJ * (Q[j] * uxa + Q[j + 1] * uxb)
         ry = l * (s[j] * wa + s[j + 1] * wb) - (Fy[j] - Fy[j + 1]) * im - lJ * (Q[j] * uya + Q[j + 1] * uyb)
         if j > 0:
-            # B_{j−1} = −(1/m) I + k u_j u_jᵀ couples joints j−1 and j (shared link j)
+            # B_{j−1} = −(1/m) I + k u_j u_jᵀ couples joints j−1 and j (they share link j)
             bxx = -im + k * uxa * uxa
             bxy = k * uxa * uya
             byy = -im + k * uya * uya
@@ -188,327 +217,280 @@ def _chain_theta_ddot(c, s, theta_dot, Fx, Fy, Q, m, l, J, out, G, z, lam) -> No
             rx -= bxx * zx + bxy * zy
             ry -= bxy * zx + byy * zy
         det = sxx * syy - sxy * sxy
-        ixx, ixy, iyy = syy / det, -sxy / det, sxx / det
+        ixx = syy / det
+        ixy = -sxy / det
+        iyy = sxx / det
         zx = ixx * rx + ixy * ry
         zy = ixy * rx + iyy * ry
         z[2 * j] = zx
         z[2 * j + 1] = zy
-        if j < nj - 1:
-            # B_j = −(1/m) I + k u_{j+1} u_{j+1}ᵀ
-            bxx = -im + k * uxb * uxb
-            bxy = k * uxb * uyb
-            byy = -im + k * uyb * uyb
-            gxx = ixx * bxx + ixy * bxy
-            gxy = ixx * bxy + ixy * byy
-            gyx = ixy * bxx + iyy * bxy
-            gyy = ixy * bxy + iyy * byy
-            G[4 * j] = gxx
-            G[4 * j + 1] = gxy
-            G[4 * j + 2] = gyx
-            G[4 * j + 3] = gyy
-    # back substitution h_j = z_j − G_j h_{j+1}
-    hx = hy = 0.0
+        # G_j = S_j⁻¹ B_j, B_j = −(1/m) I + k u_{j+1} u_{j+1}ᵀ
+        bxx = -im + k * uxb * uxb
+        bxy = k * uxb * uyb
+        byy = -im + k * uyb * uyb
+        gxx = ixx * bxx + ixy * bxy
+        gxy = ixx * bxy + ixy * byy
+        gyx = ixy * bxx + iyy * bxy
+        gyy = ixy * bxy + iyy * byy
+        G[4 * j] = gxx
+        G[4 * j + 1] = gxy
+        G[4 * j + 2] = gyx
+        G[4 * j + 3] = gyy
+    # back substitution h_j = z_j − G_j h_{j+1} (h_{n−1} = 0)
+    hx = 0.0
+    hy = 0.0
     for j in range(nj - 1, -1, -1):
-        if j == nj - 1:
-            hx, hy = z[2 * j], z[2 * j + 1]
-        else:
-            nx = z[2 * j] - (G[4 * j] * hx + G[4 * j + 1] * hy)
-            ny = z[2 * j + 1] - (G[4 * j + 2] * hx + G[4 * j + 3] * hy)
-            hx, hy = nx, ny
+        ox = z[2 * j] - (G[4 * j] * hx + G[4 * j + 1] * hy)
+        oy = z[2 * j + 1] - (G[4 * j + 2] * hx + G[4 * j + 3] * hy)
+        hx = ox
+        hy = oy
         lam[2 * j] = hx
         lam[2 * j + 1] = hy
+    sx = 0.0
+    sy = 0.0
     for i in range(n):
         ax = 0.0
         ay = 0.0
         if i > 0:
-            ax += lam[2 * (i - 1)]
-            ay += lam[2 * (i - 1) + 1]
+            ax += lam[2 * i - 2]
+            ay += lam[2 * i - 1]
         if i < nj:
             ax += lam[2 * i]
             ay += lam[2 * i + 1]
-        out[i] = (Q[i] + l * (-s[i] * ax + c[i] * ay)) / J
-
-
-@_jit
-def _add_joint_torque(tau_e, tau, Q) -> None:
-    """Q = τ_e + Dᵀ τ, (Dᵀτ)_i = τ_i − τ_{i−1} (τ_{−1} = τ_{n−1} = 0)."""
-    n = Q.shape[0]
-    for i in range(n):
-        d = 0.0
-        if i < n - 1:
-            d += tau[i]
-        if i > 0:
-            d -= tau[i - 1]
-        Q[i] = tau_e[i] + d
+        out[n + 2 + i] = (Q[i] + l * (-s[i] * ax + c[i] * ay)) / J
+        sx += Fx[i]
+        sy += Fy[i]
+    inv_nm = 1.0 / (n * m)
+    out[2 * n + 2] = sx * inv_nm
+    out[2 * n + 3] = sy * inv_nm
 
 
 # ============================================================================ planar model
-@_jit
-def _point_force(vt, vn, a, b, load, law, nload, eps2):
-    """(f_t, f_n) of the active law at one contact point (PlanarModel.link_frame_force)."""
-    if law == 0:
-        return -load * a * vt, -load * b * vn
-    N = load * nload
-    sq = math.sqrt((a * vt) * (a * vt) + (b * vn) * (b * vn) + eps2)
-    return -N * a * a * vt / sq, -N * b * b * vn / sq
+@_jit_inner
+def _planar_loads(c, s, theta_dot, pdx, pdy, ct, cn, prm, Fx, Fy, tau_e, work) -> None:
+    """Link CM velocities, then per-link friction (F_x, F_y, τ_e) (PlanarModel.ground_friction).
 
-
-@_jit
-def _ground_friction(c, s, theta_dot, Xd, Yd, ct, cn, prm, Fx, Fy, tau_e) -> None:
-    """Per-link friction force at the CM and moment about it (PlanarModel.ground_friction)."""
+    Ẋ = l Nᵀ(Sθ θ̇) + ṗ_x, Ẏ = −l Nᵀ(Cθ θ̇) + ṗ_y; the laws as PlanarModel.link_frame_force
+    (viscous: a point carrying ``load`` of the link has f = −load (c_t v_t, c_n v_n); Coulomb:
+    f = −load m g (μ_t² v_t, μ_n² v_n)/sqrt((μ_t v_t)² + (μ_n v_n)² + ε_v²)). ``work``: 3 n.
+    """
     n = c.shape[0]
-    law = int(prm[_P_LAW])
+    l = prm[_P_L]
+    Xd = work[0:n]
+    Yd = work[n : 2 * n]
+    tmp = work[2 * n : 3 * n]
+    for i in range(n):
+        tmp[i] = s[i] * theta_dot[i]
+    _nt_apply(tmp, Xd)
+    for i in range(n):
+        tmp[i] = c[i] * theta_dot[i]
+    _nt_apply(tmp, Yd)
+    coulomb = prm[_P_LAW] != 0.0
     nload = prm[_P_NLOAD]
     eps2 = prm[_P_EPS2]
     sc = prm[_P_S]
+    npts = 1 if sc == 0.0 else 2
+    load = 1.0 if sc == 0.0 else 0.5
     for i in range(n):
-        vt = Xd[i] * c[i] + Yd[i] * s[i]
-        vn = -Xd[i] * s[i] + Yd[i] * c[i]
-        if sc == 0.0:
-            ft, fn = _point_force(vt, vn, ct, cn, 1.0, law, nload, eps2)
-            tau_e[i] = 0.0
-        else:
-            ft0, fn0 = _point_force(vt, vn + -sc * theta_dot[i], ct, cn, 0.5, law, nload, eps2)
-            ft1, fn1 = _point_force(vt, vn + sc * theta_dot[i], ct, cn, 0.5, law, nload, eps2)
-            ft = ft0 + ft1
-            fn = fn0 + fn1
-            tau_e[i] = -sc * fn0 + sc * fn1
+        xd = l * Xd[i] + pdx
+        yd = -l * Yd[i] + pdy
+        vt = xd * c[i] + yd * s[i]
+        vn0 = -xd * s[i] + yd * c[i]
+        ft = 0.0
+        fn = 0.0
+        te = 0.0
+        for k in range(npts):
+            if npts == 1:
+                off = 0.0
+                vn = vn0
+            else:
+                off = -sc if k == 0 else sc
+                vn = vn0 + off * theta_dot[i]
+            if coulomb:
+                N = load * nload
+                sq = math.sqrt((ct * vt) * (ct * vt) + (cn * vn) * (cn * vn) + eps2)
+                ftk = -N * ct * ct * vt / sq
+                fnk = -N * cn * cn * vn / sq
+            else:
+                ftk = -load * ct * vt
+                fnk = -load * cn * vn
+            if k == 0:
+                ft = ftk
+                fn = fnk
+                if npts == 2:
+                    te = off * fnk
+            else:
+                ft = ft + ftk
+                fn = fn + fnk
+                te = te + off * fnk
+        tau_e[i] = te
         Fx[i] = ft * c[i] - fn * s[i]
         Fy[i] = ft * s[i] + fn * c[i]
 
 
-@_jit
-def _planar_eval(x, tau, prm, ct, cn, out, work) -> None:
-    """out = ẋ of book eq. 1.8 at x (PlanarModel.rhs); ``work`` is a (_N_WORK, n) array."""
-    n = tau.shape[0] + 1
-    m, l, J = prm[_P_M], prm[_P_L], prm[_P_J]
-    theta = x[:n]
-    theta_dot = x[n + 2 : 2 * n + 2]
-    c, s, Xd, Yd = work[0], work[1], work[2], work[3]
-    Fx, Fy, te, Q = work[4], work[5], work[6], work[7]
-    tmp = work[8]
-    for i in range(n):
-        c[i] = math.cos(theta[i])
-        s[i] = math.sin(theta[i])
-    _link_velocities(c, s, theta_dot, x[2 * n + 2], x[2 * n + 3], l, Xd, Yd, tmp)
-    _ground_friction(c, s, theta_dot, Xd, Yd, ct, cn, prm, Fx, Fy, te)
-    _add_joint_torque(te, tau, Q)
-    _chain_theta_ddot(c, s, theta_dot, Fx, Fy, Q, m, l, J, out[n + 2 : 2 * n + 2], work[9], work[11], work[13])
-    sx = 0.0
-    sy = 0.0
-    for i in range(n):
-        sx += Fx[i]
-        sy += Fy[i]
-        out[i] = theta_dot[i]
-    inv_nm = 1.0 / (n * m)
-    out[n] = x[2 * n + 2]
-    out[n + 1] = x[2 * n + 3]
-    out[2 * n + 2] = sx * inv_nm
-    out[2 * n + 3] = sy * inv_nm
-
-
-@_jit
-def planar_rhs_kernel(x: np.ndarray, tau: np.ndarray, prm: np.ndarray, ct: float, cn: float) -> np.ndarray:
-    """ẋ of book eq. 1.8 on x = (θ, p, θ̇, ṗ) with the torque τ held (= PlanarModel.rhs).
-
-    Args:
-        x: flat state, length 2n + 4.
-        tau: joint torques, length n − 1.
-        prm: ``prepare(model).prm`` of a :class:`PlanarModel`.
-        ct, cn: tangential and normal friction coefficients.
-    """
-    n = tau.shape[0] + 1
-    out = np.empty(2 * n + 4)
-    work = np.empty((_N_WORK, n))
-    _planar_eval(x, tau, prm, ct, cn, out, work)
-    return out
-
-
-@_jit
-def rk4_hold_planar(
-    x: np.ndarray, tau: np.ndarray, prm: np.ndarray, ct: float, cn: float, dt: float, substeps: int
-) -> np.ndarray:
-    """One control period of the planar model: ``substeps`` classical RK4 steps, τ held.
-
-    Same arithmetic as :func:`snake_mj.integrate.rk4_hold` with ``PlanarModel.rhs``.
-    """
-    n = tau.shape[0] + 1
-    nx = 2 * n + 4
-    work = np.empty((_N_WORK, n))
-    k1 = np.empty(nx)
-    k2 = np.empty(nx)
-    k3 = np.empty(nx)
-    k4 = np.empty(nx)
-    xt = np.empty(nx)
-    xc = x.copy()
-    h = dt / substeps
-    hh = 0.5 * h
-    h6 = h / 6.0
-    for _ in range(substeps):
-        _planar_eval(xc, tau, prm, ct, cn, k1, work)
-        for i in range(nx):
-            xt[i] = xc[i] + hh * k1[i]
-        _planar_eval(xt, tau, prm, ct, cn, k2, work)
-        for i in range(nx):
-            xt[i] = xc[i] + hh * k2[i]
-        _planar_eval(xt, tau, prm, ct, cn, k3, work)
-        for i in range(nx):
-            xt[i] = xc[i] + h * k3[i]
-        _planar_eval(xt, tau, prm, ct, cn, k4, work)
-        for i in range(nx):
-            xc[i] = xc[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    return xc
-
-
 # ============================================================================ channel model
-@_jit
-def _tanh(v):
-    return math.tanh(v)
-
-
-@_jit
-def _normal_force(gap, prm):
-    """P(δ(g)): gated penetration and Hertz force (ChannelModel.normal_force)."""
-    xg = prm[_C_RRUB] - gap
-    d = xg * 0.5 * (1.0 + _tanh(prm[_C_KCON] * xg))
-    if not d > 0.0:  # np.maximum(·, 0.0) (and NaN propagates as in numpy)
-        d = d if d != d else 0.0
-    return prm[_C_HERTZ] * d * math.sqrt(d)
-
-
-@_jit
-def _wall_friction(normal, slip, mu, prm):
-    """Wall friction along +Y (ChannelModel.wall_friction) for the configured wall law."""
-    law = int(prm[_C_LAW])
-    k = prm[_C_KFRIC]
-    if law == 0:
-        return mu * (1.0 - _tanh(k * slip)) * abs(normal)
-    if law == 2:
-        return -mu * (1.0 - _tanh(k * slip)) * abs(normal) * _tanh(slip / prm[_C_EPS])
-    return -mu * abs(normal) * _tanh(k * slip)
-
-
-@_jit
+@_jit_inner
 def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
-    """Wall loads (F_x, F_y, τ_e) plus joint damping in τ_e (ChannelModel.loads)."""
+    """Wall loads (F_x, F_y, τ_e + joint damping) at x (ChannelModel.loads, book eqs. 6.2-6.22).
+
+    ``c``, ``s`` hold cos θ, sin θ; ``work`` holds 4 n floats.
+    """
     n = c.shape[0]
     l = prm[_C_L]
-    a, b = prm[_C_A], prm[_C_B]
+    a = prm[_C_A]
+    b = prm[_C_B]
+    X = work[0:n]
+    Y = work[n : 2 * n]
+    Yd = work[2 * n : 3 * n]
+    tmp = work[3 * n : 4 * n]
     theta_dot = x[n + 2 : 2 * n + 2]
-    X, Y, Yd, tmp = work[0], work[1], work[2], work[3]
+    for i in range(n):
+        tmp[i] = c[i] * theta_dot[i]
     _nt_apply(c, X)
     _nt_apply(s, Y)
-    px, py = x[n], x[n + 1]
-    for i in range(n):
-        X[i] = -l * X[i] + px
-        Y[i] = -l * Y[i] + py
-        tmp[i] = c[i] * theta_dot[i]
     _nt_apply(tmp, Yd)
+    px = x[n]
+    py = x[n + 1]
     pdy = x[2 * n + 3]
     aa = a * a
     bb = b * b
+    r_rub = prm[_C_RRUB]
+    k_con = prm[_C_KCON]
+    hz = prm[_C_HERTZ]
+    k = prm[_C_KFRIC]
+    eps = prm[_C_EPS]
+    law = prm[_C_LAW]
     mu_tau = prm[_C_MUTAU]
     width = prm[_C_W]
     for i in range(n):
+        Xi = -l * X[i] + px
+        Yi = -l * Y[i] + py
         Yd_i = -l * Yd[i] + pdy
+        # extreme points (eqs. 6.2-6.3)
         w = math.sqrt(bb * c[i] * c[i] + aa * s[i] * s[i])
         dy = (aa - bb) * c[i] * s[i] / w
-        xl = X[i] - w
-        yl = Y[i] + dy
-        xr = X[i] + w
-        yr = Y[i] - dy
-        Nl = _normal_force(xl, prm)
-        Nr = -_normal_force(width - xr, prm)
-        vl = Yd_i + theta_dot[i] * (xl - X[i])
-        vr = Yd_i + theta_dot[i] * (xr - X[i])
-        Cl = _wall_friction(Nl, vl, mu, prm)
-        Cr = _wall_friction(Nr, vr, mu, prm)
+        xl = Xi - w
+        yl = Yi + dy
+        xr = Xi + w
+        yr = Yi - dy
+        Nl = 0.0
+        Nr = 0.0
+        Cl = 0.0
+        Cr = 0.0
+        for side in range(2):
+            # gated penetration δ(g) and Hertz force P(δ) (ChannelModel.normal_force)
+            gap = xl if side == 0 else width - xr
+            xg = r_rub - gap
+            d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
+            if d < 0.0:
+                d = 0.0
+            P = hz * d * math.sqrt(d)
+            normal = P if side == 0 else -P
+            # wall friction along +Y at the material point (ChannelModel.wall_friction)
+            slip = Yd_i + theta_dot[i] * ((xl if side == 0 else xr) - Xi)
+            if law == 0.0:
+                C = mu * (1.0 - math.tanh(k * slip)) * abs(normal)
+            elif law == 2.0:
+                C = -mu * (1.0 - math.tanh(k * slip)) * abs(normal) * math.tanh(slip / eps)
+            else:
+                C = -mu * abs(normal) * math.tanh(k * slip)
+            if side == 0:
+                Nl = normal
+                Cl = C
+            else:
+                Nr = normal
+                Cr = C
         Fx[i] = Nl + Nr
         Fy[i] = Cl + Cr
-        # joint damping −Dᵀ(μ_τ D θ̇), φ̇ = −diff θ̇
-        d = 0.0
+        # joint damping −Dᵀ(μ_τ D θ̇), φ̇ = −diff θ̇, folded into τ_e
+        dmp = 0.0
         if i < n - 1:
-            d = d - mu_tau * -(theta_dot[i + 1] - theta_dot[i])
+            dmp = dmp - mu_tau * -(theta_dot[i + 1] - theta_dot[i])
         if i > 0:
-            d = d + mu_tau * -(theta_dot[i] - theta_dot[i - 1])
-        te[i] = ((xl - X[i]) * Cl - (yl - Y[i]) * Nl + (xr - X[i]) * Cr - (yr - Y[i]) * Nr) + d
+            dmp = dmp + mu_tau * -(theta_dot[i] - theta_dot[i - 1])
+        te[i] = ((xl - Xi) * Cl - (yl - Yi) * Nl + (xr - Xi) * Cr - (yr - Yi) * Nr) + dmp
 
 
 @_jit
-def _channel_eval(x, tau, prm, mu, out, work) -> None:
-    """out = ẋ of book eqs. 6.23-6.24 (ChannelModel.rhs); ``work`` is (_N_WORK, n)."""
-    n = tau.shape[0] + 1
-    m, l, J = prm[_C_M], prm[_C_L], prm[_C_J]
-    theta = x[:n]
-    theta_dot = x[n + 2 : 2 * n + 2]
-    c, s, Fx, Fy, te, Q = work[0], work[1], work[2], work[3], work[4], work[5]
-    for i in range(n):
-        c[i] = math.cos(theta[i])
-        s[i] = math.sin(theta[i])
-    _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work[6:10])
-    _add_joint_torque(te, tau, Q)
-    _chain_theta_ddot(c, s, theta_dot, Fx, Fy, Q, m, l, J, out[n + 2 : 2 * n + 2], work[10], work[12], work[14])
-    sx = 0.0
-    sy = 0.0
-    for i in range(n):
-        sx += Fx[i]
-        sy += Fy[i]
-        out[i] = theta_dot[i]
-    inv_nm = 1.0 / (n * m)
-    out[n] = x[2 * n + 2]
-    out[n + 1] = x[2 * n + 3]
-    out[2 * n + 2] = sx * inv_nm
-    out[2 * n + 3] = sy * inv_nm
+def rk4_hold_chain(
+    x: np.ndarray, tau: np.ndarray, prm: np.ndarray, c1: float, c2: float, dt: float, substeps: int
+) -> np.ndarray:
+    """One control period of the planar or channel model: ``substeps`` RK4 steps, τ held.
 
-
-@_jit
-def channel_rhs_kernel(x: np.ndarray, tau: np.ndarray, prm: np.ndarray, mu: float) -> np.ndarray:
-    """ẋ of the channel model (book eqs. 6.23-6.24, = ChannelModel.rhs), torque held.
+    Same arithmetic as :func:`snake_mj.integrate.rk4_hold` with ``PlanarModel.rhs`` (book
+    eq. 1.8) or ``ChannelModel.rhs`` (book eqs. 6.23-6.24). ``substeps = 0`` returns the
+    right-hand side ẋ at x instead. (One kernel serves both models so that the RK4 driver and
+    the chain solve compile once.)
 
     Args:
         x: flat state (θ, p, θ̇, ṗ), length 2n + 4.
         tau: joint torques, length n − 1.
-        prm: ``prepare(model).prm`` of a :class:`ChannelModel`.
-        mu: wall friction coefficient.
+        prm: ``prepare(model).prm``; its first entry selects the model.
+        c1, c2: planar: the tangential and normal friction coefficients; channel: the wall
+            friction coefficient μ and (unused) 0.
+        dt: control period (s).
+        substeps: RK4 steps per period (0: return ẋ).
     """
     n = tau.shape[0] + 1
-    out = np.empty(2 * n + 4)
-    work = np.empty((_N_WORK, n))
-    _channel_eval(x, tau, prm, mu, out, work)
-    return out
-
-
-@_jit
-def rk4_hold_channel(
-    x: np.ndarray, tau: np.ndarray, prm: np.ndarray, mu: float, dt: float, substeps: int
-) -> np.ndarray:
-    """One control period of the channel model: ``substeps`` RK4 steps (integrate.rk4_hold)."""
-    n = tau.shape[0] + 1
     nx = 2 * n + 4
-    work = np.empty((_N_WORK, n))
-    k1 = np.empty(nx)
-    k2 = np.empty(nx)
-    k3 = np.empty(nx)
-    k4 = np.empty(nx)
-    xt = np.empty(nx)
-    xc = x.copy()
-    h = dt / substeps
+    planar = prm[0] == _KIND_PLANAR
+    m = prm[_P_M]
+    l = prm[_P_L]
+    J = prm[_P_J]
+    nw = _N_WORK * n
+    work = np.empty(nw + 5 * nx)  # one scratch allocation: work rows, 4 stages, stage state
+    c = work[0:n]
+    s = work[n : 2 * n]
+    Fx = work[2 * n : 3 * n]
+    Fy = work[3 * n : 4 * n]
+    te = work[4 * n : 5 * n]
+    rest = work[5 * n : nw]
+    K = work[nw : nw + 4 * nx]
+    xt = work[nw + 4 * nx :]
+    xc = np.empty(nx)  # the result
+    for i in range(nx):
+        xc[i] = x[i]
+    nsub = substeps if substeps > 0 else 1
+    nst = 4 if substeps > 0 else 1
+    h = dt / nsub
     hh = 0.5 * h
     h6 = h / 6.0
-    for _ in range(substeps):
-        _channel_eval(xc, tau, prm, mu, k1, work)
+    for _ in range(nsub):
+        for st in range(nst):
+            if st == 0:
+                for i in range(nx):
+                    xt[i] = xc[i]
+            elif st < 3:
+                for i in range(nx):
+                    xt[i] = xc[i] + hh * K[(st - 1) * nx + i]
+            else:
+                for i in range(nx):
+                    xt[i] = xc[i] + h * K[2 * nx + i]
+            # ẋ at xt (the model's rhs) into the stage slot
+            out = K[st * nx : (st + 1) * nx]
+            for i in range(n):
+                c[i] = math.cos(xt[i])
+                s[i] = math.sin(xt[i])
+                out[i] = xt[n + 2 + i]
+            out[n] = xt[2 * n + 2]
+            out[n + 1] = xt[2 * n + 3]
+            theta_dot = xt[n + 2 : 2 * n + 2]
+            if planar:
+                _planar_loads(c, s, theta_dot, xt[2 * n + 2], xt[2 * n + 3], c1, c2, prm, Fx, Fy, te, rest)
+            else:
+                _channel_loads(xt, prm, c1, c, s, Fx, Fy, te, rest)
+            _chain_accel(c, s, theta_dot, Fx, Fy, te, tau, m, l, J, out, rest)
+        if substeps <= 0:
+            for i in range(nx):
+                xc[i] = K[i]
+            return xc
         for i in range(nx):
-            xt[i] = xc[i] + hh * k1[i]
-        _channel_eval(xt, tau, prm, mu, k2, work)
-        for i in range(nx):
-            xt[i] = xc[i] + hh * k2[i]
-        _channel_eval(xt, tau, prm, mu, k3, work)
-        for i in range(nx):
-            xt[i] = xc[i] + h * k3[i]
-        _channel_eval(xt, tau, prm, mu, k4, work)
-        for i in range(nx):
-            xc[i] = xc[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            xc[i] = xc[i] + h6 * (K[i] + 2.0 * K[nx + i] + 2.0 * K[2 * nx + i] + K[3 * nx + i])
     return xc
+
+
+rk4_hold_planar = rk4_hold_chain
+"""``rk4_hold_chain`` with a planar ``prm`` and (c1, c2) = (c_t, c_n) (alias, same kernel)."""
 
 
 # ============================================================================ constraint terms
@@ -517,9 +499,7 @@ def constraint_kernel(
     theta: np.ndarray,
     theta_dot: np.ndarray,
     p_dot: np.ndarray,
-    prm: np.ndarray,
-    ml2V: np.ndarray,
-    b: np.ndarray,
+    cst: np.ndarray,
     ct: float,
     cn: float,
     alpha: float,
@@ -528,76 +508,98 @@ def constraint_kernel(
     lam_dot: float,
     phi0: float,
     phi0_dot: float,
-    Fx_in: np.ndarray,
-    Fy_in: np.ndarray,
-    te_in: np.ndarray,
+    loads: np.ndarray,
     want_psi: bool,
 ):
     """Constraint-system quantities at one measured state (book eqs. 1.29-1.38).
 
-    The loads are the model's ground friction (``prm`` of a PlanarModel, coefficients
-    ct, cn) when ``Fx_in`` is empty, else (Fx_in, Fy_in, te_in). ``want_psi`` adds
-    Ψ4, ψ5, ψ6, ψ7 (eq. 1.37, viscous friction at the CM: pass it only for that case).
+    ``cst`` = ``prepare(model).cst``: [m l² V (n², row-major); b (n − 1); prm]. The loads are
+    the ground friction of that PlanarModel (coefficients ct, cn) when ``loads`` is empty, else
+    ``loads`` = [F_x; F_y; τ_e] (3n). ``want_psi`` adds Ψ4, ψ5, ψ6, ψ7 (eq. 1.37, viscous
+    friction at the CM: pass it only for that case).
 
     Returns:
-        (M, W, bias, p_ddot, scal, Psi4, psi5, psi6, psi7, g_sigma, h, h_dot, Phi, dPhi,
-        ddPhi) with scal = [ψ1, ψ2, ψ3, v_t, v_n, f2, f3]; Psi4..psi7 are empty when not
-        wanted.
+        (M, W, vec): M, W (n×n) and one flat vector, in this order: bias (n), p̈ (2),
+        [ψ1, ψ2, ψ3, v_t, v_n, f2, f3] (7), g_sigma (4, row-major), Ψ4 (4, row-major), ψ5,
+        ψ6, ψ7 (2 each), h, ḣ, Φ, Φ', Φ'' (n − 1 each). See :func:`vec_layout`.
     """
     n = theta.shape[0]
-    m, l, J = prm[_P_M], prm[_P_L], prm[_P_J]
-    work = np.empty((_N_WORK, n))
-    c, s, Fx, Fy, te, tmp, tmp2, eM = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    nj = n - 1
+    b = cst[n * n : n * n + nj]
+    prm = cst[n * n + nj :]
+    m = prm[_P_M]
+    l = prm[_P_L]
+    J = prm[_P_J]
+    work = np.empty(_N_WORK * n)
+    vec = np.empty(18 + 6 * n)
+    c = work[0:n]
+    s = work[n : 2 * n]
+    Fx = work[2 * n : 3 * n]
+    Fy = work[3 * n : 4 * n]
+    te = work[4 * n : 5 * n]
+    tmp = work[5 * n : 6 * n]
+    tmp2 = work[6 * n : 7 * n]
+    eM = work[7 * n : 8 * n]
+    wv = work[8 * n : 9 * n]
     for i in range(n):
         c[i] = math.cos(theta[i])
         s[i] = math.sin(theta[i])
-    # M = J I + m l² V∘cos(θ_i − θ_j), W = m l² V∘sin(θ_j − θ_i)
+    # M = J I + m l² V∘cos(θ_i − θ_j), W = m l² V∘sin(θ_j − θ_i) (book eq. 1.8)
     M = np.empty((n, n))
     W = np.empty((n, n))
     for i in range(n):
         for j in range(i, n):
-            cij = c[i] * c[j] + s[i] * s[j]
-            sji = s[j] * c[i] - c[j] * s[i]
-            v = ml2V[i, j]
-            M[i, j] = v * cij
-            M[j, i] = M[i, j]
-            W[i, j] = v * sji
-            W[j, i] = -W[i, j]
+            v = cst[i * n + j]
+            mij = v * (c[i] * c[j] + s[i] * s[j])
+            wij = v * (s[j] * c[i] - c[j] * s[i])
+            M[i, j] = mij
+            M[j, i] = mij
+            W[i, j] = wij
+            W[j, i] = -wij
         M[i, i] += J
-    if Fx_in.shape[0] == 0:
-        _link_velocities(c, s, theta_dot, p_dot[0], p_dot[1], l, work[8], work[9], tmp)
-        _ground_friction(c, s, theta_dot, work[8], work[9], ct, cn, prm, Fx, Fy, te)
+    if loads.shape[0] == 0:
+        _planar_loads(c, s, theta_dot, p_dot[0], p_dot[1], ct, cn, prm, Fx, Fy, te, work[9 * n :])
     else:
         for i in range(n):
-            Fx[i] = Fx_in[i]
-            Fy[i] = Fy_in[i]
-            te[i] = te_in[i]
-    # bias = W θ̇² + l (Sθ N Fx − Cθ N Fy) + τ_e
-    bias = np.empty(n)
+            Fx[i] = loads[i]
+            Fy[i] = loads[n + i]
+            te[i] = loads[2 * n + i]
+    # bias = W θ̇² + l (Sθ N F_x − Cθ N F_y) + τ_e
     _n_apply(Fx, tmp)
     _n_apply(Fy, tmp2)
+    sx = 0.0
+    sy = 0.0
+    sb = 0.0
     for i in range(n):
         acc = 0.0
         for j in range(n):
             acc += W[i, j] * (theta_dot[j] * theta_dot[j])
-        bias[i] = acc + l * (s[i] * tmp[i] - c[i] * tmp2[i]) + te[i]
-    sx = 0.0
-    sy = 0.0
-    for i in range(n):
+        bi = acc + l * (s[i] * tmp[i] - c[i] * tmp2[i]) + te[i]
+        vec[i] = bi
+        sb += bi
         sx += Fx[i]
         sy += Fy[i]
-    p_ddot = np.empty(2)
-    p_ddot[0] = sx / (n * m)
-    p_ddot[1] = sy / (n * m)
-    # gait Φ(λ) = α sin(λ + iδ) (eq. 1.28)
-    Phi = np.empty(n - 1)
-    dPhi = np.empty(n - 1)
-    ddPhi = np.empty(n - 1)
-    for i in range(n - 1):
+    o = n
+    pddx = sx / (n * m)
+    pddy = sy / (n * m)
+    vec[o] = pddx
+    vec[o + 1] = pddy
+    # gait Φ(λ) = α sin(λ + iδ) (eq. 1.28), stored at the end
+    oh = 23 + n
+    ohd = oh + nj
+    oP = ohd + nj
+    odP = oP + nj
+    oddP = odP + nj
+    for i in range(nj):
         arg = lam + i * delta
-        Phi[i] = alpha * math.sin(arg)
-        dPhi[i] = alpha * math.cos(arg)
-        ddPhi[i] = -Phi[i]
+        ph = alpha * math.sin(arg)
+        dph = alpha * math.cos(arg)
+        vec[oP + i] = ph
+        vec[odP + i] = dph
+        vec[oddP + i] = -ph
+        # VHC error (eq. 1.29)
+        vec[oh + i] = -(theta[i + 1] - theta[i]) - ph - b[i] * phi0
+        vec[ohd + i] = -(theta_dot[i + 1] - theta_dot[i]) - dph * lam_dot - b[i] * phi0_dot
     # ψ1..ψ3 (eq. 1.33): eᵀM (column sums), eᵀMe, eᵀMH (prefix sums)
     for j in range(n):
         acc = 0.0
@@ -605,152 +607,92 @@ def constraint_kernel(
             acc += M[i, j]
         eM[j] = acc
     eMe = 0.0
-    sb = 0.0
     for j in range(n):
         eMe += eM[j]
-        sb += bias[j]
     pre = 0.0
     a1 = 0.0
     a2 = 0.0
     a3 = 0.0
-    for j in range(n - 1):
+    for j in range(nj):
         pre += eM[j]
-        a1 += pre * ddPhi[j]
-        a2 += pre * dPhi[j]
+        a1 += pre * vec[oddP + j]
+        a2 += pre * vec[odP + j]
         a3 += pre * b[j]
-    scal = np.empty(7)
     psi2 = -a2 / eMe
     psi3 = -a3 / eMe
-    scal[0] = (sb - a1 * lam_dot * lam_dot) / eMe
-    scal[1] = psi2
-    scal[2] = psi3
+    o = n + 2
+    vec[o] = (sb - a1 * (lam_dot * lam_dot)) / eMe
+    vec[o + 1] = psi2
+    vec[o + 2] = psi3
+    # head-frame CM velocity and its rates (eqs. 1.36-1.37)
+    thn = theta[nj]
+    cu = math.cos(thn)
+    su = math.sin(thn)
+    vt = cu * p_dot[0] + su * p_dot[1]
+    vn = -su * p_dot[0] + cu * p_dot[1]
+    vec[o + 3] = vt
+    vec[o + 4] = vn
+    vec[o + 5] = theta_dot[nj] * vn + (cu * pddx + su * pddy)
+    vec[o + 6] = -theta_dot[nj] * vt + (-su * pddx + cu * pddy)
+    o = n + 9
+    vec[o] = psi2
+    vec[o + 1] = psi3
+    vec[o + 2] = 1.0
+    vec[o + 3] = 0.0
+    o = n + 13
+    for i in range(10):
+        vec[o + i] = math.nan
     if want_psi:
+        # Ψ4, ψ5..ψ7 (eq. 1.37): −(1/nm) Eᵀ Q̄θ [...] for viscous friction at the CM
         kk = 1.0 / (n * m)
+        qxx = work[10 * n : 11 * n]
+        qyy = work[11 * n : 12 * n]
+        qxy = work[12 * n : 13 * n]
         sxx = 0.0
         sxy = 0.0
         syy = 0.0
         for i in range(n):
-            sxx += ct * c[i] * c[i] + cn * s[i] * s[i]
-            syy += ct * s[i] * s[i] + cn * c[i] * c[i]
-            sxy += (ct - cn) * s[i] * c[i]
-        Psi4 = np.empty((2, 2))
-        Psi4[0, 0] = -kk * sxx
-        Psi4[0, 1] = -kk * sxy
-        Psi4[1, 0] = -kk * sxy
-        Psi4[1, 1] = -kk * syy
-        psi5 = np.empty(2)
-        psi6 = np.empty(2)
-        psi7 = np.empty(2)
-        wv = work[10]
-        vx = work[11]
-        vy = work[12]
+            ci = c[i]
+            si = s[i]
+            qxx[i] = ct * ci * ci + cn * si * si
+            qyy[i] = ct * si * si + cn * ci * ci
+            qxy[i] = (ct - cn) * si * ci
+            sxx += qxx[i]
+            syy += qyy[i]
+            sxy += qxy[i]
+        vec[o] = -kk * sxx
+        vec[o + 1] = -kk * sxy
+        vec[o + 2] = -kk * sxy
+        vec[o + 3] = -kk * syy
         for which in range(3):
-            # w = e, H Φ', H b (H v: suffix sums, last entry 0)
-            if which == 0:
-                for i in range(n):
+            # Eᵀ Q̄θ SCθ w with SCθ w = [Nᵀ(Sθ w); −Nᵀ(Cθ w)], w = e, H Φ', H b (H v: suffix sums)
+            acc = 0.0
+            wv[nj] = 1.0 if which == 0 else 0.0
+            for i in range(nj - 1, -1, -1):
+                if which == 0:
                     wv[i] = 1.0
-            else:
-                acc = 0.0
-                wv[n - 1] = 0.0
-                for i in range(n - 2, -1, -1):
-                    acc += dPhi[i] if which == 1 else b[i]
+                else:
+                    acc += vec[odP + i] if which == 1 else b[i]
                     wv[i] = acc
             for i in range(n):
                 tmp[i] = s[i] * wv[i]
                 tmp2[i] = c[i] * wv[i]
-            _nt_apply(tmp, vx)
-            _nt_apply(tmp2, vy)
+            _nt_apply(tmp, Fx)  # Fx, Fy are free now
+            _nt_apply(tmp2, Fy)
             qx = 0.0
             qy = 0.0
             for i in range(n):
-                xx = ct * c[i] * c[i] + cn * s[i] * s[i]
-                yy = ct * s[i] * s[i] + cn * c[i] * c[i]
-                xy = (ct - cn) * s[i] * c[i]
-                qx += xx * vx[i] + xy * -vy[i]
-                qy += xy * vx[i] + yy * -vy[i]
-            out = psi5 if which == 0 else (psi6 if which == 1 else psi7)
-            out[0] = -kk * l * qx
-            out[1] = -kk * l * qy
-    else:
-        Psi4 = np.empty((0, 0))
-        psi5 = np.empty(0)
-        psi6 = np.empty(0)
-        psi7 = np.empty(0)
-    thn = theta[n - 1]
-    cu, su = math.cos(thn), math.sin(thn)
-    vt = cu * p_dot[0] + su * p_dot[1]
-    vn = -su * p_dot[0] + cu * p_dot[1]
-    scal[3] = vt
-    scal[4] = vn
-    scal[5] = theta_dot[n - 1] * vn + (cu * p_ddot[0] + su * p_ddot[1])
-    scal[6] = -theta_dot[n - 1] * vt + (-su * p_ddot[0] + cu * p_ddot[1])
-    # VHC error (eq. 1.29)
-    h = np.empty(n - 1)
-    h_dot = np.empty(n - 1)
-    for i in range(n - 1):
-        h[i] = -(theta[i + 1] - theta[i]) - Phi[i] - b[i] * phi0
-        h_dot[i] = -(theta_dot[i + 1] - theta_dot[i]) - dPhi[i] * lam_dot - b[i] * phi0_dot
-    g_sigma = np.empty((2, 2))
-    g_sigma[0, 0] = psi2
-    g_sigma[0, 1] = psi3
-    g_sigma[1, 0] = 1.0
-    g_sigma[1, 1] = 0.0
-    return M, W, bias, p_ddot, scal, Psi4, psi5, psi6, psi7, g_sigma, h, h_dot, Phi, dPhi, ddPhi
+                qx += qxx[i] * Fx[i] + qxy[i] * -Fy[i]
+                qy += qxy[i] * Fx[i] + qyy[i] * -Fy[i]
+            vec[o + 4 + 2 * which] = -kk * l * qx
+            vec[o + 5 + 2 * which] = -kk * l * qy
+    return M, W, vec
 
 
 @_jit
-def joint_acceleration_kernel(M: np.ndarray, bias: np.ndarray, phi_ddot: np.ndarray) -> np.ndarray:
-    """τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] from M θ̈ = bias + Dᵀ τ, D θ̈ = φ̈ (book eq. 1.8).
-
-    No factorization: θ̈ = H φ̈ + e θ̈_n with θ̈_n = (eᵀbias − eᵀMHφ̈)/eᵀMe, then
-    τ_k = Σ_{i≤k} (M θ̈ − bias)_i (module docstring). M symmetric positive definite.
-    """
-    n = bias.shape[0]
-    eM = np.empty(n)
-    for j in range(n):
-        acc = 0.0
-        for i in range(n):
-            acc += M[i, j]
-        eM[j] = acc
-    eMe = 0.0
-    sb = 0.0
-    for j in range(n):
-        eMe += eM[j]
-        sb += bias[j]
-    # H φ̈ (suffix sums) and eᵀ M H φ̈ = Σ_j (prefix eM)_j φ̈_j
-    thdd = np.empty(n)
-    thdd[n - 1] = 0.0
-    acc = 0.0
-    for i in range(n - 2, -1, -1):
-        acc += phi_ddot[i]
-        thdd[i] = acc
-    pre = 0.0
-    emh = 0.0
-    for j in range(n - 1):
-        pre += eM[j]
-        emh += pre * phi_ddot[j]
-    thn = (sb - emh) / eMe
-    for i in range(n):
-        thdd[i] += thn
-    tau = np.empty(n - 1)
-    run = 0.0
-    for i in range(n - 1):
-        acc = 0.0
-        for j in range(n):
-            acc += M[i, j] * thdd[j]
-        run += acc - bias[i]
-        tau[i] = run
-    return tau
-
-
-@_jit
-def body_shape_kernel(
+def torque_kernel(
     M: np.ndarray,
-    bias: np.ndarray,
-    h: np.ndarray,
-    h_dot: np.ndarray,
-    dPhi: np.ndarray,
-    ddPhi: np.ndarray,
+    v: np.ndarray,
     b: np.ndarray,
     lam_dot: float,
     u_lam: float,
@@ -759,31 +701,92 @@ def body_shape_kernel(
     kd: float,
     KP: np.ndarray,
     KD: np.ndarray,
+    given: bool,
 ) -> np.ndarray:
-    """Body-shape law, book eq. 1.31: the τ giving ḧ = −K_P h − K_D ḣ on the nominal model.
+    """Joint torque giving joint accelerations φ̈ on the model (book eqs. 1.8, 1.31).
 
-    φ̈ = Φ'' λ̇² + Φ' u_λ + b u_φ0 − K_P h − K_D ḣ, then τ from
-    :func:`joint_acceleration_kernel`. The gains are the matrices KP, KD when they are
-    (n−1)×(n−1), else the scalars kp, kd (pass empty 2-D arrays).
+    ``τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias]`` from ``M θ̈ = bias + Dᵀ τ``, ``D θ̈ = φ̈``, without
+    a factorization (module docstring): θ̈ = H φ̈ + e θ̈_n with
+    θ̈_n = (eᵀbias − eᵀMHφ̈)/eᵀMe, then τ_k = Σ_{i≤k} (M θ̈ − bias)_i. M symmetric positive
+    definite.
+
+    ``given``: v = [bias (n); φ̈ (n − 1)] (joint_acceleration_torque). Otherwise v is the
+    vector of :func:`constraint_kernel` (bias, h, ḣ, Φ', Φ'' at :func:`vec_layout`) and φ̈ is
+    the body-shape law of eq. 1.31, φ̈ = Φ'' λ̇² + Φ' u_λ + b u_φ0 − K_P h − K_D ḣ, with the
+    matrices KP, KD when they are (n−1)×(n−1), else the scalars kp, kd (pass empty 2-D arrays).
     """
-    nj = h.shape[0]
-    phi_ddot = np.empty(nj)
-    l2 = lam_dot * lam_dot
+    n = M.shape[0]
+    nj = n - 1
+    bias = v[:n]
+    pdd = np.empty(nj)
+    if given:
+        for i in range(nj):
+            pdd[i] = v[n + i]
+    else:
+        oh = 23 + n
+        h = v[oh : oh + nj]
+        h_dot = v[oh + nj : oh + 2 * nj]
+        dPhi = v[oh + 3 * nj : oh + 4 * nj]
+        ddPhi = v[oh + 4 * nj : oh + 5 * nj]
+        l2 = lam_dot * lam_dot
+        for i in range(nj):
+            if KP.shape[0] > 0:
+                kph = 0.0
+                for j in range(nj):
+                    kph += KP[i, j] * h[j]
+            else:
+                kph = kp * h[i]
+            if KD.shape[0] > 0:
+                kdh = 0.0
+                for j in range(nj):
+                    kdh += KD[i, j] * h_dot[j]
+            else:
+                kdh = kd * h_dot[i]
+            pdd[i] = ddPhi[i] * l2 + dPhi[i] * u_lam + b[i] * u_phi0 - kph - kdh
+    # eᵀM, eᵀMe, eᵀbias, eᵀ M H φ̈ = Σ_j (prefix eM)_j φ̈_j
+    eMe = 0.0
+    sb = 0.0
+    pre = 0.0
+    emh = 0.0
+    for j in range(n):
+        acc = 0.0
+        for i in range(n):
+            acc += M[i, j]
+        eMe += acc
+        sb += bias[j]
+        if j < nj:
+            pre += acc
+            emh += pre * pdd[j]
+    thn = (sb - emh) / eMe
+    # θ̈ = H φ̈ + e θ̈_n (H φ̈: suffix sums)
+    thdd = np.empty(n)
+    thdd[nj] = thn
+    acc = 0.0
+    for i in range(nj - 1, -1, -1):
+        acc += pdd[i]
+        thdd[i] = acc + thn
+    tau = np.empty(nj)
+    run = 0.0
     for i in range(nj):
-        if KP.shape[0] > 0:
-            kph = 0.0
-            for j in range(nj):
-                kph += KP[i, j] * h[j]
-        else:
-            kph = kp * h[i]
-        if KD.shape[0] > 0:
-            kdh = 0.0
-            for j in range(nj):
-                kdh += KD[i, j] * h_dot[j]
-        else:
-            kdh = kd * h_dot[i]
-        phi_ddot[i] = ddPhi[i] * l2 + dPhi[i] * u_lam + b[i] * u_phi0 - kph - kdh
-    return joint_acceleration_kernel(M, bias, phi_ddot)
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * thdd[j]
+        run += acc - bias[i]
+        tau[i] = run
+    return tau
+
+
+def vec_layout(n: int) -> dict[str, slice]:
+    """Slices of the flat vector returned by :func:`constraint_kernel` (n links)."""
+    nj = n - 1
+    o = 23 + n
+    return dict(
+        bias=slice(0, n), p_ddot=slice(n, n + 2), scal=slice(n + 2, n + 9), g_sigma=slice(n + 9, n + 13),
+        Psi4=slice(n + 13, n + 17), psi5=slice(n + 17, n + 19), psi6=slice(n + 19, n + 21),
+        psi7=slice(n + 21, n + 23), h=slice(o, o + nj), h_dot=slice(o + nj, o + 2 * nj),
+        Phi=slice(o + 2 * nj, o + 3 * nj), dPhi=slice(o + 3 * nj, o + 4 * nj),
+        ddPhi=slice(o + 4 * nj, o + 5 * nj),
+    )
 
 
 # ============================================================================ Python wrappers
@@ -791,55 +794,62 @@ class Prepared(NamedTuple):
     """Constant arrays of one model for the kernels (see :func:`prepare`).
 
     Attributes:
-        kind: ``"planar"``, ``"channel"`` or ``"chain"`` (any other ChainModel: loads only).
+        kind: ``"planar"``, ``"channel"`` or ``"chain"`` (another ChainModel: ``loads=`` only).
         prm: float64 parameter vector of the kernels.
-        coef: default friction (tangential, normal) of a planar model, or (mu_fric, 0) for the
+        coef: default (tangential, normal) friction of a planar model; (μ_fric, 0) for the
             channel.
-        ml2V: m l² V (n×n).
-        b: the offset vector (n−1), writeable copy.
-        want_psi: Ψ4..ψ7 exist for this model (viscous, CM contact).
+        cst: constants of :func:`constraint_kernel`: [m l² V (n², row-major); b (n−1); prm].
+        want_psi: Ψ4..ψ7 exist for this model (viscous law, CM contact).
+        layout: :func:`vec_layout` of n.
+        slices: the layout's slices in the order of :data:`_SLICE_ORDER`.
     """
 
     kind: str
     prm: np.ndarray
     coef: tuple[float, float]
-    ml2V: np.ndarray
-    b: np.ndarray
+    cst: np.ndarray
     want_psi: bool
+    layout: dict[str, slice]
+    slices: tuple[slice, ...]
 
 
+_SLICE_ORDER = ("bias", "p_ddot", "scal", "g_sigma", "Psi4", "psi5", "psi6", "psi7", "h", "h_dot", "Phi", "dPhi",
+                "ddPhi")
 _CACHE: weakref.WeakKeyDictionary[ChainModel, Prepared] = weakref.WeakKeyDictionary()
 _EMPTY1 = np.empty(0)
 _EMPTY2 = np.empty((0, 0))
 
 
 def prepare(model: ChainModel) -> Prepared:
-    """Build (once per model object; cached weakly) the kernel parameters of ``model``.
+    """The kernel parameters of ``model``, built once per model object (cached weakly).
 
-    The model is treated as immutable: change its parameters by building a new model.
+    The model is treated as immutable: to change its parameters build a new model.
     """
     p = _CACHE.get(model)
     if p is not None:
         return p
     m, l, J = float(model.m), float(model.l), float(model.J)
-    ml2V = np.ascontiguousarray(m * l**2 * np.asarray(model.ops.V, dtype=np.float64))
-    b = np.array(model.ops.b, dtype=np.float64)
+    ml2V = m * l**2 * np.asarray(model.ops.V, dtype=np.float64)
+    head = np.concatenate((ml2V.ravel(), np.asarray(model.ops.b, dtype=np.float64)))
+    layout = vec_layout(model.n)
+    slices = tuple(layout[k] for k in _SLICE_ORDER)
     if isinstance(model, PlanarModel):
         s = 0.0 if model.contact_s is None else float(model.contact_s)
         law = 0.0 if model.law == "viscous" else 1.0
-        prm = np.array([m, l, J, float(model.normal_load), float(model.friction.eps_v) ** 2, s, law])
+        prm = np.array([_KIND_PLANAR, m, l, J, float(model.normal_load), float(model.friction.eps_v) ** 2, s, law])
         coef = (float(model.coef[0]), float(model.coef[1]))
-        p = Prepared("planar", prm, coef, ml2V, b, model.law == "viscous" and model.contact_s is None)
+        want = model.law == "viscous" and model.contact_s is None
+        p = Prepared("planar", prm, coef, np.concatenate((head, prm)), want, layout, slices)
     elif isinstance(model, ChannelModel):
         ch = model.channel
         prm = np.array([
-            m, l, J, ch.a, ch.b, ch.width, ch.r_rub, ch.k_con, float(model.hertz_c), ch.mu_fric,
+            _KIND_CHANNEL, m, l, J, ch.a, ch.b, ch.width, ch.r_rub, ch.k_con, float(model.hertz_c), ch.mu_fric,
             ch.k_fric, ch.eps_slip, ch.mu_tau, _WALL_LAWS[ch.wall_law],
         ], dtype=np.float64)
-        p = Prepared("channel", prm, (float(ch.mu_fric), 0.0), ml2V, b, False)
+        p = Prepared("channel", prm, (float(ch.mu_fric), 0.0), np.concatenate((head, prm)), False, layout, slices)
     else:
-        prm = np.array([m, l, J, 0.0, 1.0, 0.0, 0.0])
-        p = Prepared("chain", prm, (0.0, 0.0), ml2V, b, False)
+        prm = np.array([_KIND_CHAIN, m, l, J, 0.0, 1.0, 0.0, 0.0])
+        p = Prepared("chain", prm, (0.0, 0.0), np.concatenate((head, prm)), False, layout, slices)
     _CACHE[model] = p
     return p
 
@@ -848,8 +858,10 @@ def planar_rhs(model: PlanarModel, x: np.ndarray, tau: np.ndarray,
                coef: tuple[float, float] | None = None) -> np.ndarray:
     """Compiled :meth:`PlanarModel.rhs` (book eq. 1.8): ẋ at x = (θ, p, θ̇, ṗ), torque held."""
     p = _CACHE.get(model) or prepare(model)
+    if p.kind != "planar":
+        raise TypeError(f"planar_rhs needs a PlanarModel, got {type(model).__name__}")
     ct, cn = p.coef if coef is None else coef
-    return planar_rhs_kernel(x, tau, p.prm, float(ct), float(cn))
+    return rk4_hold_chain(x, tau, p.prm, float(ct), float(cn), 0.0, 0)
 
 
 def rk4_planar(model: PlanarModel, x: np.ndarray, tau: np.ndarray, coef: tuple[float, float] | None,
@@ -858,14 +870,18 @@ def rk4_planar(model: PlanarModel, x: np.ndarray, tau: np.ndarray, coef: tuple[f
     if substeps < 1:
         raise ValueError(f"substeps = {substeps!r}: must be >= 1")
     p = _CACHE.get(model) or prepare(model)
+    if p.kind != "planar":
+        raise TypeError(f"rk4_planar needs a PlanarModel, got {type(model).__name__}")
     ct, cn = p.coef if coef is None else coef
-    return rk4_hold_planar(x, tau, p.prm, float(ct), float(cn), float(dt), int(substeps))
+    return rk4_hold_chain(x, tau, p.prm, float(ct), float(cn), float(dt), int(substeps))
 
 
 def channel_rhs(model: ChannelModel, x: np.ndarray, tau: np.ndarray, mu: float | None = None) -> np.ndarray:
     """Compiled :meth:`ChannelModel.rhs` (book eqs. 6.23-6.24), torque held."""
     p = _CACHE.get(model) or prepare(model)
-    return channel_rhs_kernel(x, tau, p.prm, p.coef[0] if mu is None else float(mu))
+    if p.kind != "channel":
+        raise TypeError(f"channel_rhs needs a ChannelModel, got {type(model).__name__}")
+    return rk4_hold_chain(x, tau, p.prm, p.coef[0] if mu is None else float(mu), 0.0, 0.0, 0)
 
 
 def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, substeps: int = 1,
@@ -874,13 +890,9 @@ def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, 
     if substeps < 1:
         raise ValueError(f"substeps = {substeps!r}: must be >= 1")
     p = _CACHE.get(model) or prepare(model)
-    return rk4_hold_channel(x, tau, p.prm, p.coef[0] if mu is None else float(mu), float(dt), int(substeps))
-
-
-def _as_link_array(v: np.ndarray | float, n: int) -> np.ndarray:
-    if isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 1:
-        return v
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)))
+    if p.kind != "channel":
+        raise TypeError(f"rk4_channel needs a ChannelModel, got {type(model).__name__}")
+    return rk4_hold_chain(x, tau, p.prm, p.coef[0] if mu is None else float(mu), 0.0, float(dt), int(substeps))
 
 
 def constraint_terms(
@@ -898,39 +910,82 @@ def constraint_terms(
 ) -> ConstraintTerms:
     """Compiled :func:`snake_mj.analytic.constraint.constraint_terms` (book eqs. 1.29-1.38).
 
-    Same arguments and result (a :class:`ConstraintTerms`). Ψ4..ψ7 (eq. 1.37) are filled for a
-    viscous PlanarModel with CM contact and ``loads=None``, else None, as in numpy.
+    Same arguments and result (a :class:`ConstraintTerms`; its vectors are views into one
+    buffer, which the instance also keeps, outside the dataclass fields, for
+    :func:`body_shape_torque`). Ψ4..ψ7 (eq. 1.37) are filled for a viscous PlanarModel with CM
+    contact and ``loads=None``, else None, as in numpy.
     """
     p = _CACHE.get(model) or prepare(model)
     if loads is None:
         if p.kind != "planar":
-            raise TypeError("constraint_terms: a model other than PlanarModel must pass loads=")
+            raise TypeError("constraint_terms: a model other than PlanarModel needs loads=")
         ct, cn = p.coef if coef is None else coef
-        Fx = Fy = te = _EMPTY1
+        lv = _EMPTY1
         want = p.want_psi
     else:
-        ct, cn = p.coef if (coef is None or p.kind != "planar") else coef
-        n = theta.shape[0]
-        Fx, Fy, te = (_as_link_array(v, n) for v in loads)
+        ct, cn = p.coef
+        Fx, Fy, te = loads
+        Fx = np.asarray(Fx, dtype=np.float64)
+        lv = np.concatenate((Fx, np.asarray(Fy, dtype=np.float64), np.broadcast_to(te, Fx.shape)))
         want = False
-    (M, W, bias, p_ddot, scal, Psi4, psi5, psi6, psi7, g_sigma, h, h_dot, Phi, dPhi,
-     ddPhi) = constraint_kernel(theta, theta_dot, p_dot, p.prm, p.ml2V, p.b, float(ct), float(cn),
+    M, W, v = constraint_kernel(theta, theta_dot, p_dot, p.cst, float(ct), float(cn),
                                 float(gait.alpha), float(gait.delta), float(lam), float(lam_dot),
-                                float(phi0), float(phi0_dot), Fx, Fy, te, want)
-    psi1, psi2, psi3, vt, vn, f2, f3 = scal.tolist()
-    if not want:
+                                float(phi0), float(phi0_dot), lv, want)
+    s_bias, s_pdd, s_scal, s_gs, s_P4, s_p5, s_p6, s_p7, s_h, s_hd, s_Phi, s_dPhi, s_ddPhi = p.slices
+    psi1, psi2, psi3, vt, vn, f2, f3 = v[s_scal].tolist()
+    if want:
+        Psi4, psi5, psi6, psi7 = v[s_P4].reshape(2, 2), v[s_p5], v[s_p6], v[s_p7]
+    else:
         Psi4 = psi5 = psi6 = psi7 = None
-    return ConstraintTerms(
-        M=M, W=W, bias=bias, p_ddot=p_ddot, psi1=psi1, psi2=psi2, psi3=psi3,
-        Psi4=Psi4, psi5=psi5, psi6=psi6, psi7=psi7, vt=vt, vn=vn, f2=f2, f3=f3,
-        g_sigma=g_sigma, h=h, h_dot=h_dot, Phi=Phi, dPhi=dPhi, ddPhi=ddPhi,
-    )
+    fields = {
+        "M": M, "W": W, "bias": v[s_bias], "p_ddot": v[s_pdd], "psi1": psi1, "psi2": psi2, "psi3": psi3,
+        "Psi4": Psi4, "psi5": psi5, "psi6": psi6, "psi7": psi7, "vt": vt, "vn": vn, "f2": f2, "f3": f3,
+        "g_sigma": v[s_gs].reshape(2, 2), "h": v[s_h], "h_dot": v[s_hd], "Phi": v[s_Phi],
+        "dPhi": v[s_dPhi], "ddPhi": v[s_ddPhi],
+    }
+    if _FAST_TERMS:
+        # the frozen dataclass's __init__ sets the 21 fields one by one through
+        # object.__setattr__ (several µs); installing the field dict gives the identical object
+        t = _new(ConstraintTerms)
+        fields["_fast_vec"] = v  # not a field: lets body_shape_torque pass one array
+        _setattr(t, "__dict__", fields)
+        return t
+    t = ConstraintTerms(**fields)
+    _setattr(t, "_fast_vec", v)
+    return t
+
+
+_new = object.__new__
+_setattr = object.__setattr__
+_TERM_FIELDS = ("M", "W", "bias", "p_ddot", "psi1", "psi2", "psi3", "Psi4", "psi5", "psi6", "psi7", "vt",
+                "vn", "f2", "f3", "g_sigma", "h", "h_dot", "Phi", "dPhi", "ddPhi")
+# the shortcut is used only while ConstraintTerms is a plain (dict-based) dataclass with exactly
+# these fields and no __post_init__; otherwise its constructor is called
+_FAST_TERMS = (
+    tuple(f.name for f in dataclasses.fields(ConstraintTerms)) == _TERM_FIELDS
+    and "__slots__" not in ConstraintTerms.__dict__
+    and not hasattr(ConstraintTerms, "__post_init__")
+)
 
 
 def _gain(K: np.ndarray | float) -> tuple[float, np.ndarray]:
-    if np.ndim(K) == 2:
+    if isinstance(K, np.ndarray) and K.ndim == 2:
         return 0.0, np.ascontiguousarray(K, dtype=np.float64)
     return float(K), _EMPTY2
+
+
+_B_COPIES: dict[int, tuple[Operators, np.ndarray]] = {}
+
+
+def _offset_vector(ops: Operators) -> np.ndarray:
+    """A writeable copy of ops.b, made once per Operators object (they are lru-cached), so
+    that one compiled specialization (writeable arrays) serves every caller."""
+    hit = _B_COPIES.get(id(ops))
+    if hit is not None and hit[0] is ops:
+        return hit[1]
+    b = np.array(ops.b, dtype=np.float64)
+    _B_COPIES[id(ops)] = (ops, b)
+    return b
 
 
 def body_shape_torque(
@@ -942,31 +997,29 @@ def body_shape_torque(
     KP: np.ndarray | float = 0.0,
     KD: np.ndarray | float = 0.0,
 ) -> np.ndarray:
-    """Compiled :func:`snake_mj.analytic.constraint.body_shape_torque` (book eq. 1.31).
+    """Compiled :func:`snake_mj.analytic.constraint.body_shape_torque` (book eq. 1.31)::
 
-    τ = (D M⁻¹ Dᵀ)⁻¹ [−D M⁻¹ bias + Φ'' λ̇² + Φ' u_λ + b u_φ0 − K_P h − K_D ḣ]; K_P, K_D
-    scalars (times I) or (n−1)×(n−1) matrices.
+        τ = (D M⁻¹ Dᵀ)⁻¹ [ −D M⁻¹ bias + Φ'' λ̇² + Φ' u_λ + b u_φ0 − K_P h − K_D ḣ ]
+
+    K_P, K_D scalars (times I) or (n−1)×(n−1) matrices.
     """
     kp, KPm = _gain(KP)
     kd, KDm = _gain(KD)
-    b = ops.b if ops.b.flags.writeable else _writeable_b(ops)
-    return body_shape_kernel(terms.M, terms.bias, terms.h, terms.h_dot, terms.dPhi, terms.ddPhi, b,
-                             float(lam_dot), float(u_lam), float(u_phi0), kp, kd, KPm, KDm)
+    v = terms.__dict__.get("_fast_vec")
+    if v is None or terms.bias.base is not v or terms.h.base is not v:
+        v = _vec_from_terms(terms)  # terms made elsewhere (numpy, or copied)
+    return torque_kernel(terms.M, v, _offset_vector(ops), float(lam_dot), float(u_lam), float(u_phi0), kp, kd,
+                         KPm, KDm, False)
 
 
-_B_COPIES: dict[int, tuple[Operators, np.ndarray]] = {}
-
-
-def _writeable_b(ops: Operators) -> np.ndarray:
-    """A writeable float64 copy of ops.b (the operators' arrays are read-only; one compiled
-    specialization for writeable arrays serves every caller). Operators are lru-cached, so
-    this dict stays small."""
-    hit = _B_COPIES.get(id(ops))
-    if hit is not None and hit[0] is ops:
-        return hit[1]
-    b = np.array(ops.b, dtype=np.float64)
-    _B_COPIES[id(ops)] = (ops, b)
-    return b
+def _vec_from_terms(terms: ConstraintTerms) -> np.ndarray:
+    """The :func:`constraint_kernel` vector filled with the fields that torque_kernel reads."""
+    n = terms.bias.shape[0]
+    L = vec_layout(n)
+    v = np.zeros(18 + 6 * n)
+    for name in ("bias", "h", "h_dot", "dPhi", "ddPhi"):
+        v[L[name]] = getattr(terms, name)
+    return v
 
 
 def joint_acceleration_torque(M: np.ndarray, bias: np.ndarray, ops: Operators, phi_ddot: np.ndarray) -> np.ndarray:
@@ -976,4 +1029,6 @@ def joint_acceleration_torque(M: np.ndarray, bias: np.ndarray, ops: Operators, p
 
     ``ops`` is accepted for signature compatibility (D's structure is built in).
     """
-    return joint_acceleration_kernel(M, bias, phi_ddot)
+    v = np.concatenate((np.asarray(bias, dtype=np.float64), np.asarray(phi_ddot, dtype=np.float64)))
+    return torque_kernel(np.ascontiguousarray(M, dtype=np.float64), v, _EMPTY1, 0.0, 0.0, 0.0, 0.0, 0.0,
+                         _EMPTY2, _EMPTY2, True)

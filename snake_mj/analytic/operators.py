@@ -1,4 +1,4 @@
-"""Constant matrices of the planar snake model (spec 10, "Operators"; Liljebäck et al.)."""
+"""Constant matrices of the planar snake model (book §1.2; Liljebäck et al.)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from snake_mj.errors import ParameterError
 
 @dataclass(frozen=True)
 class Operators:
-    """A, D, e, E, N (Liljebäck's K), V, H and the offset vector b for n links.
+    """A, D, e, E, N (Liljebäck's K), V, H, the offset vector b and Nᵀ for n links.
 
     Attributes:
         A: (n−1)×n sum of neighbours.
@@ -35,7 +35,6 @@ class Operators:
     H: np.ndarray
     b: np.ndarray
     Nt: np.ndarray
-    Hb: np.ndarray
 
 
 @lru_cache(maxsize=64)
@@ -72,8 +71,6 @@ def operators(n: int, offset: str = "neck") -> Operators:
     for arr in (A, D, e, E, N, V, H, b):
         arr.setflags(write=False)
     Nt = np.ascontiguousarray(N.T)
-    Hb = H @ b
     Nt.setflags(write=False)
-    Hb.setflags(write=False)
-    return Operators(n=n, A=A, D=D, e=e, E=E, N=N, V=V, H=H, b=b, Nt=Nt, Hb=Hb)
+    return Operators(n=n, A=A, D=D, e=e, E=E, N=N, V=V, H=H, b=b, Nt=Nt)
 

@@ -1,4 +1,4 @@
-"""Planar snake on flat ground with anisotropic ground friction (book ch. 1.2, spec 10).
+"""Planar snake on flat ground with anisotropic ground friction (book §1.2).
 
 Friction laws, in the link frame (t along the link, n across it), per contact point:
 
@@ -73,7 +73,7 @@ class PlanarModel(ChainModel):
     def link_frame_force(
         self, vt: np.ndarray, vn: np.ndarray, coef: tuple[float, float], load: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(f_t, f_n) of the active law for link-frame slip velocities (spec 10, laws 1-2).
+        """(f_t, f_n) of the active law for link-frame slip velocities (book eqs. 1.6-1.7 and the Coulomb ellipse).
 
         ``load`` is the share of the link this point carries (1 at the CM, ½ at each of two
         points): it scales the viscous coefficients and the Coulomb normal force.

@@ -1,8 +1,10 @@
 """The scenario catalog: one TOML file per book scenario, strict keys, ``--set`` overrides.
 
 A scenario is data. :func:`load` reads a catalog name or a path, merges it over the defaults
-of its robot kind and controller kind, applies dotted ``--set`` overrides (values parsed as TOML)
-and validates every key and type; the result (:class:`Scenario`) is fully resolved, so it can
+of its robot kind and controller kind, applies dotted ``--set`` overrides (values parsed as TOML;
+an override of ``controller.kind`` to another controller replaces the file's ``[controller]``
+table by that controller's defaults and the ``controller.*`` overrides) and validates every key
+and type; the result (:class:`Scenario`) is fully resolved, so it can
 be written back (:meth:`Scenario.to_toml`) and repeated exactly. Unknown keys are errors.
 """
 
@@ -73,15 +75,15 @@ def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> 
 
 
 def controller_defaults(kind: str) -> dict[str, Any]:
-    """Default keys of an implemented controller; {} for a planned one; error if unknown."""
-    from controllers import PLANNED, REGISTRY
+    """Default keys of a controller (registry name or ``module:Class``); {} for a planned one."""
+    from controllers import PLANNED, ControllerNotFound, resolve
 
-    if kind in REGISTRY:
-        return REGISTRY[kind].param_defaults()
     if kind in PLANNED:
         return {}
-    raise ScenarioError("controller.kind", f"unknown controller {kind!r}; known: "
-                        f"{sorted(REGISTRY) + sorted(PLANNED)}")
+    try:
+        return resolve(kind).param_defaults()
+    except ControllerNotFound as e:
+        raise ScenarioError("controller.kind", str(e)) from None
 
 
 def _type_ok(default: Any, value: Any) -> bool:
@@ -166,6 +168,14 @@ class Scenario:
         return str(self.data["robot"]["kind"])
 
     @property
+    def engines(self) -> list[str]:
+        return list(self.data["engines"])
+
+    @property
+    def description(self) -> str:
+        return str(self.data["description"])
+
+    @property
     def controller_kind(self) -> str:
         return str(self.data["controller"]["kind"])
 
@@ -206,8 +216,14 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(source, f"invalid TOML: {e}") from None
-    for item in overrides:
-        p, v = parse_override(item)
+    parsed = [parse_override(item) for item in overrides]
+    file_kind = raw.get("controller", {}).get("kind", "gait") if isinstance(raw.get("controller"), dict) else None
+    new_kind = [v for p, v in parsed if p == ["controller", "kind"]]
+    if new_kind and new_kind[-1] != file_kind:
+        # another controller: the file's [controller] gains belong to its own kind; the new one
+        # starts from its defaults plus the controller.* overrides given with it
+        raw["controller"] = {}
+    for p, v in parsed:
         _deep_update(raw, _nest(p, v))
     robot_kind = raw.get("robot", {}).get("kind", "planar") if isinstance(raw.get("robot"), dict) else "planar"
     ctrl = raw.get("controller", {})

@@ -1,0 +1,76 @@
+"""Where a result came from: package and dependency versions, git commit, Python, CPU.
+
+Recorded in every run's ``metrics.json`` (key ``provenance``) so that a leaderboard or a sweep
+never mixes results of different code or machines unknowingly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import platform
+import subprocess
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+METRICS_SCHEMA_VERSION = 2
+"""Version of the metrics.json layout (2: null for values that are not finite or do not apply,
+``status`` completed/diverged/failed, ``provenance``)."""
+
+PACKAGES = ("mujoco", "numpy", "scipy", "dm-control", "rerun-sdk", "numba")
+
+
+def _version(pkg: str) -> str | None:
+    try:
+        return metadata.version(pkg)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+@lru_cache(maxsize=1)
+def source_revision() -> dict[str, Any]:
+    """The git commit of the checkout (and whether it has local changes), else a hash of the
+    package source files."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=5, check=True).stdout.strip()
+        dirty = bool(subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                    capture_output=True, text=True, timeout=5).stdout.strip())
+        return {"git_commit": commit, "git_dirty": dirty, "source_sha256": None}
+    except (OSError, subprocess.SubprocessError):
+        h = hashlib.sha256()
+        for pkg in ("snake_mj", "controllers"):
+            for p in sorted((root / pkg).rglob("*.py")):
+                h.update(p.read_bytes())
+        return {"git_commit": None, "git_dirty": None, "source_sha256": h.hexdigest()}
+
+
+@lru_cache(maxsize=1)
+def provenance() -> dict[str, Any]:
+    """The provenance record of this process (cached)."""
+    import snake_mj
+
+    return {
+        "snake_mj": snake_mj.__version__,
+        **source_revision(),
+        "python": platform.python_version(),
+        "packages": {p: _version(p) for p in PACKAGES},
+        "cpu": _cpu_model(),
+        "platform": platform.platform(),
+        "metrics_schema": METRICS_SCHEMA_VERSION,
+    }
+
+
+__all__ = ["METRICS_SCHEMA_VERSION", "provenance", "source_revision"]

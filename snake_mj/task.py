@@ -1,0 +1,166 @@
+"""Tasks: what a run asks of the robot, between the scenario (data) and the control loop.
+
+A :class:`Task` owns, for one robot kind:
+
+- the initial state;
+- the reference and its derivatives at any time (:class:`controllers.Reference`: θ_ref, θ̇_ref,
+  θ̈_ref, v_ref, v̇_ref; constant in the book's snake scenarios);
+- what changes in the plant before each control step (:meth:`Task.before_step`: the true ground
+  friction schedule c(t) of book §2.5.1 / Table 4.1; later disturbances), returning what it did
+  as logged signals;
+- the errors it defines (:meth:`Task.errors`: θ̃_n, v_t, v_n, ṽ_t) with their declarations;
+- the metrics it computes from a finished run (:meth:`Task.metrics`).
+
+Tasks are built from scenarios by :mod:`snake_mj.build` (the only module that reads scenario
+keys) and registered by robot kind in :data:`TASKS`.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+
+from controllers.base import Reference, Signal
+from snake_mj.schedules import FrictionSchedule
+from snake_mj.state import BookState
+
+
+def head_frame_velocity(theta_n: float, p_dot: np.ndarray) -> tuple[float, float]:
+    """(v_t, v_n): CM velocity along / across the head link (book eq. 1.36)."""
+    c, s = math.cos(theta_n), math.sin(theta_n)
+    return c * p_dot[0] + s * p_dot[1], -s * p_dot[0] + c * p_dot[1]
+
+
+def _rms(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x**2))) if x.size else None
+
+
+def _mean(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if x.size else None
+
+
+def _maxabs(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.max(np.abs(x))) if x.size else None
+
+
+class Task(ABC):
+    """One robot kind's task (see the module docstring)."""
+
+    robot_kind: ClassVar[str]
+    signals: ClassVar[tuple[Signal, ...]] = ()
+
+    @abstractmethod
+    def initial_state(self) -> BookState:
+        """The state the plant is reset to at t = 0."""
+
+    @abstractmethod
+    def reference(self, t: float) -> Reference:
+        """The reference at time t (s)."""
+
+    def before_step(self, plant: Any, t: float) -> dict[str, float]:
+        """Change the plant before the step at t (friction, disturbances); return logged values."""
+        return {}
+
+    @abstractmethod
+    def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
+        """The task's error signals at a state (declared in :attr:`signals`)."""
+
+    @abstractmethod
+    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
+        """Task metrics of a run's time series; ``window`` masks the settling window."""
+
+
+class SnakeTask(Task):
+    """Heading and speed tracking by a snake (book §1.6): θ_n → θ_ref, v_t → v_ref.
+
+    Args:
+        initial: initial state.
+        heading_ref: θ_ref (rad), constant.
+        speed_ref: v_ref (m/s), constant.
+    """
+
+    signals = (
+        Signal("head_angle_error", "rad", "θ̃_n = θ_n − θ_ref [rad]", plot=True),
+        Signal("vt", "m/s", "v_t [m/s]"),
+        Signal("vn", "m/s", "v_n [m/s]"),
+        Signal("vt_error", "m/s", "ṽ_t = v_t − v_ref [m/s]", plot=True),
+    )
+
+    def __init__(self, initial: BookState, heading_ref: float, speed_ref: float) -> None:
+        self._initial = initial
+        self._ref = Reference(heading=float(heading_ref), speed=float(speed_ref))
+
+    def initial_state(self) -> BookState:
+        return self._initial
+
+    def reference(self, t: float) -> Reference:
+        return self._ref
+
+    def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
+        vt, vn = head_frame_velocity(state.theta[-1], state.p_dot)
+        return dict(head_angle_error=state.theta[-1] - ref.heading, vt=vt, vn=vn, vt_error=vt - ref.speed)
+
+    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
+        p, win = ts["p"], window
+        return {
+            "final_cm": [float(p[-1, 0]), float(p[-1, 1])],
+            "distance_m": float(np.linalg.norm(p[-1] - p[0])),
+            "path_length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
+            "mean_vt_mps": _mean(ts["vt"][win]),
+            "rms_head_angle_error_rad": _rms(ts["head_angle_error"][win]),
+            "max_abs_head_angle_error_rad": _maxabs(ts["head_angle_error"][win]),
+            "rms_head_angle_error_rad_all": _rms(ts["head_angle_error"]),
+            "max_abs_head_angle_error_rad_all": _maxabs(ts["head_angle_error"]),
+            "rms_vt_error_mps": _rms(ts["vt_error"][win]),
+            "mean_vt_error_mps": _mean(ts["vt_error"][win]),
+            "rms_vt_error_mps_all": _rms(ts["vt_error"]),
+            "mean_vt_error_mps_all": _mean(ts["vt_error"]),
+        }
+
+
+class PlanarSnakeTask(SnakeTask):
+    """The snake on flat ground under a true friction schedule c(t) (book §2.5.1, Table 4.1).
+
+    Args:
+        friction: the true schedule c(t) = (c_t, c_n) (N s/m); Coulomb plants apply μ = κ c.
+        kappa: κ (s/m), logged as μ = κ c on Coulomb plants.
+    """
+
+    robot_kind = "planar"
+    signals = SnakeTask.signals + (
+        Signal("ct", "N s/m", "c_t [N s/m]"),
+        Signal("cn", "N s/m", "c_n [N s/m]"),
+        Signal("mu_t", "-", "μ_t [-]"),
+        Signal("mu_n", "-", "μ_n [-]"),
+    )
+
+    def __init__(self, initial: BookState, heading_ref: float, speed_ref: float, friction: FrictionSchedule,
+                 kappa: float) -> None:
+        super().__init__(initial, heading_ref, speed_ref)
+        self.friction = friction
+        self.kappa = float(kappa)
+
+    def before_step(self, plant: Any, t: float) -> dict[str, float]:
+        ct, cn = self.friction(t)
+        plant.set_ground_friction(ct, cn)
+        if plant.coulomb:
+            return dict(mu_t=self.kappa * ct, mu_n=self.kappa * cn, ct=ct, cn=cn)
+        return dict(ct=ct, cn=cn)
+
+
+class ChannelSnakeTask(SnakeTask):
+    """The snake in the channel (book ch. 6): heading along the channel and speed tracking."""
+
+    robot_kind = "channel"
+
+
+TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
+"""Task classes by robot kind."""
+
+__all__ = ["ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task", "head_frame_velocity"]

@@ -1,0 +1,230 @@
+"""The compiled kernels of snake_mj.analytic.fast agree with the numpy reference models.
+
+Planar RHS (book eq. 1.8) for both friction laws and contact options, one RK4 control period
+(integrate.rk4_hold), the constraint terms (book eqs. 1.29-1.38, also with ``loads=``), the
+body-shape torque (eq. 1.31) with scalar and matrix gains, the joint-acceleration torque, and the
+channel model (book eqs. 6.23-6.24). Agreement: 1e-9 relative to the size of each quantity.
+No timing assertions (performance is measured by benchmarks).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
+from snake_mj.analytic import constraint as ref
+from snake_mj.analytic import fast
+from snake_mj.integrate import rk4_hold
+from snake_mj.params import ChannelParams, GroundFriction, RobotParams, channel_robot
+
+RTOL = 1e-9
+NS = (2, 3, 10, 25)
+LAWS = ("viscous", "coulomb")
+CONTACTS = (None, 0.05)
+OFFSETS = ("neck", "all")
+
+
+def assert_close(got, want, rtol: float = RTOL, what: str = "") -> None:
+    """|got − want| ≤ rtol·|want| + 1e-12·max|want| elementwise (atol scaled by the quantity)."""
+    if want is None:
+        assert got is None, what
+        return
+    got = np.asarray(got, dtype=float)
+    want = np.asarray(want, dtype=float)
+    assert got.shape == want.shape, what
+    scale = max(float(np.max(np.abs(want))), 1e-300) if want.size else 1.0
+    np.testing.assert_allclose(got, want, rtol=rtol, atol=1e-12 * scale, err_msg=what)
+
+
+def random_state(rng: np.random.Generator, n: int) -> np.ndarray:
+    theta = rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-0.6, 0.6, n))
+    return np.concatenate([theta, rng.normal(size=2), rng.normal(scale=0.8, size=n), rng.normal(scale=0.1, size=2)])
+
+
+def planar(n: int, law: str, contact, offset: str = "neck") -> PlanarModel:
+    fr = GroundFriction(law=law, ct=1.0, cn=4.0, mu_t=0.1, mu_n=0.6)
+    return PlanarModel(RobotParams(n=n, offset=offset), fr, contact_s=contact)
+
+
+def case_id(n, law, contact, offset) -> str:
+    return f"n{n}-{law}-{'cm' if contact is None else 'pts'}-{offset}"
+
+
+CASES = [(n, law, c, o) for n in NS for law in LAWS for c in CONTACTS for o in OFFSETS]
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)
+
+
+# ---------------------------------------------------------------------------- planar model
+@pytest.mark.parametrize("n,law,contact,offset", CASES, ids=[case_id(*c) for c in CASES])
+def test_planar_rhs_matches_numpy(rng, n, law, contact, offset):
+    """Book eq. 1.8: θ̈ by the O(n) joint-force solve equals the dense M θ̈ = ... solve."""
+    m = planar(n, law, contact, offset)
+    for _ in range(3):
+        x, tau = random_state(rng, n), rng.normal(size=n - 1)
+        assert_close(fast.planar_rhs(m, x, tau), m.rhs(x, tau), what="default coef")
+        coef = (float(rng.uniform(0.2, 1.0)), float(rng.uniform(1.0, 5.0)))
+        assert_close(fast.planar_rhs(m, x, tau, coef), m.rhs(x, tau, coef), what="explicit coef")
+
+
+@pytest.mark.parametrize("n,law,contact", [(n, law, c) for n in NS for law in LAWS for c in CONTACTS])
+@pytest.mark.parametrize("substeps", (1, 19))
+def test_rk4_period_matches_rk4_hold(rng, n, law, contact, substeps):
+    """One 1 ms control period, torque held: rk4_hold_planar = integrate.rk4_hold(PlanarModel.rhs)."""
+    m = planar(n, law, contact)
+    x, tau = random_state(rng, n), rng.normal(size=n - 1)
+    coef = m.coef
+    want = rk4_hold(lambda y: m.rhs(y, tau, coef), x, 1e-3, substeps)
+    assert_close(fast.rk4_planar(m, x, tau, coef, 1e-3, substeps), want)
+    p = fast.prepare(m)
+    assert_close(fast.rk4_hold_planar(x, tau, p.prm, coef[0], coef[1], 1e-3, substeps), want, what="raw kernel")
+
+
+def test_rk4_rejects_bad_substeps():
+    m = planar(3, "viscous", None)
+    with pytest.raises(ValueError):
+        fast.rk4_planar(m, np.zeros(10), np.zeros(2), None, 1e-3, 0)
+
+
+# ---------------------------------------------------------------------------- constraint terms
+FIELDS = [f.name for f in dataclasses.fields(ref.ConstraintTerms)]
+
+
+def assert_terms_close(got: ref.ConstraintTerms, want: ref.ConstraintTerms) -> None:
+    assert isinstance(got, ref.ConstraintTerms)
+    for name in FIELDS:
+        assert_close(getattr(got, name), getattr(want, name), what=name)
+
+
+def compensator(rng):
+    return [float(v) for v in (rng.uniform(-3, 3), rng.normal(), rng.normal(scale=0.2), rng.normal(scale=0.5))]
+
+
+@pytest.mark.parametrize("n,law,contact,offset", CASES, ids=[case_id(*c) for c in CASES])
+def test_constraint_terms_match_numpy(rng, n, law, contact, offset):
+    """ψ1..ψ3 (eq. 1.33), Ψ4..ψ7 (eq. 1.37, viscous at the CM only), M, W, bias, h, ḣ, ..."""
+    m = planar(n, law, contact, offset)
+    gait = Serpenoid(float(rng.uniform(0.2, 0.8)), float(rng.uniform(0.5, 1.5)), n)
+    for _ in range(2):
+        x = random_state(rng, n)
+        th, thd, pd = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+        lam, lam_dot, phi0, phi0_dot = compensator(rng)
+        want = ref.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
+        got = fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
+        assert (got.Psi4 is None) == (law != "viscous" or contact is not None)
+        assert_terms_close(got, want)
+        coef = (0.7, 2.5)
+        assert_terms_close(fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot, coef=coef),
+                           ref.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot, coef=coef))
+        # externally given loads (scalar and per-link moments)
+        Fx, Fy, te = m.ground_friction(th, thd, *m.link_velocities(th, thd, pd))
+        for loads in ((Fx, Fy, te), (Fx, Fy, 0.0), (2 * Fx, -Fy, rng.normal(size=n))):
+            assert_terms_close(
+                fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot, loads=loads),
+                ref.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot, loads=loads),
+            )
+
+
+@pytest.mark.parametrize("n,offset", [(n, o) for n in NS for o in OFFSETS])
+def test_body_shape_and_joint_acceleration_torque(rng, n, offset):
+    """Book eq. 1.31 with scalar and (n−1)×(n−1) gains; τ = (D M⁻¹ Dᵀ)⁻¹[φ̈ − D M⁻¹ bias]."""
+    m = planar(n, "viscous", None, offset)
+    gait = Serpenoid(0.5, 1.2, n)
+    for _ in range(3):
+        x = random_state(rng, n)
+        th, thd, pd = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+        lam, lam_dot, phi0, phi0_dot = compensator(rng)
+        t_ref = ref.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
+        t_fast = fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
+        u_lam, u_phi0 = float(rng.normal()), float(rng.normal())
+        KPm = rng.normal(size=(n - 1, n - 1)) + 5 * np.eye(n - 1)
+        KDm = rng.normal(size=(n - 1, n - 1))
+        for KP, KD in ((0.0, 0.0), (10.0, 10.0), (KPm, KDm), (3.0, KDm), (KPm, 2.0)):
+            want = ref.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP, KD)
+            assert_close(fast.body_shape_torque(t_fast, m.ops, lam_dot, u_lam, u_phi0, KP, KD), want)
+            # numpy-made terms work as well
+            assert_close(fast.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP, KD), want)
+        # a copy with a changed field must not reuse the kernel's buffer
+        h2 = t_ref.h + 0.1
+        want = ref.body_shape_torque(dataclasses.replace(t_ref, h=h2), m.ops, lam_dot, u_lam, u_phi0, 4.0, 1.0)
+        got = fast.body_shape_torque(dataclasses.replace(t_fast, h=h2), m.ops, lam_dot, u_lam, u_phi0, 4.0, 1.0)
+        assert_close(got, want, what="replaced h")
+        phi_ddot = rng.normal(size=n - 1)
+        assert_close(fast.joint_acceleration_torque(t_fast.M, t_fast.bias, m.ops, phi_ddot),
+                     ref.joint_acceleration_torque(t_ref.M, t_ref.bias, m.ops, phi_ddot))
+
+
+def test_body_shape_torque_enforces_the_constraint(rng):
+    """With the fast torque applied to the fast RHS, ḧ = −K_P h − K_D ḣ (book eq. 1.31)."""
+    n = 10
+    m = planar(n, "viscous", None)
+    gait = Serpenoid(0.5, 1.2, n)
+    x = random_state(rng, n)
+    th, thd, pd = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+    lam, lam_dot, phi0, phi0_dot = compensator(rng)
+    u_lam, u_phi0, KP, KD = 0.4, -0.3, 7.0, 3.0
+    t = fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
+    tau = fast.body_shape_torque(t, m.ops, lam_dot, u_lam, u_phi0, KP, KD)
+    thdd = fast.planar_rhs(m, x, tau)[n + 2 : 2 * n + 2]
+    # ḧ = D θ̈ − Φ'' λ̇² − Φ' λ̈ − b φ̈0 with λ̈ = u_λ, φ̈0 = u_φ0
+    h_ddot = -np.diff(thdd) - t.ddPhi * lam_dot**2 - t.dPhi * u_lam - m.ops.b * u_phi0
+    assert_close(h_ddot, -KP * t.h - KD * t.h_dot, rtol=1e-8)
+
+
+# ---------------------------------------------------------------------------- channel model
+def channel_state(rng, model: ChannelModel) -> np.ndarray:
+    """A posture along the channel (zigzag about θ = π/2) whose nearest link end touches one
+    wall with a penetration of at most 3 mm (or a gap of at most 1 mm)."""
+    n = model.n
+    theta = np.pi / 2 + 0.2 * (-1.0) ** np.arange(n) + rng.uniform(-0.02, 0.02, n)
+    x = np.concatenate([theta, [0.0, rng.normal()], rng.normal(size=n), rng.normal(scale=0.1, size=2)])
+    k = model.wall_contacts(x)
+    target = rng.uniform(-3e-3, 1e-3)
+    if rng.uniform() < 0.5:
+        x[n] = target - k["g_l"].min()
+    else:
+        x[n] = k["g_r"].min() - target
+    return x
+
+
+@pytest.mark.parametrize("n", NS)
+@pytest.mark.parametrize("wall_law", ("book", "coulomb", "ratchet"))
+def test_channel_rhs_and_rk4_match_numpy(rng, n, wall_law):
+    """Book eqs. 6.23-6.24 (walls, Hertz contact, wall friction, joint damping) and one RK4 period."""
+    cm = ChannelModel(channel_robot(n=n), ChannelParams(wall_law=wall_law))
+    touching = 0
+    for _ in range(4):
+        x, tau = channel_state(rng, cm), rng.normal(size=n - 1)
+        k = cm.wall_contacts(x)
+        touching += int(np.sum(k["N_l"] != 0) + np.sum(k["N_r"] != 0))
+        assert_close(fast.channel_rhs(cm, x, tau), cm.rhs(x, tau))
+        assert_close(fast.channel_rhs(cm, x, tau, mu=0.2), cm.rhs(x, tau, mu=0.2), what="mu")
+        for sub in (1, 19):
+            want = rk4_hold(lambda y: cm.rhs(y, tau), x, 1e-3, sub)
+            assert_close(fast.rk4_channel(cm, x, tau, 1e-3, sub), want, what=f"rk4 {sub}")
+        # the channel controller's path: constraint terms with the nominal wall loads
+        gait = Serpenoid(0.5, 1.2, n)
+        th, thd, pd = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+        loads = cm.loads(x)
+        assert_terms_close(fast.constraint_terms(cm, gait, th, thd, pd, 0.3, 1.0, 0.1, -0.2, loads=loads),
+                           ref.constraint_terms(cm, gait, th, thd, pd, 0.3, 1.0, 0.1, -0.2, loads=loads))
+    assert touching >= 4, "every random state should touch a wall"
+
+
+def test_channel_model_needs_loads():
+    cm = ChannelModel()
+    n = cm.n
+    with pytest.raises(TypeError):
+        fast.constraint_terms(cm, Serpenoid(0.5, 1.2, n), np.zeros(n), np.zeros(n), np.zeros(2), 0, 0, 0, 0)
+
+
+def test_prepare_is_cached_per_model():
+    m = planar(4, "viscous", None)
+    assert fast.prepare(m) is fast.prepare(m)
+    assert fast.prepare(planar(4, "viscous", None)) is not fast.prepare(m)
