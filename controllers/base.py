@@ -117,12 +117,15 @@ class ControlContext:
         gait: serpenoid amplitude and phase lag.
         control_dt: control period Te (s).
         channel: nominal channel parameters (channel controllers only).
+        kernels: implementation of the nominal-model terms, ``"numba"`` or ``"numpy"``
+            (:func:`snake_mj.analytic.kernels.kernels`).
     """
 
     robot: RobotParams
     gait: GaitParams
     control_dt: float
     channel: ChannelParams | None = None
+    kernels: str = "numpy"
 
 
 @dataclass

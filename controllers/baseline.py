@@ -17,8 +17,9 @@ import numpy as np
 from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
                               velocity_law)
-from snake_mj.analytic import PlanarModel, Serpenoid, constraint_terms
+from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
 from snake_mj.analytic.constraint import ConstraintTerms
+from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 
 
@@ -85,7 +86,7 @@ def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: flo
 
 
 def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains, dt: float, comp: Compensator,
-            terms: ConstraintTerms, ops, meas: Measurement, f2: float) -> ControlOutput:
+            terms: ConstraintTerms, ops, meas: Measurement, f2: float, torque=body_shape_torque) -> ControlOutput:
     """One period of C1's three laws on evaluated constraint terms; advances ``comp``.
 
     Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
@@ -96,11 +97,46 @@ def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains
     vt_err = terms.vt - ref.speed
     u_phi0 = head_angle_law(heading, comp, terms.psi3, th_err, th_err_dot)
     u_lam = velocity_law(velocity, comp, vt_err, f2, ref.speed_dot)
-    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0)
+    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0, torque)
     signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
                    phi0_dot=comp.phi0_dot, h=terms.h, psi3=terms.psi3)
     comp.advance(u_lam, u_phi0, dt)
     return ControlOutput(tau=tau, signals=signals)
+
+
+_EMPTY = np.empty(0)
+
+
+class FusedC1:
+    """C1's step through :func:`controllers.c1_kernel.c1_kernel` (``kernels = "numba"``), for
+    C1 (ground friction of the nominal model) and C8 (the channel's nominal loads passed in)."""
+
+    def __init__(self, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
+                 dt: float) -> None:
+        from controllers.c1_kernel import c1_kernel
+        from snake_mj.analytic import fast
+
+        self.kernel = c1_kernel
+        prep = fast.prepare(model)
+        self.cst, (self.ct, self.cn) = prep.cst, prep.coef
+        self.alpha, self.delta = float(gait.alpha), float(gait.delta)
+        self.b = np.array(model.ops.b, dtype=float)
+        self.gains = np.array([heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
+                               body.KP, body.KD], dtype=float)
+        self.dt = dt
+
+    def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
+                 manifold_f2: bool) -> ControlOutput:
+        r = meas.reference
+        comp = np.array([c.lam, c.lam_dot, c.phi0, c.phi0_dot])
+        ref = np.array([r.heading, r.heading_dot, r.speed, r.speed_dot])
+        tau, u_lam, u_phi0, psi3, h = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.cst, self.ct, self.cn,
+                                                   self.alpha, self.delta, comp, self.b, self.gains, ref, loads,
+                                                   want_psi, manifold_f2)
+        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
+                       h=h, psi3=psi3)
+        c.advance(u_lam, u_phi0, self.dt)
+        return ControlOutput(tau=tau, signals=signals)
 
 
 class BaselineController(Controller):
@@ -118,6 +154,10 @@ class BaselineController(Controller):
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
         self._gains = (p.heading, p.velocity, p.body)
+        self.k = kernels(ctx.kernels)
+        self._fused = FusedC1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
+            if self.k.name == "numba" else None
+        self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -125,11 +165,13 @@ class BaselineController(Controller):
 
     def terms(self, meas: Measurement) -> ConstraintTerms:
         c = self.comp
-        return constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
-                                c.lam, c.lam_dot, c.phi0, c.phi0_dot)
+        return self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
+                                       c.lam, c.lam_dot, c.phi0, c.phi0_dot)
 
     def step(self, meas: Measurement) -> ControlOutput:
         p, c = self.params, self.comp
+        if self._fused is not None:
+            return self._fused(meas, c, _EMPTY, self._want_psi, p.f2_form == "manifold")
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
-        return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2, self.k.body_shape_torque)

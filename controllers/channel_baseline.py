@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
-from controllers.baseline import c1_step
+from controllers.baseline import FusedC1, c1_step
 from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
-from snake_mj.analytic import ChannelModel, Serpenoid, constraint_terms
+from snake_mj.analytic import ChannelModel, Serpenoid
+from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams
 
 
@@ -66,9 +67,11 @@ class ChannelBaselineController(Controller):
         self.model = ChannelModel(ctx.robot, ctx.channel or ChannelParams())
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
+        self.k = kernels(ctx.kernels)
         super().__init__(ctx, params)
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
+        self._fused = FusedC1(self.model, self.gait, *self._gains, ctx.control_dt) if self.k.name == "numba" else None
 
     def reset(self) -> None:
         self.comp = Compensator()
@@ -77,7 +80,10 @@ class ChannelBaselineController(Controller):
         c, m = self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
-        t = constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
+        if self._fused is not None:  # f_v = f2 of the nominal loads (the state form)
+            lv = np.concatenate([loads[0], loads[1], np.broadcast_to(loads[2], loads[0].shape)])
+            return self._fused(meas, c, lv, False, False)
+        t = self.k.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
         # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads
-        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2, self.k.body_shape_torque)

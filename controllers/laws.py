@@ -14,6 +14,7 @@ with θ̃_n = θ_n − θ_ref, θ̃̇_n = θ̇_n − θ̇_ref, ṽ_t = v_t − v
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -68,9 +69,10 @@ def velocity_law(g: VelocityGains, comp: Compensator, vt_err: float, f2: float, 
 
 
 def body_shape_law(g: BodyShapeGains, terms: ConstraintTerms, ops: Operators, comp: Compensator, u_lam: float,
-                   u_phi0: float) -> np.ndarray:
-    """τ of book eq. 1.31: ḧ = −K_P h − K_D ḣ on the nominal model."""
-    return body_shape_torque(terms, ops, comp.lam_dot, u_lam, u_phi0, g.KP, g.KD)
+                   u_phi0: float, torque: Callable = body_shape_torque) -> np.ndarray:
+    """τ of book eq. 1.31: ḧ = −K_P h − K_D ḣ on the nominal model (``torque``: the numpy or the
+    compiled implementation of :func:`snake_mj.analytic.constraint.body_shape_torque`)."""
+    return torque(terms, ops, comp.lam_dot, u_lam, u_phi0, g.KP, g.KD)
 
 
 __all__ = ["BodyShapeGains", "HeadingGains", "VelocityGains", "body_shape_law", "head_angle_law", "velocity_law"]

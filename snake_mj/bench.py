@@ -1,100 +1,238 @@
-"""``snake-mj bench``: a performance table, each row also as a ratio to a baseline measured in
-the same run (one bare ``mj_step`` of the planar model, n = 10), so that numbers from different
-machines compare. Rates are operations per wall-clock second (best of three repeats).
+"""``snake-mj bench``: the cost of a control step against baselines measured in the same run.
+
+Each case runs in its own (spawned) process, so that its peak resident memory is its own. Per
+case (a scenario on one engine at one link count n):
+
+- ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
+  control step, after a short warm-up run (numba compiled, caches filled);
+- MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
+  with the same per-step pair friction and stiffness writes, driven by the run's recorded
+  torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us;
+- analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
+  per step over per_step_us (the speed-up of the compiled kernels);
+- ``real_time_factor`` (simulated / wall time) and ``peak_rss_mb``.
+
+The recording of torques and pair parameters for the floor costs the closed loop about 2 µs a
+step (it is included in per_step_us: the ratio is conservative). ``--quick`` (CI) runs a small
+set of short cases; ``--memory`` adds 300 s and 3000 s runs of ``ch2-baseline`` on both engines.
+Rates are machine dependent; only ratios within one run compare across machines.
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
+import os
+import resource
 import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any
 
 import numpy as np
 
 
-def _rate(fn: Callable[[], object], min_time: float) -> float:
-    """Operations per second of ``fn`` (best of three repeats of at least ``min_time`` s each)."""
-    fn()
-    best = 0.0
-    for _ in range(3):
-        n, t0 = 0, time.perf_counter()
-        while True:
-            fn()
-            n += 1
-            dt = time.perf_counter() - t0
-            if dt >= min_time:
-                break
-        best = max(best, n / dt)
-    return best
+@dataclass(frozen=True)
+class Case:
+    """One benchmark case."""
+
+    name: str
+    scenario: str
+    engine: str
+    n: int = 10
+    duration_s: float = 10.0
+    overrides: tuple[str, ...] = ()
+    numpy_duration_s: float = 2.0
+    """Duration of the numpy reference run (analytic engine; it is slow)."""
+    group: str = "main"
 
 
-def run(quick: bool = False, out: Path | None = None) -> list[dict]:
-    """Measure and return the rows: name, rate, unit and the cost of one operation (one control step
-    for the runs) in baseline mj_step units."""
+def _cases(quick: bool, memory: bool) -> list[Case]:
+    d = 2.0 if quick else 10.0
+    nd = 0.5 if quick else 2.0
+    out = [Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd)
+           for s in ("gait", "ch2-baseline", "ch6-channel") for e in ("mujoco", "analytic")]
+    out.append(Case("ch2-baseline-analytic-coulomb", "ch2-baseline", "analytic", 10, d,
+                    ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
+    sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
+    for s in ("gait", "ch2-baseline"):
+        for e in ("mujoco", "analytic"):
+            for n in sizes:
+                out.append(Case(f"scaling-{s}-{e}-n{n}", s, e, n, 0.5 if quick else 2.0, (f"robot.n={n}",),
+                                numpy_duration_s=0.1 if quick else 0.3, group="scaling"))
+    if memory:
+        for e in ("mujoco", "analytic"):
+            for dur in (300.0, 3000.0):
+                out.append(Case(f"memory-ch2-baseline-{e}-{dur:g}s", "ch2-baseline", e, 10, dur,
+                                numpy_duration_s=0.0, group="memory"))
+    return out
+
+
+class _Recording:
+    """Wraps a MuJoCo plant's step to record, per control step, the torque and the pair
+    parameters written before the physics steps (for the floor replay)."""
+
+    def __init__(self, plant: Any, steps: int) -> None:
+        m = plant.model
+        self.tau = np.zeros((steps, plant.n - 1))
+        self.friction = np.zeros((steps,) + m.pair_friction.shape)
+        self.solref = np.zeros((steps,) + m.pair_solref.shape)
+        self.k = 0
+        inner_before, inner_step = plant._before_step, plant.step
+        rec = self
+
+        def before() -> None:
+            inner_before()
+            if rec.k < steps:
+                rec.friction[rec.k] = m.pair_friction
+                rec.solref[rec.k] = m.pair_solref
+
+        def step(tau: np.ndarray) -> np.ndarray:
+            out = inner_step(tau)
+            if rec.k < steps:
+                rec.tau[rec.k] = out
+                rec.k += 1
+            return out
+
+        plant._before_step = before
+        plant.step = step
+
+
+def _floor(sc: Any, engine: str, rec: _Recording) -> float:
+    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant."""
     import mujoco
 
-    from snake_mj.analytic import ChannelModel, PlanarModel
-    from snake_mj.mjcf_builder import build_channel, build_planar, compile_model
-    from snake_mj.params import GroundFriction, RobotParams
+    from snake_mj import build
 
-    min_time = 0.2 if quick else 1.0
-    rows: list[dict] = []
-    m = compile_model(build_planar())
-    d = mujoco.MjData(m)
-    baseline = _rate(lambda: mujoco.mj_step(m, d), min_time)
-    rows.append(dict(name="mj_step planar n=10 (baseline)", rate=baseline, unit="steps/s"))
-    mc = compile_model(build_channel())
-    dc = mujoco.MjData(mc)
-    rows.append(dict(name="mj_step channel n=10", rate=_rate(lambda: mujoco.mj_step(mc, dc), min_time),
-                     unit="steps/s"))
-    rng = np.random.default_rng(0)
-    for n in (10, 50):
-        for law in ("viscous", "coulomb"):
-            pm = PlanarModel(RobotParams(n=n), GroundFriction(law=law))
-            x = rng.normal(size=2 * n + 4)
-            tau = rng.normal(size=n - 1)
-            rows.append(dict(name=f"analytic RHS planar n={n} {law}", rate=_rate(lambda: pm.rhs(x, tau), min_time),
-                             unit="evals/s"))
-    ch = ChannelModel()
-    xc = np.zeros(24)
-    xc[:10], xc[10] = np.pi / 2 + 0.3 * np.sin(np.arange(10)), 0.075
-    rows.append(dict(name="analytic RHS channel n=10", rate=_rate(lambda: ch.rhs(xc, np.zeros(9)), min_time),
-                     unit="evals/s"))
-    from snake_mj import api
+    plant = build.make_plant(sc, engine)
+    plant.reset(build.initial_state(sc))
+    m, d = plant.model, plant.data
+    act, n_sub, steps = plant.act, plant.n_sub, rec.k
+    pf, ps = m.pair_friction, m.pair_solref
+    F, S, tau = rec.friction[:steps], rec.solref[:steps], rec.tau[:steps]
+    # write the pair parameters only in the steps where the plant changed them (as it does)
+    new_f = [k == 0 or not np.array_equal(F[k], F[k - 1]) for k in range(steps)]
+    new_s = [k == 0 or not np.array_equal(S[k], S[k - 1]) for k in range(steps)]
+    t0 = time.perf_counter()
+    for k in range(steps):
+        if new_f[k]:
+            pf[:] = F[k]
+        if new_s[k]:
+            ps[:] = S[k]
+        d.ctrl[act] = tau[k]
+        for _ in range(n_sub):
+            mujoco.mj_step(m, d)
+    return (time.perf_counter() - t0) / max(steps, 1)
+
+
+def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
+    from snake_mj import build
+    from snake_mj.runner import run_loop
+
+    plant = build.make_plant(sc, engine)
+    cfg = build.run_config(sc)
+    rec = _Recording(plant, int(round(cfg.duration_s / cfg.control_dt_s))) if record else None
+    res = run_loop(plant, build.make_controller(sc), build.make_task(sc), cfg, info=build.run_info(sc, engine))
+    return res, rec
+
+
+def run_case(case: Case) -> dict[str, Any]:
+    """Measure one case (meant to run in a fresh process; see the module docstring)."""
+    import warnings
+
     from snake_mj.scenarios import load
 
-    dur = 2.0 if quick else 10.0
-    for scen, engine in (("gait", "mujoco"), ("gait", "analytic"), ("ch2-baseline", "analytic"),
-                         ("ch2-baseline", "mujoco"), ("ch6-channel", "mujoco"), ("ch6-channel", "analytic")):
-        sc = load(scen, [f"duration_s={dur}"])
-        res = api.simulate(sc, engine)
-        rows.append(dict(name=f"run {scen} on {engine} ({dur:g} s)", rate=dur / res.wall_time_s,
-                         unit="x real time", steps_per_s=res.steps / res.wall_time_s))
+    warnings.simplefilter("ignore")
+    row: dict[str, Any] = {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
+                           "scenario": case.scenario, "overrides": list(case.overrides)}
     try:
-        from snake_mj.render import SceneRenderer
-        from snake_mj.state import BookState
+        base = list(case.overrides)
+        _loop(load(case.scenario, base + ["duration_s=0.05"]), case.engine, False)  # warm-up: JIT, caches
+        sc = load(case.scenario, base + [f"duration_s={case.duration_s!r}"])
+        row["controller"] = sc.controller_kind
+        res, rec = _loop(sc, case.engine, case.engine == "mujoco")
+        per = res.wall_time_s / max(res.steps, 1)
+        row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
+                   real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
+                   floor_per_step_us=None, ratio_to_floor=None, numpy_per_step_us=None, ratio_to_numpy=None)
+        if rec is not None:
+            floor = _floor(sc, case.engine, rec)
+            row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor)
+        elif case.numpy_duration_s > 0:
+            scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
+            rn, _ = _loop(scn, case.engine, False)
+            pn = rn.wall_time_s / max(rn.steps, 1)
+            row.update(numpy_per_step_us=pn * 1e6, ratio_to_numpy=pn / per)
+    except Exception as e:  # a failing case is a row with its reason, never a lost table
+        row.update(status="failed", error=f"{type(e).__name__}: {e}")
+    row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return row
 
-        r = SceneRenderer(load("gait"), (640, 480))
-        s = BookState.straight(10)
-        rows.append(dict(name="render 640x480 planar (EGL)", rate=_rate(lambda: r.frame([s], "bench"), min_time),
-                         unit="frames/s"))
-        r.close()
-    except Exception as e:  # rendering is optional for the table
-        rows.append(dict(name="render 640x480 planar (EGL)", rate=0.0, unit="frames/s", error=str(e)))
-    for row in rows:
-        # cost of one operation in units of one baseline mj_step (machine independent-ish)
-        per = row.get("steps_per_s", row["rate"])
-        row["cost_in_baseline_steps"] = baseline / per if per > 0 else float("inf")
+
+def _in_fresh_process(fn, arg):
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
+        return pool.submit(fn, arg).result()
+
+
+def startup_times() -> dict[str, float]:
+    """Seconds to the first control step of ``ch2-baseline`` (analytic, numba) from a fresh process:
+    with an empty numba cache (compiling every kernel) and with the cache filled."""
+    import subprocess
+    import sys
+    import tempfile
+
+    code = ("import time; t0 = time.perf_counter(); from snake_mj.scenarios import load; "
+            "from snake_mj.api import simulate; simulate(load('ch2-baseline', ['duration_s=0.002']), 'analytic'); "
+            "simulate(load('ch6-channel', ['duration_s=0.002']), 'analytic'); print(time.perf_counter() - t0)")
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold_compile_s", "cached_start_s"):
+            r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+            out[label] = float(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else float("nan")
+    return out
+
+
+def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> dict[str, Any]:
+    """Measure every case; write ``bench.json`` (one row per case), ``startup.json`` and the scaling
+    figure into ``out``. Returns {"rows": [...], "startup": {...}}."""
+    rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory)]
+    startup = startup_times()
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "bench.json").write_text(json.dumps(rows, indent=2))
-    return rows
+        (out / "startup.json").write_text(json.dumps(startup, indent=2))
+        from snake_mj.figures import scaling_figure
+
+        scaling_figure([r for r in rows if r["group"] == "scaling" and r.get("per_step_us")], out / "scaling.png")
+    return {"rows": rows, "startup": startup}
 
 
-def table(rows: list[dict]) -> str:
-    width = max(len(r["name"]) for r in rows)
-    lines = [f"{'item':<{width}}  {'rate':>12}  {'unit':<12}  {'cost / baseline step':>20}"]
+def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
+    """cost(n)/cost(10) per (scenario, engine) of the scaling rows."""
+    out: dict[str, dict[int, float]] = {}
     for r in rows:
-        lines.append(f"{r['name']:<{width}}  {r['rate']:>12.4g}  {r['unit']:<12}  {r['cost_in_baseline_steps']:>20.3g}")
+        if r["group"] != "scaling" or not r.get("per_step_us"):
+            continue
+        out.setdefault(f"{r['scenario']}-{r['engine']}", {})[r["n"]] = r["per_step_us"]
+    return {k: {n: v / d[10] for n, v in sorted(d.items())} for k, d in out.items() if 10 in d}
+
+
+def table(result: dict[str, Any]) -> str:
+    rows = result["rows"]
+    width = max(len(r["name"]) for r in rows)
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "real_time_factor", "peak_rss_mb")
+    fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
+    lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
+    for r in rows:
+        lines.append(f"{r['name']:<{width}}  " + "  ".join(fmt(r.get(c)) for c in cols) + f"  {r.get('status')}"
+                     + (f" ({r['error']})" if r.get("error") else ""))
+    for k, d in scaling_ratios(rows).items():
+        lines.append(f"scaling {k}: cost(n)/cost(10) = " + ", ".join(f"n={n}: {v:.3g}" for n, v in d.items()))
+    s = result["startup"]
+    lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, {s['cached_start_s']:.2f} s cached")
     return "\n".join(lines)
+
+
+__all__ = ["Case", "run", "run_case", "scaling_ratios", "startup_times", "table"]

@@ -106,7 +106,8 @@ def _analytic_planar(sc: Scenario, robot: RobotParams) -> Plant:
         model = PlanarModel(robot, fr, contact_s=a["contact_s"] or None)
     except ParameterError as e:
         raise ScenarioError(f"analytic.{e.field.split('.')[-1]}", str(e)) from None
-    return AnalyticPlanarPlant(model, sc["control_dt_s"], substeps=a["substeps"], kappa=sc["friction"]["kappa"])
+    return AnalyticPlanarPlant(model, sc["control_dt_s"], substeps=a["substeps"], kappa=sc["friction"]["kappa"],
+                               kernels=sc["kernels"])
 
 
 def _analytic_channel(sc: Scenario, robot: RobotParams) -> Plant:
@@ -114,7 +115,7 @@ def _analytic_channel(sc: Scenario, robot: RobotParams) -> Plant:
     from snake_mj.plant_base import AnalyticChannelPlant
 
     return AnalyticChannelPlant(ChannelModel(robot, channel_params(sc)), sc["control_dt_s"],
-                                substeps=sc["analytic"]["substeps"])
+                                substeps=sc["analytic"]["substeps"], kernels=sc["kernels"])
 
 
 def _solver_overrides(sc: Scenario) -> dict[str, Any]:
@@ -134,7 +135,8 @@ def planar_mjcf(sc: Scenario, with_solver: bool = True):
 def _mujoco_planar(sc: Scenario, robot: RobotParams) -> Plant:
     from snake_mj.plant import MujocoPlanarPlant
 
-    return MujocoPlanarPlant(robot, sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"])
+    return MujocoPlanarPlant(robot, sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"],
+                             kernels=sc["kernels"])
 
 
 def _mujoco_channel(sc: Scenario, robot: RobotParams) -> Plant:
@@ -142,7 +144,8 @@ def _mujoco_channel(sc: Scenario, robot: RobotParams) -> Plant:
     from snake_mj.plant import MujocoChannelPlant
 
     opts = ChannelMJCF(timestep=sc["physics_dt_s"], **_solver_overrides(sc))
-    return MujocoChannelPlant(robot, sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts)
+    return MujocoChannelPlant(robot, sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts,
+                              kernels=sc["kernels"])
 
 
 PLANT_BUILDERS: dict[tuple[str, str], Callable[[Scenario, RobotParams], Plant]] = {
@@ -201,7 +204,7 @@ def make_controller(sc: Scenario) -> Controller:
     except (ValueError, TypeError) as e:
         raise ScenarioError("controller", str(e)) from None
     ctx = ControlContext(robot=robot_params(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
-                         channel=channel_params(sc) if sc.robot_kind == "channel" else None)
+                         channel=channel_params(sc) if sc.robot_kind == "channel" else None, kernels=sc["kernels"])
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         try:

@@ -227,15 +227,19 @@ def _add_render(sub) -> None:
 def cmd_bench(args: argparse.Namespace) -> int:
     from snake_mj import bench
 
-    rows = bench.run(quick=args.quick, out=Path(args.out) if args.out else None)
-    print(bench.table(rows))
+    out = Path(args.out or "runs/bench")
+    result = bench.run(quick=args.quick, out=out, memory=args.memory)
+    print(bench.table(result))
+    print(f"output: {out / 'bench.json'}, {out / 'scaling.png'}")
     return EXIT_OK
 
 
 def _add_bench(sub) -> None:
-    p = sub.add_parser("bench", help="performance table with ratios to a baseline measured in the same run")
-    p.add_argument("--quick", action="store_true", help="short measurements (seconds instead of a minute)")
-    p.add_argument("--out", help="folder for bench.json")
+    p = sub.add_parser("bench", help="cost per control step against the physics floor and the numpy path, "
+                       "measured in the same run; scaling in n; peak memory")
+    p.add_argument("--quick", action="store_true", help="a short set of short cases (CI)")
+    p.add_argument("--memory", action="store_true", help="also 300 s and 3000 s runs on both engines (long)")
+    p.add_argument("--out", help="folder for bench.json, startup.json, scaling.png (default runs/bench)")
     p.set_defaults(func=cmd_bench)
 
 

@@ -125,6 +125,25 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
     return made
 
 
+def scaling_figure(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Per-control-step cost against n, log-log, one line per (scenario, engine), with the
+    (n/10)² bound through the n = 10 point."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context(_STYLE):
+        fig, ax = plt.subplots()
+        groups: dict[str, list[tuple[int, float]]] = {}
+        for r in rows:
+            groups.setdefault(f"{r['scenario']} ({r['engine']})", []).append((r["n"], r["per_step_us"]))
+        for lab, pts in sorted(groups.items()):
+            n, c = np.array(sorted(pts)).T
+            line, = ax.loglog(n, c, "o-", lw=1.0, label=lab)
+            if 10 in n:
+                c10 = c[list(n).index(10)]
+                ax.loglog(n, c10 * (n / 10) ** 2, ":", lw=0.8, color=line.get_color())
+        ax.plot([], [], "k:", lw=0.8, label="(n/10)² bound")
+        return _finish(fig, ax, path, "links n", "cost per control step [µs]", "Scaling with the number of links")
+
+
 def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray], out: Path,
                        channel_width_m: float | None = None) -> list[Path]:
     """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case)."""

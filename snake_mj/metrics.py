@@ -6,7 +6,8 @@ signal the controller does not have, a health quantity the engine cannot measure
 (``null`` in metrics.json), never 0. Settling window: t ≥ ``t_settle_s`` (the ``_all`` variants
 use the whole run); a run shorter than ``t_settle_s`` uses its second half. Units are in the key
 names. Health: the analytic planar model carries exactly m g per link (ratio 1, no contact
-loss, no lift), the channel has no floor contact (null).
+loss, no lift), the channel has no floor contact (null). Health is sampled at the logging stride
+(the contact-loss fraction is over those samples); MuJoCo warnings are all counted.
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def _health(res: RunResult, steps: int) -> dict[str, Any]:
         return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
                     max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
     return dict(min_total_normal_force_ratio=float(tot["ratio_min"]), max_total_normal_force_ratio=float(tot["ratio_max"]),
-                contact_loss_fraction=tot["contact_loss_steps"] / steps,
+                contact_loss_fraction=tot["contact_loss_samples"] / max(tot["contact_samples"], 1),
                 max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
 
 

@@ -113,6 +113,8 @@ class ChainPose:
                                    row(nq + nv, nq + self.v_yaw, nq + self.v_phi, nq + self.v_x, nq + self.v_y)])
         self._neg_zero = np.array([-0.0])  # the exact additive identity: the running sums start at φ_{n−1}
         self._lNt = self.chain.l * self.chain.ops.Nt[-1]  # l Nᵀ row of the head, as in cm_from_head
+        self._q_root = np.array([self.q_x, self.q_y, self.q_yaw])
+        self._v_root = np.array([self.v_x, self.v_y, self.v_yaw])
         self._n = n
 
     def write(self, qpos: np.ndarray, s: BookState, qvel: np.ndarray | None = None) -> None:
@@ -132,6 +134,13 @@ class ChainPose:
         same floating-point operations and order (bit-identical to them; a test checks it).
         """
         return self._read(qpos, qvel)[:4]
+
+    def read_compiled(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`read` by a compiled kernel (``kernels = "numba"``): the same quantities, summed
+        in another order (agreement to rounding, about 1e-16)."""
+        from snake_mj._jit import chain_read
+
+        return chain_read(qpos, qvel, self.q_phi, self.v_phi, self._q_root, self._v_root, self._lNt)
 
     def _read(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
         """:meth:`read` and the (cos θ, sin θ) it computed."""
@@ -252,6 +261,9 @@ class SnakeMujocoPlant(MujocoPlant):
         contact_geom: name prefix of each link's contact geom.
     """
 
+    kernels = "numpy"
+    """``"numba"``: observe() through the compiled :meth:`ChainPose.read_compiled`."""
+
     def __init__(self, robot: RobotParams, model: mujoco.MjModel, control_dt: float, contact_geom: str) -> None:
         name2id = lambda typ, name: mujoco.mj_name2id(model, typ, name)  # noqa: E731
         n = robot.n
@@ -309,6 +321,8 @@ class SnakeMujocoPlant(MujocoPlant):
 
     def observe(self) -> BookState:
         d = self.data
+        if self.kernels == "numba":
+            return _owned_state(*self.pose.read_compiled(d.qpos, d.qvel))
         return _owned_state(*self.pose.read(d.qpos, d.qvel))
 
 
@@ -320,6 +334,8 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         control_dt: control period (s), a whole multiple of the physics step.
         planar: planar MJCF options (contact geometry, softness, solver).
         kappa: Coulomb coefficient per unit viscous coefficient (s/m), μ = κ c.
+        kernels: ``"numba"`` reads the book state through a compiled kernel, ``"numpy"`` (the
+            reference) through numpy.
     """
 
     kind = "planar"
@@ -331,7 +347,9 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         control_dt: float = 1e-3,
         planar: PlanarMJCF | None = None,
         kappa: float = 0.2,
+        kernels: str = "numpy",
     ) -> None:
+        self.kernels = kernels
         robot = robot or RobotParams()
         self.opts = planar or PlanarMJCF()
         self.kappa = float(kappa)
@@ -438,7 +456,9 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         control_dt: float = 1e-3,
         channel: ChannelParams | None = None,
         channel_mjcf: ChannelMJCF | None = None,
+        kernels: str = "numpy",
     ) -> None:
+        self.kernels = kernels
         self.channel = c = channel or ChannelParams()
         robot = robot or channel_robot()
         self.opts = channel_mjcf or ChannelMJCF()

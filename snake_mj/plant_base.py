@@ -33,6 +33,7 @@ import numpy as np
 
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
+from snake_mj._jit import state_status
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.state import BookState
@@ -122,17 +123,14 @@ class Plant(ABC):
     def _check(self, x: np.ndarray) -> None:
         """Raise :class:`SimulationDiverged` on NaN/Inf or an exploding flat book state ``x``
         (layout of :mod:`snake_mj.state`; a robot with another state overrides this)."""
-        n = self.n
-        if not np.all(np.isfinite(x)):
-            bad = int(np.flatnonzero(~np.isfinite(x))[0])
+        code, v = state_status(x, self.n, MAX_RATE, MAX_SPEED)
+        if code == 1:
+            bad = int(v)
             raise SimulationDiverged(self.time, f"state[{bad}]", x[bad])
-        rate = float(np.max(np.abs(x[n + 2 : 2 * n + 2])))
-        if rate > MAX_RATE:
-            raise SimulationDiverged(self.time, "max |theta_dot| (rad/s)", rate)
-        speed = float(np.hypot(*x[2 * n + 2 :]))
-        if speed > MAX_SPEED:
-            raise SimulationDiverged(self.time, "|p_dot| (m/s)", speed)
-
+        if code == 2:
+            raise SimulationDiverged(self.time, "max |theta_dot| (rad/s)", v)
+        if code == 3:
+            raise SimulationDiverged(self.time, "|p_dot| (m/s)", v)
 
 class GroundFrictionPlant(ABC):
     """Mixin of the plants whose ground friction the schedule sets every control step.
@@ -165,6 +163,9 @@ class AnalyticPlant(Plant):
         control_dt: control period (s).
         substeps: RK4 steps per period, or ``"auto"`` (see the subclasses).
         torque_limit: actuator limit (N m); the robot's own when None.
+        kernels: ``"numpy"`` (the reference: :func:`snake_mj.integrate.rk4_hold` over the
+            model's ``rhs``) or ``"numba"`` (the compiled RK4 of :mod:`snake_mj.analytic.fast`,
+            the same arithmetic per step; agreement within 1e-9 per period).
     """
 
     engine = "analytic"
@@ -175,6 +176,7 @@ class AnalyticPlant(Plant):
         control_dt: float = 1e-3,
         substeps: int | str = "auto",
         torque_limit: float | None = None,
+        kernels: str = "numpy",
     ) -> None:
         if not (control_dt > 0) or not math.isfinite(control_dt):
             raise ParameterError("control_dt_s", control_dt, "must be a positive finite number")
@@ -188,10 +190,22 @@ class AnalyticPlant(Plant):
         self._substeps = self._pick_substeps()
         self._x = np.zeros(2 * self.n + 4)
         self.time = 0.0
+        if kernels not in ("numpy", "numba"):
+            raise ParameterError("kernels", kernels, "must be 'numba' or 'numpy'")
+        self.kernels = kernels
+        self._advance = self._advance_numba if kernels == "numba" else self._advance_numpy
 
     @abstractmethod
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         """The autonomous right-hand side ẋ = f(x) with ``tau`` (and the friction) held."""
+
+    @abstractmethod
+    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
+        """The state after one period with ``tau`` held, by the compiled RK4."""
+
+    def _advance_numpy(self, tau: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            return rk4_hold(self._rhs(tau), self._x, self.control_dt, self._substeps)
 
     @abstractmethod
     def _auto_substeps(self) -> int:
@@ -214,20 +228,20 @@ class AnalyticPlant(Plant):
         if state.n != self.n:
             raise ValueError(f"state has n = {state.n} links, plant has {self.n}")
         self._x = state.to_vector()
+        self._x.setflags(write=False)  # observe() hands out views
         self.time = 0.0
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         tau = self.saturate(tau)
-        f = self._rhs(tau)
-        with np.errstate(all="ignore"):
-            x = rk4_hold(f, self._x, self.control_dt, self._substeps)
+        x = self._advance(tau)
         self.time += self.control_dt
         self._check(x)
+        x.setflags(write=False)  # observe() hands out views
         self._x = x
         return tau
 
     def observe(self) -> BookState:
-        return BookState.from_vector(self._x)
+        return BookState.trusted_view(self._x, self.n)  # _x is replaced, never written, by step()
 
     def health(self) -> Health:
         """The analytic planar model carries exactly m g per link; only NaN can go wrong here
@@ -257,11 +271,12 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         substeps: int | str = "auto",
         kappa: float = 0.2,
         torque_limit: float | None = None,
+        kernels: str = "numpy",
     ) -> None:
         self.kappa = float(kappa)
         self.coulomb = model.law == "coulomb"
         self._coef: tuple[float, float] | None = None
-        super().__init__(model, control_dt, substeps, torque_limit)
+        super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
         return stable_substeps(self.model.stiffness_rate(self._coef), self.control_dt)
@@ -269,6 +284,11 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         model, coef = self.model, self._coef
         return lambda y: model.rhs(y, tau, coef)
+
+    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
+        from snake_mj.analytic import fast
+
+        return fast.rk4_planar(self.model, self._x, tau, self._coef, self.control_dt, self._substeps)
 
     @property
     def coefficients(self) -> tuple[float, float] | None:
@@ -302,8 +322,9 @@ class AnalyticChannelPlant(AnalyticPlant):
         control_dt: float = 1e-3,
         substeps: int | str = "auto",
         torque_limit: float | None = None,
+        kernels: str = "numpy",
     ) -> None:
-        super().__init__(model, control_dt, substeps, torque_limit)
+        super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
         return max(4, stable_substeps(self.model.stiffness_rate(), self.control_dt))
@@ -311,6 +332,11 @@ class AnalyticChannelPlant(AnalyticPlant):
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         model = self.model
         return lambda y: model.rhs(y, tau)
+
+    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
+        from snake_mj.analytic import fast
+
+        return fast.rk4_channel(self.model, self._x, tau, self.control_dt, self._substeps)
 
 
 __all__ = ["MAX_RATE", "MAX_SPEED", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant",

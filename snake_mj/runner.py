@@ -8,9 +8,11 @@ scenario (data) → :mod:`snake_mj.build` → task + plant + controller → :fun
 2. the controller gets the measurement (t, θ, θ̇, p, ṗ, the torque applied during the last
    period, the task's reference) and returns τ and its declared signals;
 3. the plant saturates τ at the actuator limit and holds it for Te (a whole number of physics
-   steps), then reports its health.
+   steps); it checks the state for NaN and explosions every step.
 
-Samples are logged every ``log_dt_s``. A run ends ``completed``, ``diverged`` (the state blew up:
+Samples are logged every ``log_dt_s``; the plant's per-contact health (normal-force ratio,
+contact loss, lift, new warnings) is read at the same stride, so that the per-step Python work is
+O(1) calls. A run ends ``completed``, ``diverged`` (the state blew up:
 time and reason) or ``failed`` (the controller raised, returned a torque of the wrong shape or a
 non-finite torque, or logged an undeclared signal: reason); every sample computed so far is kept.
 """
@@ -25,6 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from controllers import Controller, Measurement, Signal
+from snake_mj._jit import first_nonfinite, step_totals
 from snake_mj.errors import SimulationDiverged
 from snake_mj.plant_base import Plant
 from snake_mj.task import Task
@@ -104,25 +107,32 @@ class RunResult:
 
 
 class Recorder:
-    """Collects samples as lists and stacks them into arrays at the end."""
+    """Logged samples in arrays preallocated for the whole run (memory: the series themselves).
 
-    def __init__(self) -> None:
-        self._cols: dict[str, list[Any]] = {}
+    A signal first seen late is NaN before; a signal missing from a row is NaN there.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        self._cap = max(int(capacity), 1)
+        self._cols: dict[str, np.ndarray] = {}
         self._count = 0
 
     def add(self, row: dict[str, Any]) -> None:
+        i = self._count
+        if i >= self._cap:  # more samples than planned: grow (never happens in run_loop)
+            self._cols = {k: np.concatenate([a, np.full_like(a, np.nan)]) for k, a in self._cols.items()}
+            self._cap *= 2
         for k, v in row.items():
             col = self._cols.get(k)
-            if col is None:  # a signal first seen now: pad the past with NaN
-                col = self._cols[k] = [np.full(np.shape(v), np.nan)] * self._count
-            col.append(np.array(v, dtype=float, copy=True))
-        for k, col in self._cols.items():
-            if len(col) == self._count:  # a signal missing this time
-                col.append(np.full(np.shape(col[-1]) if col else (), np.nan))
-        self._count += 1
+            if col is None:
+                col = self._cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
+            elif col.shape[1:] != np.shape(v):
+                raise ValueError(f"signal {k!r} changed shape from {col.shape[1:]} to {np.shape(v)}")
+            col[i] = v
+        self._count = i + 1
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.stack(v) if v else np.zeros(0) for k, v in self._cols.items()}
+        return {k: a[: self._count] for k, a in self._cols.items()}
 
 
 def declared_signals(task: Task, controller: Controller) -> tuple[dict[str, Signal], dict[str, str]]:
@@ -147,8 +157,9 @@ def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rena
         raise ControllerFailed(meas.t, name, f"{type(e).__name__}: {e}") from e
     if tau.shape != (n_tau,):
         raise ControllerFailed(meas.t, name, f"torque has shape {tau.shape}, expected ({n_tau},)")
-    if not np.all(np.isfinite(tau)):
-        raise ControllerFailed(meas.t, name, f"non-finite torque {tau[~np.isfinite(tau)][0]!r}")
+    bad = first_nonfinite(tau)
+    if bad >= 0:
+        raise ControllerFailed(meas.t, name, f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
     for k in out.signals:
         if k not in rename:
             raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
@@ -179,9 +190,10 @@ def run_loop(
     signals, rename = declared_signals(task, controller)
     plant.reset(task.initial_state())
     controller.reset()
-    rec = Recorder()
+    rec = Recorder(steps // stride + 2)
     tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
-               ratio_max=-math.inf, contact_loss_steps=0, warnings=0, max_lift=-math.inf)
+               ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
+               health_samples=0)
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
@@ -213,28 +225,32 @@ def run_loop(
                 break
             applied = plant.step(tau_cmd)
             tau_applied = applied
-            phi_dot = -np.diff(s.theta_dot)
-            tot["energy"] += abs(float(applied @ phi_dot)) * dt
-            over = np.abs(tau_cmd) > limit
-            tot["sat_steps"] += int(over.any())
-            tot["sat_joint_samples"] += int(over.sum())
-            tot["max_tau_norm"] = max(tot["max_tau_norm"], float(np.linalg.norm(applied)))
-            h = plant.health()
-            tot["warnings"] += h.warnings
-            if not math.isnan(h.normal_force_ratio) and t >= 0.1:
-                tot["ratio_min"] = min(tot["ratio_min"], h.normal_force_ratio)
-                tot["ratio_max"] = max(tot["ratio_max"], h.normal_force_ratio)
-                tot["contact_loss_steps"] += int(h.links_without_contact > 0)
-            if not math.isnan(h.max_lift_m):
-                tot["max_lift"] = max(tot["max_lift"], h.max_lift_m)
-            if h.nan:
-                raise SimulationDiverged(plant.time, "plant state", "NaN")
-            if progress is not None and k % 1000 == 0:
-                progress(k)
+            power, sat_any, sat_count, norm = step_totals(applied, tau_cmd, s.theta_dot, limit)
+            tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start
+            tot["sat_steps"] += sat_any
+            tot["sat_joint_samples"] += sat_count
+            if norm > tot["max_tau_norm"]:
+                tot["max_tau_norm"] = norm
+            if logged:  # per-contact health at the logging stride (step() checks NaN every step)
+                h = plant.health()
+                tot["warnings"] += h.warnings  # counted since the last health() call: none lost
+                tot["health_samples"] += 1
+                if not math.isnan(h.normal_force_ratio) and t >= 0.1:
+                    tot["ratio_min"] = min(tot["ratio_min"], h.normal_force_ratio)
+                    tot["ratio_max"] = max(tot["ratio_max"], h.normal_force_ratio)
+                    tot["contact_loss_samples"] += int(h.links_without_contact > 0)
+                    tot["contact_samples"] += 1
+                if not math.isnan(h.max_lift_m):
+                    tot["max_lift"] = max(tot["max_lift"], h.max_lift_m)
+                if h.nan:
+                    raise SimulationDiverged(plant.time, "plant state", "NaN")
+                if progress is not None and k % 1000 < stride:
+                    progress(k)
     except SimulationDiverged as e:
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
+    tot["warnings"] += plant.health().warnings  # the steps after the last health() call
     wall = time.perf_counter() - t0
     ts = rec.arrays()
     done = k if status != "completed" else steps

@@ -53,6 +53,17 @@ class BookState:
         return cls(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
 
     @classmethod
+    def trusted_view(cls, x: np.ndarray, n: int) -> "BookState":
+        """Views into a flat vector that the caller never modifies afterwards (no copies, no
+        checks: the analytic plants' hot path; use :meth:`from_vector` elsewhere)."""
+        s = object.__new__(cls)
+        object.__setattr__(s, "theta", x[:n])
+        object.__setattr__(s, "p", x[n : n + 2])
+        object.__setattr__(s, "theta_dot", x[n + 2 : 2 * n + 2])
+        object.__setattr__(s, "p_dot", x[2 * n + 2 :])
+        return s
+
+    @classmethod
     def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> "BookState":
         """All links along ``heading`` at rest with the CM at ``p``."""
         return cls(np.full(n, heading), np.array(p, float), np.zeros(n), np.zeros(2))

@@ -228,3 +228,29 @@ def test_prepare_is_cached_per_model():
     m = planar(4, "viscous", None)
     assert fast.prepare(m) is fast.prepare(m)
     assert fast.prepare(planar(4, "viscous", None)) is not fast.prepare(m)
+
+
+@pytest.mark.parametrize("scenario", ["ch2-baseline", "ch6-channel"])
+def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
+    """C1 (book eqs. 1.31, 1.40, 1.45) and C8 (eqs. 6.27, 6.29, 6.33): the compiled one-call step
+    (controllers/c1_kernel.py) gives the numpy path's torque and signals within 1e-9, for
+    random states and compensator states, over several steps (the compensator advances alike)."""
+    from controllers import Measurement, Reference
+    from snake_mj import build
+    from snake_mj.scenarios import load
+
+    rng = np.random.default_rng(11)
+    sc = {k: load(scenario, [f"kernels={k}"]) for k in ("numba", "numpy")}
+    ctl = {k: build.make_controller(s) for k, s in sc.items()}
+    n = sc["numpy"]["robot"]["n"]
+    ref = Reference(heading=0.3, heading_dot=0.02, speed=0.05, speed_dot=0.001)
+    for _ in range(5):
+        theta = 1.5 + np.cumsum(rng.uniform(-0.3, 0.3, n))
+        x0 = 0.075 if scenario == "ch6-channel" else 0.0
+        meas = Measurement(rng.uniform(0, 10), theta, rng.normal(scale=0.3, size=n),
+                           np.array([x0, rng.normal()]), rng.normal(scale=0.05, size=2), np.zeros(n - 1), ref)
+        out = {k: c.step(meas) for k, c in ctl.items()}
+        a, b = out["numba"], out["numpy"]
+        np.testing.assert_allclose(a.tau, b.tau, rtol=1e-9, atol=1e-9 * np.max(np.abs(b.tau)))
+        for key in ("u_lam", "u_phi0", "psi3", "h", "lam", "lam_dot", "phi0", "phi0_dot"):
+            np.testing.assert_allclose(a.signals[key], b.signals[key], rtol=1e-9, atol=1e-12, err_msg=key)

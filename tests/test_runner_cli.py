@@ -211,10 +211,19 @@ def test_override_parsing() -> None:
         load("ch2-baseline", ["friction.schedule=weekly"])
 
 
-def test_bench_quick_prints_ratios(tmp_path: Path, capsys) -> None:
-    """`bench --quick` measures every row against the baseline of the same run (no timing asserts)."""
-    assert main(["bench", "--quick", "--out", str(tmp_path)]) == 0
-    rows = json.loads((tmp_path / "bench.json").read_text())
-    assert rows[0]["name"].endswith("(baseline)") and rows[0]["cost_in_baseline_steps"] == 1.0
-    assert all(r["rate"] > 0 for r in rows if "error" not in r)
-    assert "cost / baseline step" in capsys.readouterr().out
+def test_bench_case_rows_have_their_baselines() -> None:
+    """A bench case measures the closed loop and its baseline in the same process: MuJoCo against
+    the replayed physics floor, the analytic engine against the numpy path (no timing asserts)."""
+    from snake_mj.bench import Case, run_case, scaling_ratios
+
+    m = run_case(Case("t-mujoco", "ch2-baseline", "mujoco", 10, 0.2))
+    a = run_case(Case("t-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05))
+    for r in (m, a):
+        assert r["status"] == "completed" and r["steps"] == 200 and r["per_step_us"] > 0 and r["peak_rss_mb"] > 0
+    assert m["floor_per_step_us"] > 0 and m["ratio_to_floor"] == pytest.approx(m["per_step_us"] / m["floor_per_step_us"])
+    assert m["ratio_to_numpy"] is None and a["ratio_to_floor"] is None
+    assert a["ratio_to_numpy"] == pytest.approx(a["numpy_per_step_us"] / a["per_step_us"])
+    rows = [dict(r, group="scaling", n=n, per_step_us=c) for r, n, c in ((m, 10, 2.0), (m, 20, 3.0))]
+    assert scaling_ratios(rows) == {"ch2-baseline-mujoco": {10: 1.0, 20: 1.5}}
+    bad = run_case(Case("t-bad", "ch2-baseline", "mujoco", 10, 0.2, ("robot.n=1",)))
+    assert bad["status"] == "failed" and "robot.n" in bad["error"]

@@ -32,6 +32,7 @@ _COMMON: dict[str, Any] = {
     "t_settle_s": 20.0,
     "log_dt_s": 0.01,
     "seed": 0,
+    "kernels": "numba",  # model kernels of the analytic plant and the controllers: "numba" or "numpy"
     "engines": ["analytic", "mujoco"],
     "reference": {"heading_rad": -math.pi / 4, "speed_mps": 0.05},
     "gait": {"alpha_rad": math.radians(30.0), "delta_rad": math.radians(72.0)},
@@ -261,6 +262,10 @@ def _validate(t: dict[str, Any]) -> None:
         positive(key, t[key])
     if not (t["t_settle_s"] >= 0):
         raise ScenarioError("t_settle_s", f"bad value {t['t_settle_s']!r}: must be >= 0")
+    from snake_mj.analytic.kernels import KERNELS
+
+    if t["kernels"] not in KERNELS:
+        raise ScenarioError("kernels", f"bad value {t['kernels']!r}: must be one of {KERNELS}")
     for e in t["engines"]:
         if e not in ENGINES:
             raise ScenarioError("engines", f"bad value {e!r}: must be in {ENGINES}")

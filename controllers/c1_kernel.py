@@ -1,0 +1,52 @@
+"""C1's control step as one compiled kernel (``kernels = "numba"``): the constraint terms (book
+eqs. 1.29-1.38), f2 (eq. 1.37), the head-angle law (1.40), the velocity law (1.45) and the
+body-shape torque (1.31) in one call, so that a control step crosses from Python to compiled code
+once instead of four times (measured: 32 µs → about 8 µs per step at n = 10).
+
+The arithmetic of the laws is that of :mod:`controllers.laws`; the constraint terms and the
+torque are :func:`snake_mj.analytic.fast.constraint_kernel` and
+:func:`snake_mj.analytic.fast.torque_kernel`. ``tests/test_fast_kernels.py`` checks the kernel
+against the numpy path of C1 and C8 (1e-9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from snake_mj.analytic.fast import constraint_kernel, torque_kernel
+
+_EMPTY2 = np.empty((0, 0))
+
+
+@numba.njit(cache=True)
+def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2):
+    """One C1 step. ``comp`` = (λ, λ̇, φ0, φ̇0); ``gains`` = (ε, k_n, k1, k2, K_z, K_λ, K_P, K_D);
+    ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref); ``loads`` empty (the model's ground friction) or
+    [F_x; F_y; τ_e]. Returns (τ, u_λ, u_φ0, ψ3, h)."""
+    lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
+    eps, kn, k1, k2, Kz, Klam, KP, KD = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7]
+    M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
+                                loads, want_psi)
+    n = theta.shape[0]
+    psi3, vt, vn, f2 = v[n + 4], v[n + 5], v[n + 6], v[n + 7]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
+    thn, thn_dot = theta[n - 1], theta_dot[n - 1]
+    if want_psi and manifold_f2:  # eq. 1.37 on the manifold: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0
+        px = v[n + 13] * p_dot[0] + v[n + 14] * p_dot[1] + v[n + 17] * thn_dot + v[n + 19] * lam_dot \
+            + v[n + 21] * phi0_dot
+        py = v[n + 15] * p_dot[0] + v[n + 16] * p_dot[1] + v[n + 18] * thn_dot + v[n + 20] * lam_dot \
+            + v[n + 22] * phi0_dot
+        f2 = thn_dot * vn + math.cos(thn) * px + math.sin(thn) * py
+    th_err = thn - ref[0]
+    th_err_dot = thn_dot - ref[1]
+    vt_err = vt - ref[2]
+    u_phi0 = -(th_err_dot + kn * th_err) / (eps * psi3) - k1 * phi0 - k2 * phi0_dot
+    u_lam = -Kz * (lam_dot + Klam * vt_err) - Klam * (f2 - ref[3])
+    tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, _EMPTY2, _EMPTY2, False)
+    o = 23 + n
+    return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy()
+
+
+__all__ = ["c1_kernel"]

@@ -1,0 +1,108 @@
+"""Small compiled helpers of the control loop and the analytic plants (numba, on-disk cache).
+
+They replace a handful of numpy calls on 10-element arrays per control step, whose cost is call
+overhead (measured: the loop's per-step bookkeeping took 35 µs in numpy, the state check 20 µs).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def state_status(x: np.ndarray, n: int, max_rate: float, max_speed: float) -> tuple[int, float]:
+    """Check a flat book state (θ, p, θ̇, ṗ): (0, 0) when sound; (1, index) for the first
+    non-finite entry; (2, max |θ̇|) over ``max_rate``; (3, |ṗ|) over ``max_speed``."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return 1, float(i)
+    rate = 0.0
+    for i in range(n + 2, 2 * n + 2):
+        rate = max(rate, abs(x[i]))
+    if rate > max_rate:
+        return 2, rate
+    speed = math.hypot(x[2 * n + 2], x[2 * n + 3])
+    if speed > max_speed:
+        return 3, speed
+    return 0, 0.0
+
+
+@numba.njit(cache=True)
+def step_totals(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
+                limit: float) -> tuple[float, int, int, float]:
+    """Per-step bookkeeping of the loop: (|τ·φ̇| with φ̇ = D θ̇, any joint over the limit, how
+    many, ‖τ_applied‖)."""
+    power = 0.0
+    norm2 = 0.0
+    over = 0
+    for i in range(applied.shape[0]):
+        power += applied[i] * (theta_dot[i] - theta_dot[i + 1])
+        norm2 += applied[i] * applied[i]
+        if abs(tau_cmd[i]) > limit:
+            over += 1
+    return abs(power), int(over > 0), over, math.sqrt(norm2)
+
+
+@numba.njit(cache=True)
+def f2_manifold(Psi4: np.ndarray, psi5: np.ndarray, psi6: np.ndarray, psi7: np.ndarray, p_dot: np.ndarray,
+                theta_n_dot: float, theta_n: float, vn: float, lam_dot: float, phi0_dot: float) -> float:
+    """f2 = v̇_t on the manifold (book eqs. 1.34, 1.37): θ̇_n v_n + uᵀ p̈ with
+    p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0 and u the head direction."""
+    px = Psi4[0, 0] * p_dot[0] + Psi4[0, 1] * p_dot[1] + psi5[0] * theta_n_dot + psi6[0] * lam_dot + psi7[0] * phi0_dot
+    py = Psi4[1, 0] * p_dot[0] + Psi4[1, 1] * p_dot[1] + psi5[1] * theta_n_dot + psi6[1] * lam_dot + psi7[1] * phi0_dot
+    return theta_n_dot * vn + math.cos(theta_n) * px + math.sin(theta_n) * py
+
+
+@numba.njit(cache=True)
+def first_nonfinite(a: np.ndarray) -> int:
+    """Index of the first non-finite entry of a 1-d array, −1 when all are finite."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return i
+    return -1
+
+
+@numba.njit(cache=True)
+def clip(a: np.ndarray, limit: float) -> np.ndarray:
+    """min(max(a, −limit), limit) elementwise (NaN stays NaN), a new array."""
+    out = np.empty_like(a)
+    for i in range(a.shape[0]):
+        v = a[i]
+        out[i] = -limit if v < -limit else (limit if v > limit else v)
+    return out
+
+
+@numba.njit(cache=True)
+def chain_read(qpos: np.ndarray, qvel: np.ndarray, q_phi: np.ndarray, v_phi: np.ndarray, q_root: np.ndarray,
+               v_root: np.ndarray, lNt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The book state (θ, p, θ̇, ṗ) of a MuJoCo snake: θ_i = θ_n + Σ_{j ≥ i} φ_j (hinges), the CM
+    from the head link's (book eq. 1.3 inverted). ``q_root``/``v_root``: addresses of x, y, yaw;
+    ``lNt``: l times the head's row of Nᵀ."""
+    n = lNt.shape[0]
+    theta = np.empty(n)
+    theta_dot = np.empty(n)
+    theta[n - 1] = qpos[q_root[2]]
+    theta_dot[n - 1] = qvel[v_root[2]]
+    acc = 0.0
+    accd = 0.0
+    for i in range(n - 2, -1, -1):
+        acc += qpos[q_phi[i]]
+        accd += qvel[v_phi[i]]
+        theta[i] = theta[n - 1] + acc
+        theta_dot[i] = theta_dot[n - 1] + accd
+    sx = sy = svx = svy = 0.0
+    for i in range(n):
+        c, s = math.cos(theta[i]), math.sin(theta[i])
+        sx += lNt[i] * c
+        sy += lNt[i] * s
+        svx += lNt[i] * s * theta_dot[i]
+        svy += lNt[i] * c * theta_dot[i]
+    p = np.array([qpos[q_root[0]] + sx, qpos[q_root[1]] + sy])
+    p_dot = np.array([qvel[v_root[0]] - svx, qvel[v_root[1]] + svy])
+    return theta, p, theta_dot, p_dot
+
+
+__all__ = ["chain_read", "clip", "first_nonfinite", "f2_manifold", "state_status", "step_totals"]
