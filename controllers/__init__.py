@@ -18,15 +18,14 @@ from controllers.base import (ControlContext, ControlOutput, Controller, Control
 from controllers.baseline import BaselineController
 from controllers.channel_baseline import ChannelBaselineController
 from controllers.gait import GaitController
+from controllers.smc import ASMCController, SMCController
 
 REGISTRY: dict[str, type[Controller]] = {
-    c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController)
+    c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController)
 }
 """Implemented controllers by scenario ``controller.kind``."""
 
 PLANNED: dict[str, str] = {
-    "smc": "C2 sliding-mode control (book §2.3)",
-    "asmc": "C3 adaptive sliding-mode control (book §2.4)",
     "tdc": "C4 time-delayed control (book ch. 3)",
     "artdc": "C5 adaptive robust time-delayed control (book ch. 4)",
     "flat": "C6 flatness-based feedback (book §5.3-5.4)",

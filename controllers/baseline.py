@@ -108,11 +108,13 @@ _EMPTY = np.empty(0)
 
 
 class FusedC1:
-    """C1's step through :func:`controllers.c1_kernel.c1_kernel` (``kernels = "numba"``), for
-    C1 (ground friction of the nominal model) and C8 (the channel's nominal loads passed in)."""
+    """A VHC controller's step through :func:`controllers.c1_kernel.c1_kernel` (``kernels =
+    "numba"``): C1 (ground friction of the nominal model), C8 (the channel's nominal loads passed
+    in) and, with ``mode = 1``, the sliding-mode law of C2/C3."""
 
-    def __init__(self, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
-                 dt: float) -> None:
+    mode = 0
+
+    def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
         from controllers.c1_kernel import c1_kernel
         from snake_mj.analytic import fast
 
@@ -121,20 +123,27 @@ class FusedC1:
         self.cst, (self.ct, self.cn) = prep.cst, prep.coef
         self.alpha, self.delta = float(gait.alpha), float(gait.delta)
         self.b = np.array(model.ops.b, dtype=float)
-        self.gains = np.array([heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
-                               body.KP, body.KD], dtype=float)
+        self.gains = np.asarray(gains, dtype=float)
         self.dt = dt
+
+    @classmethod
+    def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
+           dt: float) -> "FusedC1":
+        return cls(model, gait, [heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
+                                 body.KP, body.KD], dt)
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
         r = meas.reference
         comp = np.array([c.lam, c.lam_dot, c.phi0, c.phi0_dot])
-        ref = np.array([r.heading, r.heading_dot, r.speed, r.speed_dot])
-        tau, u_lam, u_phi0, psi3, h = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.cst, self.ct, self.cn,
-                                                   self.alpha, self.delta, comp, self.b, self.gains, ref, loads,
-                                                   want_psi, manifold_f2)
+        ref = np.array([r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot])
+        tau, u_lam, u_phi0, psi3, h, sigma = self.kernel(
+            meas.theta, meas.theta_dot, meas.p_dot, self.cst, self.ct, self.cn, self.alpha, self.delta, comp, self.b,
+            self.gains, ref, loads, want_psi, manifold_f2, self.mode)
         signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
                        h=h, psi3=psi3)
+        if self.mode == 1:
+            signals.update(sigma=sigma, eta=float(self.gains[2]))
         c.advance(u_lam, u_phi0, self.dt)
         return ControlOutput(tau=tau, signals=signals)
 
@@ -155,7 +164,7 @@ class BaselineController(Controller):
         self.comp = Compensator()
         self._gains = (p.heading, p.velocity, p.body)
         self.k = kernels(ctx.kernels)
-        self._fused = FusedC1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
+        self._fused = FusedC1.c1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
             if self.k.name == "numba" else None
         self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
         super().__init__(ctx, p)

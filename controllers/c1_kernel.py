@@ -1,7 +1,8 @@
-"""C1's control step as one compiled kernel (``kernels = "numba"``): the constraint terms (book
-eqs. 1.29-1.38), f2 (eq. 1.37), the head-angle law (1.40), the velocity law (1.45) and the
+"""The VHC controllers' control step as one compiled kernel (``kernels = "numba"``): the constraint
+terms (book eqs. 1.29-1.38), f2 (eq. 1.37), the head-angle and velocity inputs, either C1's laws
+(1.40, 1.45; ``mode`` 0) or the sliding-mode law of C2/C3 (2.10-2.15; ``mode`` 1), and the
 body-shape torque (1.31) in one call, so that a control step crosses from Python to compiled code
-once instead of four times (measured: 32 µs → about 8 µs per step at n = 10).
+once instead of four or more times (measured: 32 µs → about 8 µs per step at n = 10).
 
 The arithmetic of the laws is that of :mod:`controllers.laws`; the constraint terms and the
 torque are :func:`snake_mj.analytic.fast.constraint_kernel` and
@@ -22,12 +23,14 @@ _EMPTY2 = np.empty((0, 0))
 
 
 @numba.njit(cache=True)
-def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2):
-    """One C1 step. ``comp`` = (λ, λ̇, φ0, φ̇0); ``gains`` = (ε, k_n, k1, k2, K_z, K_λ, K_P, K_D);
-    ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref); ``loads`` empty (the model's ground friction) or
-    [F_x; F_y; τ_e]. Returns (τ, u_λ, u_φ0, ψ3, h)."""
+def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2,
+              mode):
+    """One step. ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
+    ``loads`` empty (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1,
+    k2, K_z, K_λ, K_P, K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode``
+    1 (sliding mode; φ_b = 0: sign(σ)). Returns (τ, u_λ, u_φ0, ψ3, h, σ) (σ = 0 in mode 0)."""
     lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
-    eps, kn, k1, k2, Kz, Klam, KP, KD = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7]
+    KP, KD = gains[6], gains[7]
     M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
     n = theta.shape[0]
@@ -42,11 +45,30 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     th_err = thn - ref[0]
     th_err_dot = thn_dot - ref[1]
     vt_err = vt - ref[2]
-    u_phi0 = -(th_err_dot + kn * th_err) / (eps * psi3) - k1 * phi0 - k2 * phi0_dot
-    u_lam = -Kz * (lam_dot + Klam * vt_err) - Klam * (f2 - ref[3])
+    sigma = np.zeros(2)
+    if mode == 0:  # C1: head angle (1.40) and velocity (1.45)
+        eps, kn, k1, k2, Kz, Klam = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+        u_phi0 = -(th_err_dot + kn * th_err) / (eps * psi3) - k1 * phi0 - k2 * phi0_dot
+        u_lam = -Kz * (lam_dot + Klam * vt_err) - Klam * (f2 - ref[3])
+    else:  # sliding mode (2.10-2.15): u = −g_σ⁻¹ (f_σ + η sw(σ)), g_σ = [[ψ2, ψ3], [1, 0]]
+        Kn, Kv, eta, phi_b = gains[0], gains[1], gains[2], gains[3]
+        psi1, psi2 = v[n + 2], v[n + 3]
+        sigma[0] = th_err_dot + Kn * th_err
+        sigma[1] = lam_dot + Kv * vt_err
+        r0 = psi1 - ref[4] + Kn * th_err_dot
+        r1 = Kv * (f2 - ref[3])
+        for i in range(2):
+            sw = min(max(sigma[i] / phi_b, -1.0), 1.0) if phi_b > 0 else np.sign(sigma[i])
+            if i == 0:
+                r0 += eta * sw
+            else:
+                r1 += eta * sw
+        # g_σ⁻¹ = [[0, 1], [1/ψ3, −ψ2/ψ3]]
+        u_lam = -r1
+        u_phi0 = -(r0 - psi2 * r1) / psi3
     tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, _EMPTY2, _EMPTY2, False)
     o = 23 + n
-    return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy()
+    return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy(), sigma
 
 
 __all__ = ["c1_kernel"]

@@ -71,7 +71,7 @@ class ChannelBaselineController(Controller):
         super().__init__(ctx, params)
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
-        self._fused = FusedC1(self.model, self.gait, *self._gains, ctx.control_dt) if self.k.name == "numba" else None
+        self._fused = FusedC1.c1(self.model, self.gait, *self._gains, ctx.control_dt) if self.k.name == "numba" else None
 
     def reset(self) -> None:
         self.comp = Compensator()

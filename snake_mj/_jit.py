@@ -105,4 +105,16 @@ def chain_read(qpos: np.ndarray, qvel: np.ndarray, q_phi: np.ndarray, v_phi: np.
     return theta, p, theta_dot, p_dot
 
 
-__all__ = ["chain_read", "clip", "first_nonfinite", "f2_manifold", "state_status", "step_totals"]
+@numba.njit(cache=True)
+def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
+    """Σ w_i |q̇_i| < 0.5 and Σ |q_i| finite (a sufficient test that a MuJoCo state is sound)."""
+    s = 0.0
+    for i in range(qvel.shape[0]):
+        s += w[i] * abs(qvel[i])
+    q = 0.0
+    for i in range(qpos.shape[0]):
+        q += abs(qpos[i])
+    return s < 0.5 and q < 1e300
+
+
+__all__ = ["chain_read", "weighted_bound", "clip", "first_nonfinite", "f2_manifold", "state_status", "step_totals"]

@@ -151,7 +151,8 @@ def run_case(case: Case) -> dict[str, Any]:
         _loop(load(case.scenario, base + ["duration_s=0.05"]), case.engine, False)  # warm-up: JIT, caches
         sc = load(case.scenario, base + [f"duration_s={case.duration_s!r}"])
         row["controller"] = sc.controller_kind
-        res, rec = _loop(sc, case.engine, case.engine == "mujoco")
+        # the memory cases measure the run alone (the floor's per-step recording grows with the run)
+        res, rec = _loop(sc, case.engine, case.engine == "mujoco" and case.group != "memory")
         per = res.wall_time_s / max(res.steps, 1)
         row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
                    real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
@@ -159,7 +160,7 @@ def run_case(case: Case) -> dict[str, Any]:
         if rec is not None:
             floor = _floor(sc, case.engine, rec)
             row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor)
-        elif case.numpy_duration_s > 0:
+        elif case.engine == "analytic" and case.numpy_duration_s > 0:
             scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
             rn, _ = _loop(scn, case.engine, False)
             pn = rn.wall_time_s / max(rn.steps, 1)

@@ -46,6 +46,7 @@ from scipy.optimize import brentq
 from snake_mj import contact_fit
 from snake_mj.analytic import ChannelModel
 from snake_mj.analytic.chain import ChainModel
+from snake_mj._jit import weighted_bound
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
@@ -291,14 +292,13 @@ class SnakeMujocoPlant(MujocoPlant):
         speed[p.v_yaw] += 2.0 * cum[-1]
         speed[p.v_phi] += 2.0 * cum[:-1]
         self._bound_w = np.maximum(rate / MAX_RATE, speed / MAX_SPEED)
-        self._ones_q = np.ones(model.nq)
 
     def _state_bounded(self) -> bool:
         """Both divergence bounds under half their limit and Σ|qpos| finite (so are θ and p): then
         :meth:`_check` cannot raise and the book state is not built. Otherwise (about 2 % of the
         steps of a PD gait from rest, measured) the full check runs and raises exactly as before."""
         d = self.data
-        return bool(self._bound_w.dot(np.abs(d.qvel)) < 0.5 and self._ones_q.dot(np.abs(d.qpos)) < 1e300)
+        return weighted_bound(d.qpos, d.qvel, self._bound_w)  # compiled: one call instead of four
 
     # ----------------------------------------------------------------- state I/O
     def _write(self, state: BookState, z: np.ndarray | float | None = None) -> None:

@@ -230,9 +230,10 @@ def test_prepare_is_cached_per_model():
     assert fast.prepare(planar(4, "viscous", None)) is not fast.prepare(m)
 
 
-@pytest.mark.parametrize("scenario", ["ch2-baseline", "ch6-channel"])
+@pytest.mark.parametrize("scenario", ["ch2-baseline", "ch6-channel", "ch2-smc", "ch2-asmc"])
 def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
-    """C1 (book eqs. 1.31, 1.40, 1.45) and C8 (eqs. 6.27, 6.29, 6.33): the compiled one-call step
+    """C1 (book eqs. 1.31, 1.40, 1.45), C8 (eqs. 6.27, 6.29, 6.33), C2/C3 (eqs. 2.10-2.15, 2.34):
+    the compiled one-call step
     (controllers/c1_kernel.py) gives the numpy path's torque and signals within 1e-9, for
     random states and compensator states, over several steps (the compensator advances alike)."""
     from controllers import Measurement, Reference
@@ -252,5 +253,7 @@ def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
         out = {k: c.step(meas) for k, c in ctl.items()}
         a, b = out["numba"], out["numpy"]
         np.testing.assert_allclose(a.tau, b.tau, rtol=1e-9, atol=1e-9 * np.max(np.abs(b.tau)))
-        for key in ("u_lam", "u_phi0", "psi3", "h", "lam", "lam_dot", "phi0", "phi0_dot"):
+        keys = ("u_lam", "u_phi0", "psi3", "h", "lam", "lam_dot", "phi0", "phi0_dot")
+        assert set(a.signals) == set(b.signals)
+        for key in keys + (("sigma", "eta") if "sigma" in b.signals else ()):
             np.testing.assert_allclose(a.signals[key], b.signals[key], rtol=1e-9, atol=1e-12, err_msg=key)

@@ -139,7 +139,7 @@ def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
         (["run", "gait", "--duration", "-5"], "--duration -5.0"),
         (["run", "gait", "--set", "control_dt_s=0.0015"], "control_dt_s: bad value 0.0015"),
         (["run", "gait", "--set", "robot.mass_kg=-1"], "robot.mass_kg"),
-        (["run", "ch2-smc"], "controller.kind: 'smc'"),
+        (["run", "ch3-tdc"], "controller.kind: 'tdc'"),
         (["run", "gait", "--engine", "analytic", "--set", "analytic.substeps=0"], "analytic.substeps"),
     ],
 )
