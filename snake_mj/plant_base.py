@@ -33,7 +33,7 @@ import numpy as np
 
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import state_status
+from snake_mj._jit import clip, state_status
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.state import BookState
@@ -115,10 +115,9 @@ class Plant(ABC):
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.n - 1,):
             raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
-        # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), without
-        # np.clip's Python-level argument handling (about half of its cost at n = 10)
-        lim = self.torque_limit
-        return np.minimum(np.maximum(tau, -lim), lim)
+        # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), compiled: one call
+        # instead of two ufuncs (measured 6.6 µs → about 1 µs a step at n = 10)
+        return clip(tau, self.torque_limit)
 
     def _check(self, x: np.ndarray) -> None:
         """Raise :class:`SimulationDiverged` on NaN/Inf or an exploding flat book state ``x``
@@ -276,6 +275,7 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         self.kappa = float(kappa)
         self.coulomb = model.law == "coulomb"
         self._coef: tuple[float, float] | None = None
+        self._prm: np.ndarray | None = None
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
@@ -288,7 +288,11 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
     def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
         from snake_mj.analytic import fast
 
-        return fast.rk4_planar(self.model, self._x, tau, self._coef, self.control_dt, self._substeps)
+        if self._prm is None:  # the kernel's constant arrays, once (fast.rk4_planar's, without its lookups)
+            p = fast.prepare(self.model)
+            self._prm, self._coef0 = p.prm, p.coef
+        ct, cn = self._coef0 if self._coef is None else self._coef
+        return fast.rk4_hold_chain(self._x, tau, self._prm, float(ct), float(cn), self.control_dt, self._substeps)
 
     @property
     def coefficients(self) -> tuple[float, float] | None:
