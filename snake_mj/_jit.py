@@ -47,16 +47,6 @@ def step_totals(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
 
 
 @numba.njit(cache=True)
-def f2_manifold(Psi4: np.ndarray, psi5: np.ndarray, psi6: np.ndarray, psi7: np.ndarray, p_dot: np.ndarray,
-                theta_n_dot: float, theta_n: float, vn: float, lam_dot: float, phi0_dot: float) -> float:
-    """f2 = v̇_t on the manifold (book eqs. 1.34, 1.37): θ̇_n v_n + uᵀ p̈ with
-    p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0 and u the head direction."""
-    px = Psi4[0, 0] * p_dot[0] + Psi4[0, 1] * p_dot[1] + psi5[0] * theta_n_dot + psi6[0] * lam_dot + psi7[0] * phi0_dot
-    py = Psi4[1, 0] * p_dot[0] + Psi4[1, 1] * p_dot[1] + psi5[1] * theta_n_dot + psi6[1] * lam_dot + psi7[1] * phi0_dot
-    return theta_n_dot * vn + math.cos(theta_n) * px + math.sin(theta_n) * py
-
-
-@numba.njit(cache=True)
 def first_nonfinite(a: np.ndarray) -> int:
     """Index of the first non-finite entry of a 1-d array, −1 when all are finite."""
     for i in range(a.shape[0]):
@@ -117,4 +107,4 @@ def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
     return s < 0.5 and q < 1e300
 
 
-__all__ = ["chain_read", "weighted_bound", "clip", "first_nonfinite", "f2_manifold", "state_status", "step_totals"]
+__all__ = ["chain_read", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]

@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
 from snake_mj.metrics import MAIN_KEYS
 from snake_mj.runfolder import read_run
 
