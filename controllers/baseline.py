@@ -125,6 +125,7 @@ class FusedC1:
         self.b = np.array(model.ops.b, dtype=float)
         self.gains = np.asarray(gains, dtype=float)
         self.dt = dt
+        self._comp, self._ref = np.zeros(4), np.zeros(5)  # the kernel's inputs, refilled every step
 
     @classmethod
     def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
@@ -134,9 +135,9 @@ class FusedC1:
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
-        r = meas.reference
-        comp = np.array([c.lam, c.lam_dot, c.phi0, c.phi0_dot])
-        ref = np.array([r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot])
+        r, comp, ref = meas.reference, self._comp, self._ref
+        comp[0], comp[1], comp[2], comp[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+        ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
         tau, u_lam, u_phi0, psi3, h, sigma = self.kernel(
             meas.theta, meas.theta_dot, meas.p_dot, self.cst, self.ct, self.cn, self.alpha, self.delta, comp, self.b,
             self.gains, ref, loads, want_psi, manifold_f2, self.mode)

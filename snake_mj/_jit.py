@@ -11,6 +11,8 @@ import math
 import numba
 import numpy as np
 
+from snake_mj.analytic.fast import rk4_hold_chain
+
 
 @numba.njit(cache=True)
 def state_status(x: np.ndarray, n: int, max_rate: float, max_speed: float) -> tuple[int, float]:
@@ -107,4 +109,16 @@ def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
     return s < 0.5 and q < 1e300
 
 
-__all__ = ["chain_read", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]
+@numba.njit(cache=True)
+def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
+                    substeps: int, max_rate: float, max_speed: float):
+    """One analytic-plant period in one call: saturate τ, the compiled RK4 of
+    :func:`snake_mj.analytic.fast.rk4_hold_chain`, then :func:`state_status`.
+    Returns (x(t + dt), τ applied, status code, value)."""
+    t = clip(tau, limit)
+    xn = rk4_hold_chain(x, t, prm, c1, c2, dt, substeps)
+    code, v = state_status(xn, t.shape[0] + 1, max_rate, max_speed)
+    return xn, t, code, v
+
+
+__all__ = ["advance_checked", "chain_read", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]

@@ -33,7 +33,7 @@ import numpy as np
 
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import clip, state_status
+from snake_mj._jit import advance_checked, clip, state_status
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.state import BookState
@@ -192,15 +192,14 @@ class AnalyticPlant(Plant):
         if kernels not in ("numpy", "numba"):
             raise ParameterError("kernels", kernels, "must be 'numba' or 'numpy'")
         self.kernels = kernels
-        self._advance = self._advance_numba if kernels == "numba" else self._advance_numpy
 
     @abstractmethod
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         """The autonomous right-hand side ẋ = f(x) with ``tau`` (and the friction) held."""
 
     @abstractmethod
-    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
-        """The state after one period with ``tau`` held, by the compiled RK4."""
+    def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
+        """(prm, c1, c2) of :func:`snake_mj.analytic.fast.rk4_hold_chain` for this plant now."""
 
     def _advance_numpy(self, tau: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
@@ -231,10 +230,21 @@ class AnalyticPlant(Plant):
         self.time = 0.0
 
     def step(self, tau: np.ndarray) -> np.ndarray:
-        tau = self.saturate(tau)
-        x = self._advance(tau)
-        self.time += self.control_dt
-        self._check(x)
+        if self.kernels == "numba":  # saturation, RK4 and the state check in one compiled call
+            tau = np.asarray(tau, dtype=float)
+            if tau.shape != (self.n - 1,):
+                raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
+            prm, c1, c2 = self._kernel_inputs()
+            x, tau, code, _ = advance_checked(self._x, tau, self.torque_limit, prm, c1, c2, self.control_dt,
+                                              self._substeps, MAX_RATE, MAX_SPEED)
+            self.time += self.control_dt
+            if code:
+                self._check(x)  # raises with the reason
+        else:
+            tau = self.saturate(tau)
+            x = self._advance_numpy(tau)
+            self.time += self.control_dt
+            self._check(x)
         x.setflags(write=False)  # observe() hands out views
         self._x = x
         return tau
@@ -285,14 +295,14 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         model, coef = self.model, self._coef
         return lambda y: model.rhs(y, tau, coef)
 
-    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
-        from snake_mj.analytic import fast
+    def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
+        if self._prm is None:  # the kernel's constant arrays, once
+            from snake_mj.analytic import fast
 
-        if self._prm is None:  # the kernel's constant arrays, once (fast.rk4_planar's, without its lookups)
             p = fast.prepare(self.model)
             self._prm, self._coef0 = p.prm, p.coef
         ct, cn = self._coef0 if self._coef is None else self._coef
-        return fast.rk4_hold_chain(self._x, tau, self._prm, float(ct), float(cn), self.control_dt, self._substeps)
+        return self._prm, float(ct), float(cn)
 
     @property
     def coefficients(self) -> tuple[float, float] | None:
@@ -328,6 +338,7 @@ class AnalyticChannelPlant(AnalyticPlant):
         torque_limit: float | None = None,
         kernels: str = "numpy",
     ) -> None:
+        self._prm: np.ndarray | None = None
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
@@ -337,10 +348,13 @@ class AnalyticChannelPlant(AnalyticPlant):
         model = self.model
         return lambda y: model.rhs(y, tau)
 
-    def _advance_numba(self, tau: np.ndarray) -> np.ndarray:
-        from snake_mj.analytic import fast
+    def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
+        if self._prm is None:
+            from snake_mj.analytic import fast
 
-        return fast.rk4_channel(self.model, self._x, tau, self.control_dt, self._substeps)
+            p = fast.prepare(self.model)
+            self._prm, self._mu = p.prm, float(p.coef[0])
+        return self._prm, self._mu, 0.0
 
 
 __all__ = ["MAX_RATE", "MAX_SPEED", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant",

@@ -124,9 +124,10 @@ class Recorder:
             self._cap *= 2
         for k, v in row.items():
             col = self._cols.get(k)
+            shape = getattr(v, "shape", ())  # numpy arrays and scalars; np.shape is slower
             if col is None:
                 col = self._cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
-            elif col.shape[1:] != np.shape(v):
+            elif col.shape[1:] != shape and col.shape[1:] != np.shape(v):
                 raise ValueError(f"signal {k!r} changed shape from {col.shape[1:]} to {np.shape(v)}")
             col[i] = v
         self._count = i + 1
