@@ -19,8 +19,6 @@ import numpy as np
 
 from snake_mj.analytic.fast import constraint_kernel, torque_kernel
 
-_EMPTY2 = np.empty((0, 0))
-
 
 @numba.njit(cache=True)
 def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2,
@@ -66,7 +64,8 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
         # g_σ⁻¹ = [[0, 1], [1/ψ3, −ψ2/ψ3]]
         u_lam = -r1
         u_phi0 = -(r0 - psi2 * r1) / psi3
-    tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, _EMPTY2, _EMPTY2, False)
+    no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
+    tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
     o = 23 + n
     return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy(), sigma
 

@@ -68,33 +68,37 @@ def clip(a: np.ndarray, limit: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def chain_read(qpos: np.ndarray, qvel: np.ndarray, q_phi: np.ndarray, v_phi: np.ndarray, q_root: np.ndarray,
-               v_root: np.ndarray, lNt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The book state (θ, p, θ̇, ṗ) of a MuJoCo snake: θ_i = θ_n + Σ_{j ≥ i} φ_j (hinges), the CM
-    from the head link's (book eq. 1.3 inverted). ``q_root``/``v_root``: addresses of x, y, yaw;
-    ``lNt``: l times the head's row of Nᵀ."""
+def chain_read(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt: np.ndarray) -> np.ndarray:
+    """The flat book state x = (θ, p, θ̇, ṗ) of a MuJoCo snake: θ_i = θ_n + Σ_{j ≥ i} φ_j (hinges),
+    the CM from the head link's (book eq. 1.3 inverted). ``idx`` = [qpos addresses of φ_1..φ_{n−1};
+    qvel addresses of φ̇; qpos of x, y, yaw; qvel of x, y, yaw] (3n + 3 entries); ``lNt``: l times
+    the head's row of Nᵀ."""
     n = lNt.shape[0]
-    theta = np.empty(n)
-    theta_dot = np.empty(n)
-    theta[n - 1] = qpos[q_root[2]]
-    theta_dot[n - 1] = qvel[v_root[2]]
+    x = np.empty(2 * n + 4)
+    q_root, v_root = 2 * (n - 1), 2 * (n - 1) + 3
+    th_n, thd_n = qpos[idx[q_root + 2]], qvel[idx[v_root + 2]]
+    x[n - 1] = th_n
+    x[2 * n + 1] = thd_n
     acc = 0.0
     accd = 0.0
     for i in range(n - 2, -1, -1):
-        acc += qpos[q_phi[i]]
-        accd += qvel[v_phi[i]]
-        theta[i] = theta[n - 1] + acc
-        theta_dot[i] = theta_dot[n - 1] + accd
+        acc += qpos[idx[i]]
+        accd += qvel[idx[n - 1 + i]]
+        x[i] = th_n + acc
+        x[n + 2 + i] = thd_n + accd
     sx = sy = svx = svy = 0.0
     for i in range(n):
-        c, s = math.cos(theta[i]), math.sin(theta[i])
+        th, thd = x[i], x[n + 2 + i]
+        c, s = math.cos(th), math.sin(th)
         sx += lNt[i] * c
         sy += lNt[i] * s
-        svx += lNt[i] * s * theta_dot[i]
-        svy += lNt[i] * c * theta_dot[i]
-    p = np.array([qpos[q_root[0]] + sx, qpos[q_root[1]] + sy])
-    p_dot = np.array([qvel[v_root[0]] - svx, qvel[v_root[1]] + svy])
-    return theta, p, theta_dot, p_dot
+        svx += lNt[i] * s * thd
+        svy += lNt[i] * c * thd
+    x[n] = qpos[idx[q_root]] + sx
+    x[n + 1] = qpos[idx[q_root + 1]] + sy
+    x[2 * n + 2] = qvel[idx[v_root]] - svx
+    x[2 * n + 3] = qvel[idx[v_root + 1]] + svy
+    return x
 
 
 @numba.njit(cache=True)

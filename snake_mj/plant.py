@@ -46,7 +46,7 @@ from scipy.optimize import brentq
 from snake_mj import contact_fit
 from snake_mj.analytic import ChannelModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import weighted_bound
+from snake_mj._jit import chain_read, weighted_bound
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
@@ -114,8 +114,8 @@ class ChainPose:
                                    row(nq + nv, nq + self.v_yaw, nq + self.v_phi, nq + self.v_x, nq + self.v_y)])
         self._neg_zero = np.array([-0.0])  # the exact additive identity: the running sums start at φ_{n−1}
         self._lNt = self.chain.l * self.chain.ops.Nt[-1]  # l Nᵀ row of the head, as in cm_from_head
-        self._q_root = np.array([self.q_x, self.q_y, self.q_yaw])
-        self._v_root = np.array([self.v_x, self.v_y, self.v_yaw])
+        self._read_adr = np.concatenate([self.q_phi, self.v_phi, [self.q_x, self.q_y, self.q_yaw],
+                                         [self.v_x, self.v_y, self.v_yaw]]).astype(np.int64)
         self._n = n
 
     def write(self, qpos: np.ndarray, s: BookState, qvel: np.ndarray | None = None) -> None:
@@ -136,12 +136,10 @@ class ChainPose:
         """
         return self._read(qpos, qvel)[:4]
 
-    def read_compiled(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
-        """:meth:`read` by a compiled kernel (``kernels = "numba"``): the same quantities, summed
-        in another order (agreement to rounding, about 1e-16)."""
-        from snake_mj._jit import chain_read
-
-        return chain_read(qpos, qvel, self.q_phi, self.v_phi, self._q_root, self._v_root, self._lNt)
+    def read_compiled(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """The flat book state (θ, p, θ̇, ṗ) by a compiled kernel (``kernels = "numba"``): the
+        quantities of :meth:`read`, summed in another order (agreement to rounding, ~1e-16)."""
+        return chain_read(qpos, qvel, self._read_adr, self._lNt)
 
     def _read(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
         """:meth:`read` and the (cos θ, sin θ) it computed."""
@@ -322,7 +320,9 @@ class SnakeMujocoPlant(MujocoPlant):
     def observe(self) -> BookState:
         d = self.data
         if self.kernels == "numba":
-            return _owned_state(*self.pose.read_compiled(d.qpos, d.qvel))
+            x = self.pose.read_compiled(d.qpos, d.qvel)
+            x.setflags(write=False)  # handed out as views
+            return BookState.trusted_view(x, self.n)
         return _owned_state(*self.pose.read(d.qpos, d.qvel))
 
 

@@ -272,8 +272,9 @@ def test_compiled_loop_helpers_match_numpy(rng) -> None:
                   rng.normal(scale=0.1, size=2))
     plant.reset(s)
     d = plant.data
-    for a, b in zip(plant.pose.read_compiled(d.qpos, d.qvel), plant.pose.read(d.qpos, d.qvel)):
-        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(plant.pose.read_compiled(d.qpos, d.qvel),
+                               np.concatenate(plant.pose.read(d.qpos, d.qvel)), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(plant.pose.read_compiled(d.qpos, d.qvel), s.to_vector(), rtol=1e-9, atol=1e-9)
     tau, cmd = rng.normal(size=9), rng.normal(scale=5, size=9)
     power, any_over, count, norm = _jit.step_totals(tau, cmd, s.theta_dot, 3.0)
     over = np.abs(cmd) > 3.0
