@@ -173,6 +173,17 @@ class Controller(ABC):
         """Compute τ for the coming period from the measurement; advance internal states."""
 
 
+def require(name: str, ok: bool, value: Any, rule: str) -> None:
+    """Raise ValueError naming the scenario key ``controller.<name>`` when ``ok`` is false (for the
+    ``__post_init__`` of a controller's Params; the builder turns it into a scenario error)."""
+    if not ok:
+        raise ValueError(f"controller.{name} = {value!r}: {rule}")
+
+
+F2_FORMS = ("manifold", "state")
+"""How f2 = v̇_t (book eq. 1.37) is evaluated: on the VHC manifold or from the state."""
+
+
 def warn(msg: str) -> None:
     warnings.warn(msg, ControllerWarning, stacklevel=3)
 

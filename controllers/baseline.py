@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
+from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
+                              Measurement, require)
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
                               velocity_law)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
@@ -56,8 +57,7 @@ class BaselineParams:
     f2_form: str = "manifold"
 
     def __post_init__(self) -> None:
-        if self.f2_form not in ("manifold", "state"):
-            raise ValueError(f"controller.f2_form = {self.f2_form!r}: must be 'manifold' or 'state'")
+        require("f2_form", self.f2_form in F2_FORMS, self.f2_form, "must be 'manifold' or 'state'")
         if self.nominal_law not in ("viscous", "coulomb"):
             raise ValueError(f"controller.nominal_law = {self.nominal_law!r}: must be 'viscous' or 'coulomb'")
         HeadingGains(self.eps, self.kn, self.k1, self.k2)  # validates ε > 0

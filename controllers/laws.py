@@ -18,14 +18,9 @@ from typing import Callable
 
 import numpy as np
 
-from controllers.base import Compensator
+from controllers.base import Compensator, require
 from snake_mj.analytic.constraint import ConstraintTerms, body_shape_torque
 from snake_mj.analytic.operators import Operators
-
-
-def _positive(name: str, v: float) -> None:
-    if not (v > 0):
-        raise ValueError(f"controller.{name} = {v!r}: must be > 0")
 
 
 @dataclass(frozen=True)
@@ -39,7 +34,7 @@ class HeadingGains:
     k2: float
 
     def __post_init__(self) -> None:
-        _positive("eps", self.eps)
+        require("eps", self.eps > 0, self.eps, "must be > 0")
 
 
 @dataclass(frozen=True)

@@ -26,18 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement, Signal
+from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
+                              Measurement, Signal, require)
 from controllers.baseline import f2_of
 from controllers.laws import BodyShapeGains, body_shape_law
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
-
-
-def _check(name: str, ok: bool, value: float, rule: str) -> None:
-    if not ok:
-        raise ValueError(f"controller.{name} = {value!r}: {rule}")
 
 
 @dataclass(frozen=True)
@@ -64,9 +60,8 @@ class _SlidingParams:
     f2_form: str = "manifold"
 
     def __post_init__(self) -> None:
-        _check("boundary_layer", self.boundary_layer >= 0, self.boundary_layer, "must be >= 0 (0: sign)")
-        _check("f2_form", self.f2_form in ("manifold", "state"), self.f2_form,  # type: ignore[arg-type]
-               "must be 'manifold' or 'state'")
+        require("boundary_layer", self.boundary_layer >= 0, self.boundary_layer, "must be >= 0 (0: sign)")
+        require("f2_form", self.f2_form in F2_FORMS, self.f2_form, "must be 'manifold' or 'state'")
 
 
 @dataclass(frozen=True)
@@ -77,7 +72,7 @@ class SMCParams(_SlidingParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check("eta", self.eta >= 0, self.eta, "the switching gain must be >= 0")
+        require("eta", self.eta >= 0, self.eta, "the switching gain must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -96,9 +91,9 @@ class ASMCParams(_SlidingParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check("eta0", self.eta0 >= 0, self.eta0, "must be >= 0")
-        _check("mu", self.mu > 0, self.mu, "must be > 0")
-        _check("eta_bar", self.eta_bar >= 0, self.eta_bar, "must be >= 0")
+        require("eta0", self.eta0 >= 0, self.eta0, "must be >= 0")
+        require("mu", self.mu > 0, self.mu, "must be > 0")
+        require("eta_bar", self.eta_bar >= 0, self.eta_bar, "must be >= 0")
 
 
 def sliding_surface(meas: Measurement, terms: ConstraintTerms, comp: Compensator, f2: float, Kn: float,

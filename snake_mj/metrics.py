@@ -19,6 +19,7 @@ import numpy as np
 
 from snake_mj.provenance import METRICS_SCHEMA_VERSION, provenance
 from snake_mj.runner import RunResult
+from snake_mj.task import finite_maxabs, finite_mean, finite_rms  # one definition of the finite-sample statistics
 
 
 def _finite_or_none(v: Any) -> Any:
@@ -29,21 +30,6 @@ def _finite_or_none(v: Any) -> Any:
     return v
 
 
-def _mean(x: np.ndarray) -> float | None:
-    x = x[np.isfinite(x)]
-    return float(np.mean(x)) if x.size else None
-
-
-def _rms(x: np.ndarray) -> float | None:
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x**2))) if x.size else None
-
-
-def _maxabs(x: np.ndarray) -> float | None:
-    x = x[np.isfinite(x)]
-    return float(np.max(np.abs(x))) if x.size else None
-
-
 def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
     """t ≥ t_settle, or the second half of a run shorter than that."""
     if t.size == 0:
@@ -51,7 +37,7 @@ def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
     return t >= t_settle if t[-1] > t_settle else t >= t[-1] / 2
 
 
-def _health(res: RunResult, steps: int) -> dict[str, Any]:
+def _health(res: RunResult) -> dict[str, Any]:
     tot = res.totals
     if res.info.get("robot_kind") == "channel":
         return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
@@ -120,17 +106,17 @@ def compute(res: RunResult) -> dict[str, Any]:
         "kappa": info.get("kappa"),
         "version": provenance()["snake_mj"],
         "provenance": provenance(),
-        "rms_vhc_norm_rad": _rms(h_norm[win]),
-        "rms_vhc_norm_rad_all": _rms(h_norm),
+        "rms_vhc_norm_rad": finite_rms(h_norm[win]),
+        "rms_vhc_norm_rad_all": finite_rms(h_norm),
         "final_vhc_norm_rad": float(finite_h[-1]) if finite_h.size else None,
-        "mean_torque_norm_nm": _mean(tau_norm[win & valid_tau]),
-        "mean_torque_norm_nm_all": _mean(tau_norm[valid_tau]),
+        "mean_torque_norm_nm": finite_mean(tau_norm[win & valid_tau]),
+        "mean_torque_norm_nm_all": finite_mean(tau_norm[valid_tau]),
         "max_torque_norm_nm": float(tot["max_tau_norm"]) if res.steps else None,
         "torque_saturation_fraction": tot["sat_steps"] / steps,
         "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * (n - 1)),
         "mechanical_energy_j": float(tot["energy"]),
-        "max_gait_frequency_radps": _maxabs(lam_dot),
-        "mean_gait_frequency_radps": _mean(lam_dot[win]),
+        "max_gait_frequency_radps": finite_maxabs(lam_dot),
+        "mean_gait_frequency_radps": finite_mean(lam_dot[win]),
         "wall_time_s": res.wall_time_s,
         "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,
@@ -140,7 +126,7 @@ def compute(res: RunResult) -> dict[str, Any]:
     }
     if t.size:
         m.update(res.task.metrics(ts, win))
-    m.update(_health(res, steps))
+    m.update(_health(res))
     m.update(signal_summaries(res))
     return {k: _finite_or_none(v) for k, v in m.items()}
 

@@ -80,17 +80,6 @@ def _index_or_slice(idx: np.ndarray) -> np.ndarray | slice:
     return idx
 
 
-def _owned_state(theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> BookState:
-    """A :class:`BookState` around freshly computed arrays of the right shapes, without the
-    constructor's defensive copies and checks (7 of about 30 µs per ``observe`` at n = 10)."""
-    s = object.__new__(BookState)
-    object.__setattr__(s, "theta", theta)
-    object.__setattr__(s, "p", p)
-    object.__setattr__(s, "theta_dot", theta_dot)
-    object.__setattr__(s, "p_dot", p_dot)
-    return s
-
-
 class ChainPose:
     """qpos/qvel addresses of one snake's planar joints (optionally under a name prefix) and the
     maps between the book state and the MuJoCo state: head-link CM from the chain kinematics,
@@ -323,7 +312,7 @@ class SnakeMujocoPlant(MujocoPlant):
             x = self.pose.read_compiled(d.qpos, d.qvel)
             x.setflags(write=False)  # handed out as views
             return BookState.trusted_view(x, self.n)
-        return _owned_state(*self.pose.read(d.qpos, d.qvel))
+        return BookState.trusted(*self.pose.read(d.qpos, d.qvel))
 
 
 class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):

@@ -192,6 +192,11 @@ class AnalyticPlant(Plant):
         if kernels not in ("numpy", "numba"):
             raise ParameterError("kernels", kernels, "must be 'numba' or 'numpy'")
         self.kernels = kernels
+        if kernels == "numba":  # the compiled RK4's constant arrays and default coefficients, once
+            from snake_mj.analytic import fast
+
+            prep = fast.prepare(model)
+            self._prm, self._default_coef = prep.prm, prep.coef
 
     @abstractmethod
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -285,7 +290,6 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         self.kappa = float(kappa)
         self.coulomb = model.law == "coulomb"
         self._coef: tuple[float, float] | None = None
-        self._prm: np.ndarray | None = None
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
@@ -296,12 +300,7 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         return lambda y: model.rhs(y, tau, coef)
 
     def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
-        if self._prm is None:  # the kernel's constant arrays, once
-            from snake_mj.analytic import fast
-
-            p = fast.prepare(self.model)
-            self._prm, self._coef0 = p.prm, p.coef
-        ct, cn = self._coef0 if self._coef is None else self._coef
+        ct, cn = self._default_coef if self._coef is None else self._coef
         return self._prm, float(ct), float(cn)
 
     @property
@@ -338,7 +337,6 @@ class AnalyticChannelPlant(AnalyticPlant):
         torque_limit: float | None = None,
         kernels: str = "numpy",
     ) -> None:
-        self._prm: np.ndarray | None = None
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
@@ -349,12 +347,7 @@ class AnalyticChannelPlant(AnalyticPlant):
         return lambda y: model.rhs(y, tau)
 
     def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
-        if self._prm is None:
-            from snake_mj.analytic import fast
-
-            p = fast.prepare(self.model)
-            self._prm, self._mu = p.prm, float(p.coef[0])
-        return self._prm, self._mu, 0.0
+        return self._prm, float(self._default_coef[0]), 0.0  # (μ_fric, unused)
 
 
 __all__ = ["MAX_RATE", "MAX_SPEED", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant",

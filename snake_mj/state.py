@@ -53,15 +53,20 @@ class BookState:
         return cls(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
 
     @classmethod
-    def trusted_view(cls, x: np.ndarray, n: int) -> "BookState":
-        """Views into a flat vector that the caller never modifies afterwards (no copies, no
-        checks: the analytic plants' hot path; use :meth:`from_vector` elsewhere)."""
+    def trusted(cls, theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> "BookState":
+        """Around arrays of the right shapes that nobody modifies afterwards (no copies, no checks:
+        the plants' hot path, where the constructor's copies cost several µs a step)."""
         s = object.__new__(cls)
-        object.__setattr__(s, "theta", x[:n])
-        object.__setattr__(s, "p", x[n : n + 2])
-        object.__setattr__(s, "theta_dot", x[n + 2 : 2 * n + 2])
-        object.__setattr__(s, "p_dot", x[2 * n + 2 :])
+        object.__setattr__(s, "theta", theta)
+        object.__setattr__(s, "p", p)
+        object.__setattr__(s, "theta_dot", theta_dot)
+        object.__setattr__(s, "p_dot", p_dot)
         return s
+
+    @classmethod
+    def trusted_view(cls, x: np.ndarray, n: int) -> "BookState":
+        """:meth:`trusted` on views into a flat vector (use :meth:`from_vector` elsewhere)."""
+        return cls.trusted(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
 
     @classmethod
     def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> "BookState":

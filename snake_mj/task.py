@@ -34,17 +34,18 @@ def head_frame_velocity(theta_n: float, p_dot: np.ndarray) -> tuple[float, float
     return c * p_dot[0] + s * p_dot[1], -s * p_dot[0] + c * p_dot[1]
 
 
-def _rms(x: np.ndarray) -> float | None:
+# statistics over the finite samples; None when there are none (metrics report null, never 0)
+def finite_rms(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
     return float(np.sqrt(np.mean(x**2))) if x.size else None
 
 
-def _mean(x: np.ndarray) -> float | None:
+def finite_mean(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
     return float(np.mean(x)) if x.size else None
 
 
-def _maxabs(x: np.ndarray) -> float | None:
+def finite_maxabs(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
     return float(np.max(np.abs(x))) if x.size else None
 
@@ -112,15 +113,15 @@ class SnakeTask(Task):
             "final_cm": [float(p[-1, 0]), float(p[-1, 1])],
             "distance_m": float(np.linalg.norm(p[-1] - p[0])),
             "path_length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
-            "mean_vt_mps": _mean(ts["vt"][win]),
-            "rms_head_angle_error_rad": _rms(ts["head_angle_error"][win]),
-            "max_abs_head_angle_error_rad": _maxabs(ts["head_angle_error"][win]),
-            "rms_head_angle_error_rad_all": _rms(ts["head_angle_error"]),
-            "max_abs_head_angle_error_rad_all": _maxabs(ts["head_angle_error"]),
-            "rms_vt_error_mps": _rms(ts["vt_error"][win]),
-            "mean_vt_error_mps": _mean(ts["vt_error"][win]),
-            "rms_vt_error_mps_all": _rms(ts["vt_error"]),
-            "mean_vt_error_mps_all": _mean(ts["vt_error"]),
+            "mean_vt_mps": finite_mean(ts["vt"][win]),
+            "rms_head_angle_error_rad": finite_rms(ts["head_angle_error"][win]),
+            "max_abs_head_angle_error_rad": finite_maxabs(ts["head_angle_error"][win]),
+            "rms_head_angle_error_rad_all": finite_rms(ts["head_angle_error"]),
+            "max_abs_head_angle_error_rad_all": finite_maxabs(ts["head_angle_error"]),
+            "rms_vt_error_mps": finite_rms(ts["vt_error"][win]),
+            "mean_vt_error_mps": finite_mean(ts["vt_error"][win]),
+            "rms_vt_error_mps_all": finite_rms(ts["vt_error"]),
+            "mean_vt_error_mps_all": finite_mean(ts["vt_error"]),
         }
 
 
