@@ -19,15 +19,15 @@ from controllers.baseline import BaselineController
 from controllers.channel_baseline import ChannelBaselineController
 from controllers.gait import GaitController
 from controllers.smc import ASMCController, SMCController
+from controllers.tdc import ARTDCController, TDCController
 
 REGISTRY: dict[str, type[Controller]] = {
-    c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController)
+    c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController,
+                   TDCController, ARTDCController)
 }
 """Implemented controllers by scenario ``controller.kind``."""
 
 PLANNED: dict[str, str] = {
-    "tdc": "C4 time-delayed control (book ch. 3)",
-    "artdc": "C5 adaptive robust time-delayed control (book ch. 4)",
     "flat": "C6 flatness-based feedback (book §5.3-5.4)",
     "flat-arc": "C7 flatness-based adaptive robust control (book §5.5)",
     "channel-flat-arc": "C9 in-channel flatness-based adaptive robust control (book ch. 6)",

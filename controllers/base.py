@@ -91,7 +91,8 @@ class Signal:
         label: axis label (book symbol).
         plot: draw it as a time plot (vectors are drawn as their norm).
         figure: figure file stem ("" = the name).
-        summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min_abs".
+        summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min"
+            (e.g. TDE margins), "min_abs", "rms"; a vector signal is summarized by its norm.
         logy: logarithmic y axis.
     """
 

@@ -193,12 +193,14 @@ def make_controller(sc: Scenario) -> Controller:
         raise ScenarioError("controller.kind", f"{kind!r} does not drive a {sc.robot_kind!r} robot "
                             f"(it drives {list(cls.robot_kinds)})")
     values: dict[str, Any] = {k: v for k, v in sc["controller"].items() if k != "kind"}
-    names = {f.name for f in fields(cls.Params)}
+    types = {f.name: str(f.type) for f in fields(cls.Params)}
     for k, v in values.items():
-        if k not in names:
-            raise ScenarioError(f"controller.{k}", f"unknown key for controller {kind!r} (keys: {sorted(names)})")
+        if k not in types:
+            raise ScenarioError(f"controller.{k}", f"unknown key for controller {kind!r} (keys: {sorted(types)})")
         if isinstance(v, float) and not math.isfinite(v):
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be finite")
+        if isinstance(v, list) and types[k] in ("float", "int"):
+            raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be a number")
     try:
         params = cls.Params(**values)
     except (ValueError, TypeError) as e:

@@ -54,13 +54,16 @@ def _health(res: RunResult) -> dict[str, Any]:
 
 
 def signal_summaries(res: RunResult) -> dict[str, Any]:
-    """final_/max_/min_abs_ metrics of the declared signals that ask for them."""
+    """final_/max_/min_/min_abs_/rms_ metrics of the declared signals that ask for them (over the
+    finite samples; a vector signal is summarized by its norm)."""
     out: dict[str, Any] = {}
     ts = res.timeseries
     for name, s in res.signals.items():
         if not s.summary or name not in ts:
             continue
         y = ts[name]
+        if y.ndim == 2:
+            y = np.linalg.norm(y, axis=1)
         y = y[np.isfinite(y)] if y.ndim == 1 else y
         for kind in s.summary:
             key = f"{kind}_{name}"
@@ -70,10 +73,14 @@ def signal_summaries(res: RunResult) -> dict[str, Any]:
                 out[key] = float(y[-1])
             elif kind == "max":
                 out[key] = float(np.max(y))
+            elif kind == "min":
+                out[key] = float(np.min(y))
             elif kind == "min_abs":
                 out[key] = float(np.min(np.abs(y)))
+            elif kind == "rms":
+                out[key] = float(np.sqrt(np.mean(y * y)))
             else:
-                raise ValueError(f"signal {name!r}: unknown summary {kind!r} (final, max, min_abs)")
+                raise ValueError(f"signal {name!r}: unknown summary {kind!r} (final, max, min, min_abs, rms)")
     return out
 
 

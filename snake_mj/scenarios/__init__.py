@@ -101,6 +101,13 @@ def _type_ok(default: Any, value: Any) -> bool:
     return type(default) is type(value)
 
 
+def _is_numeric_array(v: Any) -> bool:
+    """A non-empty list of numbers or of such lists (TOML arrays for vector or matrix gains)."""
+    if not isinstance(v, list) or not v:
+        return False
+    return all((isinstance(x, (int, float)) and not isinstance(x, bool)) or _is_numeric_array(x) for x in v)
+
+
 def _merge(base: dict[str, Any], over: dict[str, Any], prefix: str, open_keys: bool) -> None:
     for key, value in over.items():
         dotted = f"{prefix}{key}"
@@ -113,6 +120,10 @@ def _merge(base: dict[str, Any], over: dict[str, Any], prefix: str, open_keys: b
             if not isinstance(value, dict):
                 raise ScenarioError(dotted, f"must be a table, got {value!r}")
             _merge(base[key], value, dotted + ".", open_keys and key == "controller")
+            continue
+        if prefix == "controller." and _is_numeric_array(value) and isinstance(base[key], (int, float, str)) \
+                and not isinstance(base[key], bool):
+            base[key] = value  # a gain given as a diagonal or a matrix: the controller's Params check its shape
             continue
         if not _type_ok(base[key], value):
             raise ScenarioError(dotted, f"bad value {value!r}: expected {type(base[key]).__name__} "
