@@ -41,6 +41,7 @@ the neck offset); an explicit ``g1`` that violates (3.22) at the initial posture
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -175,8 +176,10 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     """Outer TDC law (book eq. 3.10 / 4.12) and the margin of condition (3.9).
 
     ``w`` = −Φ'' λ̇² − Φ' u_λ − b u_φ0, ``v`` = K_P h + K_D ḣ (+ η_h sat(s)). Returns
-    (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂ or nan if not ``margin``), M_h⁻¹ = D M⁻¹ Dᵀ.
-    Written for numpy and numba alike (the numba path is this function compiled).
+    (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂), M_h⁻¹ = D M⁻¹ Dᵀ. ``margin``: 0 skips it (nan),
+    1 for M̄_h = m̄ I (I − m̄ M_h⁻¹ is symmetric: its spectral norm is its largest |eigenvalue|),
+    2 for any M̄_h (largest singular value). Written for numpy and numba alike (the numba path
+    is this function compiled).
     """
     n = M.shape[0]
     Dt = np.zeros((n, n - 1))
@@ -188,7 +191,10 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     fphi = np.linalg.solve(A, w)
     tau = tau_prev + fphi_prev - Mbar @ hdd_prev - fphi - Mbar @ v
     m = np.nan
-    if margin:
+    if margin == 1:
+        ev = np.linalg.eigvalsh(np.eye(n - 1) - Mbar[0, 0] * A)
+        m = 1.0 - max(abs(ev[0]), abs(ev[-1]))
+    elif margin == 2:
         m = 1.0 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2)
     return tau, fphi, m
 
@@ -196,9 +202,18 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
 _outer_jit = numba.njit(cache=True)(_outer)
 
 
+def norm2x2(a: float, b: float, c: float, d: float) -> float:
+    """Spectral norm of [[a, b], [c, d]] (largest singular value, closed form)."""
+    t = a * a + b * b + c * c + d * d
+    det = a * d - b * c
+    return math.sqrt(0.5 * (t + math.sqrt(max(t * t - 4.0 * det * det, 0.0))))
+
+
 def tde_margin(g_sigma: np.ndarray, g1: np.ndarray) -> float:
     """1 − ‖I − g_σ ḡ1‖₂, the margin of condition (3.22) (negative = violated)."""
-    return 1.0 - float(np.linalg.norm(np.eye(2) - g_sigma @ g1, 2))
+    (p2, p3), (one, zero) = g_sigma.tolist()
+    (a, b), (c, d) = g1.tolist()
+    return 1.0 - norm2x2(1.0 - (p2 * a + p3 * c), -(p2 * b + p3 * d), -(one * a + zero * c), 1.0 - (one * b + zero * d))
 
 
 def inner_inputs(u_prev: np.ndarray, g1: np.ndarray, K: float, sigma: np.ndarray, sdot_prev: np.ndarray,
@@ -254,6 +269,7 @@ class TDCController(Controller):
         self._outer = _outer_jit if self.k.name == "numba" else _outer
         self._zero_loads = (np.zeros(n), np.zeros(n), np.zeros(n))
         self.Mbar = _as_matrix(p.Mbar, n - 1, "Mbar")
+        self._margin_mode = 1 if np.array_equal(self.Mbar, self.Mbar[0, 0] * np.eye(n - 1)) else 2
         ev = np.linalg.eigvalsh(0.5 * (self.Mbar + self.Mbar.T))
         require("Mbar", bool(np.allclose(self.Mbar, self.Mbar.T)) and ev[0] > 0, p.Mbar,
                 f"M̄_h must be symmetric positive definite (eigenvalues {ev.min():.3g}..{ev.max():.3g})")
@@ -315,7 +331,8 @@ class TDCController(Controller):
         w = -(t.ddPhi * c.lam_dot**2 + t.dPhi * u_lam + self.model.ops.b * u_phi0)
         v = p.KP * h + p.KD * h_dot + robust_h
         self.v_prev = v
-        tau, fphi, margin_h = self._outer(t.M, w, h_dot, hdd_prev, tau_prev, self.fphi_prev, self.Mbar, v, True)
+        tau, fphi, margin_h = self._outer(t.M, w, h_dot, hdd_prev, tau_prev, self.fphi_prev, self.Mbar, v,
+                                             self._margin_mode)
         signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
                        h=h, psi3=t.psi3, sigma=sigma, tde_margin_h=margin_h,
                        tde_margin_sigma=tde_margin(t.g_sigma, self.g1), xi=xi, eps_sigma=eps_sigma)

@@ -16,7 +16,7 @@ import pytest
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator, ControllerWarning
-from controllers.tdc import BOOK_G1, _outer, _outer_jit, dual_rate, lyapunov_residual, sat, tde_margin
+from controllers.tdc import BOOK_G1, _outer, _outer_jit, dual_rate, lyapunov_residual, norm2x2, sat, tde_margin
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import constraint_terms, manifold_state
@@ -129,16 +129,26 @@ def test_exact_inertia_cancels_the_tde_error() -> None:
     assert np.linalg.norm(xi) < 1e-8 * np.linalg.norm(r["hdd_p"] + ctrl.params.KP * t.h + ctrl.params.KD * t.h_dot)
 
 
-@pytest.mark.parametrize("margin", [True, False])
-def test_outer_law_numba_equals_numpy(margin: bool, rng) -> None:
+@pytest.mark.parametrize("margin", [0, 1, 2])
+def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
+    """The compiled outer law is the numpy one; both margin forms are the spectral norm."""
     n = 10
     X = rng.normal(size=(n, n))
     M = X @ X.T + n * np.eye(n)
-    args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [np.diag(rng.uniform(1e-4, 1e-3, n - 1)),
-                                                             rng.normal(size=n - 1), margin]
+    Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
+    args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
     a, b = _outer(*args), _outer_jit(*args)
     for x, y in zip(a, b):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
+    A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
+    if margin:
+        assert a[2] == pytest.approx(1 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2), rel=1e-10)
+
+
+def test_closed_form_2x2_norm(rng) -> None:
+    for _ in range(20):
+        E = rng.normal(size=(2, 2))
+        assert norm2x2(*E.ravel()) == pytest.approx(np.linalg.norm(E, 2), rel=1e-12)
 
 
 def test_book_tde_margins_over_a_gait_cycle() -> None:
@@ -151,7 +161,7 @@ def test_book_tde_margins_over_a_gait_cycle() -> None:
         th, thd = manifold_state(ctrl.model, ctrl.gait, -0.7, 0.0, lam, 0.5, 0.0, 0.0)
         t = constraint_terms(ctrl.model, ctrl.gait, th, thd, np.zeros(2), lam, 0.5, 0.0, 0.0,
                              loads=(np.zeros(n), np.zeros(n), np.zeros(n)))
-        mh.append(_outer(t.M, np.zeros(n - 1), t.h_dot, t.h, t.h, t.h, ctrl.Mbar, t.h, True)[2])
+        mh.append(_outer(t.M, np.zeros(n - 1), t.h_dot, t.h, t.h, t.h, ctrl.Mbar, t.h, 2)[2])
         ms.append(tde_margin(t.g_sigma, ctrl.g1))
     assert 0 < min(mh) < 0.002
     assert min(ms) == pytest.approx(0.29, abs=0.01)

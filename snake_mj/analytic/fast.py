@@ -926,7 +926,8 @@ def constraint_terms(
         ct, cn = p.coef
         Fx, Fy, te = loads
         Fx = np.asarray(Fx, dtype=np.float64)
-        lv = np.concatenate((Fx, np.asarray(Fy, dtype=np.float64), np.broadcast_to(te, Fx.shape)))
+        te = te if isinstance(te, np.ndarray) and te.shape == Fx.shape else np.broadcast_to(te, Fx.shape)
+        lv = np.concatenate((Fx, np.asarray(Fy, dtype=np.float64), te))
         want = False
     M, W, v = constraint_kernel(theta, theta_dot, p_dot, p.cst, float(ct), float(cn),
                                 float(gait.alpha), float(gait.delta), float(lam), float(lam_dot),
