@@ -105,6 +105,29 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from snake_mj.study import load_study, run_study
+
+    study = load_study(args.name)
+    if args.duration is not None and (not (args.duration > 0) or not math.isfinite(args.duration)):
+        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: must be >= 1")
+    engines = None if args.engine == "both" else (args.engine,)
+    if engines and engines[0] not in study.engines:
+        raise InputError(f"--engine {args.engine}: study {study.name!r} is about {list(study.engines)}")
+    out = Path(args.out) if args.out else None
+    res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd)
+    out_dir = Path(res["runs"][0]["dir"]).parent.parent
+    print((out_dir / "claims.md").read_text())
+    print(f"output: {out_dir}")
+    bad = [r for r in res["runs"] if r["status"] in ("failed", "diverged")]
+    if bad:
+        return _fail("; ".join(f"{r['label']} on {r['engine']}: {r['status']}: {r['reason']}" for r in bad),
+                     EXIT_DIVERGED)
+    return EXIT_OK
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from snake_mj.compare import compare
 
@@ -135,6 +158,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_compare)
+    from snake_mj.study import study_names
+
+    p = sub.add_parser("study", help="a book chapter's scenarios on both engines, overlaid figures, the "
+                       "chapter's claims decided (claims.md, claims.json)")
+    p.add_argument("name", help=f"study name ({', '.join(study_names())}) or path to a study TOML file")
+    p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
+    p.add_argument("--duration", type=float, help="simulated seconds per run (default: each scenario's, 300 s)")
+    p.add_argument("--out", help="output folder (default runs/study-<name>-<UTC stamp>/)")
+    p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd for the runs")
+    p.set_defaults(func=cmd_study)
     for extra in _EXTRA_COMMANDS:
         extra(sub)
     return ap

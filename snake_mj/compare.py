@@ -19,16 +19,18 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def compare(run_dirs: list[Path], out: Path) -> Path:
-    """Write ``figures/`` (overlaid), ``compare.md`` and ``compare.json`` into ``out``."""
+def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) -> Path:
+    """Write ``figures/`` (overlaid), ``compare.md`` and ``compare.json`` into ``out``.
+
+    ``labels`` name the runs in legends and tables (default: "scenario (engine)")."""
     from snake_mj import figures
 
     runs, table = [], []
-    labels = []
+    given, labels = labels, []
     folders = [read_run(d) for d in run_dirs]
-    for d, f in zip(run_dirs, folders):
+    for i, (d, f) in enumerate(zip(run_dirs, folders)):
         m, ts = f.metrics, f.timeseries
-        label = f"{m['scenario']} ({m['engine']})"
+        label = given[i] if given else f"{m['scenario']} ({m['engine']})"
         if label in labels:
             label = f"{label} [{d.name}]"
         labels.append(label)

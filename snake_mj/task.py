@@ -160,6 +160,15 @@ class ChannelSnakeTask(SnakeTask):
 
     robot_kind = "channel"
 
+    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
+        """Adds ``cm_cross_amplitude_m``: half the peak-to-peak CM excursion across the channel
+        (x) in the settling window, the limit-cycle amplitude of book §6.2.5 (13 mm, Fig. 6.5)."""
+        out = super().metrics(ts, window)
+        x = ts["p"][window, 0]
+        x = x[np.isfinite(x)]
+        out["cm_cross_amplitude_m"] = float(0.5 * np.ptp(x)) if x.size else None
+        return out
+
 
 TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
 """Task classes by robot kind."""

@@ -1,0 +1,234 @@
+"""``snake-mj study``: a book chapter's scenarios on one or both engines, the chapter's comparison
+figures (controllers overlaid), and each of the chapter's claims decided by its rule.
+
+A study is data (``snake_mj/scenarios/studies/<name>.toml``): a title, the runs (label, scenario,
+``--set`` overrides), optionally the engines it is about, and the claims (see
+:mod:`snake_mj.claims`). The study only composes runs: each run is an ordinary run folder under
+``OUT/runs/<label>-<engine>/``; ``OUT/<engine>/`` holds the overlaid figures and the compare
+table; ``OUT/claims.json`` and ``OUT/claims.md`` the verdicts. A run whose controller is not
+implemented yet is recorded as ``unavailable``; a run that diverges or fails keeps its outputs and
+never stops the others.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+import tomllib
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from snake_mj.claims import DIRECTION_MARGIN, SIZE_BAND, Claim, evaluate, metric_value, parse_claim
+from snake_mj.errors import ScenarioError
+from snake_mj.scenarios import ENGINES, catalog_dir
+
+TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
+              ("rms_head_angle_error_rad", "RMS θ̃_n [rad]"), ("rms_vhc_norm_rad", "RMS ‖h‖ [rad]"),
+              ("mean_torque_norm_nm", "mean ‖τ‖ [N m]"), ("mean_gait_frequency_radps", "mean λ̇ [rad/s]"),
+              ("torque_saturation_fraction", "saturation"))
+"""The chapter table's columns (settling window t ≥ t_settle, as in metrics.json)."""
+
+_STUDY_KEYS = {"title", "book", "engines", "runs", "claims"}
+_RUN_KEYS = {"label", "scenario", "set"}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study: a label (used by the claims), a scenario and its overrides."""
+
+    label: str
+    scenario: str
+    overrides: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    title: str
+    book: str
+    engines: tuple[str, ...]
+    runs: tuple[RunSpec, ...]
+    claims: tuple[Claim, ...]
+
+
+def studies_dir() -> Path:
+    return catalog_dir() / "studies"
+
+
+def study_names() -> list[str]:
+    """Names of the shipped studies, sorted."""
+    return sorted(p.stem for p in studies_dir().glob("*.toml"))
+
+
+def load_study(name_or_path: str) -> Study:
+    """A shipped study by name, or a study file by path (strict keys; errors name the key)."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = studies_dir() / f"{name_or_path}.toml"
+        if not path.exists():
+            raise ScenarioError("study", f"{name_or_path!r}: no such study (studies: {study_names()})")
+    try:
+        d = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise ScenarioError(str(path), str(e)) from None
+    for k in d:
+        if k not in _STUDY_KEYS:
+            raise ScenarioError(k, f"unknown study key (keys: {sorted(_STUDY_KEYS)})")
+    engines = tuple(d.get("engines", ENGINES))
+    for e in engines:
+        if e not in ENGINES:
+            raise ScenarioError("engines", f"{e!r}: must be one of {ENGINES}")
+    runs = []
+    for i, r in enumerate(d.get("runs", [])):
+        for k in r:
+            if k not in _RUN_KEYS:
+                raise ScenarioError(f"runs[{i}].{k}", f"unknown key (keys: {sorted(_RUN_KEYS)})")
+        if not isinstance(r.get("label"), str) or not isinstance(r.get("scenario"), str):
+            raise ScenarioError(f"runs[{i}]", "needs a label and a scenario (strings)")
+        runs.append(RunSpec(r["label"], r["scenario"], tuple(r.get("set", ()))))
+    if not runs:
+        raise ScenarioError("runs", "a study needs at least one run")
+    labels = {r.label for r in runs}
+    if len(labels) != len(runs):
+        raise ScenarioError("runs", "run labels must be unique")
+    claims = tuple(parse_claim(c, f"claims[{i}]", labels) for i, c in enumerate(d.get("claims", [])))
+    if len({c.id for c in claims}) != len(claims):
+        raise ScenarioError("claims", "claim ids must be unique")
+    return Study(path.stem, d.get("title", path.stem), d.get("book", ""), engines, tuple(runs), claims)
+
+
+def slug(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", label.replace("κ", "kappa")).strip("_")
+
+
+def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str, Any]:
+    """Run one (spec, engine) into its folder; never raises (a failure is a status)."""
+    spec, engine, extra, out_dir, rrd = args
+    row: dict[str, Any] = {"label": spec.label, "scenario": spec.scenario, "set": list(spec.overrides),
+                           "engine": engine, "dir": out_dir, "status": "failed", "reason": "", "metrics": {}}
+    try:
+        from controllers import PLANNED
+        from snake_mj import api
+        from snake_mj.scenarios import load
+
+        sc = load(spec.scenario, list(spec.overrides) + list(extra))
+        if sc.controller_kind in PLANNED:
+            row.update(status="unavailable", reason=f"controller {sc.controller_kind!r} "
+                       f"({PLANNED[sc.controller_kind]}) is not implemented yet")
+            return row
+        if engine not in sc.engines:
+            row.update(status="unavailable", reason=f"scenario {sc.name!r} has no {engine!r} engine")
+            return row
+        res = api.simulate(sc, engine)
+        out = api.write_run(res, Path(out_dir), rrd=rrd)
+        row.update(status=res.status, reason=res.reason or "", metrics=out.metrics)
+    except Exception as e:  # a failing run never loses the others
+        row.update(status="failed", reason=f"{type(e).__name__}: {e}", traceback=traceback.format_exc())
+    return row
+
+
+def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: float | None = None,
+              out: Path | None = None, jobs: int = 1, rrd: bool = True) -> dict[str, Any]:
+    """Run every (run, engine) of ``study``, draw the overlays, decide the claims; return claims.json's dict."""
+    engines = tuple(e for e in (engines or study.engines) if e in study.engines) or study.engines
+    out = Path(out) if out else Path("runs") / f"study-{study.name}-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
+    out.mkdir(parents=True, exist_ok=True)
+    extra = (f"duration_s={duration_s!r}",) if duration_s is not None else ()
+    tasks = [(r, e, extra, str(out / "runs" / f"{slug(r.label)}-{e}"), rrd) for e in engines for r in study.runs]
+    t0 = time.perf_counter()
+    if jobs > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            rows = list(pool.map(_one_run, tasks))
+    else:
+        rows = [_one_run(t) for t in tasks]
+    wall = time.perf_counter() - t0
+    for e in engines:
+        done = [r for r in rows if r["engine"] == e and Path(r["dir"], "metrics.json").exists()]
+        if done:
+            from snake_mj.compare import compare
+
+            compare([Path(r["dir"]) for r in done], out / e, labels=[r["label"] for r in done])
+    result = _claims_json(study, engines, rows, duration_s, wall)
+    (out / "claims.json").write_text(json.dumps(result, indent=2, ensure_ascii=False))
+    (out / "claims.md").write_text(claims_markdown(result))
+    return result
+
+
+def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, Any]], duration_s: float | None,
+                 wall: float) -> dict[str, Any]:
+    by_engine = {e: {r["label"]: r for r in rows if r["engine"] == e} for e in engines}
+    claims = []
+    for c in study.claims:
+        item: dict[str, Any] = {"id": c.id, "text": c.text, "book": c.book, "rule": c.rule_dict(),
+                                "rule_text": c.rule_text(), "measured": {}, "verdict": {}, "reason": {}}
+        for e in engines:
+            v, measured, why = evaluate(c, by_engine[e], e)
+            item["measured"][e], item["verdict"][e] = measured, v
+            if why:
+                item["reason"][e] = why
+        claims.append(item)
+    runs = [{k: r[k] for k in ("label", "scenario", "set", "engine", "dir", "status", "reason")}
+            | {"metrics": {k: r["metrics"].get(k) for k, _ in TABLE_KEYS} | _extra_metrics(r["metrics"])}
+            for r in rows]
+    return {"chapter": study.name, "title": study.title, "book": study.book, "engines": list(engines),
+            "duration_s": duration_s, "wall_time_s": wall,
+            "rules": {"direction_margin": DIRECTION_MARGIN, "size_band": list(SIZE_BAND)},
+            "runs": runs, "claims": claims}
+
+
+def _extra_metrics(m: dict[str, Any]) -> dict[str, Any]:
+    """Controller-specific summaries (gains, TDE margins, TDE errors) and the run's cost."""
+    keep = ("final_", "max_eta", "min_tde", "rms_xi", "rms_eps", "duration_s", "wall_time_s", "real_time_factor",
+            "rms_vt_error_mps", "mean_vt_mps", "cm_cross_amplitude_m", "seed", "kappa")
+    return {k: v for k, v in m.items() if k.startswith(keep) and k not in ("final_cm",)}
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, list):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def claims_markdown(result: dict[str, Any]) -> str:
+    """claims.md: the chapter table per engine, then each claim with its rule and verdicts."""
+    eng = result["engines"]
+    dur = result["duration_s"]
+    lines = [f"# {result['title']}", "", f"Book: {result['book']}. Engines: {', '.join(eng)}. "
+             f"Duration: {'each scenario’s own' if dur is None else f'{dur:g} s'}. "
+             f"Wall time: {result['wall_time_s']:.0f} s.", ""]
+    for e in eng:
+        lines += [f"## Runs on {e}", "", "| run | status | " + " | ".join(h for _, h in TABLE_KEYS) + " |",
+                  "|---|---|" + "---|" * len(TABLE_KEYS)]
+        for r in result["runs"]:
+            if r["engine"] != e:
+                continue
+            status = r["status"] if r["status"] == "completed" else f"{r['status']}: {r['reason']}"
+            lines.append(f"| {r['label']} | {status} | " + " | ".join(_fmt(r["metrics"].get(k)) for k, _ in TABLE_KEYS)
+                         + " |")
+        lines.append("")
+    if result["claims"]:
+        lines += ["## Claims", "", f"Rules (fixed before any run): a direction is confirmed when it holds by more "
+                  f"than {DIRECTION_MARGIN:.0%}; a stated size, value or ratio when the measured one lies within "
+                  f"{SIZE_BAND[0]}-{SIZE_BAND[1]} times it; a range when the value lies inside it.", "",
+                  "| claim | rule | " + " | ".join(f"{e}: measured | {e}: verdict" for e in eng) + " |",
+                  "|---|---|" + "---|---|" * len(eng)]
+        for c in result["claims"]:
+            cells = []
+            for e in eng:
+                meas = ", ".join(f"{k} {_fmt(v)}" for k, v in c["measured"][e].items()) or c["reason"].get(e, "")
+                cells += [meas, f"**{c['verdict'][e]}**"]
+            lines.append(f"| `{c['id']}`: {c['text']} | {c['rule_text']} | " + " | ".join(cells) + " |")
+        lines += ["", "### What the book says", ""]
+        lines += [f"- `{c['id']}`: {c['book']}" for c in result["claims"]]
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["RunSpec", "Study", "claims_markdown", "load_study", "metric_value", "run_study", "study_names"]
