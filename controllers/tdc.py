@@ -41,16 +41,17 @@ the neck offset); an explicit ``g1`` that violates (3.22) at the initial posture
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
                               Measurement, Signal, require, warn)
 from snake_mj.analytic import PlanarModel, Serpenoid
+from snake_mj.analytic.fast import constraint_kernel, prepare
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 
@@ -153,33 +154,35 @@ def lyapunov_residual(KP: float, KD: float, g11: float, g12: float, g22: float) 
     return -(Kbar.T @ G + G @ Kbar)
 
 
+@register_jitable
 def sat(x: np.ndarray, delta: float) -> np.ndarray:
     """sat(x) = x/‖x‖ if ‖x‖ > δ, x/δ otherwise (book eqs. 4.12, 4.21)."""
-    nx = float(np.linalg.norm(x))
+    nx = np.sqrt(np.sum(x * x))
     return x / nx if nx > delta else x / delta
 
 
+@register_jitable
 def dual_rate(eta: float, x: np.ndarray, x_dot: np.ndarray, delta: float, rate1: float, rate2: float) -> float:
     """η̇ of the dual-rate law (book eqs. 4.13, 4.22)::
 
         η̇ = +η_i ‖x‖  if (η > 0 and xᵀẋ > 0) or η ≤ 0;   −η_i ‖x‖  if η > 0 and xᵀẋ ≤ 0,
         i = 1 if ‖x‖ ≤ δ, 2 otherwise.
     """
-    nx = float(np.linalg.norm(x))
+    nx = np.sqrt(np.sum(x * x))
     rate = rate1 if nx <= delta else rate2
-    if eta <= 0 or float(x @ x_dot) > 0:
+    if eta <= 0 or np.sum(x * x_dot) > 0:
         return rate * nx
     return -rate * nx
 
 
+@register_jitable
 def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     """Outer TDC law (book eq. 3.10 / 4.12) and the margin of condition (3.9).
 
     ``w`` = −Φ'' λ̇² − Φ' u_λ − b u_φ0, ``v`` = K_P h + K_D ḣ (+ η_h sat(s)). Returns
     (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂), M_h⁻¹ = D M⁻¹ Dᵀ. ``margin``: 0 skips it (nan),
     1 for M̄_h = m̄ I (I − m̄ M_h⁻¹ is symmetric: its spectral norm is its largest |eigenvalue|),
-    2 for any M̄_h (largest singular value). Written for numpy and numba alike (the numba path
-    is this function compiled).
+    2 for any M̄_h (largest singular value).
     """
     n = M.shape[0]
     Dt = np.zeros((n, n - 1))
@@ -202,24 +205,100 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
 _outer_jit = numba.njit(cache=True)(_outer)
 
 
+@register_jitable
 def norm2x2(a: float, b: float, c: float, d: float) -> float:
     """Spectral norm of [[a, b], [c, d]] (largest singular value, closed form)."""
     t = a * a + b * b + c * c + d * d
     det = a * d - b * c
-    return math.sqrt(0.5 * (t + math.sqrt(max(t * t - 4.0 * det * det, 0.0))))
+    return np.sqrt(0.5 * (t + np.sqrt(max(t * t - 4.0 * det * det, 0.0))))
+
+
+@register_jitable
+def _margin_sigma(psi2: float, psi3: float, g1: np.ndarray) -> float:
+    """1 − ‖I − g_σ ḡ1‖₂ with g_σ = [[ψ2, ψ3], [1, 0]] (condition 3.22)."""
+    return 1.0 - norm2x2(1.0 - (psi2 * g1[0, 0] + psi3 * g1[1, 0]), -(psi2 * g1[0, 1] + psi3 * g1[1, 1]),
+                         -g1[0, 0], 1.0 - g1[0, 1])
 
 
 def tde_margin(g_sigma: np.ndarray, g1: np.ndarray) -> float:
     """1 − ‖I − g_σ ḡ1‖₂, the margin of condition (3.22) (negative = violated)."""
-    (p2, p3), (one, zero) = g_sigma.tolist()
-    (a, b), (c, d) = g1.tolist()
-    return 1.0 - norm2x2(1.0 - (p2 * a + p3 * c), -(p2 * b + p3 * d), -(one * a + zero * c), 1.0 - (one * b + zero * d))
+    return float(_margin_sigma(float(g_sigma[0, 0]), float(g_sigma[0, 1]), np.asarray(g1, dtype=float)))
 
 
-def inner_inputs(u_prev: np.ndarray, g1: np.ndarray, K: float, sigma: np.ndarray, sdot_prev: np.ndarray,
-                 robust: np.ndarray | float = 0.0) -> np.ndarray:
-    """u_σ(t) = u_σ(t−γ) − ḡ1 (K σ + σ̇(t−γ) + robust) (book eq. 3.20; 4.21 with robust = η_σ sat(σ))."""
-    return u_prev - g1 @ (K * sigma + sdot_prev + robust)
+# the history vector of one controller: [u_σ(t−γ) (2), σ(t−γ) (2), desired −σ̇ of the last period (2),
+# η_h, η_σ, f_φ(t−γ), ḣ(t−γ), desired −ḧ of the last period, s(t−γ) (n−1 each)]
+_U, _SIG, _R, _ETA_H, _ETA_S, _VEC = 0, 2, 4, 6, 7, 8
+
+
+@register_jitable
+def _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
+              tau_applied, first, robust, margin, dt):
+    """One step of C4 (``robust`` False) or C5 after the nominal terms (eqs. 3.10, 3.20, 4.12, 4.21,
+    4.13, 4.22). ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``prm`` = (K_P, K_D, K_n, K_v, K,
+    δ_h, η_h1, η_h2, δ_σ, η_σ1, η_σ2, Γ12, Γ22); ``st`` the history vector, advanced in place.
+    Returns (τ, u_λ, u_φ0, σ, margin 3.9, margin 3.22, ξ, ε_σ, s, η_h, η_σ) (ξ, ε_σ of the last
+    period; η of this one). Runs as numpy and, inside :func:`tdc_kernel`, compiled.
+    """
+    nj = h.shape[0]
+    KP, KD, Kn, Kv, K = prm[0], prm[1], prm[2], prm[3], prm[4]
+    fphi_prev = st[_VEC: _VEC + nj]
+    hdot_prev = st[_VEC + nj: _VEC + 2 * nj]
+    v_prev = st[_VEC + 2 * nj: _VEC + 3 * nj]
+    s_prev = st[_VEC + 3 * nj: _VEC + 4 * nj]
+    sigma = np.empty(2)
+    sigma[0] = (thn_dot - ref[1]) + Kn * (thn - ref[0])
+    sigma[1] = lam_dot + Kv * (vt - ref[2])
+    if first:  # no history: delayed values zero (spec 30), the robot at rest
+        hdd_p, sdot_p, tau_p = np.zeros(nj), np.zeros(2), np.zeros(nj)
+    else:  # backward differences over the last period, paired with its applied torque
+        hdd_p = (h_dot - hdot_prev) / dt
+        sdot_p = (sigma - st[_SIG: _SIG + 2]) / dt
+        tau_p = tau_applied
+    xi = hdd_p + v_prev  # TDE errors of the last period (Fig. 3.9): achieved minus desired
+    eps = sdot_p + st[_R: _R + 2]
+    eta_h, eta_s = st[_ETA_H], st[_ETA_S]
+    s = np.zeros(nj)
+    rh = np.zeros(nj)
+    rs = np.zeros(2)
+    if robust:
+        s = prm[11] * h + prm[12] * h_dot  # Bᵀ Γ h̄ (eq. 4.12)
+        rh = eta_h * sat(s, prm[5])
+        rs = eta_s * sat(sigma, prm[8])
+    r = K * sigma + rs
+    u = st[_U: _U + 2] - g1 @ (r + sdot_p)  # eq. 3.20 / 4.21
+    w = -(ddPhi * lam_dot * lam_dot + dPhi * u[0] + b * u[1])
+    v = KP * h + KD * h_dot + rh
+    tau, fphi, m_h = _outer(M, w, h_dot, hdd_p, tau_p, fphi_prev, Mbar, v, margin)  # eq. 3.10 / 4.12
+    m_s = _margin_sigma(psi2, psi3, g1)
+    if robust:  # dual-rate gains (4.13, 4.22), explicit Euler over the period
+        s_dot = np.zeros(nj) if first else (s - s_prev) / dt
+        st[_ETA_H] = eta_h + dual_rate(eta_h, s, s_dot, prm[5], prm[6], prm[7]) * dt
+        st[_ETA_S] = eta_s + dual_rate(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10]) * dt
+        st[_VEC + 3 * nj: _VEC + 4 * nj] = s
+    st[_U: _U + 2] = u
+    st[_SIG: _SIG + 2] = sigma
+    st[_R: _R + 2] = r
+    st[_VEC: _VEC + nj] = fphi
+    st[_VEC + nj: _VEC + 2 * nj] = h_dot
+    st[_VEC + 2 * nj: _VEC + 3 * nj] = v
+    return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
+
+
+@numba.njit(cache=True)
+def tdc_kernel(theta, theta_dot, p_dot, cst, alpha, delta, comp, b, ref, prm, Mbar, g1, st, tau_applied, first,
+               robust, margin, dt, loads):
+    """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic.fast.constraint_kernel`,
+    inertia only: ``loads`` zero) and :func:`_tdc_core`. Returns _tdc_core's tuple, ψ3 and h."""
+    n = theta.shape[0]
+    M, W, vec = constraint_kernel(theta, theta_dot, p_dot, cst, 0.0, 0.0, alpha, delta, comp[0], comp[1], comp[2],
+                                  comp[3], loads, False)
+    o, nj = 23 + n, n - 1
+    h, h_dot = vec[o: o + nj].copy(), vec[o + nj: o + 2 * nj].copy()
+    dPhi, ddPhi = vec[o + 3 * nj: o + 4 * nj], vec[o + 4 * nj: o + 5 * nj]
+    psi2, psi3, vt = vec[n + 3], vec[n + 4], vec[n + 5]
+    res = _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm,
+                    Mbar, g1, st, tau_applied, first, robust, margin, dt)
+    return res, psi3, h
 
 
 TDC_SIGNALS = COMPENSATOR_SIGNALS + (
@@ -266,14 +345,14 @@ class TDCController(Controller):
         self.model = PlanarModel(ctx.robot, GroundFriction())  # inertia only: friction loads are zero
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, n)
         self.k = kernels(ctx.kernels)
-        self._outer = _outer_jit if self.k.name == "numba" else _outer
         self._zero_loads = (np.zeros(n), np.zeros(n), np.zeros(n))
         self.Mbar = _as_matrix(p.Mbar, n - 1, "Mbar")
-        self._margin_mode = 1 if np.array_equal(self.Mbar, self.Mbar[0, 0] * np.eye(n - 1)) else 2
         ev = np.linalg.eigvalsh(0.5 * (self.Mbar + self.Mbar.T))
         require("Mbar", bool(np.allclose(self.Mbar, self.Mbar.T)) and ev[0] > 0, p.Mbar,
                 f"M̄_h must be symmetric positive definite (eigenvalues {ev.min():.3g}..{ev.max():.3g})")
-        g_straight = self._terms(np.zeros(n), np.zeros(n), np.zeros(2), Compensator()).g_sigma
+        self._margin_mode = 1 if np.array_equal(self.Mbar, self.Mbar[0, 0] * np.eye(n - 1)) else 2
+        g_straight = self.k.constraint_terms(self.model, self.gait, np.zeros(n), np.zeros(n), np.zeros(2), 0.0, 0.0,
+                                             0.0, 0.0, loads=self._zero_loads).g_sigma
         if p.g1 == "auto":
             self.g1 = np.array(BOOK_G1) if ctx.robot.offset == "neck" else p.g1_scale * np.linalg.inv(g_straight)
         else:
@@ -282,71 +361,71 @@ class TDCController(Controller):
             if m0 <= 0:
                 warn(f"controller.g1 = {p.g1}: violates the TDE condition (3.22) at the initial posture "
                      f"(1 − ‖I − g_σ ḡ1‖ = {m0:.3f}); the inner loop may diverge")
+        self.g1 = np.ascontiguousarray(self.g1)
+        g = lambda k, d=0.0: float(getattr(p, k, d))  # noqa: E731 (C5 keys; C4 has none)
+        self._prm = np.array([p.KP, p.KD, p.Kn, p.Kv, p.K, g("delta_h", 1.0), g("eta_h1"), g("eta_h2"),
+                              g("delta_sigma", 1.0), g("eta_sigma1"), g("eta_sigma2"), g("Gamma12"), g("Gamma22")])
+        self._b = np.array(self.model.ops.b, dtype=float)
+        self._ref, self._comp = np.zeros(5), np.zeros(4)
+        if self.k.name == "numba":
+            self._cst = prepare(self.model).cst
+            self._loads_vec = np.zeros(3 * n)
         super().__init__(ctx, p)
-
-    def _terms(self, theta, theta_dot, p_dot, c: Compensator):
-        return self.k.constraint_terms(self.model, self.gait, theta, theta_dot, p_dot, c.lam, c.lam_dot, c.phi0,
-                                       c.phi0_dot, loads=self._zero_loads)
 
     def reset(self) -> None:
         n = self.ctx.robot.n
         self.comp = Compensator()
         self.first = True
-        self.u_prev = np.zeros(2)
-        self.fphi_prev = np.zeros(n - 1)
-        self.sigma_prev = np.zeros(2)
-        self.hdot_prev = np.zeros(n - 1)
-        self.v_prev = np.zeros(n - 1)  # desired −ḧ and −σ̇ of the last period (K_P h + K_D ḣ [+ η_h sat s], ...)
-        self.r_prev = np.zeros(2)
-        self.s_prev = np.zeros(n - 1)
-        self.eta_h = float(getattr(self.params, "eta_h0", 0.0))
-        self.eta_sigma = float(getattr(self.params, "eta_sigma0", 0.0))
+        self.st = np.zeros(_VEC + 4 * (n - 1))
+        self.st[_ETA_H] = float(getattr(self.params, "eta_h0", 0.0))
+        self.st[_ETA_S] = float(getattr(self.params, "eta_sigma0", 0.0))
+
+    def history(self, **values: Any) -> None:
+        """Set entries of the one-period history (for tests): u_prev, sigma_prev, r_prev, eta_h,
+        eta_sigma, fphi_prev, hdot_prev, v_prev, s_prev; also marks the history as present."""
+        nj = self.ctx.robot.n - 1
+        where = dict(u_prev=slice(_U, _U + 2), sigma_prev=slice(_SIG, _SIG + 2), r_prev=slice(_R, _R + 2),
+                     eta_h=slice(_ETA_H, _ETA_H + 1), eta_sigma=slice(_ETA_S, _ETA_S + 1),
+                     fphi_prev=slice(_VEC, _VEC + nj), hdot_prev=slice(_VEC + nj, _VEC + 2 * nj),
+                     v_prev=slice(_VEC + 2 * nj, _VEC + 3 * nj), s_prev=slice(_VEC + 3 * nj, _VEC + 4 * nj))
+        for k, v in values.items():
+            self.st[where[k]] = v
+        self.first = False
+
+    @property
+    def eta_h(self) -> float:
+        return float(self.st[_ETA_H])
+
+    @property
+    def eta_sigma(self) -> float:
+        return float(self.st[_ETA_S])
 
     def step(self, meas: Measurement) -> ControlOutput:
-        p, c, dt = self.params, self.comp, self.ctx.control_dt
-        ref = meas.reference
-        t = self._terms(meas.theta, meas.theta_dot, meas.p_dot, c)
-        h, h_dot = np.array(t.h), np.array(t.h_dot)
-        th_err = float(meas.theta[-1] - ref.heading)
-        sigma = np.array([float(meas.theta_dot[-1] - ref.heading_dot) + p.Kn * th_err,
-                          c.lam_dot + p.Kv * (t.vt - ref.speed)])
-        if self.first:  # no history: delayed values zero (spec 30), robot at rest
-            hdd_prev, sdot_prev = np.zeros_like(h), np.zeros(2)
-            tau_prev = np.zeros_like(h)
+        c, r, ref = self.comp, meas.reference, self._ref
+        ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+        tau_applied = meas.tau_applied if meas.tau_applied is not None else np.zeros(self.ctx.robot.n - 1)
+        if self.k.name == "numba":
+            comp = self._comp
+            comp[0], comp[1], comp[2], comp[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+            res, psi3, h = tdc_kernel(meas.theta, meas.theta_dot, meas.p_dot, self._cst, self.gait.alpha,
+                                      self.gait.delta, comp, self._b, ref, self._prm, self.Mbar, self.g1, self.st,
+                                      np.asarray(tau_applied, dtype=float), self.first, self.robust,
+                                      self._margin_mode, self.ctx.control_dt, self._loads_vec)
         else:
-            hdd_prev = (h_dot - self.hdot_prev) / dt
-            sdot_prev = (sigma - self.sigma_prev) / dt
-            tau_prev = np.asarray(meas.tau_applied, dtype=float)
-        # TDE errors of the last period (book Fig. 3.9): its achieved minus its desired ḧ, σ̇
-        xi = hdd_prev + self.v_prev
-        eps_sigma = sdot_prev + self.r_prev
-        robust_sigma, robust_h, s = 0.0, 0.0, None
-        if self.robust:
-            s = p.Gamma12 * h + p.Gamma22 * h_dot  # Bᵀ Γ h̄ (eq. 4.12)
-            robust_h = self.eta_h * sat(s, p.delta_h)
-            robust_sigma = self.eta_sigma * sat(sigma, p.delta_sigma)
-        u = inner_inputs(self.u_prev, self.g1, p.K, sigma, sdot_prev, robust_sigma)
-        self.r_prev = p.K * sigma + robust_sigma
-        u_lam, u_phi0 = float(u[0]), float(u[1])
-        w = -(t.ddPhi * c.lam_dot**2 + t.dPhi * u_lam + self.model.ops.b * u_phi0)
-        v = p.KP * h + p.KD * h_dot + robust_h
-        self.v_prev = v
-        tau, fphi, margin_h = self._outer(t.M, w, h_dot, hdd_prev, tau_prev, self.fphi_prev, self.Mbar, v,
-                                             self._margin_mode)
+            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
+                                        c.lam_dot, c.phi0, c.phi0_dot, loads=self._zero_loads)
+            h, psi3 = np.array(t.h), t.psi3
+            res = _tdc_core(t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3,
+                            float(meas.theta[-1]), float(meas.theta_dot[-1]), c.lam_dot, ref, self._prm, self.Mbar,
+                            self.g1, self.st, np.asarray(tau_applied, dtype=float), self.first, self.robust,
+                            self._margin_mode, self.ctx.control_dt)
+        tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = res
         signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
-                       h=h, psi3=t.psi3, sigma=sigma, tde_margin_h=margin_h,
-                       tde_margin_sigma=tde_margin(t.g_sigma, self.g1), xi=xi, eps_sigma=eps_sigma)
+                       h=h, psi3=psi3, sigma=sigma, tde_margin_h=m_h, tde_margin_sigma=m_s, xi=xi, eps_sigma=eps)
         if self.robust:
-            signals.update(s=s, eta_h=self.eta_h, eta_sigma=self.eta_sigma)
-            s_dot = np.zeros_like(s) if self.first else (s - self.s_prev) / dt
-            self.eta_h += dual_rate(self.eta_h, s, s_dot, p.delta_h, p.eta_h1, p.eta_h2) * dt
-            self.eta_sigma += dual_rate(self.eta_sigma, sigma, sdot_prev, p.delta_sigma, p.eta_sigma1,
-                                        p.eta_sigma2) * dt
-            self.s_prev = s
-        c.advance(u_lam, u_phi0, dt)
+            signals.update(s=s, eta_h=eta_h, eta_sigma=eta_s)
+        c.advance(u_lam, u_phi0, self.ctx.control_dt)
         self.first = False
-        self.u_prev, self.fphi_prev, self.sigma_prev = u, fphi, sigma
-        self.hdot_prev = h_dot
         return ControlOutput(tau=tau, signals=signals)
 
 
@@ -359,5 +438,5 @@ class ARTDCController(TDCController):
     robust = True
 
 
-__all__ = ["ARTDCController", "ARTDCParams", "BOOK_G1", "TDCController", "TDCParams", "dual_rate", "inner_inputs",
-           "lyapunov_residual", "sat", "tde_margin"]
+__all__ = ["ARTDCController", "ARTDCParams", "BOOK_G1", "TDCController", "TDCParams", "dual_rate",
+           "lyapunov_residual", "norm2x2", "sat", "tde_margin", "tdc_kernel"]

@@ -55,6 +55,9 @@ def _cases(quick: bool, memory: bool) -> list[Case]:
            for s in ("gait", "ch2-baseline", "ch6-channel") for e in ("mujoco", "analytic")]
     out.append(Case("ch2-baseline-analytic-coulomb", "ch2-baseline", "analytic", 10, d,
                     ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
+    for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc"):  # each controller's cost against C1's
+        for e in ("mujoco", "analytic"):
+            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers"))
     sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
     for s in ("gait", "ch2-baseline"):
         for e in ("mujoco", "analytic"):
@@ -199,6 +202,7 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> d
     """Measure every case; write ``bench.json`` (one row per case), ``startup.json`` and the scaling
     figure into ``out``. Returns {"rows": [...], "startup": {...}}."""
     rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory)]
+    add_ratio_to_c1(rows)
     startup = startup_times()
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -208,6 +212,16 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> d
 
         scaling_figure([r for r in rows if r["group"] == "scaling" and r.get("per_step_us")], out / "scaling.png")
     return {"rows": rows, "startup": startup}
+
+
+def add_ratio_to_c1(rows: list[dict[str, Any]]) -> None:
+    """``ratio_to_c1``: a controller case's cost per step over ch2-baseline's (C1) on the same engine,
+    both measured in this run."""
+    c1 = {r["engine"]: r.get("per_step_us") for r in rows if r["name"] == f"ch2-baseline-{r['engine']}"}
+    for r in rows:
+        if r["group"] == "controllers" or r["name"].startswith("ch2-baseline-"):
+            base = c1.get(r["engine"])
+            r["ratio_to_c1"] = r["per_step_us"] / base if base and r.get("per_step_us") else None
 
 
 def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
@@ -223,7 +237,8 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "real_time_factor", "peak_rss_mb")
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_c1", "real_time_factor",
+            "peak_rss_mb")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
     for r in rows:
@@ -236,4 +251,4 @@ def table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Case", "run", "run_case", "scaling_ratios", "startup_times", "table"]
+__all__ = ["Case", "add_ratio_to_c1", "run", "run_case", "scaling_ratios", "startup_times", "table"]

@@ -227,3 +227,15 @@ def test_bench_case_rows_have_their_baselines() -> None:
     assert scaling_ratios(rows) == {"ch2-baseline-mujoco": {10: 1.0, 20: 1.5}}
     bad = run_case(Case("t-bad", "ch2-baseline", "mujoco", 10, 0.2, ("robot.n=1",)))
     assert bad["status"] == "failed" and "robot.n" in bad["error"]
+
+
+def test_controller_cost_ratio_is_against_c1_on_the_same_engine() -> None:
+    from snake_mj.bench import add_ratio_to_c1
+
+    rows = [dict(name="ch2-baseline-mujoco", engine="mujoco", group="main", per_step_us=100.0),
+            dict(name="ch2-baseline-analytic", engine="analytic", group="main", per_step_us=50.0),
+            dict(name="ch3-tdc-mujoco", engine="mujoco", group="controllers", per_step_us=250.0),
+            dict(name="ch3-tdc-analytic", engine="analytic", group="controllers", per_step_us=150.0),
+            dict(name="ch4-artdc-analytic", engine="analytic", group="controllers", per_step_us=None)]
+    add_ratio_to_c1(rows)
+    assert [r["ratio_to_c1"] for r in rows] == [1.0, 1.0, 2.5, 3.0, None]

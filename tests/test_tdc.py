@@ -78,11 +78,10 @@ def _one_tde_period(ctrl, rng, on_manifold: bool):
     A = -np.diff(-np.diff(A, axis=0), axis=1)  # D M⁻¹ Dᵀ
     ctrl.reset()
     ctrl.comp = Compensator(comp.lam, comp.lam_dot, comp.phi0, comp.phi0_dot)
-    ctrl.first = False
-    ctrl.u_prev, ctrl.fphi_prev = u_p, np.linalg.solve(A, w_p)
-    ctrl.hdot_prev, ctrl.sigma_prev = terms.h_dot - DT * hdd_p, sigma - DT * sdot_p
-    ctrl.v_prev = ctrl.params.KP * terms.h + ctrl.params.KD * terms.h_dot  # C4's desired −ḧ of that period
-    ctrl.r_prev = ctrl.params.K * sigma
+    ctrl.history(u_prev=u_p, fphi_prev=np.linalg.solve(A, w_p), hdot_prev=terms.h_dot - DT * hdd_p,
+                 sigma_prev=sigma - DT * sdot_p,
+                 v_prev=ctrl.params.KP * terms.h + ctrl.params.KD * terms.h_dot,  # C4's desired −ḧ of that period
+                 r_prev=ctrl.params.K * sigma)
     out = ctrl.step(meas)
     u = np.array([out.signals["u_lam"], out.signals["u_phi0"]])
     hdd, sdot = _response(plant, ctrl, meas, comp, out.tau, u)

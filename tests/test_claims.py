@@ -1,0 +1,177 @@
+"""The chapter studies: claims as data, the fixed verdict rules (issue 11), and the study runner."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from snake_mj.claims import evaluate, metric_value, parse_claim
+from snake_mj.errors import ScenarioError
+from snake_mj.scenarios import catalog_names, load
+from snake_mj.study import load_study, run_study, study_names
+
+LABELS = {"A", "B"}
+
+
+def _runs(a: float | None, b: float | None = 1.0, status_a: str = "completed") -> dict:
+    return {"A": {"status": status_a, "reason": "x" if status_a != "completed" else "", "metrics": {"m": a}},
+            "B": {"status": "completed", "metrics": {"m": b}}}
+
+
+def _claim(**kw):
+    base = {"id": "c", "text": "t", "book": "q", "metric": "m", "a": "A"}
+    return parse_claim(base | kw, "claims[0]", LABELS)
+
+
+@pytest.mark.parametrize("direction,a,verdict", [
+    ("lower", 0.94, "confirmed"), ("lower", 0.96, "refuted"), ("lower", 1.2, "refuted"),
+    ("higher", 1.06, "confirmed"), ("higher", 1.04, "refuted"), ("higher", 0.5, "refuted")])
+def test_direction_needs_more_than_five_percent(direction: str, a: float, verdict: str) -> None:
+    c = _claim(rule="direction", b="B", direction=direction)
+    v, measured, _ = evaluate(c, _runs(a), "analytic")
+    assert v == verdict
+    assert measured["relative"] == pytest.approx((1 - a) if direction == "lower" else (a - 1))
+
+
+@pytest.mark.parametrize("a,verdict", [(0.67, "confirmed"), (0.83, "confirmed"), (0.84, "refuted"),
+                                       (0.51, "confirmed"), (0.50, "refuted"), (1.1, "refuted")])
+def test_stated_size_within_half_to_one_and_a_half(a: float, verdict: str) -> None:
+    """'about 33 % lower': the measured reduction must lie in [16.5 %, 49.5 %]."""
+    c = _claim(rule="size", b="B", direction="lower", stated=0.33)
+    assert evaluate(c, _runs(a), "mujoco")[0] == verdict
+
+
+@pytest.mark.parametrize("rule,kw,a,verdict", [
+    ("about", {"stated": 0.013}, 0.0128, "confirmed"), ("about", {"stated": 0.013}, 0.006, "refuted"),
+    ("about", {"stated": -0.04}, -0.03, "confirmed"), ("about", {"stated": -0.04}, 0.03, "refuted"),
+    ("ratio", {"b": "B", "stated": 1.0}, 1.4, "confirmed"), ("ratio", {"b": "B", "stated": 1.0}, 0.4, "refuted"),
+    ("range", {"range": [3.0, 3.5]}, 3.1, "confirmed"), ("range", {"range": [3.0, 3.5]}, 2.9, "refuted")])
+def test_value_rules(rule: str, kw: dict, a: float, verdict: str) -> None:
+    assert evaluate(_claim(rule=rule, **kw), _runs(a), "analytic")[0] == verdict
+
+
+def test_abs_compares_magnitudes() -> None:
+    c = _claim(rule="direction", b="B", direction="lower", abs=True)
+    assert evaluate(c, _runs(-0.02, -0.04), "analytic")[0] == "confirmed"
+    c = _claim(rule="direction", b="B", direction="lower")
+    assert evaluate(c, _runs(-0.02, -0.04), "analytic")[0] == "refuted"
+
+
+@pytest.mark.parametrize("runs,why", [(_runs(0.5, status_a="diverged"), "diverged"),
+                                      (_runs(0.5, status_a="unavailable"), "unavailable"),
+                                      (_runs(None), "null"), ({"B": _runs(1.0)["B"]}, "not run")])
+def test_not_applicable_says_why(runs: dict, why: str) -> None:
+    v, _, reason = evaluate(_claim(rule="direction", b="B", direction="lower"), runs, "analytic")
+    assert v == "not applicable" and why in reason
+
+
+def test_engine_restricted_claim() -> None:
+    c = _claim(rule="range", range=[0, 1], engines=["analytic"])
+    assert evaluate(c, _runs(0.5), "mujoco")[0] == "not applicable"
+    assert evaluate(c, _runs(0.5), "analytic")[0] == "confirmed"
+
+
+def test_metric_paths() -> None:
+    m = {"final_cm": [3.1, -1.1], "x": None, "y": float("nan"), "z": 2}
+    assert metric_value(m, "final_cm.1") == -1.1 and metric_value(m, "z") == 2.0
+    assert metric_value(m, "x") is None and metric_value(m, "y") is None and metric_value(m, "nope") is None
+
+
+@pytest.mark.parametrize("bad,key", [({"rule": "bigger"}, "claims[0].rule"), ({"rule": "direction"}, "claims[0].b"),
+                                     ({"rule": "range", "range": [2, 1]}, "claims[0].range"),
+                                     ({"rule": "about", "stated": 0}, "claims[0].stated"),
+                                     ({"rule": "about", "stated": 1, "colour": 1}, "claims[0].colour"),
+                                     ({"rule": "ratio", "b": "Z", "stated": 1}, "claims[0].b"),
+                                     ({"rule": "direction", "b": "B", "direction": "up"}, "claims[0].direction")])
+def test_bad_claims_name_the_key(bad: dict, key: str) -> None:
+    with pytest.raises(ScenarioError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        _claim(**bad)
+
+
+def test_shipped_studies_parse_and_name_catalog_scenarios() -> None:
+    assert {"ch2", "ch3", "ch4", "ch5", "ch6", "kappa"} <= set(study_names())
+    for name in study_names():
+        st = load_study(name)
+        for r in st.runs:
+            assert r.scenario in catalog_names()
+            load(r.scenario, r.overrides)  # the overrides are valid keys
+        if name.startswith("ch"):
+            assert st.claims, name
+
+
+def test_study_runs_decide_claims_and_keep_failures(tmp_path) -> None:
+    """A short ch4-like study on the analytic engine: claims.json has the issue's shape, a run that
+    fails (bad override) is recorded with its reason, the others complete, unavailable controllers
+    are marked as such and their claims are not applicable."""
+    study_file = tmp_path / "mini.toml"
+    study_file.write_text('''
+title = "mini"
+[[runs]]
+label = "TDC"
+scenario = "ch4-tdc"
+[[runs]]
+label = "ARTDC"
+scenario = "ch4-artdc"
+[[runs]]
+label = "broken"
+scenario = "ch4-tdc"
+set = ["controller.K=-1"]
+[[runs]]
+label = "C6"
+scenario = "ch5-flat"
+[[claims]]
+id = "vhc"
+text = "ARTDC keeps the VHC error smaller than TDC"
+book = "§4.3.1"
+rule = "direction"
+metric = "rms_vhc_norm_rad"
+a = "ARTDC"
+b = "TDC"
+direction = "lower"
+[[claims]]
+id = "flat"
+text = "needs C6"
+book = "§5.4.3"
+rule = "ratio"
+metric = "mean_torque_norm_nm"
+a = "C6"
+b = "TDC"
+stated = 1.0
+''')
+    res = run_study(load_study(str(study_file)), ("analytic",), 0.3, tmp_path / "out")
+    status = {r["label"]: r["status"] for r in res["runs"]}
+    assert status == {"TDC": "completed", "ARTDC": "completed", "broken": "failed", "C6": "unavailable"}
+    broken = next(r for r in res["runs"] if r["label"] == "broken")
+    assert "controller.K" in broken["reason"]
+    on_disk = json.loads((tmp_path / "out" / "claims.json").read_text())
+    assert on_disk["chapter"] == "mini"
+    c = {x["id"]: x for x in on_disk["claims"]}
+    assert set(c["vhc"]) >= {"id", "text", "book", "measured", "verdict"}
+    assert c["vhc"]["verdict"]["analytic"] in ("confirmed", "refuted")
+    assert set(c["vhc"]["measured"]["analytic"]) == {"ARTDC", "TDC", "relative"}
+    assert c["flat"]["verdict"]["analytic"] == "not applicable" and "not implemented" in c["flat"]["reason"]["analytic"]
+    assert (tmp_path / "out" / "analytic" / "figures" / "vhc_norm.png").exists()
+    assert "| `vhc`" in (tmp_path / "out" / "claims.md").read_text()
+
+
+@pytest.mark.parametrize("argv,msg", [(["study", "ch9"], "no such study"),
+                                      (["study", "kappa", "--engine", "analytic"], "--engine analytic"),
+                                      (["study", "ch3", "--duration", "-1"], "--duration"),
+                                      (["study", "ch3", "--jobs", "0"], "--jobs")])
+def test_study_command_bad_input_exits_2(argv: list[str], msg: str, capsys) -> None:
+    from snake_mj.cli import main
+
+    assert main(argv) == 2
+    assert msg in capsys.readouterr().err
+
+
+def test_study_command_writes_claims(tmp_path, capsys) -> None:
+    from snake_mj.cli import main
+
+    assert main(["study", "ch3", "--engine", "analytic", "--duration", "0.2", "--no-rrd", "--out",
+                 str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "tdc-farther" in out and (tmp_path / "claims.json").exists()
+    res = json.loads((tmp_path / "claims.json").read_text())
+    assert res["engines"] == ["analytic"] and all("analytic" in c["verdict"] for c in res["claims"])
