@@ -17,20 +17,18 @@ from controllers.base import (ControlContext, ControlOutput, Controller, Control
                               Signal)
 from controllers.baseline import BaselineController
 from controllers.channel_baseline import ChannelBaselineController
+from controllers.flat import ChannelFlatARCController, FlatARCController, FlatController
 from controllers.gait import GaitController
 from controllers.smc import ASMCController, SMCController
 from controllers.tdc import ARTDCController, TDCController
 
 REGISTRY: dict[str, type[Controller]] = {
     c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController,
-                   TDCController, ARTDCController)
+                   TDCController, ARTDCController, FlatController, FlatARCController, ChannelFlatARCController)
 }
 """Implemented controllers by scenario ``controller.kind``."""
 
 PLANNED: dict[str, str] = {
-    "flat": "C6 flatness-based feedback (book §5.3-5.4)",
-    "flat-arc": "C7 flatness-based adaptive robust control (book §5.5)",
-    "channel-flat-arc": "C9 in-channel flatness-based adaptive robust control (book ch. 6)",
     "double-pendulum": "double pendulum VHC side example (book §1.4.2)",
     "wmr": "wheeled mobile robot flatness side example (book §5.2)",
 }

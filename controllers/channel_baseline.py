@@ -15,11 +15,13 @@ nothing; see the README's modelling decisions).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
-from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement
+from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement,
+                              require)
 from controllers.baseline import FusedC1, c1_step
 from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
 from snake_mj.analytic import ChannelModel, Serpenoid
@@ -40,6 +42,9 @@ class ChannelBaselineParams:
         k2: k2 (1/s), offset compensator damping, Table 6.2: 1.
         kz: k_z (1/s), velocity law gain, Table 6.2: 30.
         klam: k_λ (rad/m), velocity error gain, Table 6.2: 15.
+        nominal_mu_tau, nominal_modulus_pa, nominal_poisson, nominal_mu_fric: the controller's
+            nominal μ̂_τ (N m s/rad), Ê (Pa), ν̂ (-), μ̂_fric (-); "auto" (default) = the channel's
+            own value, the book's known system of §6.2; numbers (e.g. Table 6.3) give a mismatch.
     """
 
     KP: float = 10.0
@@ -50,9 +55,29 @@ class ChannelBaselineParams:
     k2: float = 1.0
     kz: float = 30.0
     klam: float = 15.0
+    nominal_mu_tau: Any = "auto"
+    nominal_modulus_pa: Any = "auto"
+    nominal_poisson: Any = "auto"
+    nominal_mu_fric: Any = "auto"
 
     def __post_init__(self) -> None:
         HeadingGains(self.eps, self.kN, self.k1, self.k2)  # validates ε > 0
+        for k in NOMINAL_KEYS:
+            v = getattr(self, k)
+            require(k, v == "auto" or (isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0), v,
+                    "must be 'auto' (the channel's own value: a known system) or a number >= 0")
+
+
+NOMINAL_KEYS = {"nominal_mu_tau": "mu_tau", "nominal_modulus_pa": "modulus", "nominal_poisson": "poisson",
+                "nominal_mu_fric": "mu_fric"}
+"""Controller keys of a nominal channel parameter → the ChannelParams field they replace."""
+
+
+def nominal_channel(channel: ChannelParams, p: Any) -> ChannelParams:
+    """The controller's nominal channel: the scenario's geometry and, for each nominal key that is a
+    number, that value (book Table 6.3 for C9; "auto" keeps the scenario's value)."""
+    given = {f: float(getattr(p, k)) for k, f in NOMINAL_KEYS.items() if getattr(p, k) != "auto"}
+    return replace(channel, **given)
 
 
 class ChannelBaselineController(Controller):
@@ -64,7 +89,8 @@ class ChannelBaselineController(Controller):
     robot_kinds = ("channel",)
 
     def __init__(self, ctx: ControlContext, params: ChannelBaselineParams | None = None) -> None:
-        self.model = ChannelModel(ctx.robot, ctx.channel or ChannelParams())
+        self.model = ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(),
+                                                             params or ChannelBaselineParams()))
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
         self.k = kernels(ctx.kernels)

@@ -81,7 +81,9 @@ def _planar_task(sc: Scenario) -> dict[str, Any]:
 
 
 def _channel_task(sc: Scenario) -> dict[str, Any]:
-    return {}
+    from snake_mj.analytic import ChannelModel
+
+    return dict(geometry=ChannelModel(robot_params(sc), channel_params(sc)))
 
 
 TASK_BUILDERS: dict[str, Callable[[Scenario], dict[str, Any]]] = {"planar": _planar_task, "channel": _channel_task}

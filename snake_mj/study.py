@@ -225,7 +225,8 @@ def claims_markdown(result: dict[str, Any]) -> str:
             for e in eng:
                 meas = ", ".join(f"{k} {_fmt(v)}" for k, v in c["measured"][e].items()) or c["reason"].get(e, "")
                 cells += [meas, f"**{c['verdict'][e]}**"]
-            lines.append(f"| `{c['id']}`: {c['text']} | {c['rule_text']} | " + " | ".join(cells) + " |")
+            row = [f"`{c['id']}`: {c['text']}", c["rule_text"], *cells]
+            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in row) + " |")
         lines += ["", "### What the book says", ""]
         lines += [f"- `{c['id']}`: {c['book']}" for c in result["claims"]]
     return "\n".join(lines) + "\n"

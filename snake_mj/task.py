@@ -156,17 +156,47 @@ class PlanarSnakeTask(SnakeTask):
 
 
 class ChannelSnakeTask(SnakeTask):
-    """The snake in the channel (book ch. 6): heading along the channel and speed tracking."""
+    """The snake in the channel (book ch. 6): heading along the channel and speed tracking.
+
+    Args:
+        geometry: the true channel model (link ellipses and walls), for the channel metrics.
+    """
 
     robot_kind = "channel"
 
+    def __init__(self, initial: BookState, heading_ref: float, speed_ref: float, geometry: Any = None) -> None:
+        super().__init__(initial, heading_ref, speed_ref)
+        self.geometry = geometry
+
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
-        """Adds ``cm_cross_amplitude_m``: half the peak-to-peak CM excursion across the channel
-        (x) in the settling window, the limit-cycle amplitude of book §6.2.5 (13 mm, Fig. 6.5)."""
+        """Adds, with x across the channel (walls at x = 0 and x = width):
+
+        - ``cm_cross_amplitude_m``: half the peak-to-peak CM excursion across the channel in the
+          settling window, the limit-cycle amplitude of book §6.2.5 (13 mm, Fig. 6.5);
+        - ``rms_centre_offset_m``: RMS of the CM's distance from the centre line (window);
+        - ``max_wall_penetration_m``: the deepest any link ellipse reaches past a wall surface over
+          the whole run (0 when no link touches; the Hertz layer r_rub is 1 mm);
+        - ``all_links_inside``: every link's CM stayed between the walls over the whole run.
+        """
         out = super().metrics(ts, window)
         x = ts["p"][window, 0]
         x = x[np.isfinite(x)]
         out["cm_cross_amplitude_m"] = float(0.5 * np.ptp(x)) if x.size else None
+        if self.geometry is None:
+            return out
+        width = self.geometry.channel.width
+        out["rms_centre_offset_m"] = float(np.sqrt(np.mean((x - width / 2) ** 2))) if x.size else None
+        th, p = ts["theta"], ts["p"]
+        ok = np.all(np.isfinite(th), axis=1) & np.all(np.isfinite(p), axis=1)
+        if not ok.any():
+            out["max_wall_penetration_m"] = out["all_links_inside"] = None
+            return out
+        Nt, l = self.geometry.ops.Nt, self.geometry.l
+        X = -l * (np.cos(th[ok]) @ Nt.T) + p[ok, :1]
+        Y = -l * (np.sin(th[ok]) @ Nt.T) + p[ok, 1:2]
+        x_min, _, x_max, _ = self.geometry.extreme_points(th[ok], X, Y)
+        out["max_wall_penetration_m"] = float(max(0.0, float(np.max(-x_min)), float(np.max(x_max - width))))
+        out["all_links_inside"] = bool(np.all((X > 0) & (X < width)) and ok.all())
         return out
 
 

@@ -118,8 +118,8 @@ label = "broken"
 scenario = "ch4-tdc"
 set = ["controller.K=-1"]
 [[runs]]
-label = "C6"
-scenario = "ch5-flat"
+label = "WMR"
+scenario = "ex-wmr-circle"
 [[claims]]
 id = "vhc"
 text = "ARTDC keeps the VHC error smaller than TDC"
@@ -131,17 +131,17 @@ b = "TDC"
 direction = "lower"
 [[claims]]
 id = "flat"
-text = "needs C6"
-book = "§5.4.3"
+text = "needs the WMR"
+book = "§5.2"
 rule = "ratio"
 metric = "mean_torque_norm_nm"
-a = "C6"
+a = "WMR"
 b = "TDC"
 stated = 1.0
 ''')
     res = run_study(load_study(str(study_file)), ("analytic",), 0.3, tmp_path / "out")
     status = {r["label"]: r["status"] for r in res["runs"]}
-    assert status == {"TDC": "completed", "ARTDC": "completed", "broken": "failed", "C6": "unavailable"}
+    assert status == {"TDC": "completed", "ARTDC": "completed", "broken": "failed", "WMR": "unavailable"}
     broken = next(r for r in res["runs"] if r["label"] == "broken")
     assert "controller.K" in broken["reason"]
     on_disk = json.loads((tmp_path / "out" / "claims.json").read_text())

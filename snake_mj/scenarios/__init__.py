@@ -95,7 +95,7 @@ def _type_ok(default: Any, value: Any) -> bool:
     if isinstance(default, int):
         return isinstance(value, int)
     if isinstance(default, str):
-        return isinstance(value, str) or (default == "auto" and isinstance(value, int))
+        return isinstance(value, str) or (default == "auto" and isinstance(value, (int, float)))
     if isinstance(default, list):
         return isinstance(value, list) and (not default or len(value) == len(default) or isinstance(default[0], str))
     return type(default) is type(value)
