@@ -31,6 +31,7 @@ METRIC_KEYS = [
 SPEC_CATALOG = ["gait", "ch2-baseline", "ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-tdc", "ch4-artdc", "ch5-baseline",
                 "ch5-flat", "ch5-flat-arc", "ch6-channel", "ch6-channel-arc", "ex-double-pendulum",
                 "ex-wmr-circle", "ex-wmr-cubic"]
+PROJECT_SCENARIOS = ["ch6-channel-mismatch"]  # the project's own comparison cases (not in spec 40)
 RERUN = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
 
 
@@ -43,8 +44,8 @@ def _run(tmp: Path, name: str, engine: str, *sets: str, duration: float = 1.0) -
 
 
 def test_catalog_has_every_spec_scenario() -> None:
-    assert sorted(SPEC_CATALOG) == catalog_names()
-    for name in SPEC_CATALOG:
+    assert sorted(SPEC_CATALOG + PROJECT_SCENARIOS) == catalog_names()
+    for name in SPEC_CATALOG + PROJECT_SCENARIOS:
         load(name)  # every file resolves with strict keys
 
 
@@ -139,7 +140,7 @@ def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
         (["run", "gait", "--duration", "-5"], "--duration -5.0"),
         (["run", "gait", "--set", "control_dt_s=0.0015"], "control_dt_s: bad value 0.0015"),
         (["run", "gait", "--set", "robot.mass_kg=-1"], "robot.mass_kg"),
-        (["run", "ch3-tdc"], "controller.kind: 'tdc'"),
+        (["run", "ex-double-pendulum", "--engine", "analytic"], "controller.kind: 'double-pendulum'"),
         (["run", "gait", "--engine", "analytic", "--set", "analytic.substeps=0"], "analytic.substeps"),
     ],
 )
