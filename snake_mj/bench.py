@@ -55,9 +55,10 @@ def _cases(quick: bool, memory: bool) -> list[Case]:
            for s in ("gait", "ch2-baseline", "ch6-channel") for e in ("mujoco", "analytic")]
     out.append(Case("ch2-baseline-analytic-coulomb", "ch2-baseline", "analytic", 10, d,
                     ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
-    for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc"):  # each controller's cost against C1's
-        for e in ("mujoco", "analytic"):
-            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers"))
+    for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc", "ch5-flat", "ch5-flat-arc", "ch6-channel-arc"):
+        for e in ("mujoco", "analytic"):  # each controller's cost against C1's (C8's in the channel)
+            dur = min(d, 2.0) if s == "ch6-channel-arc" else d  # C9 diverges after about 2.3 s (README, ch. 6)
+            out.append(Case(f"{s}-{e}", s, e, 10, dur, numpy_duration_s=nd, group="controllers"))
     sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
     for s in ("gait", "ch2-baseline"):
         for e in ("mujoco", "analytic"):
@@ -202,7 +203,7 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> d
     """Measure every case; write ``bench.json`` (one row per case), ``startup.json`` and the scaling
     figure into ``out``. Returns {"rows": [...], "startup": {...}}."""
     rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory)]
-    add_ratio_to_c1(rows)
+    add_ratio_to_baseline(rows)
     startup = startup_times()
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -214,14 +215,22 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> d
     return {"rows": rows, "startup": startup}
 
 
-def add_ratio_to_c1(rows: list[dict[str, Any]]) -> None:
-    """``ratio_to_c1``: a controller case's cost per step over ch2-baseline's (C1) on the same engine,
-    both measured in this run."""
-    c1 = {r["engine"]: r.get("per_step_us") for r in rows if r["name"] == f"ch2-baseline-{r['engine']}"}
+BASELINES = {"ch2-baseline": "planar", "ch6-channel": "channel"}
+"""The reference controller's case per robot kind: C1 on flat ground, C8 in the channel."""
+
+
+def add_ratio_to_baseline(rows: list[dict[str, Any]]) -> None:
+    """``ratio_to_baseline``: a controller case's cost per step over C1's (ch2-baseline) on flat
+    ground or C8's (ch6-channel) in the channel, on the same engine, both measured in this run."""
+    base = {(BASELINES[r["scenario"]], r["engine"]): r.get("per_step_us") for r in rows
+            if r["scenario"] in BASELINES and r["group"] == "main"}
     for r in rows:
-        if r["group"] == "controllers" or r["name"].startswith("ch2-baseline-"):
-            base = c1.get(r["engine"])
-            r["ratio_to_c1"] = r["per_step_us"] / base if base and r.get("per_step_us") else None
+        if r["group"] != "controllers" and not (r["scenario"] in BASELINES and r["group"] == "main"):
+            continue
+        kind = "channel" if r["scenario"].startswith("ch6") else "planar"
+        b = base.get((kind, r["engine"]))
+        r["baseline"] = next(k for k, v in BASELINES.items() if v == kind)
+        r["ratio_to_baseline"] = r["per_step_us"] / b if b and r.get("per_step_us") else None
 
 
 def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
@@ -237,7 +246,7 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_c1", "real_time_factor",
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_baseline", "real_time_factor",
             "peak_rss_mb")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
@@ -251,4 +260,4 @@ def table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Case", "add_ratio_to_c1", "run", "run_case", "scaling_ratios", "startup_times", "table"]
+__all__ = ["BASELINES", "Case", "add_ratio_to_baseline", "run", "run_case", "scaling_ratios", "startup_times", "table"]

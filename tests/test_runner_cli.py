@@ -230,13 +230,20 @@ def test_bench_case_rows_have_their_baselines() -> None:
     assert bad["status"] == "failed" and "robot.n" in bad["error"]
 
 
-def test_controller_cost_ratio_is_against_c1_on_the_same_engine() -> None:
-    from snake_mj.bench import add_ratio_to_c1
+def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
+    from snake_mj.bench import add_ratio_to_baseline
 
-    rows = [dict(name="ch2-baseline-mujoco", engine="mujoco", group="main", per_step_us=100.0),
-            dict(name="ch2-baseline-analytic", engine="analytic", group="main", per_step_us=50.0),
-            dict(name="ch3-tdc-mujoco", engine="mujoco", group="controllers", per_step_us=250.0),
-            dict(name="ch3-tdc-analytic", engine="analytic", group="controllers", per_step_us=150.0),
-            dict(name="ch4-artdc-analytic", engine="analytic", group="controllers", per_step_us=None)]
-    add_ratio_to_c1(rows)
-    assert [r["ratio_to_c1"] for r in rows] == [1.0, 1.0, 2.5, 3.0, None]
+    rows = [dict(name="ch2-baseline-mujoco", scenario="ch2-baseline", engine="mujoco", group="main", per_step_us=100.0),
+            dict(name="ch2-baseline-analytic", scenario="ch2-baseline", engine="analytic", group="main",
+                 per_step_us=50.0),
+            dict(name="ch6-channel-analytic", scenario="ch6-channel", engine="analytic", group="main", per_step_us=200.0),
+            dict(name="ch3-tdc-mujoco", scenario="ch3-tdc", engine="mujoco", group="controllers", per_step_us=250.0),
+            dict(name="ch3-tdc-analytic", scenario="ch3-tdc", engine="analytic", group="controllers",
+                 per_step_us=150.0),
+            dict(name="ch6-channel-arc-analytic", scenario="ch6-channel-arc", engine="analytic", group="controllers",
+                 per_step_us=300.0),
+            dict(name="ch4-artdc-analytic", scenario="ch4-artdc", engine="analytic", group="controllers",
+                 per_step_us=None)]
+    add_ratio_to_baseline(rows)
+    assert [r["ratio_to_baseline"] for r in rows] == [1.0, 1.0, 1.0, 2.5, 3.0, 1.5, None]
+    assert rows[5]["baseline"] == "ch6-channel" and rows[3]["baseline"] == "ch2-baseline"
