@@ -183,7 +183,8 @@ def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, An
 def _extra_metrics(m: dict[str, Any]) -> dict[str, Any]:
     """Controller-specific summaries (gains, TDE margins, TDE errors) and the run's cost."""
     keep = ("final_", "max_eta", "min_tde", "rms_xi", "rms_eps", "duration_s", "wall_time_s", "real_time_factor",
-            "rms_vt_error_mps", "mean_vt_mps", "cm_cross_amplitude_m", "seed", "kappa")
+            "rms_vt_error_mps", "mean_vt_mps", "cm_cross_amplitude_m", "rms_centre_offset_m", "max_wall_penetration_m",
+            "all_links_inside", "mujoco_warnings", "seed", "kappa")
     return {k: v for k, v in m.items() if k.startswith(keep) and k not in ("final_cm",)}
 
 
@@ -211,8 +212,8 @@ def claims_markdown(result: dict[str, Any]) -> str:
             if r["engine"] != e:
                 continue
             status = r["status"] if r["status"] == "completed" else f"{r['status']}: {r['reason']}"
-            lines.append(f"| {r['label']} | {status} | " + " | ".join(_fmt(r["metrics"].get(k)) for k, _ in TABLE_KEYS)
-                         + " |")
+            row = [r["label"], status, *(_fmt(r["metrics"].get(k)) for k, _ in TABLE_KEYS)]
+            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in row) + " |")
         lines.append("")
     if result["claims"]:
         lines += ["## Claims", "", f"Rules (fixed before any run): a direction is confirmed when it holds by more "
