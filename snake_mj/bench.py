@@ -222,10 +222,10 @@ BASELINES = {"ch2-baseline": "planar", "ch6-channel": "channel"}
 def add_ratio_to_baseline(rows: list[dict[str, Any]]) -> None:
     """``ratio_to_baseline``: a controller case's cost per step over C1's (ch2-baseline) on flat
     ground or C8's (ch6-channel) in the channel, on the same engine, both measured in this run."""
-    base = {(BASELINES[r["scenario"]], r["engine"]): r.get("per_step_us") for r in rows
-            if r["scenario"] in BASELINES and r["group"] == "main"}
+    is_base = lambda r: r["scenario"] in BASELINES and r["name"] == f"{r['scenario']}-{r['engine']}"  # noqa: E731
+    base = {(BASELINES[r["scenario"]], r["engine"]): r.get("per_step_us") for r in rows if is_base(r)}
     for r in rows:
-        if r["group"] != "controllers" and not (r["scenario"] in BASELINES and r["group"] == "main"):
+        if r["group"] != "controllers" and not is_base(r):
             continue
         kind = "channel" if r["scenario"].startswith("ch6") else "planar"
         b = base.get((kind, r["engine"]))

@@ -237,6 +237,8 @@ def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
             dict(name="ch2-baseline-analytic", scenario="ch2-baseline", engine="analytic", group="main",
                  per_step_us=50.0),
             dict(name="ch6-channel-analytic", scenario="ch6-channel", engine="analytic", group="main", per_step_us=200.0),
+            dict(name="ch2-baseline-analytic-coulomb", scenario="ch2-baseline", engine="analytic", group="main",
+                 per_step_us=55.0),
             dict(name="ch3-tdc-mujoco", scenario="ch3-tdc", engine="mujoco", group="controllers", per_step_us=250.0),
             dict(name="ch3-tdc-analytic", scenario="ch3-tdc", engine="analytic", group="controllers",
                  per_step_us=150.0),
@@ -245,5 +247,5 @@ def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
             dict(name="ch4-artdc-analytic", scenario="ch4-artdc", engine="analytic", group="controllers",
                  per_step_us=None)]
     add_ratio_to_baseline(rows)
-    assert [r["ratio_to_baseline"] for r in rows] == [1.0, 1.0, 1.0, 2.5, 3.0, 1.5, None]
-    assert rows[5]["baseline"] == "ch6-channel" and rows[3]["baseline"] == "ch2-baseline"
+    assert [r.get("ratio_to_baseline") for r in rows] == [1.0, 1.0, 1.0, None, 2.5, 3.0, 1.5, None]
+    assert rows[6]["baseline"] == "ch6-channel" and rows[4]["baseline"] == "ch2-baseline"
