@@ -37,7 +37,8 @@ def simulate(sc: Scenario, engine: str, duration_s: float | None = None,
     plant = build.make_plant(sc, engine)
     controller = build.make_controller(sc)
     task = build.make_task(sc)
-    return run_loop(plant, controller, task, build.run_config(sc, duration_s), progress, build.run_info(sc, engine))
+    return run_loop(plant, controller, task, build.run_config(sc, duration_s), progress, build.run_info(sc, engine),
+                    build.make_perturbation(sc))
 
 
 def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = False,

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import fields
+from dataclasses import fields, replace
 from typing import Any, Callable
 
 from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
+from snake_mj.perturb import PerturbParams, Perturbation, initial_rng
 from snake_mj.plant_base import Plant
 from snake_mj.runner import RunConfig
 from snake_mj.scenarios import Scenario
@@ -63,10 +64,29 @@ def schedule(sc: Scenario) -> FrictionSchedule:
         raise ScenarioError(e.field, str(e)) from None
 
 
+def perturb_params(sc: Scenario) -> PerturbParams:
+    """The ``[perturb]`` table (all off by default; see :mod:`snake_mj.perturb`)."""
+    return PerturbParams(**sc["perturb"])
+
+
+def make_perturbation(sc: Scenario) -> Perturbation | None:
+    """The run's measurement and actuation perturbations, or None when none is set."""
+    p = perturb_params(sc)
+    return Perturbation(p, sc["seed"]) if p.acts_in_loop else None
+
+
 def initial_state(sc: Scenario) -> BookState:
-    """Straight body along ``initial.heading_rad`` at rest with its CM at ``initial.p_m``."""
+    """Straight body along ``initial.heading_rad`` at rest with its CM at ``initial.p_m``, with the
+    seeded ``perturb.initial_*`` offsets of the heading and of each link angle when set."""
     ini = sc["initial"]
-    return BookState.straight(sc["robot"]["n"], ini["heading_rad"], tuple(ini["p_m"]))
+    st = BookState.straight(sc["robot"]["n"], ini["heading_rad"], tuple(ini["p_m"]))
+    p = perturb_params(sc)
+    if p.initial_heading_sd_rad > 0 or p.initial_posture_sd_rad > 0:
+        rng = initial_rng(sc["seed"])
+        n = sc["robot"]["n"]
+        dtheta = p.initial_heading_sd_rad * rng.standard_normal() + p.initial_posture_sd_rad * rng.standard_normal(n)
+        st = BookState(st.theta + dtheta, st.p, st.theta_dot, st.p_dot)
+    return st
 
 
 def run_config(sc: Scenario, duration_s: float | None = None) -> RunConfig:
@@ -159,6 +179,25 @@ PLANT_BUILDERS: dict[tuple[str, str], Callable[[Scenario, RobotParams], Plant]] 
 """(robot kind, engine) → plant builder."""
 
 
+def plant_robot(sc: Scenario) -> RobotParams:
+    """The true robot: ``[robot]`` with ``perturb.torque_limit_nm`` when it is tighter."""
+    robot = robot_params(sc)
+    lim = perturb_params(sc).torque_limit_nm
+    return replace(robot, torque_limit=lim) if 0 < lim < robot.torque_limit else robot
+
+
+def nominal_robot(sc: Scenario) -> RobotParams:
+    """The controller's nominal robot: the true one with ``perturb.nominal_*_scale`` applied."""
+    p = perturb_params(sc)
+    r = robot_params(sc)
+    return replace(r, mass=r.mass * p.nominal_mass_scale, inertia=r.inertia * p.nominal_inertia_scale,
+                   half_length=r.half_length * p.nominal_length_scale)
+
+
+NOMINAL_FRICTION_KEYS = ("nominal_ct", "nominal_cn", "nominal_mu_fric")
+"""Controller keys that ``perturb.nominal_friction_scale`` multiplies (C8's ``"auto"``: the channel's μ_fric)."""
+
+
 def make_plant(sc: Scenario, engine: str) -> Plant:
     """The analytic or MuJoCo plant of a scenario."""
     if engine not in sc["engines"]:
@@ -167,7 +206,7 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
     builder = PLANT_BUILDERS.get((sc.robot_kind, engine))
     if builder is None:
         raise ScenarioError("engine", f"no {engine!r} plant for robot kind {sc.robot_kind!r}")
-    robot = robot_params(sc)
+    robot = plant_robot(sc)
     try:
         return builder(sc, robot)
     except ControlPeriodError as e:
@@ -203,11 +242,19 @@ def make_controller(sc: Scenario) -> Controller:
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be finite")
         if isinstance(v, list) and types[k] in ("float", "int"):
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be a number")
+    scale = perturb_params(sc).nominal_friction_scale
+    if scale != 1.0:
+        for k in NOMINAL_FRICTION_KEYS:
+            if k in types:
+                v = values.get(k, getattr(cls.Params(), k))
+                if v == "auto":
+                    v = sc["channel"]["mu_fric"]
+                values[k] = float(v) * scale
     try:
         params = cls.Params(**values)
     except (ValueError, TypeError) as e:
         raise ScenarioError("controller", str(e)) from None
-    ctx = ControlContext(robot=robot_params(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
+    ctx = ControlContext(robot=nominal_robot(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
                          channel=channel_params(sc) if sc.robot_kind == "channel" else None, kernels=sc["kernels"])
     with warnings.catch_warnings():
         warnings.simplefilter("default")
@@ -234,7 +281,8 @@ def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
     """Labels of a run for its metrics (scenario, engine, controller, seed, options)."""
     return {"scenario": sc.name, "engine": engine, "controller": sc.controller_kind, "seed": sc["seed"],
             "offset": sc["robot"]["offset"], "kappa": sc["friction"]["kappa"], "robot_kind": sc.robot_kind,
-            "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(), "scene": scene(sc)}
+            "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(), "scene": scene(sc),
+            "perturb": perturb_params(sc).active}
 
 
 def matched_assumptions(sc: Scenario) -> Scenario:
@@ -276,6 +324,7 @@ def render_models(sc: Scenario) -> tuple[RobotParams, Callable[[], Any]]:
     return robot, MODEL_BUILDERS[sc.robot_kind](sc, robot)
 
 
-__all__ = ["MODEL_BUILDERS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class", "gait_params", "initial_state",
+__all__ = ["MODEL_BUILDERS", "NOMINAL_FRICTION_KEYS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class",
+           "gait_params", "initial_state", "make_perturbation", "nominal_robot", "perturb_params", "plant_robot",
            "make_controller", "make_plant", "make_task", "matched_assumptions", "render_models", "robot_params",
            "run_config", "run_info", "scene", "schedule"]

@@ -111,6 +111,7 @@ def compute(res: RunResult) -> dict[str, Any]:
         "seed": info.get("seed"),
         "offset": info.get("offset"),
         "kappa": info.get("kappa"),
+        "perturb": info.get("perturb") or {},
         "version": provenance()["snake_mj"],
         "provenance": provenance(),
         "rms_vhc_norm_rad": finite_rms(h_norm[win]),

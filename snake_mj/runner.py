@@ -181,8 +181,12 @@ def run_loop(
     config: RunConfig,
     progress: Callable[[int], None] | None = None,
     info: dict[str, Any] | None = None,
+    perturbation: Any = None,
 ) -> RunResult:
-    """Run one task to its end, to divergence or to a controller failure (module docstring)."""
+    """Run one task to its end, to divergence or to a controller failure (module docstring).
+
+    ``perturbation`` (a :class:`snake_mj.perturb.Perturbation`) adds measurement noise before the
+    controller and delays the command on its way to the actuators; None: neither."""
     dt = config.control_dt_s
     steps = int(round(config.duration_s / dt))
     stride = int(round(config.log_dt_s / dt))
@@ -191,6 +195,8 @@ def run_loop(
     signals, rename = declared_signals(task, controller)
     plant.reset(task.initial_state())
     controller.reset()
+    if perturbation is not None:
+        perturbation.reset()
     rec = Recorder(steps // stride + 2)
     tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
@@ -210,23 +216,26 @@ def run_loop(
             row: dict[str, Any] = _state_row(t, s, task, ref, plant_row) if logged else {}
             if k < steps:  # the final sample has no control step
                 meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot, tau_applied, ref)
+                if perturbation is not None:
+                    meas = perturbation.observe(meas)
                 try:
                     out, tau_cmd = _controller_step(controller, meas, n - 1, rename)
                 except ControllerFailed:
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise
+                tau_sent = tau_cmd if perturbation is None else perturbation.actuate(tau_cmd)
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = np.clip(tau_cmd, -limit, limit)
+                    row["tau"] = np.clip(tau_sent, -limit, limit)
                     for name, v in out.signals.items():
                         row[rename[name]] = v
                 rec.add(row)
             if out is None:
                 break
-            applied = plant.step(tau_cmd)
+            applied = plant.step(tau_sent)
             tau_applied = applied
-            power, sat_any, sat_count, norm = step_totals(applied, tau_cmd, s.theta_dot, limit)
+            power, sat_any, sat_count, norm = step_totals(applied, tau_sent, s.theta_dot, limit)
             tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start
             tot["sat_steps"] += sat_any
             tot["sat_joint_samples"] += sat_count

@@ -40,6 +40,12 @@ _COMMON: dict[str, Any] = {
     "friction": {"schedule": "ch2", "ct": 0.5, "cn": 3.0, "resample_s": 1.0, "kappa": 0.2, "wall": "book"},
     "analytic": {"friction_law": "viscous", "substeps": "auto", "eps_v": 1e-4, "contact_s": 0.0},
     "mujoco": {"solver": "", "iterations": 0},  # "" / 0: the model's own (CG planar, Newton channel; 100)
+    "perturb": {  # off by default; units and meaning: snake_mj/perturb.py
+        "noise_theta_rad": 0.0, "noise_theta_dot_radps": 0.0, "noise_p_m": 0.0, "noise_p_dot_mps": 0.0,
+        "delay_steps": 0, "torque_limit_nm": 0.0, "nominal_mass_scale": 1.0, "nominal_inertia_scale": 1.0,
+        "nominal_length_scale": 1.0, "nominal_friction_scale": 1.0, "initial_heading_sd_rad": 0.0,
+        "initial_posture_sd_rad": 0.0,
+    },
     "controller": {"kind": "gait"},
 }
 

@@ -1,0 +1,132 @@
+"""Perturbations between the plant and the controller, and of the controller's nominal model.
+
+The uncertainty a real robot meets, each a ``[perturb]`` scenario key, off by default (so every
+existing run is unchanged, bit for bit):
+
+| key | unit | what |
+|---|---|---|
+| ``noise_theta_rad`` | rad | σ of Gaussian noise added to each measured link angle θ_i |
+| ``noise_theta_dot_radps`` | rad/s | σ on each measured link rate θ̇_i |
+| ``noise_p_m`` | m | σ on each measured CM coordinate |
+| ``noise_p_dot_mps`` | m/s | σ on each measured CM velocity component |
+| ``delay_steps`` | control periods | the torque computed at t reaches the actuators at t + k Te (zero torque before) |
+| ``torque_limit_nm`` | N m | a tighter actuator limit than the robot's (0: the robot's own) |
+| ``nominal_mass_scale``, ``nominal_inertia_scale``, ``nominal_length_scale`` | - | the controller's nominal link mass, inertia and length are the true ones times these |
+| ``nominal_friction_scale`` | - | the controller's nominal friction coefficients (ĉ_t, ĉ_n; μ̂_fric in the channel) times this |
+| ``initial_heading_sd_rad`` | rad | σ of a Gaussian offset of the initial heading (the whole straight body turns) |
+| ``initial_posture_sd_rad`` | rad | σ of independent Gaussian offsets of each initial link angle |
+
+Each random perturbation draws from its own stream of the scenario's ``seed``
+(``numpy.random.SeedSequence(seed, spawn_key=(k,))``: k = 1 measurement noise, k = 2 the initial
+state), independent of the friction schedule's stream (``default_rng(seed)``): enabling noise
+leaves the friction draws of the same seed unchanged (``tests/test_perturb.py``).
+
+The controller's ``Measurement.tau_applied`` is the torque the actuators applied in the last
+period (after the delay and the saturation): what the plant did, as a torque sensor reports it.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from controllers.base import Measurement
+from snake_mj.errors import ScenarioError
+
+NOISE_STREAM, INITIAL_STREAM = 1, 2
+"""Spawn keys of the perturbation streams of a seed (the friction schedule uses the seed itself)."""
+
+
+@dataclass(frozen=True)
+class PerturbParams:
+    """The ``[perturb]`` keys (see the module docstring's table for units)."""
+
+    noise_theta_rad: float = 0.0
+    noise_theta_dot_radps: float = 0.0
+    noise_p_m: float = 0.0
+    noise_p_dot_mps: float = 0.0
+    delay_steps: int = 0
+    torque_limit_nm: float = 0.0
+    nominal_mass_scale: float = 1.0
+    nominal_inertia_scale: float = 1.0
+    nominal_length_scale: float = 1.0
+    nominal_friction_scale: float = 1.0
+    initial_heading_sd_rad: float = 0.0
+    initial_posture_sd_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            key = f"perturb.{f.name}"
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ScenarioError(key, f"bad value {v!r}: must be a finite number")
+            if f.name.endswith("_scale"):
+                if not v > 0:
+                    raise ScenarioError(key, f"bad value {v!r}: a scale must be > 0")
+            elif v < 0:
+                raise ScenarioError(key, f"bad value {v!r}: must be >= 0")
+        if not isinstance(self.delay_steps, int):
+            raise ScenarioError("perturb.delay_steps", f"bad value {self.delay_steps!r}: a whole number of periods")
+
+    @property
+    def noise(self) -> tuple[float, float, float, float]:
+        return (self.noise_theta_rad, self.noise_theta_dot_radps, self.noise_p_m, self.noise_p_dot_mps)
+
+    @property
+    def acts_in_loop(self) -> bool:
+        """Whether the loop needs a :class:`Perturbation` (measurement noise or a delay)."""
+        return any(s > 0 for s in self.noise) or self.delay_steps > 0
+
+    @property
+    def active(self) -> dict[str, Any]:
+        """The keys that differ from their defaults (recorded with the run)."""
+        base = PerturbParams()
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) != getattr(base, f.name)}
+
+
+class Perturbation:
+    """The measurement and actuation stages of one run (the loop calls :meth:`observe` on every
+    measurement and :meth:`actuate` on every command)."""
+
+    def __init__(self, params: PerturbParams, seed: int) -> None:
+        self.params = params
+        self.seed = int(seed)
+        self.noisy = any(s > 0 for s in params.noise)
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(NOISE_STREAM,)))
+        self.queue: collections.deque = collections.deque()
+
+    def observe(self, meas: Measurement) -> Measurement:
+        """The measurement with Gaussian noise on θ, θ̇, p, ṗ (unchanged when no σ is set)."""
+        if not self.noisy:
+            return meas
+        s_th, s_thd, s_p, s_pd = self.params.noise
+        g = self.rng.standard_normal
+        n = len(meas.theta)
+        return meas._replace(theta=meas.theta + s_th * g(n), theta_dot=meas.theta_dot + s_thd * g(n),
+                             p=meas.p + s_p * g(2), p_dot=meas.p_dot + s_pd * g(2))
+
+    def actuate(self, tau: np.ndarray) -> np.ndarray:
+        """The torque that reaches the actuators this period: the command of ``delay_steps`` periods
+        ago (zeros until then)."""
+        k = self.params.delay_steps
+        if k == 0:
+            return tau
+        self.queue.append(np.array(tau, dtype=float))
+        if len(self.queue) > k:
+            return self.queue.popleft()
+        return np.zeros_like(tau, dtype=float)
+
+
+def initial_rng(seed: int) -> np.random.Generator:
+    """The stream of the initial-state randomization of a seed."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(INITIAL_STREAM,)))
+
+
+__all__ = ["INITIAL_STREAM", "NOISE_STREAM", "PerturbParams", "Perturbation", "initial_rng"]
