@@ -28,6 +28,15 @@ def cmd_list(args: argparse.Namespace) -> int:
     from controllers import PLANNED
     from snake_mj.scenarios import catalog_names, load
 
+    if getattr(args, "tasks", False):
+        from snake_mj.leaderboard import load_task, task_names
+
+        for name in task_names():
+            t = load_task(name)
+            print(f"{t.name}  robot={t.robot_kind}  base={t.base}  set={list(t.overrides)}\n    {t.description}\n"
+                  f"    success: {t.success}; score scales: {t.scales}")
+        return EXIT_OK
+
     width = max(len(n) for n in catalog_names())
     for name in catalog_names():
         sc = load(name)
@@ -128,6 +137,29 @@ def cmd_study(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_leaderboard(args: argparse.Namespace) -> int:
+    from snake_mj import leaderboard
+
+    seeds, duration = (2, 10.0) if args.quick else (args.seeds, 60.0)
+    if args.seeds is not None and not args.quick:
+        seeds = args.seeds
+    if args.duration is not None:
+        if not (args.duration > 0) or not math.isfinite(args.duration):
+            raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+        duration = args.duration
+    if seeds is None:
+        seeds = 10
+    if seeds < 1:
+        raise InputError(f"--seeds {seeds}: at least one seed")
+    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
+                          workers=args.jobs)
+    out = Path(res["runs"][0]["dir"]).parents[2] if res["runs"] else Path(args.out or ".")
+    print((out / "leaderboard.md").read_text())
+    print(f"output: {out}")
+    return EXIT_OK
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from snake_mj.compare import compare
 
@@ -141,7 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "(Mukherjee, Kar, Mukherjee 2021).")
     ap.add_argument("--version", action="version", version=f"snake-mj {snake_mj.__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("list", help="list the scenario catalog")
+    p = sub.add_parser("list", help="list the scenario catalog (--tasks: the benchmark tasks)")
+    p.add_argument("--tasks", action="store_true", help="list the versioned benchmark tasks with their definitions")
     p.set_defaults(func=cmd_list)
     p = sub.add_parser("run", help="run a scenario and write its run folder")
     p.add_argument("scenario", help="catalog name or path to a scenario TOML file")
@@ -169,6 +202,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd for the runs")
     p.set_defaults(func=cmd_study)
+    p = sub.add_parser("leaderboard", help="every controller on the versioned benchmark tasks over seeds: "
+                       "success rate, score with its 95 %% interval (leaderboard.md, .json, .png)")
+    p.add_argument("--tasks", nargs="+", help="task names (default: all; see `snake-mj list --tasks`)")
+    p.add_argument("--controllers", nargs="+", help="controller kinds or module:Class (default: the book's)")
+    p.add_argument("--seeds", type=int, help="seeds per (task, controller, engine) (default 10)")
+    p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
+    p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
+    p.add_argument("--quick", action="store_true", help="2 seeds of 10 s")
+    p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
+    p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
+    p.set_defaults(func=cmd_leaderboard)
     for extra in _EXTRA_COMMANDS:
         extra(sub)
     return ap

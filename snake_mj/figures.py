@@ -144,6 +144,28 @@ def scaling_figure(rows: list[dict[str, Any]], path: Path) -> Path:
         return _finish(fig, ax, path, "links n", "cost per control step [µs]", "Scaling with the number of links")
 
 
+def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Mean score with its 95 % interval per controller, one panel per (task, engine)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    panels = sorted({(r["task"], r["engine"]) for r in rows})
+    with plt.rc_context(_STYLE):
+        fig, axes = plt.subplots(len(panels), 1, figsize=(6.4, 1.0 + 0.32 * max(len(rows), 4)), squeeze=False)
+        for ax, (task, engine) in zip(axes[:, 0], panels):
+            rs = [r for r in rows if r["task"] == task and r["engine"] == engine][::-1]
+            y = np.arange(len(rs))
+            means = [r["score_mean"] or 0.0 for r in rs]
+            err = [r["score_ci95"] or 0.0 for r in rs]
+            ax.barh(y, means, xerr=err, color="tab:blue", alpha=0.8, capsize=3)
+            ax.set_yticks(y, [f"{r['controller']} ({r['success_rate']:.0%})" for r in rs])
+            ax.set_xlim(0, 1)
+            ax.set_title(f"{task} on {engine}", fontsize=9)
+        axes[-1, 0].set_xlabel("score [0, 1] (mean ± 95 % CI over seeds; success rate in brackets)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return path
+
+
 def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray], out: Path,
                        channel_width_m: float | None = None) -> list[Path]:
     """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case)."""

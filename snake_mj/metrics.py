@@ -128,6 +128,7 @@ def compute(res: RunResult) -> dict[str, Any]:
         "wall_time_s": res.wall_time_s,
         "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,
+        "controller_us_per_step": 1e6 * float(tot.get("controller_s", 0.0)) / max(res.steps - 1, 1),
         "mujoco_warnings": int(tot["warnings"]) if res.engine == "mujoco" else None,
         "nan_detected": bool(res.status == "diverged" and "NaN" in res.reason),
         "signals": {name: s.as_dict() for name, s in res.signals.items() if name in ts},

@@ -200,7 +200,8 @@ def run_loop(
     rec = Recorder(steps // stride + 2)
     tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
-               health_samples=0)
+               health_samples=0, controller_s=0.0)
+    clock = time.perf_counter
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
@@ -218,8 +219,11 @@ def run_loop(
                 meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot, tau_applied, ref)
                 if perturbation is not None:
                     meas = perturbation.observe(meas)
+                c0 = clock()
                 try:
                     out, tau_cmd = _controller_step(controller, meas, n - 1, rename)
+                    if k:  # the controller's own compute time (the first step loads compiled code)
+                        tot["controller_s"] += clock() - c0
                 except ControllerFailed:
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise

@@ -17,13 +17,13 @@ import re
 import time
 import tomllib
 import traceback
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from snake_mj.claims import DIRECTION_MARGIN, SIZE_BAND, Claim, evaluate, metric_value, parse_claim
 from snake_mj.errors import ScenarioError
+from snake_mj.executor import run_all
 from snake_mj.scenarios import ENGINES, catalog_dir
 
 TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
@@ -140,11 +140,7 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
     extra = (f"duration_s={duration_s!r}",) if duration_s is not None else ()
     tasks = [(r, e, extra, str(out / "runs" / f"{slug(r.label)}-{e}"), rrd) for e in engines for r in study.runs]
     t0 = time.perf_counter()
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            rows = list(pool.map(_one_run, tasks))
-    else:
-        rows = [_one_run(t) for t in tasks]
+    rows = run_all(_one_run, tasks, jobs)
     wall = time.perf_counter() - t0
     for e in engines:
         done = [r for r in rows if r["engine"] == e and Path(r["dir"], "metrics.json").exists()]

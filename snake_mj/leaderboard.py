@@ -1,0 +1,208 @@
+"""``snake-mj leaderboard``: every controller on the versioned benchmark tasks, over seeds, scored.
+
+A task (``snake_mj/scenarios/tasks/<name>.toml``) is a base scenario, the overrides that define it
+(friction, perturbations; see :mod:`snake_mj.perturb`), a success rule and the score's scales
+(:mod:`snake_mj.score`). A released task never changes: a change is a new version (``-v2``).
+A controller enters by its kind with its own defaults (the book's chapter gains: Tables 2.3, 2.4,
+3.2, 4.2, 5.2, 5.3-5.4, 6.2, 6.4), or as a user's ``module:Class`` / ``file.py:Class``. Each
+(task, controller, engine, seed) is one ordinary run folder under ``OUT/runs/``; the board is
+``leaderboard.md``, ``leaderboard.json`` and ``leaderboard.png``. The same seeds give the same board.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from snake_mj.errors import ScenarioError
+from snake_mj.executor import run_all
+from snake_mj.scenarios import catalog_dir
+from snake_mj.score import mean_ci95, score, success
+
+BOARD_VERSION = 1
+"""Version of the leaderboard's format and scoring (bumped with any change to either)."""
+
+BOOK_CONTROLLERS: dict[str, tuple[tuple[str, str], ...]] = {
+    "planar": (("C1", "baseline"), ("C2 SMC", "smc"), ("C3 ASMC", "asmc"), ("C4 TDC", "tdc"), ("C5 ARTDC", "artdc"),
+               ("C6 flat", "flat"), ("C7 flat ARC", "flat-arc")),
+    "channel": (("C8", "channel-baseline"), ("C9 flat ARC", "channel-flat-arc")),
+}
+"""The book's controllers entered by default, by the robot kind they drive."""
+
+_TASK_KEYS = {"name", "description", "robot_kind", "base", "set", "success", "score"}
+_SUCCESS_KEYS = {"min_distance_m", "max_rms_head_angle_error_rad", "inside_channel"}
+_SCORE_KEYS = {"head_scale_rad", "torque_scale_nm"}
+METRIC_KEYS = ("distance_m", "mean_vt_mps", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
+               "mean_torque_norm_nm", "torque_saturation_fraction", "controller_us_per_step")
+
+
+@dataclass(frozen=True)
+class BenchTask:
+    """One versioned benchmark task (see the module docstring)."""
+
+    name: str
+    description: str
+    robot_kind: str
+    base: str
+    overrides: tuple[str, ...]
+    success: dict[str, Any]
+    scales: dict[str, float]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "description": self.description, "robot_kind": self.robot_kind, "base": self.base,
+                "set": list(self.overrides), "success": self.success, "score": self.scales}
+
+
+def tasks_dir() -> Path:
+    return catalog_dir() / "tasks"
+
+
+def task_names() -> list[str]:
+    """The released tasks, sorted."""
+    return sorted(p.stem for p in tasks_dir().glob("*.toml"))
+
+
+def load_task(name: str) -> BenchTask:
+    """A released task by name (strict keys; errors name the key)."""
+    path = tasks_dir() / f"{name}.toml"
+    if not path.exists():
+        raise ScenarioError("--tasks", f"{name!r}: no such task (tasks: {task_names()})")
+    d = tomllib.loads(path.read_text())
+    for k, allowed, where in ((d, _TASK_KEYS, ""), (d.get("success", {}), _SUCCESS_KEYS, "success."),
+                              (d.get("score", {}), _SCORE_KEYS, "score.")):
+        for key in k:
+            if key not in allowed:
+                raise ScenarioError(f"{name}: {where}{key}", f"unknown key (keys: {sorted(allowed)})")
+    if d.get("name") != name:
+        raise ScenarioError(f"{name}: name", f"{d.get('name')!r} differs from the file name")
+    return BenchTask(name, d["description"], d["robot_kind"], d["base"], tuple(d.get("set", ())),
+                     dict(d["success"]), dict(d["score"]))
+
+
+def _one(job: tuple[BenchTask, str, str, str, int, float, str]) -> dict[str, Any]:
+    task, label, kind, engine, seed, duration, out_dir = job
+    from snake_mj import api
+    from snake_mj.scenarios import load
+
+    row: dict[str, Any] = {"task": task.name, "controller": label, "kind": kind, "engine": engine, "seed": seed,
+                           "dir": out_dir}
+    sc = load(task.base, list(task.overrides) + [f"controller.kind={kind!r}", f"seed={seed}",
+                                                 f"duration_s={duration!r}"])
+    res = api.simulate(sc, engine)
+    m = api.write_run(res, Path(out_dir), rrd=False).metrics
+    ok, why = success(m, task.success)
+    s, terms = score(m, task.success, task.scales, sc["reference"]["speed_mps"])
+    row.update(status=m["status"], reason=m.get("reason") or "", success=ok, why=why, score=s, terms=terms,
+               metrics={k: m.get(k) for k in METRIC_KEYS})
+    return row
+
+
+def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[str, str]]:
+    """(label, kind) of the controllers to enter on a task of ``robot_kind``."""
+    from snake_mj.build import controller_class
+
+    if not names:
+        return list(BOOK_CONTROLLERS.get(robot_kind, ()))
+    labels = {kind: label for label, kind in sum(BOOK_CONTROLLERS.values(), ())}
+    out = []
+    for n in names:
+        cls = controller_class(n)  # an unknown kind is an error naming it
+        if robot_kind in cls.robot_kinds:
+            out.append((labels.get(n, n), n))
+    return out
+
+
+def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
+        engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
+        workers: int = 1) -> dict[str, Any]:
+    """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json."""
+    if seeds < 1:
+        raise ScenarioError("--seeds", f"{seeds}: at least one seed")
+    chosen = [load_task(t) for t in (tasks or task_names())]
+    out = Path(out) if out else Path("runs") / f"leaderboard-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
+    jobs, entered = [], set()
+    for t in chosen:
+        for label, kind in resolve_controllers(controllers, t.robot_kind):
+            entered.add(kind)
+            for e in engines:
+                for s in range(seeds):
+                    d = out / "runs" / t.name / f"{kind.replace(':', '_').replace('/', '_')}-{e}-seed{s}"
+                    jobs.append((t, label, kind, e, s, float(duration_s), str(d)))
+    if controllers and not entered:
+        raise ScenarioError("--controllers", f"{controllers} drive none of the tasks' robots")
+    t0 = time.perf_counter()
+    results = run_all(_one, jobs, workers)
+    for job, r in zip(jobs, results):  # a job that raised: its row with the reason
+        if "task" not in r:
+            t, label, kind, e, s, _, d = job
+            r.update(task=t.name, controller=label, kind=kind, engine=e, seed=s, dir=d, success=False, score=0.0,
+                     why=r.get("reason", ""), metrics={})
+    board = aggregate(results)
+    from snake_mj.provenance import provenance
+
+    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() for t in chosen], "engines": list(engines),
+              "seeds": seeds, "duration_s": duration_s, "wall_time_s": time.perf_counter() - t0,
+              "provenance": provenance(), "rows": board, "runs": results}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
+    (out / "leaderboard.md").write_text(markdown(result))
+    from snake_mj.figures import leaderboard_figure
+
+    leaderboard_figure(board, out / "leaderboard.png")
+    return result
+
+
+def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (controller, task, engine): mean score with its 95 % interval, success rate,
+    mean metrics over the completed seeds; ranked by success rate, then score."""
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for r in results:
+        groups.setdefault((r["controller"], r["task"], r["engine"]), []).append(r)
+    rows = []
+    for (ctrl, task, engine), rs in groups.items():
+        mean, ci = mean_ci95([r["score"] for r in rs])
+        done = [r["metrics"] for r in rs if r.get("status") == "completed"]
+        metrics = {k: (sum(m[k] for m in done if m.get(k) is not None) / max(1, sum(m.get(k) is not None for m in done)))
+                   if any(m.get(k) is not None for m in done) else None for k in METRIC_KEYS}
+        fails = sorted({(r.get("why") or r.get("reason") or "").split(": distance")[0].split(": RMS")[0]
+                        for r in rs if not r.get("success")} - {""})
+        rows.append({"controller": ctrl, "task": task, "engine": engine, "n_seeds": len(rs),
+                     "success_rate": sum(bool(r.get("success")) for r in rs) / len(rs), "score_mean": mean,
+                     "score_ci95": ci, "metrics": metrics, "failures": fails[:3]})
+    rows.sort(key=lambda r: (r["task"], r["engine"], -r["success_rate"], -(r["score_mean"] or 0.0)))
+    return rows
+
+
+def _f(v: Any, fmt: str = ".3g") -> str:
+    return "–" if v is None else format(v, fmt)
+
+
+def markdown(result: dict[str, Any]) -> str:
+    lines = [f"# snake_mj leaderboard (format v{result['version']})", "",
+             f"{result['seeds']} seed(s) × {result['duration_s']:g} s per run; engines: {', '.join(result['engines'])}; "
+             f"commit {result['provenance'].get('git_commit') or result['provenance'].get('source_sha256', '?')}; "
+             f"wall time {result['wall_time_s']:.0f} s. Score and success: `snake_mj/score.py`.", ""]
+    for t in result["tasks"]:
+        lines += [f"## {t['name']}", "", t["description"], ""]
+        for e in result["engines"]:
+            rows = [r for r in result["rows"] if r["task"] == t["name"] and r["engine"] == e]
+            if not rows:
+                continue
+            lines += [f"### {e}", "", "| rank | controller | success | score (95 % CI) | RMS θ̃_n [rad] | mean v_t [m/s] | "
+                      "mean ‖τ‖ [N m] | controller µs/step | why not |", "|---|---|---|---|---|---|---|---|---|"]
+            for i, r in enumerate(rows, 1):
+                m = r["metrics"]
+                ci = f" ± {r['score_ci95']:.3f}" if r["score_ci95"] is not None else ""
+                why = "; ".join(r["failures"]).replace("|", "\\|")[:120]
+                lines.append(f"| {i} | {r['controller']} | {r['success_rate']:.0%} | {_f(r['score_mean'], '.3f')}{ci} | "
+                             f"{_f(m.get('rms_head_angle_error_rad'))} | {_f(m.get('mean_vt_mps'))} | "
+                             f"{_f(m.get('mean_torque_norm_nm'))} | {_f(m.get('controller_us_per_step'), '.0f')} | {why} |")
+            lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["BOARD_VERSION", "BOOK_CONTROLLERS", "BenchTask", "aggregate", "load_task", "markdown", "run", "task_names"]
