@@ -16,7 +16,7 @@ from typing import Any, Callable
 from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
-from snake_mj.perturb import PerturbParams, Perturbation, initial_rng
+from snake_mj.perturb import PerturbParams, Perturbation, initial_offsets
 from snake_mj.plant_base import Plant
 from snake_mj.runner import RunConfig
 from snake_mj.scenarios import Scenario
@@ -82,10 +82,7 @@ def initial_state(sc: Scenario) -> BookState:
     st = BookState.straight(sc["robot"]["n"], ini["heading_rad"], tuple(ini["p_m"]))
     p = perturb_params(sc)
     if p.initial_heading_sd_rad > 0 or p.initial_posture_sd_rad > 0:
-        rng = initial_rng(sc["seed"])
-        n = sc["robot"]["n"]
-        dtheta = p.initial_heading_sd_rad * rng.standard_normal() + p.initial_posture_sd_rad * rng.standard_normal(n)
-        st = BookState(st.theta + dtheta, st.p, st.theta_dot, st.p_dot)
+        st = BookState(st.theta + initial_offsets(p, sc["seed"], sc["robot"]["n"]), st.p, st.theta_dot, st.p_dot)
     return st
 
 

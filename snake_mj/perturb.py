@@ -17,9 +17,10 @@ existing run is unchanged, bit for bit):
 | ``initial_posture_sd_rad`` | rad | σ of independent Gaussian offsets of each initial link angle |
 
 Each random perturbation draws from its own stream of the scenario's ``seed``
-(``numpy.random.SeedSequence(seed, spawn_key=(k,))``: k = 1 measurement noise, k = 2 the initial
-state), independent of the friction schedule's stream (``default_rng(seed)``): enabling noise
-leaves the friction draws of the same seed unchanged (``tests/test_perturb.py``).
+(``numpy.random.SeedSequence(seed, spawn_key=(k,))``, k in :data:`STREAMS`: one per noise
+channel θ, θ̇, p, ṗ, one for the initial heading, one for the initial posture), independent of
+the friction schedule's stream (``default_rng(seed)``) and of each other: enabling one leaves
+the draws of every other of the same seed unchanged (``tests/test_perturb.py``).
 
 The controller's ``Measurement.tau_applied`` is the torque the actuators applied in the last
 period (after the delay and the saturation): what the plant did, as a torque sensor reports it.
@@ -37,8 +38,14 @@ import numpy as np
 from controllers.base import Measurement
 from snake_mj.errors import ScenarioError
 
-NOISE_STREAM, INITIAL_STREAM = 1, 2
+STREAMS = {"noise_theta": 1, "noise_theta_dot": 2, "noise_p": 3, "noise_p_dot": 4, "initial_heading": 5,
+           "initial_posture": 6}
 """Spawn keys of the perturbation streams of a seed (the friction schedule uses the seed itself)."""
+
+
+def stream(seed: int, name: str) -> np.random.Generator:
+    """The generator of one perturbation stream of ``seed``."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(STREAMS[name],)))
 
 
 @dataclass(frozen=True)
@@ -99,18 +106,21 @@ class Perturbation:
         self.reset()
 
     def reset(self) -> None:
-        self.rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(NOISE_STREAM,)))
+        self.rngs = [stream(self.seed, k) for k in ("noise_theta", "noise_theta_dot", "noise_p", "noise_p_dot")]
         self.queue: collections.deque = collections.deque()
 
     def observe(self, meas: Measurement) -> Measurement:
-        """The measurement with Gaussian noise on θ, θ̇, p, ṗ (unchanged when no σ is set)."""
+        """The measurement with Gaussian noise on θ, θ̇, p, ṗ (each from its own stream; a channel
+        whose σ is 0 is untouched and draws nothing)."""
         if not self.noisy:
             return meas
-        s_th, s_thd, s_p, s_pd = self.params.noise
-        g = self.rng.standard_normal
-        n = len(meas.theta)
-        return meas._replace(theta=meas.theta + s_th * g(n), theta_dot=meas.theta_dot + s_thd * g(n),
-                             p=meas.p + s_p * g(2), p_dot=meas.p_dot + s_pd * g(2))
+        fields_ = ("theta", "theta_dot", "p", "p_dot")
+        new = {}
+        for name, sigma, rng in zip(fields_, self.params.noise, self.rngs):
+            if sigma > 0:
+                x = getattr(meas, name)
+                new[name] = x + sigma * rng.standard_normal(len(x))
+        return meas._replace(**new)
 
     def actuate(self, tau: np.ndarray) -> np.ndarray:
         """The torque that reaches the actuators this period: the command of ``delay_steps`` periods
@@ -124,9 +134,15 @@ class Perturbation:
         return np.zeros_like(tau, dtype=float)
 
 
-def initial_rng(seed: int) -> np.random.Generator:
-    """The stream of the initial-state randomization of a seed."""
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(INITIAL_STREAM,)))
+def initial_offsets(params: PerturbParams, seed: int, n: int) -> np.ndarray:
+    """The seeded offsets of the n initial link angles: one heading offset for all (its stream) plus
+    one independent offset per link (the posture stream); zeros when both σ are 0."""
+    out = np.zeros(n)
+    if params.initial_heading_sd_rad > 0:
+        out += params.initial_heading_sd_rad * stream(seed, "initial_heading").standard_normal()
+    if params.initial_posture_sd_rad > 0:
+        out += params.initial_posture_sd_rad * stream(seed, "initial_posture").standard_normal(n)
+    return out
 
 
-__all__ = ["INITIAL_STREAM", "NOISE_STREAM", "PerturbParams", "Perturbation", "initial_rng"]
+__all__ = ["STREAMS", "PerturbParams", "Perturbation", "initial_offsets", "stream"]

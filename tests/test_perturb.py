@@ -109,6 +109,17 @@ def test_initial_randomization_is_seeded() -> None:
     assert a.theta[0] != c.theta[0]
     d = build.initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1"]))
     assert np.ptp(d.theta) > 0 and np.array_equal(d.p, [0.0, 0.0])
+    both = build.initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1",
+                                                      "perturb.initial_heading_sd_rad=0.3"]))
+    np.testing.assert_allclose(both.theta, a.theta + d.theta, rtol=1e-12)  # each from its own stream
+
+
+def test_each_noise_channel_has_its_own_stream() -> None:
+    """Adding noise on θ̇ leaves the θ noise of the same seed unchanged."""
+    a = _probe_run(["perturb.noise_theta_rad=0.01"])[1].seen
+    b = _probe_run(["perturb.noise_theta_rad=0.01", "perturb.noise_theta_dot_radps=0.1"])[1].seen
+    np.testing.assert_array_equal(a[0].theta, b[0].theta)
+    assert not np.array_equal(a[0].theta_dot, b[0].theta_dot)
 
 
 @pytest.mark.parametrize("override", ["perturb.noise_theta_rad=-0.1", "perturb.delay_steps=-1",
