@@ -160,6 +160,24 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from snake_mj import sweep
+
+    if args.executor != "local":
+        raise InputError(f"--executor {args.executor}: only 'local' exists in this version (Ray: issue 15)")
+    if args.duration is not None and (not (args.duration > 0) or not math.isfinite(args.duration)):
+        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    if args.random and args.samples < 1:
+        raise InputError(f"--samples {args.samples}: at least one sample")
+    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
+                  args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None, args.workers)
+    bad = [r for r in t["rows"] if r["status"] == "failed"]
+    print(f"{len(t['rows'])} runs: {t['ran']} run now, {t['skipped']} skipped (already complete), "
+          f"{t['retried']} retried once, {len(bad)} failed; table sweep.csv / sweep.json")
+    return EXIT_OK
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from snake_mj.compare import compare
 
@@ -213,6 +231,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
     p.set_defaults(func=cmd_leaderboard)
+    p = sub.add_parser("sweep", help="a scenario over a grid / random samples of its keys, seeds and engines; "
+                       "resumable (sweep.csv, sweep.json, figures)")
+    p.add_argument("scenario")
+    p.add_argument("--grid", action="append", metavar="KEY=V1,V2,...", help="values of a key (TOML), repeatable")
+    p.add_argument("--random", action="append", metavar="KEY=LO:HI", help="a key drawn uniformly, repeatable")
+    p.add_argument("--samples", type=int, default=1, help="random draws per grid point (default 1)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per point (default 1)")
+    p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="mujoco")
+    p.add_argument("--duration", type=float, help="simulated seconds per run (default: the scenario's)")
+    p.add_argument("--executor", default="local", help="local (a process pool); ray is not in this version")
+    p.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    p.add_argument("--out", help="output folder (default runs/sweep-<scenario>/; rerun to resume)")
+    p.set_defaults(func=cmd_sweep)
     for extra in _EXTRA_COMMANDS:
         extra(sub)
     return ap

@@ -166,6 +166,36 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
+def sweep_figures(rows: list[dict[str, Any]], keys: list[str], metrics: tuple[str, ...], out: Path) -> list[Path]:
+    """One figure per swept key: each metric against the key's values (every run a dot, one
+    colour per engine), the completed runs only."""
+    out.mkdir(parents=True, exist_ok=True)
+    made = []
+    done = [r for r in rows if r.get("status") == "completed"]
+    with plt.rc_context(_STYLE):
+        for key in keys:
+            vals = [r["params"].get(key) for r in done]
+            if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals) or not vals:
+                continue
+            fig, axes = plt.subplots(len(metrics), 1, figsize=(6.4, 1.9 * len(metrics)), sharex=True, squeeze=False)
+            for ax, mk in zip(axes[:, 0], metrics):
+                for eng in sorted({r["engine"] for r in done}):
+                    pts = [(r["params"][key], r["metrics"].get(mk)) for r in done if r["engine"] == eng]
+                    pts = [(x, y) for x, y in pts if isinstance(y, (int, float))]
+                    if pts:
+                        x, y = zip(*pts)
+                        ax.plot(x, y, "o", ms=4, alpha=0.7, label=eng)
+                ax.set_ylabel(mk, fontsize=8)
+            axes[0, 0].legend(fontsize=8)
+            axes[-1, 0].set_xlabel(key)
+            fig.tight_layout()
+            path = out / f"{key.replace('.', '_')}.png"
+            fig.savefig(path, dpi=100)
+            plt.close(fig)
+            made.append(path)
+    return made
+
+
 def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray], out: Path,
                        channel_width_m: float | None = None) -> list[Path]:
     """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case)."""

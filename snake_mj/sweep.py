@@ -1,0 +1,192 @@
+"""``snake-mj sweep``: one scenario over a grid and random samples of its keys, seeds and engines;
+resumable and lossless.
+
+Every combination is one run with its own run folder ``OUT/runs/<id>/``, where ``id`` hashes the
+resolved scenario, the engine, the code's revision (git commit, or a hash of the package source
+outside a checkout; a checkout with local changes adds a hash of them) and the metrics schema, so
+that a resumed sweep never reuses results of other code or other settings. A run folder is written
+under a temporary name and renamed when complete: an interrupted sweep leaves only complete folders.
+Rerunning the same sweep skips the completed and diverged runs (a divergence is a result) and redoes
+missing or failed ones; a run that fails is retried once and never stops the sweep. The table of all
+runs is ``sweep.csv`` and ``sweep.json`` (the resolved parameters and every scalar metric), with a
+figure of each main metric against each swept key. Runs go through :mod:`snake_mj.executor`.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from snake_mj.errors import ScenarioError
+from snake_mj.executor import run_all
+from snake_mj.scenarios import load, parse_override
+
+FIGURE_METRICS = ("distance_m", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
+                  "mean_torque_norm_nm")
+
+
+def parse_grid(items: list[str]) -> dict[str, list[Any]]:
+    """``key=v1,v2,...`` → {key: [values parsed as TOML]} (errors name the item)."""
+    out: dict[str, list[Any]] = {}
+    for item in items:
+        if "=" not in item:
+            raise ScenarioError(f"--grid {item}", "must look like key=v1,v2,...")
+        key, raw = item.split("=", 1)
+        vals = [parse_override(f"{key}={v}")[1] for v in raw.split(",") if v.strip()]
+        if not vals:
+            raise ScenarioError(f"--grid {item}", "needs at least one value")
+        out[key.strip()] = vals
+    return out
+
+
+def parse_random(items: list[str]) -> dict[str, tuple[float, float]]:
+    """``key=lo:hi`` → {key: (lo, hi)} (uniform; errors name the item)."""
+    out = {}
+    for item in items:
+        try:
+            key, raw = item.split("=", 1)
+            lo, hi = (float(x) for x in raw.split(":"))
+        except ValueError:
+            raise ScenarioError(f"--random {item}", "must look like key=lo:hi") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise ScenarioError(f"--random {item}", "needs finite lo <= hi")
+        out[key.strip()] = (lo, hi)
+    return out
+
+
+def _code_revision() -> str:
+    from snake_mj.provenance import METRICS_SCHEMA_VERSION, source_revision
+
+    rev = source_revision()
+    code = rev.get("git_commit") or rev.get("source_sha256") or "unknown"
+    if rev.get("git_dirty"):  # local changes: hash the package source too
+        h = hashlib.sha256()
+        root = Path(__file__).resolve().parent.parent
+        for pkg in ("snake_mj", "controllers"):
+            for f in sorted((root / pkg).rglob("*.py")) + sorted((root / pkg).rglob("*.toml")):
+                h.update(f.read_bytes())
+        code += "+" + h.hexdigest()[:16]
+    return f"{code}/schema{METRICS_SCHEMA_VERSION}"
+
+
+def run_id(scenario_toml: str, engine: str, revision: str) -> str:
+    """The run folder name: a hash of the resolved scenario (seed included), engine and code revision."""
+    return hashlib.sha256("\n".join((scenario_toml, engine, revision)).encode()).hexdigest()[:16]
+
+
+def points(grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]], samples: int,
+           sample_seed: int = 0) -> list[dict[str, Any]]:
+    """The parameter points: the grid's product, each combined with ``samples`` random draws
+    (uniform, from ``default_rng(sample_seed)``; one point with no random keys)."""
+    keys = list(grid)
+    combos = [dict(zip(keys, c)) for c in itertools.product(*(grid[k] for k in keys))] or [{}]
+    if not rand:
+        return combos
+    rng = np.random.default_rng(sample_seed)
+    draws = [{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in rand.items()} for _ in range(samples)]
+    return [{**c, **d} for c in combos for d in draws]
+
+
+def _one(job: tuple[str, list[str], str, str, dict[str, Any]]) -> dict[str, Any]:
+    scenario, overrides, engine, final, params = job
+    from snake_mj import api
+
+    final_dir = Path(final)
+    tmp = final_dir.parent / f".tmp-{final_dir.name}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    sc = load(scenario, overrides)
+    res = api.simulate(sc, engine)
+    m = api.write_run(res, tmp, rrd=False).metrics
+    if final_dir.exists():  # a failed earlier attempt
+        shutil.rmtree(final_dir)
+    os.replace(tmp, final_dir)  # complete folders only
+    return {"id": final_dir.name, "engine": engine, "params": params, "status": m["status"],
+            "reason": m.get("reason") or "", "metrics": {k: v for k, v in m.items() if _scalar(v)}}
+
+
+def _toml(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return json.dumps(v) if isinstance(v, str) else repr(v)
+
+
+def _scalar(v: Any) -> bool:
+    return v is None or (isinstance(v, (int, float, str, bool)) and not isinstance(v, dict))
+
+
+def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]] | None = None,
+        samples: int = 1, seeds: int = 1, engines: tuple[str, ...] = ("mujoco",), duration_s: float | None = None,
+        out: Path | None = None, workers: int = 1) -> dict[str, Any]:
+    """Run (or resume) a sweep; return the table as a dict (also written to ``out``)."""
+    rand = rand or {}
+    if seeds < 1:
+        raise ScenarioError("--seeds", f"{seeds}: at least one seed")
+    out = Path(out) if out else Path("runs") / f"sweep-{Path(scenario).stem}"
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    revision = _code_revision()
+    jobs, skipped, rows = [], 0, []
+    for pt in points(grid, rand, samples):
+        for s in range(seeds):
+            overrides = [f"{k}={_toml(v)}" for k, v in pt.items()]
+            overrides += [f"seed={s}"] + ([f"duration_s={duration_s!r}"] if duration_s is not None else [])
+            sc = load(scenario, overrides)  # bad keys fail here, before any run
+            for e in engines:
+                rid = run_id(sc.to_toml(), e, revision)
+                final = out / "runs" / rid
+                params = {**pt, "seed": s}
+                mpath = final / "metrics.json"
+                if mpath.exists():
+                    m = json.loads(mpath.read_text())
+                    if m.get("status") in ("completed", "diverged"):
+                        skipped += 1
+                        rows.append({"id": rid, "engine": e, "params": params, "status": m["status"],
+                                     "reason": m.get("reason") or "", "metrics": {k: v for k, v in m.items()
+                                                                                 if _scalar(v)}})
+                        continue
+                jobs.append((scenario, overrides, e, str(final), params))
+    t0 = time.perf_counter()
+    results = run_all(_one, jobs, workers)
+    retry = [j for j, r in zip(jobs, results) if r.get("status") == "failed"]
+    retried = run_all(_one, retry, workers) if retry else []
+    it = iter(retried)
+    for j, r in zip(jobs, results):
+        if r.get("status") == "failed":
+            r2 = next(it)
+            r = r2 if r2.get("status") != "failed" else {**r2, "retried": True}
+        if "id" not in r:  # the job itself raised: record it with its reason
+            r = {"id": Path(j[3]).name, "engine": j[2], "params": j[4], "status": "failed",
+                 "reason": r.get("reason", ""), "metrics": {}}
+        rows.append(r)
+    table = {"scenario": scenario, "revision": revision, "grid": grid, "random": {k: list(v) for k, v in rand.items()},
+             "samples": samples, "seeds": seeds, "engines": list(engines), "skipped": skipped, "ran": len(jobs),
+             "retried": len(retry), "wall_time_s": time.perf_counter() - t0, "rows": rows}
+    _write_table(table, out)
+    return table
+
+
+def _write_table(table: dict[str, Any], out: Path) -> None:
+    (out / "sweep.json").write_text(json.dumps(table, indent=2, default=str))
+    rows = table["rows"]
+    pkeys = sorted({k for r in rows for k in r["params"]})
+    mkeys = sorted({k for r in rows for k in r["metrics"]} - {"scenario_file"})
+    with open(out / "sweep.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["id", "engine", "status", *pkeys, *mkeys])
+        for r in rows:
+            w.writerow([r["id"], r["engine"], r["status"], *(r["params"].get(k) for k in pkeys),
+                        *(r["metrics"].get(k) for k in mkeys)])
+    from snake_mj.figures import sweep_figures
+
+    sweep_figures(rows, [k for k in pkeys if k != "seed"], FIGURE_METRICS, out / "figures")
+
+
+__all__ = ["parse_grid", "parse_random", "points", "run", "run_id"]
