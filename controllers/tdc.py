@@ -202,8 +202,6 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     return tau, fphi, m
 
 
-_outer_jit = numba.njit(cache=True)(_outer)
-
 
 @register_jitable
 def norm2x2(a: float, b: float, c: float, d: float) -> float:

@@ -78,6 +78,14 @@ def _print_metrics(m: dict[str, Any], out: Path) -> None:
     print(f"output: {out}")
 
 
+def _duration(args: argparse.Namespace) -> float | None:
+    """``--duration`` checked (a positive finite number of seconds) or None when not given."""
+    d = args.duration
+    if d is not None and not (d > 0 and math.isfinite(d)):
+        raise InputError(f"--duration {d}: must be a positive number of seconds")
+    return d
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from snake_mj import api
     from snake_mj.scenarios import load
@@ -85,9 +93,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     overrides = list(args.set or [])
     if args.seed is not None:
         overrides.append(f"seed={args.seed}")
-    if args.duration is not None:
-        if not (args.duration > 0) or not math.isfinite(args.duration):
-            raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    if _duration(args) is not None:
         overrides.append(f"duration_s={args.duration!r}")
     sc = load(args.scenario, overrides)
     if args.video:  # fail before simulating, not after
@@ -118,8 +124,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     from snake_mj.study import load_study, run_study
 
     study = load_study(args.name)
-    if args.duration is not None and (not (args.duration > 0) or not math.isfinite(args.duration)):
-        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    _duration(args)
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: must be >= 1")
     engines = None if args.engine == "both" else (args.engine,)
@@ -127,9 +132,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise InputError(f"--engine {args.engine}: study {study.name!r} is about {list(study.engines)}")
     out = Path(args.out) if args.out else None
     res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd)
-    out_dir = Path(res["runs"][0]["dir"]).parent.parent
-    print((out_dir / "claims.md").read_text())
-    print(f"output: {out_dir}")
+    print((Path(res["out"]) / "claims.md").read_text())
+    print(f"output: {res['out']}")
     bad = [r for r in res["runs"] if r["status"] in ("failed", "diverged")]
     if bad:
         return _fail("; ".join(f"{r['label']} on {r['engine']}: {r['status']}: {r['reason']}" for r in bad),
@@ -140,23 +144,13 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_leaderboard(args: argparse.Namespace) -> int:
     from snake_mj import leaderboard
 
-    seeds, duration = (2, 10.0) if args.quick else (args.seeds, 60.0)
-    if args.seeds is not None and not args.quick:
-        seeds = args.seeds
-    if args.duration is not None:
-        if not (args.duration > 0) or not math.isfinite(args.duration):
-            raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
-        duration = args.duration
-    if seeds is None:
-        seeds = 10
-    if seeds < 1:
-        raise InputError(f"--seeds {seeds}: at least one seed")
+    seeds = 2 if args.quick else (10 if args.seeds is None else args.seeds)
+    duration = _duration(args) or (10.0 if args.quick else 60.0)
     engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
                           workers=args.jobs)
-    out = Path(res["runs"][0]["dir"]).parents[2] if res["runs"] else Path(args.out or ".")
-    print((out / "leaderboard.md").read_text())
-    print(f"output: {out}")
+    print((Path(res["out"]) / "leaderboard.md").read_text())
+    print(f"output: {res['out']}")
     return EXIT_OK
 
 
@@ -165,8 +159,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.executor != "local":
         raise InputError(f"--executor {args.executor}: only 'local' exists in this version (Ray: issue 15)")
-    if args.duration is not None and (not (args.duration > 0) or not math.isfinite(args.duration)):
-        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    _duration(args)
     if args.random and args.samples < 1:
         raise InputError(f"--samples {args.samples}: at least one sample")
     engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
@@ -252,8 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_crosscheck(args: argparse.Namespace) -> int:
     from snake_mj import crosscheck
 
-    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
-        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    _duration(args)
     out = Path(args.out or "runs/crosscheck")
     cases = crosscheck.cases_for(args.scenario)
     res = crosscheck.run(cases, args.duration, out, workers=args.workers)

@@ -131,14 +131,11 @@ class SnakeEnv(dm_env.Environment):
                 "vt_error": np.array([err["vt_error"]])}
 
     def _reward(self, obs: dict[str, np.ndarray]) -> float:
-        from snake_mj.score import WEIGHTS
+        from snake_mj.score import combine
 
-        sc = self.bench.scales
-        v_ref = self.scenario["reference"]["speed_mps"]
-        terms = {"tracking": math.exp(-abs(float(obs["head_angle_error"][0])) / sc["head_scale_rad"]),
-                 "progress": max(0.0, 1.0 - abs(float(obs["vt_error"][0])) / v_ref),
-                 "effort": math.exp(-float(np.linalg.norm(self._tau_applied)) / sc["torque_scale_nm"])}
-        return float(sum(WEIGHTS[k] * v for k, v in terms.items()))
+        return float(combine(float(obs["head_angle_error"][0]), float(obs["vt_error"][0]),
+                             self.scenario["reference"]["speed_mps"], float(np.linalg.norm(self._tau_applied)),
+                             self.bench.scales)[0])
 
 
 def load(task_name: str, engine: str = "mujoco", seed: int | None = None, **kwargs: Any) -> SnakeEnv:

@@ -8,7 +8,6 @@ come back in submission order.
 
 from __future__ import annotations
 
-import os
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Iterable
@@ -23,12 +22,12 @@ def _guarded(args: tuple[Callable[[Any], dict[str, Any]], Any]) -> dict[str, Any
 
 
 def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: int = 1) -> list[dict[str, Any]]:
-    """``[fn(item) for item in items]``, on ``workers`` local processes when > 1 (at most the CPU
-    count is useful); an exception inside ``fn`` gives ``{"status": "failed", "reason": ...}``."""
+    """``[fn(item) for item in items]``, on ``workers`` local processes when > 1; an exception
+    inside ``fn`` gives ``{"status": "failed", "reason": ...}``."""
     jobs = [(fn, it) for it in items]
     if workers <= 1 or len(jobs) <= 1:
         return [_guarded(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs), max(os.cpu_count() or 1, 1) * 4)) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
         return list(pool.map(_guarded, jobs))
 
 

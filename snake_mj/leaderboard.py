@@ -146,7 +146,7 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
 
     result = {"version": BOARD_VERSION, "tasks": [t.as_dict() for t in chosen], "engines": list(engines),
               "seeds": seeds, "duration_s": duration_s, "wall_time_s": time.perf_counter() - t0,
-              "provenance": provenance(), "rows": board, "runs": results}
+              "provenance": provenance(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
     (out / "leaderboard.md").write_text(markdown(result))
@@ -166,8 +166,7 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for (ctrl, task, engine), rs in groups.items():
         mean, ci = mean_ci95([r["score"] for r in rs])
         done = [r["metrics"] for r in rs if r.get("status") == "completed"]
-        metrics = {k: (sum(m[k] for m in done if m.get(k) is not None) / max(1, sum(m.get(k) is not None for m in done)))
-                   if any(m.get(k) is not None for m in done) else None for k in METRIC_KEYS}
+        metrics = {k: _mean([m.get(k) for m in done]) for k in METRIC_KEYS}
         fails = sorted({(r.get("why") or r.get("reason") or "").split(": distance")[0].split(": RMS")[0]
                         for r in rs if not r.get("success")} - {""})
         rows.append({"controller": ctrl, "task": task, "engine": engine, "n_seeds": len(rs),
@@ -175,6 +174,12 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "score_ci95": ci, "metrics": metrics, "failures": fails[:3]})
     rows.sort(key=lambda r: (r["task"], r["engine"], -r["success_rate"], -(r["score_mean"] or 0.0)))
     return rows
+
+
+def _mean(values: list[Any]) -> float | None:
+    """Mean of the values that are not None (None when there are none)."""
+    xs = [v for v in values if v is not None]
+    return sum(xs) / len(xs) if xs else None
 
 
 def _f(v: Any, fmt: str = ".3g") -> str:

@@ -50,11 +50,18 @@ def source_revision() -> dict[str, Any]:
                                     capture_output=True, text=True, timeout=5).stdout.strip())
         return {"git_commit": commit, "git_dirty": dirty, "source_sha256": None}
     except (OSError, subprocess.SubprocessError):
-        h = hashlib.sha256()
-        for pkg in ("snake_mj", "controllers"):
-            for p in sorted((root / pkg).rglob("*.py")):
+        return {"git_commit": None, "git_dirty": None, "source_sha256": source_hash()}
+
+
+def source_hash(patterns: tuple[str, ...] = ("*.py",)) -> str:
+    """sha256 of the package source files (``snake_mj`` and ``controllers``) matching ``patterns``."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for pkg in ("snake_mj", "controllers"):
+        for pat in patterns:
+            for p in sorted((root / pkg).rglob(pat)):
                 h.update(p.read_bytes())
-        return {"git_commit": None, "git_dirty": None, "source_sha256": h.hexdigest()}
+    return h.hexdigest()
 
 
 @lru_cache(maxsize=1)
@@ -73,4 +80,4 @@ def provenance() -> dict[str, Any]:
     }
 
 
-__all__ = ["METRICS_SCHEMA_VERSION", "provenance", "source_revision"]
+__all__ = ["METRICS_SCHEMA_VERSION", "provenance", "source_hash", "source_revision"]

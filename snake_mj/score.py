@@ -42,9 +42,19 @@ def score(m: dict[str, Any], rule: dict[str, Any], scales: dict[str, float], v_r
     ok, _ = success(m, rule)
     if not ok:
         return 0.0, {}
-    terms = {"tracking": math.exp(-m["rms_head_angle_error_rad"] / scales["head_scale_rad"]),
-             "progress": max(0.0, 1.0 - abs((m.get("mean_vt_mps") or 0.0) - v_ref) / v_ref),
-             "effort": math.exp(-(m.get("mean_torque_norm_nm") or 0.0) / scales["torque_scale_nm"])}
+    return combine(m["rms_head_angle_error_rad"], (m.get("mean_vt_mps") or 0.0) - v_ref, v_ref,
+                   m.get("mean_torque_norm_nm") or 0.0, scales)
+
+
+def combine(head_err: float, vt_err: float, v_ref: float, torque: float,
+            scales: dict[str, float]) -> tuple[float, dict[str, float]]:
+    """The weighted sum of the three terms and the terms: tracking exp(−|head_err|/head_scale),
+    progress max(0, 1 − |vt_err|/v_ref), effort exp(−torque/torque_scale). A run's score uses its
+    RMS heading error, mean speed error and mean torque norm; the environment's per-step reward
+    (:mod:`snake_mj.envs`) the instantaneous ones."""
+    terms = {"tracking": math.exp(-abs(head_err) / scales["head_scale_rad"]),
+             "progress": max(0.0, 1.0 - abs(vt_err) / v_ref),
+             "effort": math.exp(-torque / scales["torque_scale_nm"])}
     return sum(WEIGHTS[k] * v for k, v in terms.items()), terms
 
 
@@ -62,4 +72,4 @@ def mean_ci95(values: list[float]) -> tuple[float | None, float | None]:
     return mean, float(stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n))
 
 
-__all__ = ["WEIGHTS", "mean_ci95", "score", "success"]
+__all__ = ["WEIGHTS", "combine", "mean_ci95", "score", "success"]

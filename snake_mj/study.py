@@ -148,7 +148,7 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
             from snake_mj.compare import compare
 
             compare([Path(r["dir"]) for r in done], out / e, labels=[r["label"] for r in done])
-    result = _claims_json(study, engines, rows, duration_s, wall)
+    result = _claims_json(study, engines, rows, duration_s, wall) | {"out": str(out)}
     (out / "claims.json").write_text(json.dumps(result, indent=2, ensure_ascii=False))
     (out / "claims.md").write_text(claims_markdown(result))
     return result

@@ -64,17 +64,12 @@ def parse_random(items: list[str]) -> dict[str, tuple[float, float]]:
 
 
 def _code_revision() -> str:
-    from snake_mj.provenance import METRICS_SCHEMA_VERSION, source_revision
+    from snake_mj.provenance import METRICS_SCHEMA_VERSION, source_hash, source_revision
 
     rev = source_revision()
     code = rev.get("git_commit") or rev.get("source_sha256") or "unknown"
-    if rev.get("git_dirty"):  # local changes: hash the package source too
-        h = hashlib.sha256()
-        root = Path(__file__).resolve().parent.parent
-        for pkg in ("snake_mj", "controllers"):
-            for f in sorted((root / pkg).rglob("*.py")) + sorted((root / pkg).rglob("*.toml")):
-                h.update(f.read_bytes())
-        code += "+" + h.hexdigest()[:16]
+    if rev.get("git_dirty"):  # local changes: hash the package source (code and scenario data) too
+        code += "+" + source_hash(("*.py", "*.toml"))[:16]
     return f"{code}/schema{METRICS_SCHEMA_VERSION}"
 
 
@@ -109,8 +104,13 @@ def _one(job: tuple[str, list[str], str, str, dict[str, Any]]) -> dict[str, Any]
     if final_dir.exists():  # a failed earlier attempt
         shutil.rmtree(final_dir)
     os.replace(tmp, final_dir)  # complete folders only
-    return {"id": final_dir.name, "engine": engine, "params": params, "status": m["status"],
-            "reason": m.get("reason") or "", "metrics": {k: v for k, v in m.items() if _scalar(v)}}
+    return _row(final_dir.name, engine, params, m)
+
+
+def _row(rid: str, engine: str, params: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
+    """The table row of one run from its metrics.json."""
+    return {"id": rid, "engine": engine, "params": params, "status": m["status"], "reason": m.get("reason") or "",
+            "metrics": {k: v for k, v in m.items() if _scalar(v)}}
 
 
 def _toml(v: Any) -> str:
@@ -148,9 +148,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
                     m = json.loads(mpath.read_text())
                     if m.get("status") in ("completed", "diverged"):
                         skipped += 1
-                        rows.append({"id": rid, "engine": e, "params": params, "status": m["status"],
-                                     "reason": m.get("reason") or "", "metrics": {k: v for k, v in m.items()
-                                                                                 if _scalar(v)}})
+                        rows.append(_row(rid, e, params, m))
                         continue
                 jobs.append((scenario, overrides, e, str(final), params))
     t0 = time.perf_counter()

@@ -87,24 +87,8 @@ def test_board_shape_and_reproducibility(tmp_path) -> None:
     assert seeds == {0, 1}
 
 
-def test_a_failing_controller_is_a_row_with_its_reason(tmp_path) -> None:
-    bad = tmp_path / "bad.py"
-    bad.write_text("""
-from dataclasses import dataclass
-from controllers import Controller
-
-@dataclass(frozen=True)
-class P:
-    pass
-
-class Bad(Controller):
-    kind = "bad"
-    Params = P
-    def reset(self):
-        pass
-    def step(self, meas):
-        raise ValueError("broken on purpose")
-""")
+def test_a_failing_controller_is_a_row_with_its_reason(tmp_path, failing_controller) -> None:
+    bad = failing_controller
     res = leaderboard.run(["planar-track-v1"], ["baseline", f"{bad}:Bad"], 1, ("analytic",), 0.2, tmp_path / "o")
     rows = {r["controller"]: r for r in res["rows"]}
     assert rows[f"{bad}:Bad"]["success_rate"] == 0.0 and rows[f"{bad}:Bad"]["score_mean"] == 0.0

@@ -37,24 +37,8 @@ def test_random_points_are_reproducible() -> None:
     assert len(sweep.points({"x": [1, 2]}, r, 3)) == 6
 
 
-def test_a_failing_run_is_retried_once_and_recorded(tmp_path) -> None:
-    bad = tmp_path / "bad.py"
-    bad.write_text("""
-from dataclasses import dataclass
-from controllers import Controller
-
-@dataclass(frozen=True)
-class P:
-    pass
-
-class Bad(Controller):
-    kind = "bad"
-    Params = P
-    def reset(self):
-        pass
-    def step(self, meas):
-        raise ValueError("broken on purpose")
-""")
+def test_a_failing_run_is_retried_once_and_recorded(tmp_path, failing_controller) -> None:
+    bad = failing_controller
     t = sweep.run("ch2-baseline", {"controller.kind": [f"{bad}:Bad", "baseline"]}, engines=("analytic",),
                   duration_s=0.1, out=tmp_path / "o")
     status = {r["params"]["controller.kind"]: r["status"] for r in t["rows"]}

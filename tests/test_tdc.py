@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import warnings
 
+import numba
 import numpy as np
 import pytest
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator, ControllerWarning
-from controllers.tdc import BOOK_G1, _outer, _outer_jit, dual_rate, lyapunov_residual, norm2x2, sat, tde_margin
+from controllers.tdc import BOOK_G1, _outer, dual_rate, lyapunov_residual, norm2x2, sat, tde_margin
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import constraint_terms, manifold_state
@@ -136,7 +137,7 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
     M = X @ X.T + n * np.eye(n)
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
     args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-    a, b = _outer(*args), _outer_jit(*args)
+    a, b = _outer(*args), numba.njit(_outer)(*args)
     for x, y in zip(a, b):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)

@@ -689,6 +689,17 @@ def constraint_kernel(
     return M, W, vec
 
 
+@_jit_inner
+def _gain_row(K: np.ndarray, k: float, x: np.ndarray, i: int) -> float:
+    """(K x)_i for a gain matrix K, or k x_i when K is empty (a scalar gain times I)."""
+    if K.shape[0] > 0:
+        acc = 0.0
+        for j in range(x.shape[0]):
+            acc += K[i, j] * x[j]
+        return acc
+    return k * x[i]
+
+
 @_jit
 def torque_kernel(
     M: np.ndarray,
@@ -730,19 +741,8 @@ def torque_kernel(
         ddPhi = v[oh + 4 * nj : oh + 5 * nj]
         l2 = lam_dot * lam_dot
         for i in range(nj):
-            if KP.shape[0] > 0:
-                kph = 0.0
-                for j in range(nj):
-                    kph += KP[i, j] * h[j]
-            else:
-                kph = kp * h[i]
-            if KD.shape[0] > 0:
-                kdh = 0.0
-                for j in range(nj):
-                    kdh += KD[i, j] * h_dot[j]
-            else:
-                kdh = kd * h_dot[i]
-            pdd[i] = ddPhi[i] * l2 + dPhi[i] * u_lam + b[i] * u_phi0 - kph - kdh
+            pdd[i] = (ddPhi[i] * l2 + dPhi[i] * u_lam + b[i] * u_phi0 - _gain_row(KP, kp, h, i)
+                      - _gain_row(KD, kd, h_dot, i))
     # eᵀM, eᵀMe, eᵀbias, eᵀ M H φ̈ = Σ_j (prefix eM)_j φ̈_j
     eMe = 0.0
     sb = 0.0
