@@ -17,22 +17,22 @@ from controllers.base import (ControlContext, ControlOutput, Controller, Control
                               Signal)
 from controllers.baseline import BaselineController
 from controllers.channel_baseline import ChannelBaselineController
+from controllers.double_pendulum import DoublePendulumVHCController
 from controllers.flat import ChannelFlatARCController, FlatARCController, FlatController
 from controllers.gait import GaitController
 from controllers.smc import ASMCController, SMCController
 from controllers.tdc import ARTDCController, TDCController
+from controllers.wmr import WMRFlatController
 
 REGISTRY: dict[str, type[Controller]] = {
     c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController,
-                   TDCController, ARTDCController, FlatController, FlatARCController, ChannelFlatARCController)
+                   TDCController, ARTDCController, FlatController, FlatARCController, ChannelFlatARCController,
+                   DoublePendulumVHCController, WMRFlatController)
 }
 """Implemented controllers by scenario ``controller.kind``."""
 
-PLANNED: dict[str, str] = {
-    "double-pendulum": "double pendulum VHC side example (book §1.4.2)",
-    "wmr": "wheeled mobile robot flatness side example (book §5.2)",
-}
-"""Controller kinds the catalog names but this version does not implement yet."""
+PLANNED: dict[str, str] = {}
+"""Controller kinds the catalog names but this version does not implement yet (none now)."""
 
 
 class ControllerNotFound(LookupError):

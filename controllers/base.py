@@ -120,13 +120,17 @@ class ControlContext:
         channel: nominal channel parameters (channel controllers only).
         kernels: implementation of the nominal-model terms, ``"numba"`` or ``"numpy"``
             (:func:`snake_mj.analytic.kernels.kernels`).
+        model: the nominal parameters of a robot that is not a snake (robot and gait are then
+            None): :class:`snake_mj.robots.double_pendulum.PendulumParams`,
+            :class:`snake_mj.robots.wmr.WMRParams`.
     """
 
-    robot: RobotParams
-    gait: GaitParams
+    robot: RobotParams | None
+    gait: GaitParams | None
     control_dt: float
     channel: ChannelParams | None = None
     kernels: str = "numpy"
+    model: Any = None
 
 
 @dataclass

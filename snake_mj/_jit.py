@@ -49,6 +49,26 @@ def step_totals(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
 
 
 @numba.njit(cache=True)
+def step_totals_mapped(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
+                       rate_map: np.ndarray) -> tuple[float, int, int, float]:
+    """:func:`step_totals` for a robot whose inputs work on ``rate_map @ θ̇`` (a plant's
+    ``power_map``; NaN entries make the power NaN); an input is saturated when the plant
+    changed it."""
+    power = 0.0
+    norm2 = 0.0
+    over = 0
+    for i in range(applied.shape[0]):
+        rate = 0.0
+        for j in range(theta_dot.shape[0]):
+            rate += rate_map[i, j] * theta_dot[j]
+        power += applied[i] * rate
+        norm2 += applied[i] * applied[i]
+        if applied[i] != tau_cmd[i]:
+            over += 1
+    return abs(power), int(over > 0), over, math.sqrt(norm2)
+
+
+@numba.njit(cache=True)
 def first_nonfinite(a: np.ndarray) -> int:
     """Index of the first non-finite entry of a 1-d array, −1 when all are finite."""
     for i in range(a.shape[0]):

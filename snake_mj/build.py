@@ -13,6 +13,8 @@ import warnings
 from dataclasses import fields, replace
 from typing import Any, Callable
 
+import numpy as np
+
 from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
@@ -70,7 +72,10 @@ def perturb_params(sc: Scenario) -> PerturbParams:
 
 
 def make_perturbation(sc: Scenario) -> Perturbation | None:
-    """The run's measurement and actuation perturbations, or None when none is set."""
+    """The run's measurement and actuation perturbations, or None when none is set (or the robot
+    kind has no ``[perturb]`` table: the side examples)."""
+    if "perturb" not in sc.data:
+        return None
     p = perturb_params(sc)
     return Perturbation(p, sc["seed"]) if p.acts_in_loop else None
 
@@ -93,32 +98,82 @@ def run_config(sc: Scenario, duration_s: float | None = None) -> RunConfig:
 
 
 # ----------------------------------------------------------------------------- tasks
-def _planar_task(sc: Scenario) -> dict[str, Any]:
-    return dict(friction=schedule(sc), kappa=sc["friction"]["kappa"])
+def _snake_task(sc: Scenario, **extra: Any) -> Task:
+    ref = sc["reference"]
+    return TASKS[sc.robot_kind](initial_state(sc), ref["heading_rad"], ref["speed_mps"], **extra)
 
 
-def _channel_task(sc: Scenario) -> dict[str, Any]:
+def _planar_task(sc: Scenario) -> Task:
+    return _snake_task(sc, friction=schedule(sc), kappa=sc["friction"]["kappa"])
+
+
+def _channel_task(sc: Scenario) -> Task:
     from snake_mj.analytic import ChannelModel
 
-    return dict(geometry=ChannelModel(robot_params(sc), channel_params(sc)))
+    return _snake_task(sc, geometry=ChannelModel(robot_params(sc), channel_params(sc)))
 
 
-TASK_BUILDERS: dict[str, Callable[[Scenario], dict[str, Any]]] = {"planar": _planar_task, "channel": _channel_task}
-"""Robot kind → the task's kind-specific constructor arguments."""
+def pendulum_params(sc: Scenario):
+    """The double pendulum's ``[robot]`` (:class:`snake_mj.robots.double_pendulum.PendulumParams`)."""
+    from snake_mj.robots.double_pendulum import PendulumParams
+
+    r = sc["robot"]
+    try:
+        return PendulumParams(mass=r["mass_kg"], length=r["link_length_m"], gravity=r["gravity_mps2"],
+                              torque_limit=r["torque_limit_nm"])
+    except ParameterError as e:
+        raise ScenarioError(e.field, str(e)) from None
+
+
+def wmr_params(sc: Scenario):
+    """The wheeled robot's ``[robot]`` (:class:`snake_mj.robots.wmr.WMRParams`)."""
+    from snake_mj.robots.wmr import WMRParams
+
+    r = sc["robot"]
+    try:
+        return WMRParams(**{f: r[key.split(".")[1]] for f, key in WMRParams.KEYS.items()})
+    except ParameterError as e:
+        raise ScenarioError(e.field, str(e)) from None
+
+
+def _pendulum_task(sc: Scenario) -> Task:
+    from snake_mj.robots.double_pendulum import DoublePendulumTask, VHCReference
+
+    params = pendulum_params(sc)
+    ini = sc["initial"]
+    q, qd = np.array(ini["theta_rad"], float), np.array(ini["theta_dot_radps"], float)
+    from snake_mj.robots.double_pendulum import DoublePendulumModel
+
+    return DoublePendulumTask(DoublePendulumModel(params).state(q, qd),
+                              VHCReference(sc["reference"]["vhc_amplitude_rad"]), params)
+
+
+def _wmr_task(sc: Scenario) -> Task:
+    from snake_mj.robots.wmr import WMRTask
+
+    ini = sc["initial"]
+    try:
+        return WMRTask(sc["reference"]["trajectory"], tuple(ini["error_m"]), ini["heading_error_rad"])
+    except ParameterError as e:
+        raise ScenarioError(e.field, str(e)) from None
+
+
+TASK_BUILDERS: dict[str, Callable[[Scenario], Task]] = {
+    "planar": _planar_task, "channel": _channel_task, "double-pendulum": _pendulum_task, "wmr": _wmr_task}
+"""Robot kind → the task of a scenario."""
 
 
 def make_task(sc: Scenario) -> Task:
     """The scenario's task (initial state, reference, friction schedule, errors, metrics)."""
-    ref = sc["reference"]
-    return TASKS[sc.robot_kind](initial_state(sc), ref["heading_rad"], ref["speed_mps"],
-                                **TASK_BUILDERS[sc.robot_kind](sc))
+    return TASK_BUILDERS[sc.robot_kind](sc)
 
 
 # ----------------------------------------------------------------------------- plants
-def _analytic_planar(sc: Scenario, robot: RobotParams) -> Plant:
+def _analytic_planar(sc: Scenario) -> Plant:
     from snake_mj.analytic import PlanarModel
     from snake_mj.plant_base import AnalyticPlanarPlant
 
+    robot = plant_robot(sc)
     a = sc["analytic"]
     try:
         fr = GroundFriction(law=a["friction_law"], eps_v=a["eps_v"])
@@ -129,11 +184,11 @@ def _analytic_planar(sc: Scenario, robot: RobotParams) -> Plant:
                                kernels=sc["kernels"])
 
 
-def _analytic_channel(sc: Scenario, robot: RobotParams) -> Plant:
+def _analytic_channel(sc: Scenario) -> Plant:
     from snake_mj.analytic import ChannelModel
     from snake_mj.plant_base import AnalyticChannelPlant
 
-    return AnalyticChannelPlant(ChannelModel(robot, channel_params(sc)), sc["control_dt_s"],
+    return AnalyticChannelPlant(ChannelModel(plant_robot(sc), channel_params(sc)), sc["control_dt_s"],
                                 substeps=sc["analytic"]["substeps"], kernels=sc["kernels"])
 
 
@@ -151,27 +206,55 @@ def planar_mjcf(sc: Scenario, with_solver: bool = True):
                       **extra)
 
 
-def _mujoco_planar(sc: Scenario, robot: RobotParams) -> Plant:
+def _mujoco_planar(sc: Scenario) -> Plant:
     from snake_mj.plant import MujocoPlanarPlant
 
-    return MujocoPlanarPlant(robot, sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"],
+    return MujocoPlanarPlant(plant_robot(sc), sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"],
                              kernels=sc["kernels"])
 
 
-def _mujoco_channel(sc: Scenario, robot: RobotParams) -> Plant:
+def _mujoco_channel(sc: Scenario) -> Plant:
     from snake_mj.mjcf_builder import ChannelMJCF
     from snake_mj.plant import MujocoChannelPlant
 
     opts = ChannelMJCF(timestep=sc["physics_dt_s"], **_solver_overrides(sc))
-    return MujocoChannelPlant(robot, sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts,
+    return MujocoChannelPlant(plant_robot(sc), sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts,
                               kernels=sc["kernels"])
 
 
-PLANT_BUILDERS: dict[tuple[str, str], Callable[[Scenario, RobotParams], Plant]] = {
+def _analytic_pendulum(sc: Scenario) -> Plant:
+    from snake_mj.robots.double_pendulum import AnalyticDoublePendulumPlant
+
+    return AnalyticDoublePendulumPlant(pendulum_params(sc), sc["control_dt_s"], sc["analytic"]["substeps"])
+
+
+def _mujoco_pendulum(sc: Scenario) -> Plant:
+    from snake_mj.robots.double_pendulum_mujoco import MujocoDoublePendulumPlant
+
+    return MujocoDoublePendulumPlant(pendulum_params(sc), sc["control_dt_s"], sc["physics_dt_s"])
+
+
+def _analytic_wmr(sc: Scenario) -> Plant:
+    from snake_mj.robots.wmr import AnalyticWMRPlant
+
+    return AnalyticWMRPlant(wmr_params(sc), sc["control_dt_s"])
+
+
+def _mujoco_wmr(sc: Scenario) -> Plant:
+    from snake_mj.robots.wmr_mujoco import MujocoWMRPlant
+
+    return MujocoWMRPlant(wmr_params(sc), sc["control_dt_s"], sc["physics_dt_s"])
+
+
+PLANT_BUILDERS: dict[tuple[str, str], Callable[[Scenario], Plant]] = {
     ("planar", "analytic"): _analytic_planar,
     ("channel", "analytic"): _analytic_channel,
     ("planar", "mujoco"): _mujoco_planar,
     ("channel", "mujoco"): _mujoco_channel,
+    ("double-pendulum", "analytic"): _analytic_pendulum,
+    ("double-pendulum", "mujoco"): _mujoco_pendulum,
+    ("wmr", "analytic"): _analytic_wmr,
+    ("wmr", "mujoco"): _mujoco_wmr,
 }
 """(robot kind, engine) → plant builder."""
 
@@ -203,9 +286,8 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
     builder = PLANT_BUILDERS.get((sc.robot_kind, engine))
     if builder is None:
         raise ScenarioError("engine", f"no {engine!r} plant for robot kind {sc.robot_kind!r}")
-    robot = plant_robot(sc)
     try:
-        return builder(sc, robot)
+        return builder(sc)
     except ControlPeriodError as e:
         raise ScenarioError("control_dt_s", str(e)) from None
     except ParameterError as e:
@@ -239,7 +321,7 @@ def make_controller(sc: Scenario) -> Controller:
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be finite")
         if isinstance(v, list) and types[k] in ("float", "int"):
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be a number")
-    scale = perturb_params(sc).nominal_friction_scale
+    scale = perturb_params(sc).nominal_friction_scale if "perturb" in sc.data else 1.0
     if scale != 1.0:
         for k in NOMINAL_FRICTION_KEYS:
             if k in types:
@@ -251,8 +333,7 @@ def make_controller(sc: Scenario) -> Controller:
         params = cls.Params(**values)
     except (ValueError, TypeError) as e:
         raise ScenarioError("controller", str(e)) from None
-    ctx = ControlContext(robot=nominal_robot(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
-                         channel=channel_params(sc) if sc.robot_kind == "channel" else None, kernels=sc["kernels"])
+    ctx = CONTEXT_BUILDERS[sc.robot_kind](sc)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         try:
@@ -261,67 +342,115 @@ def make_controller(sc: Scenario) -> Controller:
             raise ScenarioError("controller", f"{kind!r} rejected its parameters: {e}") from None
 
 
+def _snake_context(sc: Scenario) -> ControlContext:
+    return ControlContext(robot=nominal_robot(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
+                          channel=channel_params(sc) if sc.robot_kind == "channel" else None, kernels=sc["kernels"])
+
+
+CONTEXT_BUILDERS: dict[str, Callable[[Scenario], ControlContext]] = {
+    "planar": _snake_context, "channel": _snake_context,
+    "double-pendulum": lambda sc: ControlContext(None, None, sc["control_dt_s"], model=pendulum_params(sc)),
+    "wmr": lambda sc: ControlContext(None, None, sc["control_dt_s"], model=wmr_params(sc)),
+}
+"""Robot kind → what its controllers are told (the nominal model; the side examples' nominal
+parameters are the true ones: the book studies no mismatch there)."""
+
+
 # ----------------------------------------------------------------------------- descriptions
-def scene(sc: Scenario) -> dict[str, Any]:
-    """What figures, recordings and videos need to know about the scene (JSON-ready)."""
-    meta: dict[str, Any] = {
-        "kind": sc.robot_kind, "scenario": sc.name, "heading_rad": sc["reference"]["heading_rad"],
-        "half_length_m": sc["robot"]["link_length_m"] / 2, "radius_m": sc["robot"]["radius_m"],
-        "n": sc["robot"]["n"],
-    }
+def _snake_scene(sc: Scenario) -> dict[str, Any]:
+    meta: dict[str, Any] = {"heading_rad": sc["reference"]["heading_rad"],
+                            "half_length_m": sc["robot"]["link_length_m"] / 2, "radius_m": sc["robot"]["radius_m"],
+                            "n": sc["robot"]["n"]}
     if sc.robot_kind == "channel":
         meta.update(channel_width_m=sc["channel"]["width_m"], a_m=sc["channel"]["a_m"])
     return meta
 
 
+SCENE_BUILDERS: dict[str, Callable[[Scenario], dict[str, Any]]] = {
+    "planar": _snake_scene, "channel": _snake_scene,
+    "double-pendulum": lambda sc: {"link_length_m": sc["robot"]["link_length_m"],
+                                   "vhc_amplitude_rad": sc["reference"]["vhc_amplitude_rad"]},
+    "wmr": lambda sc: {"trajectory": sc["reference"]["trajectory"], "track_m": sc["robot"]["track_m"],
+                       "wheel_radius_m": sc["robot"]["wheel_radius_m"]},
+}
+"""Robot kind → its part of the scene description."""
+
+
+def scene(sc: Scenario) -> dict[str, Any]:
+    """What figures, recordings and videos need to know about the scene (JSON-ready)."""
+    return {"kind": sc.robot_kind, "scenario": sc.name, **SCENE_BUILDERS[sc.robot_kind](sc)}
+
+
 def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
-    """Labels of a run for its metrics (scenario, engine, controller, seed, options)."""
+    """Labels of a run for its metrics (scenario, engine, controller, seed, options; the snake's
+    offset, κ and perturbations only where the robot has them)."""
+    snake = "perturb" in sc.data
     return {"scenario": sc.name, "engine": engine, "controller": sc.controller_kind, "seed": sc["seed"],
-            "offset": sc["robot"]["offset"], "kappa": sc["friction"]["kappa"], "robot_kind": sc.robot_kind,
-            "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(), "scene": scene(sc),
-            "perturb": perturb_params(sc).active}
+            "offset": sc["robot"]["offset"] if snake else None, "kappa": sc["friction"]["kappa"] if snake else None,
+            "robot_kind": sc.robot_kind, "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(),
+            "scene": scene(sc), "perturb": perturb_params(sc).active if snake else {}}
 
 
 def matched_assumptions(sc: Scenario) -> Scenario:
     """The analytic engine set to MuJoCo's assumptions (the engine cross-check): Coulomb ellipse
     with contact points matching the MJCF geometry on flat ground; the ``ratchet`` wall law (what
-    MuJoCo implements) in the channel. Modifies and returns ``sc``."""
+    MuJoCo implements) in the channel; the side examples' models already match (nothing to set).
+    Modifies and returns ``sc``."""
     if sc.robot_kind == "planar":
         a = sc.data["analytic"]
         a["friction_law"] = "coulomb"
         r = sc.data["robot"]
         a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
-    elif sc.data["friction"]["wall"] == "book":
+    elif sc.robot_kind == "channel" and sc.data["friction"]["wall"] == "book":
         sc.data["friction"]["wall"] = "ratchet"
     return sc
 
 
-def _planar_root(sc: Scenario, robot: RobotParams) -> Callable[[], Any]:
+def _planar_root(sc: Scenario):
     from snake_mj.mjcf_builder import build_planar
+    from snake_mj.plant import ChainPose
 
-    opts = planar_mjcf(sc, with_solver=False)
-    return lambda: build_planar(robot, opts)
+    robot, opts = robot_params(sc), planar_mjcf(sc, with_solver=False)
+    return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_planar(robot, opts)
 
 
-def _channel_root(sc: Scenario, robot: RobotParams) -> Callable[[], Any]:
+def _channel_root(sc: Scenario):
     from snake_mj.mjcf_builder import build_channel
+    from snake_mj.plant import ChainPose
 
-    ch = channel_params(sc)
-    return lambda: build_channel(robot, ch)
-
-
-MODEL_BUILDERS: dict[str, Callable[[Scenario, RobotParams], Callable[[], Any]]] = {
-    "planar": _planar_root, "channel": _channel_root}
-"""Robot kind → a factory of the MJCF root (for posing a run's model in a video)."""
+    robot, ch = robot_params(sc), channel_params(sc)
+    return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_channel(robot, ch)
 
 
-def render_models(sc: Scenario) -> tuple[RobotParams, Callable[[], Any]]:
-    """(robot, factory of a fresh MJCF root) for posing a run's model in a video."""
-    robot = robot_params(sc)
-    return robot, MODEL_BUILDERS[sc.robot_kind](sc, robot)
+def _pendulum_root(sc: Scenario):
+    from snake_mj.robots.double_pendulum_mujoco import PendulumPose, build_double_pendulum
+
+    params = pendulum_params(sc)
+    return (lambda model, prefix="": PendulumPose(model, params, prefix)), lambda: build_double_pendulum(params)
 
 
-__all__ = ["MODEL_BUILDERS", "NOMINAL_FRICTION_KEYS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class",
+def _wmr_root(sc: Scenario):
+    from snake_mj.robots.wmr import pose_reference
+    from snake_mj.robots.wmr_mujoco import WMRPose, build_wmr
+
+    params = wmr_params(sc)
+    traj = sc["reference"]["trajectory"]
+    path = [(r.x, r.y) for r in (pose_reference(traj, t) for t in np.arange(0.0, sc["duration_s"], 0.25))]
+    return (lambda model, prefix="": WMRPose(model, params, prefix)), lambda: build_wmr(params, reference_path=path)
+
+
+MODEL_BUILDERS: dict[str, Callable[[Scenario], tuple[Callable[..., Any], Callable[[], Any]]]] = {
+    "planar": _planar_root, "channel": _channel_root, "double-pendulum": _pendulum_root, "wmr": _wmr_root}
+"""Robot kind → (pose writer factory ``(model, prefix) → writer`` with ``write(qpos, state)``,
+factory of a fresh MJCF root), for posing a run's model in a video."""
+
+
+def render_models(sc: Scenario) -> tuple[Callable[..., Any], Callable[[], Any]]:
+    """(pose writer factory, factory of a fresh MJCF root) for posing a run's model in a video."""
+    return MODEL_BUILDERS[sc.robot_kind](sc)
+
+
+__all__ = ["CONTEXT_BUILDERS", "SCENE_BUILDERS", "MODEL_BUILDERS", "pendulum_params", "wmr_params", "NOMINAL_FRICTION_KEYS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class",
            "gait_params", "initial_state", "make_perturbation", "nominal_robot", "perturb_params", "plant_robot",
            "make_controller", "make_plant", "make_task", "matched_assumptions", "render_models", "robot_params",
            "run_config", "run_info", "scene", "schedule"]

@@ -65,7 +65,7 @@ def _progress(total_steps: int, quiet: bool):
 def _print_metrics(m: dict[str, Any], out: Path) -> None:
     from snake_mj.metrics import MAIN_KEYS
 
-    for k in MAIN_KEYS:
+    for k in m.get("main_metrics") or MAIN_KEYS:
         v = m.get(k)
         if v is None:
             v = "null"
@@ -250,14 +250,15 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     cases = crosscheck.cases_for(args.scenario)
     res = crosscheck.run(cases, args.duration, out, workers=args.workers)
     cols = ("distance_mujoco_m", "distance_analytic_m", "max_cm_gap_ratio", "rms_head_angle_gap_rad",
-            "forward_speed_ratio")
+            "forward_speed_ratio", "max_angle_gap_rad")
     width = max(len(k) for k in res.cases)
     print(f"{'case':<{width}}  " + "  ".join(f"{c:>22}" for c in cols) + "  verdict")
     for name, g in res.cases.items():
         verdict = "ok" if g["passed"] else "MISS"
         if g["threshold"] is None:
             verdict = "reported"
-        print(f"{name:<{width}}  " + "  ".join(f"{g[c]:>22.4g}" for c in cols) + f"  {verdict}")
+        print(f"{name:<{width}}  " + "  ".join(f"{g[c]:>22.4g}" if g[c] is not None else f"{'null':>22}"
+                                               for c in cols) + f"  {verdict}")
     print(f"worst max_cm_gap_ratio {res.worst_max_cm_gap_ratio:.4g}; {res.wall_time_s:.0f} s; output: {out}")
     return EXIT_OK if res.passed else 1
 

@@ -71,7 +71,10 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
     phi = -np.diff(ts_m["theta"][:k], axis=1) + np.diff(ts_a["theta"][:k], axis=1)
     t = ts_m["t"][:k]
     half = t >= t[-1] / 2
-    vm, va = float(np.mean(ts_m["vt"][:k][half])), float(np.mean(ts_a["vt"][:k][half]))
+    if "vt" in ts_m and "vt" in ts_a:  # the snake's forward speed (the side examples have none)
+        vm, va = float(np.mean(ts_m["vt"][:k][half])), float(np.mean(ts_a["vt"][:k][half]))
+    else:
+        vm = va = None
     return {
         "distance_mujoco_m": dist_m,
         "distance_analytic_m": dist_a,
@@ -82,7 +85,8 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
         "rms_joint_angle_gap_rad": float(np.sqrt(np.mean(phi**2))),
         "mean_forward_speed_mujoco_mps": vm,
         "mean_forward_speed_analytic_mps": va,
-        "forward_speed_ratio": va / vm if vm != 0 else float("inf"),
+        "forward_speed_ratio": None if vm is None else va / vm if vm != 0 else float("inf"),
+        "max_angle_gap_rad": float(np.max(np.abs(ts_m["theta"][:k] - ts_a["theta"][:k]))),
     }
 
 

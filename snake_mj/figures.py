@@ -85,6 +85,95 @@ def _cm_path(runs, meta: dict[str, Any], path: Path) -> None:
     _finish(fig, ax, path, "x [m]", "y [m]", "Centre-of-mass path")
 
 
+def _pendulum_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
+    """Book Figs. 1.3-1.4: the VHC error, the joint angles and the shoulder torque over time."""
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.2), sharex=True)
+    for lab, ts in runs:
+        sfx = f" {lab}".rstrip()
+        axes[0].plot(ts["t"], ts["vhc_error"], lw=1.0, label=f"e{sfx}")
+        axes[1].plot(ts["t"], ts["theta"][:, 0], lw=1.0, label=f"θ1{sfx}")
+        axes[1].plot(ts["t"], ts["theta"][:, 1], lw=1.0, label=f"θ2{sfx}")
+        if "tau" in ts:
+            axes[2].plot(ts["t"], ts["tau"][:, 0], lw=1.0, label=f"τ{sfx}")
+    axes[1].axhline(math.pi, color="k", ls=":", lw=0.8, label="θ2 = π (hanging)")
+    for ax, yl, title in zip(axes, ("e [rad]", "angle [rad]", "τ [N m]"),
+                             (f"VHC error e = θ1 − {meta.get('vhc_amplitude_rad', 0.25):g} sin 2θ2 (Fig. 1.3)",
+                              "Joint angles from the upward vertical", "Shoulder torque (Fig. 1.4)")):
+        ax.set_ylabel(yl)
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+    axes[-1].set_xlabel("time t [s]")
+    fig.tight_layout()
+    path = out / "double_pendulum.png"
+    fig.savefig(path)
+    plt.close(fig)
+    return [path]
+
+
+def _wmr_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
+    """Book Figs. 5.2-5.7: the path with its reference, the flat outputs F = (e_x, e_y), the
+    global position error, and the inputs (v, ω)."""
+    made = []
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    ts0 = runs[0][1]
+    ax.plot(ts0["x_ref"], ts0["y_ref"], "k--", lw=1.0, label="reference")
+    for lab, ts in runs:
+        ax.plot(ts["p"][:, 0], ts["p"][:, 1], lw=1.2, label=f"robot {lab}".strip())
+    ax.plot(ts0["p"][0, 0], ts0["p"][0, 1], "o", color="0.3", ms=4, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    made.append(_finish(fig, ax, out / "wmr_path.png", "x [m]", "y [m]",
+                        f"Reference and actual path ({meta.get('trajectory', '')}; Figs. 5.2/5.5)"))
+    fig, ax = plt.subplots()
+    for lab, ts in runs:
+        sfx = f" {lab}".rstrip()
+        ax.plot(ts["t"], ts["ex"], lw=1.0, label=f"F1 = e_x{sfx}")
+        ax.plot(ts["t"], ts["ey"], lw=1.0, label=f"F2 = e_y{sfx}")
+    made.append(_finish(fig, ax, out / "flat_outputs.png", "time t [s]", "F [m]", "Flat outputs (Figs. 5.3/5.6)"))
+    fig, ax = plt.subplots()
+    for lab, ts in runs:
+        sfx = f" {lab}".rstrip()
+        ax.plot(ts["t"], ts["x_ref"] - ts["p"][:, 0], lw=1.0, label=f"x_r − x{sfx}")
+        ax.plot(ts["t"], ts["y_ref"] - ts["p"][:, 1], lw=1.0, label=f"y_r − y{sfx}")
+    made.append(_finish(fig, ax, out / "global_error.png", "time t [s]", "error [m]",
+                        "Global frame error (Figs. 5.4/5.7)"))
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    for lab, ts in runs:
+        if "tau" in ts:
+            axes[0].plot(ts["t"], ts["tau"][:, 0], lw=1.0, label=f"v {lab}".strip())
+            axes[1].plot(ts["t"], ts["tau"][:, 1], lw=1.0, label=f"ω {lab}".strip())
+    for ax, yl in zip(axes, ("v [m/s]", "ω [rad/s]")):
+        ax.set_ylabel(yl)
+        ax.legend(fontsize=8)
+    axes[0].set_title("Inputs applied (after the wheel-speed limit)")
+    axes[1].set_xlabel("time t [s]")
+    fig.tight_layout()
+    fig.savefig(out / "inputs.png")
+    plt.close(fig)
+    made.append(out / "inputs.png")
+    return made
+
+
+def _snake_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
+    """The CM path, and the true ground friction when the runs have it."""
+    _cm_path(runs, meta, out / "cm_path.png")
+    made = [out / "cm_path.png"]
+    if not any("ct" in ts for _, ts in runs):
+        return made  # no ground friction (the channel)
+    fkeys = ("mu_t", "mu_n", "μ [-]") if "mu_t" in runs[0][1] else ("ct", "cn", "c [N s/m]")
+    fig, ax = plt.subplots()
+    for lab, ts in runs:
+        if fkeys[0] in ts:
+            ax.plot(ts["t"], ts[fkeys[0]], lw=1.0, label=f"tangential {lab}".strip())
+            ax.plot(ts["t"], ts[fkeys[1]], lw=1.0, label=f"normal {lab}".strip())
+    made.append(_finish(fig, ax, out / "friction.png", "time t [s]", fkeys[2],
+                        "Ground friction coefficients (true plant)"))
+    return made
+
+
+SCENE_FIGURES = {"planar": _snake_figures, "channel": _snake_figures, "double-pendulum": _pendulum_figures,
+                 "wmr": _wmr_figures}
+"""Robot kind → its own figures (paths, the book's figure layouts), beside the signal plots."""
+
 HLINES: dict[str, tuple[tuple[float, str], ...]] = {
     "gait_frequency": ((GAIT_FREQUENCY_LIMIT, "book limit 2 rad/s"),)}
 """Reference lines by figure name."""
@@ -95,14 +184,14 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
     """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths.
 
     One time plot per declared signal with ``plot`` set (vectors as their norm), titled by its
-    label and unit; the CM path; the true ground friction when the runs have it.
+    label and unit, and the robot kind's own figures (:data:`SCENE_FIGURES`: the snake's CM path
+    and true ground friction; the side examples' book figure layouts).
     """
     out.mkdir(parents=True, exist_ok=True)
     made: list[Path] = []
     norm = lambda a: np.linalg.norm(a, axis=1) if a.ndim == 2 else np.abs(a)  # noqa: E731
     with plt.rc_context(_STYLE):
-        _cm_path(runs, meta, out / "cm_path.png")
-        made.append(out / "cm_path.png")
+        made += SCENE_FIGURES[meta.get("kind", "planar")](runs, meta, out)
         for key, s in signals.items():
             if not s.get("plot"):
                 continue
@@ -112,16 +201,6 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
             if _time_plot(runs, key, s["label"], title, out / f"{name}.png", norm if vector else None,
                           bool(s.get("logy")), HLINES.get(name, ())):
                 made.append(out / f"{name}.png")
-        if meta.get("channel_width_m") is not None:
-            return made  # no ground friction in the channel
-        fkeys = ("mu_t", "mu_n", "μ [-]") if "mu_t" in runs[0][1] else ("ct", "cn", "c [N s/m]")
-        fig, ax = plt.subplots()
-        for lab, ts in runs:
-            if fkeys[0] in ts:
-                ax.plot(ts["t"], ts[fkeys[0]], lw=1.0, label=f"tangential {lab}".strip())
-                ax.plot(ts["t"], ts[fkeys[1]], lw=1.0, label=f"normal {lab}".strip())
-        made.append(_finish(fig, ax, out / "friction.png", "time t [s]", fkeys[2],
-                            "Ground friction coefficients (true plant)"))
     return made
 
 

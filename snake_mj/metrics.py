@@ -39,7 +39,7 @@ def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
 
 def _health(res: RunResult) -> dict[str, Any]:
     tot = res.totals
-    if res.info.get("robot_kind") == "channel":
+    if not tot.get("ground_health", res.info.get("robot_kind") != "channel"):  # no floor under each link
         return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
                     max_link_lift_m=None)
     if math.isinf(tot["ratio_min"]):
@@ -88,9 +88,9 @@ def compute(res: RunResult) -> dict[str, Any]:
     """All metrics of a run as a JSON-ready dict (numbers, strings, lists and null)."""
     ts, tot, info = res.timeseries, res.totals, res.info
     t = ts.get("t", np.zeros(0))
-    n = int(tot["n"])
+    n_in = int(tot.get("n_inputs", int(tot["n"]) - 1))
     win = settling_window(t, res.config.t_settle_s)
-    tau = ts.get("tau", np.full((len(t), n - 1), np.nan))
+    tau = ts.get("tau", np.full((len(t), n_in), np.nan))
     valid_tau = np.all(np.isfinite(tau), axis=1)
     tau_norm = np.linalg.norm(np.nan_to_num(tau), axis=1)
     h = ts.get("h")
@@ -121,7 +121,7 @@ def compute(res: RunResult) -> dict[str, Any]:
         "mean_torque_norm_nm_all": finite_mean(tau_norm[valid_tau]),
         "max_torque_norm_nm": float(tot["max_tau_norm"]) if res.steps else None,
         "torque_saturation_fraction": tot["sat_steps"] / steps,
-        "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * (n - 1)),
+        "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * n_in),
         "mechanical_energy_j": float(tot["energy"]),
         "max_gait_frequency_radps": finite_maxabs(lam_dot),
         "mean_gait_frequency_radps": finite_mean(lam_dot[win]),
@@ -133,6 +133,8 @@ def compute(res: RunResult) -> dict[str, Any]:
         "nan_detected": bool(res.status == "diverged" and "NaN" in res.reason),
         "signals": {name: s.as_dict() for name, s in res.signals.items() if name in ts},
     }
+    main = res.task.main_metrics
+    m["main_metrics"] = list(MAIN_KEYS if main is None else main + ("mean_torque_norm_nm", "real_time_factor"))
     if t.size:
         m.update(res.task.metrics(ts, win))
     m.update(_health(res))

@@ -71,7 +71,8 @@ class Plant(ABC):
     """One plant in book coordinates (see the module docstring); robot-independent.
 
     Attributes:
-        kind: the robot kind the plant simulates (``"planar"`` or ``"channel"``).
+        kind: the robot kind the plant simulates (``"planar"``, ``"channel"``, ``"double-pendulum"``,
+            ``"wmr"``).
         engine: ``"analytic"`` or ``"mujoco"``.
         n: number of links.
         control_dt: control period (s).
@@ -85,6 +86,18 @@ class Plant(ABC):
     control_dt: float
     torque_limit: float
     time: float
+    input_unit: str = "N m"
+    """Unit of the input vector (the logged ``tau_cmd``/``tau``)."""
+    input_label: str = "τ"
+    """Symbol of the input vector."""
+    power_map: np.ndarray | None = None
+    """A (n_inputs × n) map from θ̇ to the rates the inputs work on (power τ · A θ̇); None: the
+    snake's joint rates φ̇_i = θ̇_i − θ̇_{i+1} (the loop's compiled fast path)."""
+
+    @property
+    def n_inputs(self) -> int:
+        """Length of the input vector (the snake: n − 1 joint torques)."""
+        return self.n - 1
 
     @abstractmethod
     def reset(self, state: BookState) -> None:
@@ -111,10 +124,10 @@ class Plant(ABC):
         return self.control_dt
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """Clip to ±torque_limit; reject a wrong shape."""
+        """Clip to ±torque_limit; reject a wrong shape (a robot with other actuators overrides it)."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.n - 1,):
-            raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
+        if tau.shape != (self.n_inputs,):
+            raise ValueError(f"tau must have shape ({self.n_inputs},), got {tau.shape}")
         # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), compiled: one call
         # instead of two ufuncs (measured 6.6 µs → about 1 µs a step at n = 10)
         return clip(tau, self.torque_limit)

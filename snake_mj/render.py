@@ -87,10 +87,10 @@ class SceneRenderer:
         from snake_mj.mjcf_builder import to_xml
 
         self.sc = sc
-        robot, make = build.render_models(sc)
+        poser, make = build.render_models(sc)
         self.kind = sc.robot_kind
-        self.heading_ref = float(build.scene(sc)["heading_rad"])
-        self.p0 = build.initial_state(sc).p
+        self.heading_ref = float(build.scene(sc).get("heading_rad", 0.0))
+        self.p0 = build.make_task(sc).initial_state().p
         root = make()
         self._place_reference(root)
         if ghost:
@@ -99,16 +99,15 @@ class SceneRenderer:
             _ghostify(g)
             for pair in g.contact.get_children("pair"):
                 pair.remove()
-            for act in g.actuator.get_children("motor"):
-                act.remove()
+            for tag in ("motor", "velocity"):
+                for act in g.actuator.get_children(tag):
+                    act.remove()
             root.worldbody.attach(g)
         self.model = mujoco.MjModel.from_xml_string(to_xml(root))
         self.data = mujoco.MjData(self.model)
-        from snake_mj.plant import ChainPose
-
-        self.posers = [ChainPose(self.model, robot)]
+        self.posers = [poser(self.model)]
         if ghost:
-            self.posers.append(ChainPose(self.model, robot, "ghost/"))
+            self.posers.append(poser(self.model, "ghost/"))
         names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(self.model.ncam)]
         if camera not in names:
             raise RenderUnavailable(f"camera {camera!r} not in the model (cameras: {names})")

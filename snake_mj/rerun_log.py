@@ -8,7 +8,9 @@ Entities (timeline ``sim_time``, a duration in seconds):
 | ``world/snake/link_<i>`` | link i as a capsule (planar) or ellipsoid (channel) with a Transform3D over time |
 | ``world/cm``, ``world/head`` | current CM and head-link CM points over time |
 | ``world/cm_path``, ``world/head_path`` | the whole CM and head paths (static) |
-| ``world/reference`` | the reference heading line (static) |
+| ``world/reference`` | the reference heading line (static; the WMR: its reference path) |
+| ``world/pendulum/link_<i>`` | the double pendulum's rods with their tip masses, over time |
+| ``world/robot``, ``world/path`` | the WMR's body over time and its path (static) |
 | ``plots/<signal>`` | scalar time series (``send_columns``) |
 
 The default blueprint opens on the 3-D scene beside the head-angle, velocity, VHC and torque plots.
@@ -47,22 +49,14 @@ def blueprint(plots: list[tuple[str, str]]) -> rrb.Blueprint:
     )
 
 
-def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recording_id: str,
-              frames: tuple[np.ndarray, np.ndarray] | None = None,
-              signals: dict[str, dict[str, Any]] | None = None) -> Path:
-    """Write the recording of one run to ``path``.
+def _pose_index(t: np.ndarray) -> np.ndarray:
+    """Samples every :data:`POSE_DT_S`."""
+    stride = max(1, int(round(POSE_DT_S / max(float(t[1] - t[0]), 1e-12)))) if len(t) > 1 else 1
+    return np.arange(0, len(t), stride)
 
-    Args:
-        ts: the run's time series (see :mod:`snake_mj.runner`).
-        meta: ``kind`` ("planar"/"channel"), ``half_length_m``, ``radius_m`` or ``a_m``,
-            ``channel_width_m``, ``heading_rad``, ``scenario``, ``engine``.
-        recording_id: a stable id (the same seed and scenario give the same id).
-        frames: optional (times, RGB frames) rendered off-screen, logged as images.
-        signals: the run's signal declarations: every scalar signal is logged under
-            ``plots/<name>``, a plotted vector as its norm under ``plots/<figure>``.
-    """
-    rec = rr.RecordingStream("snake_mj", recording_id=recording_id, send_properties=False)
-    rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
+
+def _snake_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    """The snake: links, floor or walls, CM and head paths, the reference heading."""
     t = ts["t"]
     theta, p = ts["theta"], ts["p"]
     n = theta.shape[1]
@@ -96,9 +90,7 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
                                              radii=0.003), static=True)
     rec.log("world/head_path", rr.LineStrips3D([np.column_stack([X[:, -1], Y[:, -1], np.full(len(p), z)])],
                                                colors=[[230, 80, 60]], radii=0.002), static=True)
-    # poses every POSE_DT_S
-    stride = max(1, int(round(POSE_DT_S / max(float(t[1] - t[0]), 1e-12)))) if len(t) > 1 else 1
-    idx = np.arange(0, len(t), stride)
+    idx = _pose_index(t)
     tp = t[idx]
     # each link is an entity with a static shape in its own frame (CM origin, x along the link)
     # and a Transform3D over time (translation = link CM, rotation = θ about z)
@@ -122,6 +114,81 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     rec.send_columns("world/head", indexes=[rr.TimeColumn("sim_time", duration=tp)],
                      columns=rr.Points3D.columns(positions=np.column_stack([X[idx, -1], Y[idx, -1],
                                                                            np.full(len(idx), z + 0.01)])))
+
+
+def _quat_y(theta: np.ndarray) -> np.ndarray:
+    """xyzw quaternions of rotations by θ about y."""
+    h = 0.5 * theta
+    return np.stack([np.zeros_like(h), np.sin(h), np.zeros_like(h), np.cos(h)], axis=-1)
+
+
+def _pendulum_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    """The double pendulum in the x-z plane: two rods with their tip masses, the tip path."""
+    t, th = ts["t"], ts["theta"]
+    l = meta["link_length_m"]
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    x1, z1 = l * np.sin(th[:, 0]), l * np.cos(th[:, 0])
+    x2, z2 = x1 + l * np.sin(th[:, 1]), z1 + l * np.cos(th[:, 1])
+    rec.log("world/tip_path", rr.LineStrips3D([np.column_stack([x2, np.zeros_like(x2), z2])], colors=[[255, 200, 0]],
+                                              radii=0.005), static=True)
+    idx = _pose_index(t)
+    times = [rr.TimeColumn("sim_time", duration=t[idx])]
+    origins = (np.zeros((len(idx), 3)), np.column_stack([x1[idx], np.zeros(len(idx)), z1[idx]]))
+    for i in range(2):
+        entity = f"world/pendulum/link_{i + 1}"
+        rec.log(entity, rr.Capsules3D(lengths=[l], radii=[0.02 * l], colors=[[220, 140, 50]]), static=True)
+        rec.log(f"{entity}/mass", rr.Points3D([[0.0, 0.0, l]], radii=[0.07 * l], colors=[[220, 60, 50]]), static=True)
+        rec.send_columns(entity, indexes=times,
+                         columns=rr.Transform3D.columns(translation=origins[i], quaternion=_quat_y(th[idx, i])))
+
+
+def _wmr_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    """The wheeled robot on the floor: its body over time, its path and the reference path."""
+    t, p, th = ts["t"], ts["p"], ts["theta"][:, 0]
+    r, B = meta["wheel_radius_m"], meta["track_m"]
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    lo, hi = p.min(axis=0) - 0.5, p.max(axis=0) + 0.5
+    rec.log("world/ground", rr.Boxes3D(centers=[[*(lo + hi) / 2, -0.001]], half_sizes=[[*(hi - lo) / 2, 0.001]],
+                                       colors=[[40, 60, 80, 255]], fill_mode="solid"), static=True)
+    if "x_ref" in ts:
+        ref = np.column_stack([ts["x_ref"], ts["y_ref"], np.full(len(t), 0.002)])
+        rec.log("world/reference", rr.LineStrips3D([ref[np.all(np.isfinite(ref), axis=1)]], colors=[[40, 220, 80]],
+                                                   radii=0.004), static=True)
+    rec.log("world/path", rr.LineStrips3D([np.column_stack([p, np.full(len(p), 0.003)])], colors=[[255, 200, 0]],
+                                          radii=0.003), static=True)
+    idx = _pose_index(t)
+    rec.log("world/robot", rr.Boxes3D(half_sizes=[[0.08, 0.055, 0.02]], colors=[[60, 110, 200]], fill_mode="solid"),
+            static=True)
+    rec.log("world/robot/wheels", rr.Boxes3D(centers=[[0, -B / 2, 0], [0, B / 2, 0]], half_sizes=[[r, 0.005, r]] * 2,
+                                             colors=[[30, 30, 30]] * 2, fill_mode="solid"), static=True)
+    rec.send_columns("world/robot", indexes=[rr.TimeColumn("sim_time", duration=t[idx])],
+                     columns=rr.Transform3D.columns(translation=np.column_stack([p[idx], np.full(len(idx), r)]),
+                                                    quaternion=_quat_z(th[idx])))
+
+
+WORLDS = {"planar": _snake_world, "channel": _snake_world, "double-pendulum": _pendulum_world, "wmr": _wmr_world}
+"""Robot kind → the writer of its 3-D scene."""
+
+
+def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recording_id: str,
+              frames: tuple[np.ndarray, np.ndarray] | None = None,
+              signals: dict[str, dict[str, Any]] | None = None) -> Path:
+    """Write the recording of one run to ``path``.
+
+    Args:
+        ts: the run's time series (see :mod:`snake_mj.runner`).
+        meta: the scene (:func:`snake_mj.build.scene`): ``kind`` (a key of :data:`WORLDS`) and
+            what its world writer needs (the snake: ``half_length_m``, ``radius_m`` or ``a_m``,
+            ``channel_width_m``, ``heading_rad``), ``scenario``, ``engine``.
+        recording_id: a stable id (the same seed and scenario give the same id).
+        frames: optional (times, RGB frames) rendered off-screen, logged as images.
+        signals: the run's signal declarations: every scalar signal is logged under
+            ``plots/<name>``, a plotted vector as its norm under ``plots/<figure>``.
+    """
+    rec = rr.RecordingStream("snake_mj", recording_id=recording_id, send_properties=False)
+    rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
+    WORLDS[meta["kind"]](rec, ts, meta)
+    t = ts["t"]
     plots: list[tuple[str, str]] = []
     for key, sdecl in (signals or {}).items():
         y = ts.get(key)

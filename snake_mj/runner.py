@@ -27,9 +27,9 @@ from typing import Any, Callable
 import numpy as np
 
 from controllers import Controller, Measurement, Signal
-from snake_mj._jit import first_nonfinite, step_totals
+from snake_mj._jit import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
-from snake_mj.plant_base import Plant
+from snake_mj.plant_base import GroundFrictionPlant, Plant
 from snake_mj.task import Task
 
 STATE_SIGNALS = (
@@ -136,10 +136,16 @@ class Recorder:
         return {k: a[: self._count] for k, a in self._cols.items()}
 
 
-def declared_signals(task: Task, controller: Controller) -> tuple[dict[str, Signal], dict[str, str]]:
+def declared_signals(task: Task, controller: Controller, plant: Plant | None = None
+                     ) -> tuple[dict[str, Signal], dict[str, str]]:
     """All signal declarations of a run, and the controller's name → logged name map (a name
-    the loop or the task already uses gets :data:`CONTROLLER_PREFIX`)."""
+    the loop or the task already uses gets :data:`CONTROLLER_PREFIX`). A plant whose inputs are
+    not torques (its ``input_unit``, ``input_label``) relabels ``tau_cmd`` and ``tau``."""
     sig = {s.name: s for s in STATE_SIGNALS + task.signals}
+    if plant is not None and (plant.input_unit, plant.input_label) != ("N m", "τ"):
+        u, lab = plant.input_unit, plant.input_label
+        sig["tau_cmd"] = Signal("tau_cmd", u, f"{lab} commanded [{u}]")
+        sig["tau"] = Signal("tau", u, f"‖{lab}‖ applied [{u}]", plot=True, figure="torque_norm")
     rename: dict[str, str] = {}
     for s in controller.signals:
         name = CONTROLLER_PREFIX + s.name if s.name in sig else s.name
@@ -191,8 +197,9 @@ def run_loop(
     steps = int(round(config.duration_s / dt))
     stride = int(round(config.log_dt_s / dt))
     limit = plant.torque_limit
-    n = plant.n
-    signals, rename = declared_signals(task, controller)
+    n, n_in = plant.n, plant.n_inputs
+    rate_map = plant.power_map
+    signals, rename = declared_signals(task, controller, plant)
     plant.reset(task.initial_state())
     controller.reset()
     if perturbation is not None:
@@ -200,12 +207,12 @@ def run_loop(
     rec = Recorder(steps // stride + 2)
     tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
-               health_samples=0, controller_s=0.0)
+               health_samples=0, controller_s=0.0, ground_health=isinstance(plant, GroundFrictionPlant))
     clock = time.perf_counter
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
-    tau_applied = np.zeros(n - 1)
+    tau_applied = np.zeros(n_in)
     try:
         for k in range(steps + 1):
             t = k * dt
@@ -221,7 +228,7 @@ def run_loop(
                     meas = perturbation.observe(meas)
                 c0 = clock()
                 try:
-                    out, tau_cmd = _controller_step(controller, meas, n - 1, rename)
+                    out, tau_cmd = _controller_step(controller, meas, n_in, rename)
                     if k:  # the controller's own compute time (the first step loads compiled code)
                         tot["controller_s"] += clock() - c0
                 except ControllerFailed:
@@ -231,7 +238,7 @@ def run_loop(
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = np.clip(tau_sent, -limit, limit)
+                    row["tau"] = plant.saturate(tau_sent)
                     for name, v in out.signals.items():
                         row[rename[name]] = v
                 rec.add(row)
@@ -239,8 +246,11 @@ def run_loop(
                 break
             applied = plant.step(tau_sent)
             tau_applied = applied
-            power, sat_any, sat_count, norm = step_totals(applied, tau_sent, s.theta_dot, limit)
-            tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start
+            if rate_map is None:
+                power, sat_any, sat_count, norm = step_totals(applied, tau_sent, s.theta_dot, limit)
+            else:
+                power, sat_any, sat_count, norm = step_totals_mapped(applied, tau_sent, s.theta_dot, rate_map)
+            tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start (NaN: no work known)
             tot["sat_steps"] += sat_any
             tot["sat_joint_samples"] += sat_count
             if norm > tot["max_tau_norm"]:
@@ -268,7 +278,7 @@ def run_loop(
     wall = time.perf_counter() - t0
     ts = rec.arrays()
     done = k if status != "completed" else steps
-    return RunResult(ts, {**tot, "n": n}, status, reason, wall, done, plant.physics_dt(), signals, config, task,
+    return RunResult(ts, {**tot, "n": n, "n_inputs": n_in}, status, reason, wall, done, plant.physics_dt(), signals, config, task,
                      dict(info or {}))
 
 

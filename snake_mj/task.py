@@ -55,6 +55,8 @@ class Task(ABC):
 
     robot_kind: ClassVar[str]
     signals: ClassVar[tuple[Signal, ...]] = ()
+    main_metrics: ClassVar[tuple[str, ...] | None] = None
+    """The metrics ``snake-mj run`` prints (None: the snake's, ``snake_mj.metrics.MAIN_KEYS``)."""
 
     @abstractmethod
     def initial_state(self) -> BookState:

@@ -102,8 +102,8 @@ def test_shipped_studies_parse_and_name_catalog_scenarios() -> None:
 
 def test_study_runs_decide_claims_and_keep_failures(tmp_path) -> None:
     """A short ch4-like study on the analytic engine: claims.json has the issue's shape, a run that
-    fails (bad override) is recorded with its reason, the others complete, unavailable controllers
-    are marked as such and their claims are not applicable."""
+    fails (bad override) is recorded with its reason, the others complete, a run the engine cannot
+    do is marked unavailable and its claims are not applicable."""
     study_file = tmp_path / "mini.toml"
     study_file.write_text('''
 title = "mini"
@@ -120,6 +120,7 @@ set = ["controller.K=-1"]
 [[runs]]
 label = "WMR"
 scenario = "ex-wmr-circle"
+set = ['engines=["mujoco"]']
 [[claims]]
 id = "vhc"
 text = "ARTDC keeps the VHC error smaller than TDC"
@@ -150,7 +151,7 @@ stated = 1.0
     assert set(c["vhc"]) >= {"id", "text", "book", "measured", "verdict"}
     assert c["vhc"]["verdict"]["analytic"] in ("confirmed", "refuted")
     assert set(c["vhc"]["measured"]["analytic"]) == {"ARTDC", "TDC", "relative"}
-    assert c["flat"]["verdict"]["analytic"] == "not applicable" and "not implemented" in c["flat"]["reason"]["analytic"]
+    assert c["flat"]["verdict"]["analytic"] == "not applicable" and "no 'analytic' engine" in c["flat"]["reason"]["analytic"]
     assert (tmp_path / "out" / "analytic" / "figures" / "vhc_norm.png").exists()
     assert "| `vhc`" in (tmp_path / "out" / "claims.md").read_text()
 

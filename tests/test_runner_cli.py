@@ -140,7 +140,11 @@ def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
         (["run", "gait", "--duration", "-5"], "--duration -5.0"),
         (["run", "gait", "--set", "control_dt_s=0.0015"], "control_dt_s: bad value 0.0015"),
         (["run", "gait", "--set", "robot.mass_kg=-1"], "robot.mass_kg"),
-        (["run", "ex-double-pendulum", "--engine", "analytic"], "controller.kind: 'double-pendulum'"),
+        (["run", "ex-double-pendulum", "--set", "controller.kind=wmr"], "controller.kind: 'wmr' does not drive"),
+        (["run", "ex-wmr-circle", "--set", "reference.trajectory=spiral"], "reference.trajectory"),
+        (["run", "ex-wmr-circle", "--set", "controller.a4=-7"], "controller.a1..a4"),
+        (["run", "ex-double-pendulum", "--set", "initial.theta_rad=[1.0]"], "initial.theta_rad"),
+        (["run", "ex-double-pendulum", "--set", "robot.link_length_m=0"], "robot.link_length_m"),
         (["run", "gait", "--engine", "analytic", "--set", "analytic.substeps=0"], "analytic.substeps"),
     ],
 )

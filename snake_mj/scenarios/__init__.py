@@ -61,7 +61,31 @@ _CHANNEL: dict[str, Any] = {
     "width_m": 0.15, "a_m": 0.02, "modulus_pa": 0.05e6, "poisson": 0.49, "r_rub_m": 0.001,
     "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-4,
 }
-ROBOT_KINDS = ("planar", "channel")
+_SIDE_EXAMPLES: dict[str, dict[str, Any]] = {
+    # book §1.4.2: unit point masses on unit massless links, q(0) = [π/2, 0], VHC θ1 = sin(2θ2)/4
+    "double-pendulum": {
+        "duration_s": 10.0, "t_settle_s": 5.0,
+        "robot": {"kind": "double-pendulum", "mass_kg": 1.0, "link_length_m": 1.0, "gravity_mps2": 9.81,
+                  "torque_limit_nm": math.inf},
+        "initial": {"theta_rad": [math.pi / 2, 0.0], "theta_dot_radps": [0.0, 0.0]},
+        "reference": {"vhc_amplitude_rad": 0.25},
+        "analytic": {"substeps": 1},
+    },
+    # book §5.2.6: F(0) = (0.1, 0.2), 20 s; the robot's dimensions are ours (snake_mj/robots/wmr.py)
+    "wmr": {
+        "duration_s": 20.0, "t_settle_s": 5.0,
+        "robot": {"kind": "wmr", "wheel_radius_m": 0.03, "track_m": 0.15, "mass_kg": 1.0,
+                  "max_wheel_speed_radps": math.inf, "wheel_kv_nms": 0.05, "wheel_torque_limit_nm": 0.2,
+                  "wheel_friction": 1.0},
+        "initial": {"error_m": [0.1, 0.2], "heading_error_rad": 0.0},
+        "reference": {"trajectory": "circle"},
+    },
+}
+"""The book's side examples (robots of their own): their default trees replace the snake's
+robot, initial state, reference and analytic sections; they have no gait, ground friction or
+perturbation tables."""
+_SNAKE_ONLY = ("gait", "friction", "analytic", "perturb")
+ROBOT_KINDS = ("planar", "channel", *_SIDE_EXAMPLES)
 
 
 def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> dict[str, Any]:
@@ -69,6 +93,13 @@ def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> 
     if robot_kind not in ROBOT_KINDS:
         raise ScenarioError("robot.kind", f"{robot_kind!r} is not one of {ROBOT_KINDS}")
     d = copy.deepcopy(_COMMON)
+    if robot_kind in _SIDE_EXAMPLES:
+        for k in _SNAKE_ONLY:
+            del d[k]
+        d.update(copy.deepcopy(_SIDE_EXAMPLES[robot_kind]))
+        if controller_kind is not None:
+            d["controller"] = {"kind": controller_kind, **controller_defaults(controller_kind)}
+        return d
     d["robot"] = copy.deepcopy(_PLANAR_ROBOT if robot_kind == "planar" else _CHANNEL_ROBOT)
     if robot_kind == "channel":
         d["channel"] = copy.deepcopy(_CHANNEL)
@@ -286,6 +317,17 @@ def _validate(t: dict[str, Any]) -> None:
     for e in t["engines"]:
         if e not in ENGINES:
             raise ScenarioError("engines", f"bad value {e!r}: must be in {ENGINES}")
+    k = t["control_dt_s"] / t["physics_dt_s"]
+    if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
+        raise ScenarioError("control_dt_s", f"bad value {t['control_dt_s']!r}: not a whole multiple of "
+                            f"physics_dt_s = {t['physics_dt_s']!r}")
+    ratio = t["log_dt_s"] / t["control_dt_s"]
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        raise ScenarioError("log_dt_s", f"bad value {t['log_dt_s']!r}: must be a whole multiple of "
+                            f"control_dt_s = {t['control_dt_s']!r}")
+    if t["robot"]["kind"] in _SIDE_EXAMPLES:
+        _validate_side_example(t)
+        return
     r = t["robot"]
     if r["n"] < 2:
         raise ScenarioError("robot.n", f"bad value {r['n']!r}: a snake needs n >= 2 links")
@@ -307,14 +349,19 @@ def _validate(t: dict[str, Any]) -> None:
         raise ScenarioError("analytic.friction_law", f"bad value {a['friction_law']!r}: 'viscous' or 'coulomb'")
     if a["substeps"] != "auto" and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
         raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: 'auto' or an integer >= 1")
-    k = t["control_dt_s"] / t["physics_dt_s"]
-    if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
-        raise ScenarioError("control_dt_s", f"bad value {t['control_dt_s']!r}: not a whole multiple of "
-                            f"physics_dt_s = {t['physics_dt_s']!r}")
-    ratio = t["log_dt_s"] / t["control_dt_s"]
-    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-        raise ScenarioError("log_dt_s", f"bad value {t['log_dt_s']!r}: must be a whole multiple of "
-                            f"control_dt_s = {t['control_dt_s']!r}")
+
+
+def _validate_side_example(t: dict[str, Any]) -> None:
+    """The side examples' arrays hold finite numbers; the rest is checked by their parameter
+    dataclasses when the scenario is built."""
+    for sec in ("initial",):
+        for key, v in t[sec].items():
+            if isinstance(v, list) and not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                               and math.isfinite(x) for x in v):
+                raise ScenarioError(f"{sec}.{key}", f"bad value {v!r}: must be finite numbers")
+    a = t.get("analytic", {})
+    if "substeps" in a and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
+        raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: an integer >= 1")
 
 
 __all__ = ["ENGINES", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults", "load",

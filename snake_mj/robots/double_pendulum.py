@@ -1,0 +1,269 @@
+"""The double pendulum of book §1.4.2: parameters, analytic model, analytic plant and task.
+
+Convention (derived here, and matched by the MJCF of :mod:`snake_mj.robots.double_pendulum_mujoco`):
+two massless links of length l in a vertical plane, a point mass m at the tip of each; θ1, θ2
+are the *absolute* angles of links 1 and 2 from the upward vertical (θ = 0: pointing up, θ = π:
+hanging). Tip positions (horizontal x, height z)::
+
+    x1 = l sin θ1,            z1 = l cos θ1
+    x2 = x1 + l sin θ2,       z2 = z1 + l cos θ2
+
+so that T = ½ m l² (2 θ̇1² + 2 cos(θ1 − θ2) θ̇1 θ̇2 + θ̇2²) and V = m g l (2 cos θ1 + cos θ2).
+Lagrange's equations give M(q) q̈ + C(q, q̇) q̇ + G(q) = B τ (book eq. 1.22 with m = l = 1)::
+
+    M = m l² [[2, cos(θ1 − θ2)], [cos(θ1 − θ2), 1]]
+    C q̇ = m l² [ sin(θ1 − θ2) θ̇2²,  −sin(θ1 − θ2) θ̇1² ]
+    G = ∂V/∂q = −m g l [2 sin θ1, sin θ2]
+    B = [1, 0]ᵀ   (one motor between the ground and link 1; the elbow is passive)
+
+The sign of C: the book's print of (1.22) has +sin(θ1 − θ2) θ̇1 in the second row; that sign
+breaks the power balance dE/dt = τ θ̇1 at zero input (``tests/test_double_pendulum.py`` checks
+both), the minus sign above conserves energy. θ2 = π (hanging) is the stable equilibrium of
+the passive link, as the book says after Fig. 1.5.
+
+Units:
+
+| field | symbol | unit | book |
+|---|---|---|---|
+| ``PendulumParams.mass`` | m | kg (each tip mass) | 1 |
+| ``PendulumParams.length`` | l | m (each link) | 1 |
+| ``PendulumParams.gravity`` | g | m/s² | 9.81 |
+| ``PendulumParams.torque_limit`` | | N m | none (∞) |
+
+The robot state is carried in :class:`snake_mj.state.BookState` with ``theta = (θ1, θ2)``,
+``theta_dot``, and ``p``, ``p_dot`` the centre of mass of the two tip masses (m, m/s).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from controllers.base import Signal
+from snake_mj.errors import ParameterError, SimulationDiverged
+from snake_mj.integrate import rk4_hold
+from snake_mj.plant_base import MAX_RATE, Plant
+from snake_mj.state import BookState
+from snake_mj.task import Task, finite_maxabs, finite_mean, finite_rms
+
+
+@dataclass(frozen=True)
+class PendulumParams:
+    """Double pendulum parameters (module docstring's table); validated on construction."""
+
+    mass: float = 1.0
+    length: float = 1.0
+    gravity: float = 9.81
+    torque_limit: float = math.inf
+
+    def __post_init__(self) -> None:
+        for name, key in (("mass", "robot.mass_kg"), ("length", "robot.link_length_m")):
+            v = getattr(self, name)
+            if not (v > 0) or not math.isfinite(v):
+                raise ParameterError(key, v, "must be a positive finite number")
+        if not (self.gravity >= 0) or not math.isfinite(self.gravity):
+            raise ParameterError("robot.gravity_mps2", self.gravity, "must be a finite number >= 0")
+        if not (self.torque_limit > 0):
+            raise ParameterError("robot.torque_limit_nm", self.torque_limit, "must be > 0 (inf: none)")
+
+
+class DoublePendulumModel:
+    """The double pendulum's dynamics (module docstring), flat state x = [θ1, θ2, θ̇1, θ̇2]."""
+
+    B = np.array([1.0, 0.0])
+
+    def __init__(self, params: PendulumParams) -> None:
+        self.params = params
+        self._ml2 = params.mass * params.length**2
+        self._mgl = params.mass * params.gravity * params.length
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) (kg m²)."""
+        c = math.cos(q[0] - q[1])
+        return self._ml2 * np.array([[2.0, c], [c, 1.0]])
+
+    def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, q̇) q̇ (N m), with the energy-conserving sign (module docstring)."""
+        s = math.sin(q[0] - q[1])
+        return self._ml2 * np.array([s * qd[1] ** 2, -s * qd[0] ** 2])
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q) = ∂V/∂q (N m)."""
+        return -self._mgl * np.array([2.0 * math.sin(q[0]), math.sin(q[1])])
+
+    def acceleration(self, q: np.ndarray, qd: np.ndarray, tau: float) -> np.ndarray:
+        """q̈ = M⁻¹ (B τ − C q̇ − G)."""
+        return np.linalg.solve(self.mass_matrix(q), self.B * tau - self.coriolis(q, qd) - self.gravity(q))
+
+    def rhs(self, x: np.ndarray, tau: float) -> np.ndarray:
+        """ẋ of the flat state with the shoulder torque ``tau`` held."""
+        return np.concatenate([x[2:], self.acceleration(x[:2], x[2:], tau)])
+
+    def energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """T + V (J); dE/dt = τ θ̇1 (the motor's power) along every solution."""
+        T = 0.5 * float(qd @ self.mass_matrix(q) @ qd)
+        V = self._mgl * (2.0 * math.cos(q[0]) + math.cos(q[1]))
+        return T + V
+
+    def tips(self, q: np.ndarray) -> np.ndarray:
+        """Tip positions [[x1, z1], [x2, z2]] (m) for q of shape (2,) or (2, T) (then (2, 2, T))."""
+        l = self.params.length
+        s, c = np.sin(q), np.cos(q)
+        p1 = np.array([l * s[0], l * c[0]])
+        return np.array([p1, p1 + np.array([l * s[1], l * c[1]])])
+
+    def cm(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass of the two tip masses and its velocity (m, m/s), in the (x, z) plane."""
+        l = self.params.length
+        s, c = np.sin(q), np.cos(q)
+        p = 0.5 * l * np.array([2 * s[0] + s[1], 2 * c[0] + c[1]])
+        pd = 0.5 * l * np.array([2 * c[0] * qd[0] + c[1] * qd[1], -2 * s[0] * qd[0] - s[1] * qd[1]])
+        return p, pd
+
+    def state(self, q: np.ndarray, qd: np.ndarray) -> BookState:
+        """The :class:`BookState` of (q, q̇)."""
+        p, pd = self.cm(q, qd)
+        return BookState(q, p, qd, pd)
+
+
+class AnalyticDoublePendulumPlant(Plant):
+    """The model of book eq. 1.22 integrated with fixed-step RK4, torque held per period.
+
+    Args:
+        params: the true pendulum.
+        control_dt: control period (s).
+        substeps: RK4 steps per period (at 1 ms one step keeps the energy of a free swing to
+            about 1e-10 J over 10 s: ``tests/test_double_pendulum.py``).
+    """
+
+    kind = "double-pendulum"
+    engine = "analytic"
+    n_inputs = 1
+    power_map = np.array([[1.0, 0.0]])  # the motor works on θ̇1
+
+    def __init__(self, params: PendulumParams, control_dt: float = 1e-3, substeps: int = 1) -> None:
+        if not (control_dt > 0) or not math.isfinite(control_dt):
+            raise ParameterError("control_dt_s", control_dt, "must be a positive finite number")
+        if not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError("analytic.substeps", substeps, "must be an integer >= 1")
+        self.model = DoublePendulumModel(params)
+        self.n = 2
+        self.control_dt = float(control_dt)
+        self.torque_limit = params.torque_limit
+        self._substeps = substeps
+        self._x = np.zeros(4)
+        self.time = 0.0
+
+    def physics_dt(self) -> float:
+        return self.control_dt / self._substeps
+
+    def reset(self, state: BookState) -> None:
+        self._x = np.concatenate([state.theta, state.theta_dot]).astype(float)
+        self.time = 0.0
+
+    def step(self, tau: np.ndarray) -> np.ndarray:
+        tau = self.saturate(tau)
+        u = float(tau[0])
+        with np.errstate(all="ignore"):
+            x = rk4_hold(lambda y: self.model.rhs(y, u), self._x, self.control_dt, self._substeps)
+        self.time += self.control_dt
+        check_pendulum_state(x, self.time)
+        self._x = x
+        return tau
+
+    def observe(self) -> BookState:
+        return self.model.state(self._x[:2], self._x[2:])
+
+
+def check_pendulum_state(x: np.ndarray, time: float) -> None:
+    """Raise :class:`SimulationDiverged` on NaN/Inf or |θ̇| over the loop's limit (rad/s)."""
+    if not np.all(np.isfinite(x)):
+        bad = int(np.flatnonzero(~np.isfinite(x))[0])
+        raise SimulationDiverged(time, f"state[{bad}]", x[bad])
+    rate = float(np.max(np.abs(x[2:4])))
+    if rate > MAX_RATE:
+        raise SimulationDiverged(time, "max |theta_dot| (rad/s)", rate)
+
+
+# ----------------------------------------------------------------------------- the task
+@dataclass(frozen=True)
+class VHCReference:
+    """The virtual holonomic constraint θ1 = φ(θ2) = A sin(2 θ2) (book eq. 1.23: A = 1/4).
+
+    Attributes:
+        amplitude: A (rad).
+    """
+
+    amplitude: float = 0.25
+
+    def phi(self, th2: float) -> tuple[float, float, float]:
+        """(φ, φ', φ'') at θ2."""
+        a = self.amplitude
+        return a * math.sin(2 * th2), 2 * a * math.cos(2 * th2), -4 * a * math.sin(2 * th2)
+
+
+VHC_TOLERANCE_RAD = 0.01
+"""|e| below which the VHC counts as enforced (``vhc_convergence_time_s``): 0.6° of θ1."""
+
+
+class DoublePendulumTask(Task):
+    """Enforce the VHC θ1 = A sin 2θ2 on the double pendulum (book §1.4.2, Fig. 1.3).
+
+    Errors: e = θ1 − φ(θ2) (book eq. 1.24), ė, and the mechanical energy. Metrics:
+    ``final_abs_vhc_error_rad``, ``max_abs_vhc_error_after_settle_rad`` (t ≥ t_settle),
+    ``vhc_convergence_time_s`` (from then on |e| < :data:`VHC_TOLERANCE_RAD`; None if never),
+    ``rms_vhc_error_rad``, ``mean_theta2_after_settle_rad`` (the passive link's mean angle),
+    ``final_theta_rad``.
+
+    Args:
+        initial: the state at t = 0.
+        reference: the constraint.
+        params: the true pendulum (for the logged energy).
+    """
+
+    robot_kind = "double-pendulum"
+    signals = (
+        Signal("vhc_error", "rad", "VHC error e = θ1 − sin(2θ2)/4 [rad]", plot=True),
+        Signal("vhc_error_rate", "rad/s", "ė [rad/s]"),
+        Signal("mech_energy", "J", "mechanical energy T + V [J]"),
+    )
+    main_metrics: ClassVar[tuple[str, ...]] = ("final_abs_vhc_error_rad", "max_abs_vhc_error_after_settle_rad",
+                                               "vhc_convergence_time_s", "mean_theta2_after_settle_rad")
+
+    def __init__(self, initial: BookState, reference: VHCReference, params: PendulumParams) -> None:
+        self._initial = initial
+        self._ref = reference
+        self._model = DoublePendulumModel(params)
+
+    def initial_state(self) -> BookState:
+        return self._initial
+
+    def reference(self, t: float) -> VHCReference:
+        return self._ref
+
+    def errors(self, state: BookState, ref: Any) -> dict[str, float]:
+        th, thd = state.theta, state.theta_dot
+        phi, dphi, _ = ref.phi(th[1])
+        return dict(vhc_error=th[0] - phi, vhc_error_rate=thd[0] - dphi * thd[1],
+                    mech_energy=self._model.energy(th, thd))
+
+    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
+        e, t = ts["vhc_error"], ts["t"]
+        bad = np.flatnonzero(~(np.abs(e) < VHC_TOLERANCE_RAD))  # NaN counts as not converged
+        conv = None if bad.size and bad[-1] == len(e) - 1 else float(t[bad[-1] + 1]) if bad.size else 0.0
+        fin = e[np.isfinite(e)]
+        return {
+            "final_abs_vhc_error_rad": float(abs(fin[-1])) if fin.size else None,
+            "max_abs_vhc_error_after_settle_rad": finite_maxabs(e[window]),
+            "rms_vhc_error_rad": finite_rms(e[window]),
+            "vhc_convergence_time_s": conv,
+            "mean_theta2_after_settle_rad": finite_mean(ts["theta"][window, 1]),
+            "final_theta_rad": [float(v) for v in ts["theta"][-1]],
+        }
+
+
+__all__ = ["AnalyticDoublePendulumPlant", "DoublePendulumModel", "DoublePendulumTask", "PendulumParams",
+           "VHCReference", "VHC_TOLERANCE_RAD", "check_pendulum_state"]
