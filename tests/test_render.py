@@ -43,6 +43,25 @@ def test_run_with_video(tmp_path: Path, scenario: str, engine: str) -> None:
     assert "/camera/image" in read_entities(out / "run.rrd")
 
 
+@pytest.mark.parametrize("scenario,engine,entity,figures", [
+    ("ex-double-pendulum", "mujoco", "/world/pendulum/link_2", ("double_pendulum.png", "vhc_error.png")),
+    ("ex-wmr-cubic", "analytic", "/world/robot", ("wmr_path.png", "flat_outputs.png", "global_error.png",
+                                                   "inputs.png"))])
+def test_side_examples_write_the_same_run_folder(tmp_path: Path, scenario: str, engine: str, entity: str,
+                                                 figures: tuple[str, ...]) -> None:
+    """The side examples' run folders are the snake's: metrics, time series, the rrd with their own
+    scene, the book-layout figures, and a video of the moving robot (2 s)."""
+    out = tmp_path / scenario
+    rc = main(["run", scenario, "--engine", engine, "--duration", "2", "--out", str(out), "--video", "--quiet"])
+    assert rc == 0
+    assert (out / "metrics.json").exists() and (out / "timeseries.npz").exists()
+    assert {entity, "/camera/image"} <= read_entities(out / "run.rrd")
+    assert all((out / "figures" / f).exists() for f in figures)
+    fr = _check_video(out / "video.mp4", 61, (640, 480))
+    diff = np.abs(fr[60, 40:].astype(float) - fr[5, 40:].astype(float)).mean(axis=2)
+    assert (diff > 30).sum() > 200  # the robot moved
+
+
 def test_render_command_size_fps_camera_and_ghost(tmp_path: Path) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["run", "gait", "--duration", "1", "--out", str(a), "--quiet"]) == 0
