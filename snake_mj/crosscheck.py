@@ -67,7 +67,8 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
     gap = np.linalg.norm(pm - pa, axis=1)
     dist_m = float(np.linalg.norm(pm[-1] - pm[0]))
     dist_a = float(np.linalg.norm(pa[-1] - pa[0]))
-    head = ts_m["theta"][:k, -1] - ts_a["theta"][:k, -1]
+    wrap = lambda a: np.remainder(a + np.pi, 2 * np.pi) - np.pi  # noqa: E731  (whole turns are no gap)
+    head = wrap(ts_m["theta"][:k, -1] - ts_a["theta"][:k, -1])
     phi = -np.diff(ts_m["theta"][:k], axis=1) + np.diff(ts_a["theta"][:k], axis=1)
     t = ts_m["t"][:k]
     half = t >= t[-1] / 2
@@ -82,11 +83,11 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
         "final_cm_gap_m": float(gap[-1]),
         "max_cm_gap_ratio": float(gap.max() / dist_m) if dist_m > 0 else float("inf"),
         "rms_head_angle_gap_rad": float(np.sqrt(np.mean(head**2))),
-        "rms_joint_angle_gap_rad": float(np.sqrt(np.mean(phi**2))),
+        "rms_joint_angle_gap_rad": float(np.sqrt(np.mean(phi**2))) if phi.size else None,
         "mean_forward_speed_mujoco_mps": vm,
         "mean_forward_speed_analytic_mps": va,
         "forward_speed_ratio": None if vm is None else va / vm if vm != 0 else float("inf"),
-        "max_angle_gap_rad": float(np.max(np.abs(ts_m["theta"][:k] - ts_a["theta"][:k]))),
+        "max_angle_gap_rad": float(np.max(np.abs(wrap(ts_m["theta"][:k] - ts_a["theta"][:k])))),
     }
 
 
@@ -128,8 +129,7 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
             from snake_mj.build import scene
             from snake_mj.figures import crosscheck_figures
 
-            crosscheck_figures(c.name, ts_m, ts_a, out / "figures",
-                               scene(load(c.scenario, c.overrides)).get("channel_width_m"))
+            crosscheck_figures(c.name, ts_m, ts_a, out / "figures", scene(load(c.scenario, c.overrides)))
     res.worst_max_cm_gap_ratio = max(c["max_cm_gap_ratio"] for c in res.cases.values())
     res.wall_time_s = time.perf_counter() - t0
     if out is not None:

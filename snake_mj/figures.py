@@ -276,14 +276,20 @@ def sweep_figures(rows: list[dict[str, Any]], keys: list[str], metrics: tuple[st
 
 
 def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray], out: Path,
-                       channel_width_m: float | None = None) -> list[Path]:
-    """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case)."""
+                       scene: dict[str, Any] | None = None) -> list[Path]:
+    """CM paths overlaid, head angle of both engines, joint-angle gap over time (one case); a
+    side example gets its own figures with both engines overlaid, in ``out/<name>/``."""
     out.mkdir(parents=True, exist_ok=True)
     runs = [("MuJoCo", ts_m), ("analytic", ts_a)]
+    scene = scene or {}
+    if SCENE_FIGURES.get(scene.get("kind", "planar")) not in (None, _snake_figures):
+        (out / name).mkdir(exist_ok=True)
+        with plt.rc_context(_STYLE):
+            return SCENE_FIGURES[scene["kind"]](runs, scene, out / name)
     k = min(len(ts_m["t"]), len(ts_a["t"]))
     made = []
     with plt.rc_context(_STYLE):
-        meta: dict[str, Any] = {"channel_width_m": channel_width_m}
+        meta: dict[str, Any] = {"channel_width_m": scene.get("channel_width_m")}
         _cm_path(runs, meta, out / f"{name}_cm_path.png")
         made.append(out / f"{name}_cm_path.png")
         fig, ax = plt.subplots()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from snake_mj import crosscheck
@@ -57,3 +58,18 @@ def test_crosscheck_cli_rejects_bad_input(capsys) -> None:
     assert main(["crosscheck", "--duration", "-1"]) == 2
     err = capsys.readouterr().err
     assert "unknown scenario" in err and "--duration" in err
+
+
+def test_gaps_of_a_robot_without_joints_or_forward_speed() -> None:
+    """The side examples' cross-check: one heading angle (a whole turn is no gap), no v_t, no
+    joint angles (null, not NaN)."""
+    from snake_mj.crosscheck import gaps
+
+    t = np.linspace(0, 1, 11)
+    p = np.column_stack([t, 0 * t])
+    a = {"t": t, "p": p, "theta": np.zeros((11, 1))}
+    m = {"t": t, "p": p + [0.0, 0.01], "theta": np.full((11, 1), 2 * np.pi + 0.1)}
+    g = gaps(m, a)
+    assert g["max_cm_gap_m"] == pytest.approx(0.01)
+    assert g["rms_head_angle_gap_rad"] == pytest.approx(0.1) and g["max_angle_gap_rad"] == pytest.approx(0.1)
+    assert g["forward_speed_ratio"] is None and g["rms_joint_angle_gap_rad"] is None

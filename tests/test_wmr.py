@@ -103,6 +103,9 @@ def test_figs_5_2_to_5_7_errors_converge_on_the_analytic_model(traj: str) -> Non
     assert m["final_position_error_m"] < SETTLE_BOUND_M
     assert m["max_position_error_after_settle_m"] < SETTLE_BOUND_M
     assert m["position_settle_time_s"] < 5.0
+    # e_θ is not a flat output: on the cubic the transient leaves the robot driving backwards
+    # along the reference (e_θ = π), on the circle forwards; both have F → 0
+    assert m["final_abs_heading_error_rad"] == pytest.approx(math.pi if traj == "cubic" else 0.0, abs=0.01)
 
 
 @pytest.mark.parametrize("traj", ["circle", "cubic"])

@@ -227,7 +227,8 @@ class WMRTask(Task):
     error ‖(x_r − x, y_r − y)‖ (Figs. 5.4, 5.7), and the reference (x_r, y_r, v_r, ω_r). Metrics:
     ``final_position_error_m``, ``max_position_error_after_settle_m`` (t ≥ t_settle),
     ``rms_position_error_m``, ``max_abs_heading_error_after_settle_rad``,
-    ``position_settle_time_s`` (from then on the error stays below :data:`SETTLE_BOUND_M`).
+    ``position_settle_time_s`` (from then on the error stays below :data:`SETTLE_BOUND_M`),
+    ``final_abs_heading_error_rad`` (0: forwards, π: driving backwards along the reference).
 
     Args:
         trajectory: a key of :data:`TRAJECTORIES`.
@@ -247,7 +248,8 @@ class WMRTask(Task):
         Signal("omega_ref", "rad/s", "ω_r [rad/s]"),
     )
     main_metrics: ClassVar[tuple[str, ...]] = ("final_position_error_m", "max_position_error_after_settle_m",
-                                               "position_settle_time_s", "rms_position_error_m")
+                                               "position_settle_time_s", "rms_position_error_m",
+                                               "final_abs_heading_error_rad")
 
     def __init__(self, trajectory: str, initial_error: tuple[float, float], initial_heading_error: float) -> None:
         if trajectory not in TRAJECTORIES:
@@ -276,6 +278,9 @@ class WMRTask(Task):
             "max_position_error_after_settle_m": finite_maxabs(e[window]),
             "rms_position_error_m": finite_rms(e[window]),
             "max_abs_heading_error_after_settle_rad": finite_maxabs(ts["etheta"][window]),
+            # e_θ is not a flat output: F → 0 holds with the robot facing forwards (0) or driving
+            # backwards along the reference (π); which one the transient picks is measured here
+            "final_abs_heading_error_rad": finite_maxabs(ts["etheta"][-1:]),
             "position_settle_time_s": settle,
             "final_pose": [float(ts["p"][-1, 0]), float(ts["p"][-1, 1]), float(ts["theta"][-1, 0])],
         }
