@@ -44,6 +44,22 @@ def is_import_path(kind: str) -> bool:
     return ":" in kind
 
 
+_FILE_ALIASES: dict[str, Path] = {}
+
+
+def register_file(target: str, local: str | Path) -> None:
+    """Load the controller file named ``target`` in a kind (``"target:Class"``) from ``local``.
+
+    A Ray worker gets a copy of the driver's file through its runtime environment: the kind (and
+    so the scenario and its run id) keeps the driver's path, this process reads the copy.
+
+    Args:
+        target: the file part of the kind, as written (``"path/to/file.py"``).
+        local: where that file is in this process.
+    """
+    _FILE_ALIASES[target] = Path(local)
+
+
 def _load_file(path: Path):
     name = f"snake_mj_user_{abs(hash(str(path.resolve())))}"
     if name in sys.modules:
@@ -81,7 +97,7 @@ def resolve(kind: str) -> type[Controller]:
         raise ControllerNotFound(f"{kind!r}: expected 'package.module:ClassName' or 'path/to/file.py:ClassName'")
     try:
         if target.endswith(".py"):
-            path = Path(target)
+            path = _FILE_ALIASES.get(target, Path(target))
             if not path.is_file():
                 raise ControllerNotFound(f"{kind!r}: file {target!r} not found")
             mod = _load_file(path)
@@ -104,4 +120,4 @@ def resolve(kind: str) -> type[Controller]:
 
 
 __all__ = ["PLANNED", "REGISTRY", "ControlContext", "ControlOutput", "Controller", "ControllerNotFound",
-           "ControllerWarning", "Measurement", "Reference", "Signal", "is_import_path", "resolve"]
+           "ControllerWarning", "Measurement", "Reference", "Signal", "is_import_path", "register_file", "resolve"]

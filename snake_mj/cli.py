@@ -148,23 +148,46 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     duration = _duration(args) or (10.0 if args.quick else 60.0)
     engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
-                          workers=args.jobs)
+                          workers=_workers(args), executor=args.executor, address=args.address)
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
 
 
+def _workers(args: argparse.Namespace) -> int | None:
+    """``--workers`` checked (>= 1); None when not given (local: 1, Ray: every CPU)."""
+    w = args.workers
+    if w is not None and w < 1:
+        raise InputError(f"--workers {w}: must be >= 1")
+    if w is None and args.executor == "local":
+        return 1
+    return w
+
+
+def _add_executor(p: argparse.ArgumentParser, jobs_alias: bool = False) -> None:
+    """``--executor``, ``--workers`` (``--jobs`` too on the leaderboard) and ``--address``."""
+    from snake_mj.executor import EXECUTORS
+
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
+                   help="local: a process pool (default); ray: Ray tasks (pip install -e '.[ray]')")
+    names = ("--workers", "--jobs") if jobs_alias else ("--workers",)
+    p.add_argument(*names, dest="workers", type=int, metavar="K",
+                   help="runs in parallel: local processes (default 1), or the CPUs of the local Ray started "
+                        "(default: all), or the most runs in flight on a joined cluster (default: its CPUs)")
+    p.add_argument("--address", help="with --executor ray: 'auto' or HOST:PORT joins an existing Ray cluster "
+                   "(default: start a local one with --workers CPUs)")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from snake_mj import sweep
 
-    if args.executor != "local":
-        raise InputError(f"--executor {args.executor}: only 'local' exists in this version (Ray: issue 15)")
     _duration(args)
     if args.random and args.samples < 1:
         raise InputError(f"--samples {args.samples}: at least one sample")
     engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
     t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
-                  args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None, args.workers)
+                  args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None,
+                  _workers(args), args.executor, args.address)
     bad = [r for r in t["rows"] if r["status"] == "failed"]
     print(f"{len(t['rows'])} runs: {t['ran']} run now, {t['skipped']} skipped (already complete), "
           f"{t['retried']} retried once, {len(bad)} failed; table sweep.csv / sweep.json")
@@ -221,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
     p.add_argument("--quick", action="store_true", help="2 seeds of 10 s")
-    p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
+    _add_executor(p, jobs_alias=True)
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
     p.set_defaults(func=cmd_leaderboard)
     p = sub.add_parser("sweep", help="a scenario over a grid / random samples of its keys, seeds and engines; "
@@ -233,8 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per point (default 1)")
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="mujoco")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default: the scenario's)")
-    p.add_argument("--executor", default="local", help="local (a process pool); ray is not in this version")
-    p.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    _add_executor(p)
     p.add_argument("--out", help="output folder (default runs/sweep-<scenario>/; rerun to resume)")
     p.set_defaults(func=cmd_sweep)
     for extra in _EXTRA_COMMANDS:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
-from snake_mj.executor import run_all
+from snake_mj.executor import make_executor
 from snake_mj.scenarios import catalog_dir
 from snake_mj.score import mean_ci95, score, success
 
@@ -83,7 +83,8 @@ def load_task(name: str) -> BenchTask:
                      dict(d["success"]), dict(d["score"]))
 
 
-def _one(job: tuple[BenchTask, str, str, str, int, float, str]) -> dict[str, Any]:
+def _one(job: tuple[BenchTask, str, str, str, int, float, str], folder: Path) -> dict[str, Any]:
+    """One (task, controller, engine, seed) run written into ``folder`` (put in place as ``out_dir``)."""
     task, label, kind, engine, seed, duration, out_dir = job
     from snake_mj import api
     from snake_mj.scenarios import load
@@ -93,7 +94,7 @@ def _one(job: tuple[BenchTask, str, str, str, int, float, str]) -> dict[str, Any
     sc = load(task.base, list(task.overrides) + [f"controller.kind={kind!r}", f"seed={seed}",
                                                  f"duration_s={duration!r}"])
     res = api.simulate(sc, engine)
-    m = api.write_run(res, Path(out_dir), rrd=False).metrics
+    m = api.write_run(res, folder, rrd=False).metrics
     ok, why = success(m, task.success)
     s, terms = score(m, task.success, task.scales, sc["reference"]["speed_mps"])
     row.update(status=m["status"], reason=m.get("reason") or "", success=ok, why=why, score=s, terms=terms,
@@ -118,8 +119,23 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
 
 def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
         engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
-        workers: int = 1) -> dict[str, Any]:
-    """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json."""
+        workers: int | None = 1, executor: str = "local", address: str | None = None) -> dict[str, Any]:
+    """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json.
+
+    Args:
+        tasks: task names (default: all released tasks).
+        controllers: controller kinds or ``module:Class`` / ``file.py:Class`` (default: the book's).
+        seeds: seeds ``0..seeds-1`` per (task, controller, engine).
+        engines: the engines.
+        duration_s: simulated seconds per run.
+        out: output folder (default ``runs/leaderboard-<UTC stamp>``).
+        workers: worker processes (local) or Ray CPUs / jobs in flight (``--jobs`` / ``--workers``).
+        executor: ``"local"`` or ``"ray"`` (:mod:`snake_mj.executor`).
+        address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+
+    Raises:
+        ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds or executor.
+    """
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     chosen = [load_task(t) for t in (tasks or task_names())]
@@ -135,7 +151,8 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     if controllers and not entered:
         raise ScenarioError("--controllers", f"{controllers} drive none of the tasks' robots")
     t0 = time.perf_counter()
-    results = run_all(_one, jobs, workers)
+    with make_executor(executor, workers, address, entered) as ex:
+        results = ex.map(_one, jobs, [j[-1] for j in jobs])
     for job, r in zip(jobs, results):  # a job that raised: its row with the reason
         if "task" not in r:
             t, label, kind, e, s, _, d = job

@@ -18,16 +18,15 @@ import csv
 import hashlib
 import itertools
 import json
-import os
-import shutil
 import time
+import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from snake_mj.errors import ScenarioError
-from snake_mj.executor import run_all
+from snake_mj.executor import make_executor
 from snake_mj.scenarios import load, parse_override
 
 FIGURE_METRICS = ("distance_m", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
@@ -91,20 +90,26 @@ def points(grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]], sam
     return [{**c, **d} for c in combos for d in draws]
 
 
-def _one(job: tuple[str, list[str], str, str, dict[str, Any]]) -> dict[str, Any]:
-    scenario, overrides, engine, final, params = job
-    from snake_mj import api
+def _one(job: tuple[str, str, str, dict[str, Any], str], folder: Path) -> dict[str, Any]:
+    """One run of the sweep into ``folder`` (the executor puts it in place as ``runs/<id>``).
 
-    final_dir = Path(final)
-    tmp = final_dir.parent / f".tmp-{final_dir.name}-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    sc = load(scenario, overrides)
+    The job carries the resolved scenario's TOML text (not its file: a worker on another node
+    need not have it) and the driver's code revision, which the worker's must equal: a run id
+    names the code that produced it.
+    """
+    rid, scenario_toml, engine, params, revision = job
+    from snake_mj import api
+    from snake_mj.scenarios import Scenario
+
+    here = _code_revision()
+    if here != revision:
+        return {"id": rid, "engine": engine, "params": params, "status": "failed", "metrics": {},
+                "reason": f"this worker runs code {here}, the sweep's driver {revision}: install the driver's "
+                          "snake_mj (same commit) on every node"}
+    sc = Scenario(tomllib.loads(scenario_toml), f"sweep:{rid}")
     res = api.simulate(sc, engine)
-    m = api.write_run(res, tmp, rrd=False).metrics
-    if final_dir.exists():  # a failed earlier attempt
-        shutil.rmtree(final_dir)
-    os.replace(tmp, final_dir)  # complete folders only
-    return _row(final_dir.name, engine, params, m)
+    m = api.write_run(res, folder, rrd=False).metrics
+    return _row(rid, engine, params, m)
 
 
 def _row(rid: str, engine: str, params: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
@@ -125,22 +130,41 @@ def _scalar(v: Any) -> bool:
 
 def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]] | None = None,
         samples: int = 1, seeds: int = 1, engines: tuple[str, ...] = ("mujoco",), duration_s: float | None = None,
-        out: Path | None = None, workers: int = 1) -> dict[str, Any]:
-    """Run (or resume) a sweep; return the table as a dict (also written to ``out``)."""
+        out: Path | None = None, workers: int | None = 1, executor: str = "local",
+        address: str | None = None) -> dict[str, Any]:
+    """Run (or resume) a sweep; return the table as a dict (also written to ``out``).
+
+    Args:
+        scenario: catalog name or TOML path.
+        grid: ``{key: values}`` (their product).
+        rand: ``{key: (lo, hi)}`` drawn uniformly ``samples`` times per grid point.
+        samples: random draws per grid point.
+        seeds: seeds ``0..seeds-1`` per point.
+        engines: engines per point.
+        duration_s: simulated seconds per run (default: the scenario's).
+        out: output folder (default ``runs/sweep-<scenario>``); rerun to resume.
+        workers: worker processes (local) or Ray CPUs / jobs in flight (see :mod:`snake_mj.executor`).
+        executor: ``"local"`` or ``"ray"``.
+        address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+
+    Raises:
+        ScenarioError: bad keys or values (before any run), a bad executor setting.
+    """
     rand = rand or {}
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     out = Path(out) if out else Path("runs") / f"sweep-{Path(scenario).stem}"
     (out / "runs").mkdir(parents=True, exist_ok=True)
     revision = _code_revision()
-    jobs, skipped, rows = [], 0, []
+    jobs, dests, kinds, skipped, rows = [], [], set(), 0, []
     for pt in points(grid, rand, samples):
         for s in range(seeds):
             overrides = [f"{k}={_toml(v)}" for k, v in pt.items()]
             overrides += [f"seed={s}"] + ([f"duration_s={duration_s!r}"] if duration_s is not None else [])
             sc = load(scenario, overrides)  # bad keys fail here, before any run
+            text = sc.to_toml()
             for e in engines:
-                rid = run_id(sc.to_toml(), e, revision)
+                rid = run_id(text, e, revision)
                 final = out / "runs" / rid
                 params = {**pt, "seed": s}
                 mpath = final / "metrics.json"
@@ -150,23 +174,27 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
                         skipped += 1
                         rows.append(_row(rid, e, params, m))
                         continue
-                jobs.append((scenario, overrides, e, str(final), params))
+                jobs.append((rid, text, e, params, revision))
+                dests.append(final)
+                kinds.add(sc.controller_kind)
     t0 = time.perf_counter()
-    results = run_all(_one, jobs, workers)
-    retry = [j for j, r in zip(jobs, results) if r.get("status") == "failed"]
-    retried = run_all(_one, retry, workers) if retry else []
-    it = iter(retried)
+    results, retried, retry = [], [], []
+    if jobs:
+        with make_executor(executor, workers, address, kinds) as ex:
+            results = ex.map(_one, jobs, dests)
+            retry = [i for i, r in enumerate(results) if r.get("status") == "failed"]
+            if retry:
+                retried = ex.map(_one, [jobs[i] for i in retry], [dests[i] for i in retry])
+    for i, r2 in zip(retry, retried):
+        results[i] = r2 if r2.get("status") != "failed" else {**r2, "retried": True}
     for j, r in zip(jobs, results):
-        if r.get("status") == "failed":
-            r2 = next(it)
-            r = r2 if r2.get("status") != "failed" else {**r2, "retried": True}
-        if "id" not in r:  # the job itself raised: record it with its reason
-            r = {"id": Path(j[3]).name, "engine": j[2], "params": j[4], "status": "failed",
-                 "reason": r.get("reason", ""), "metrics": {}}
+        if "id" not in r:  # the job itself raised or its worker died: record it with its reason
+            r = {"id": j[0], "engine": j[2], "params": j[3], "status": "failed", "reason": r.get("reason", ""),
+                 "metrics": {}, **({"retried": True} if r.get("retried") else {})}
         rows.append(r)
     table = {"scenario": scenario, "revision": revision, "grid": grid, "random": {k: list(v) for k, v in rand.items()},
-             "samples": samples, "seeds": seeds, "engines": list(engines), "skipped": skipped, "ran": len(jobs),
-             "retried": len(retry), "wall_time_s": time.perf_counter() - t0, "rows": rows}
+             "samples": samples, "seeds": seeds, "engines": list(engines), "executor": executor, "skipped": skipped,
+             "ran": len(jobs), "retried": len(retry), "wall_time_s": time.perf_counter() - t0, "rows": rows}
     _write_table(table, out)
     return table
 

@@ -1,0 +1,230 @@
+"""The executors: local pool and Ray (one module-scoped local Ray), as the sweep and the leaderboard use them.
+
+Checks that the two executors give the same sweep, that on Ray the driver writes the run folders,
+that a worker killed in a job is a failed row, retried once, and never stops the sweep, that an
+interrupted sweep keeps its completed runs and resumes (skipping them), and that a user's own
+controller module reaches the Ray workers through the runtime environment.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_mj import executor, leaderboard, sweep
+from snake_mj.errors import ScenarioError
+
+try:
+    import ray
+except ImportError:  # CI installs the extra; a bare install skips the Ray half, saying why
+    ray = None
+
+needs_ray = pytest.mark.skipif(ray is None, reason="ray is not importable: install the extra, pip install -e '.[ray]'")
+
+TIMING = {"wall_time_s", "real_time_factor", "controller_us_per_step"}  # the only metrics allowed to differ
+
+LOGGED = '''
+import os
+from controllers.baseline import BaselineController
+
+with open({log!r}, "a") as f:  # where this module was imported from, and by which process
+    f.write(f"{{os.getpid()}} {{__file__}}\\n")
+
+class Logged(BaselineController):
+    kind = "logged"
+'''
+
+CRASH = '''
+import os
+from controllers.baseline import BaselineController
+
+class Crash(BaselineController):
+    kind = "crash"
+    def step(self, meas):
+        os._exit(3)  # the worker process dies in the middle of the run
+'''
+
+
+@pytest.fixture(scope="module")
+def local_ray() -> str:
+    """One local Ray for the module (a head node of 2 CPUs, no dashboard), its address: each sweep
+    joins it as a new Ray job with its own runtime environment (``--address``), as on a cluster."""
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 2, "include_dashboard": False})
+    yield cluster.address
+    cluster.shutdown()
+
+
+@pytest.fixture
+def driver_writes(monkeypatch) -> list[Path]:
+    """Every run folder the driver writes from a worker's returned files."""
+    seen: list[Path] = []
+    real = executor.write_folder
+
+    def spy(dest: Path, files: dict[str, bytes]) -> None:
+        seen.append(Path(dest))
+        real(dest, files)
+
+    monkeypatch.setattr(executor, "write_folder", spy)
+    return seen
+
+
+def _metrics(table: dict) -> dict[str, dict]:
+    return {r["id"]: {k: v for k, v in r["metrics"].items() if k not in TIMING} for r in table["rows"]}
+
+
+def _die_on_two(x: int) -> dict:
+    if x == 2:
+        os._exit(3)
+    return {"x": x}
+
+
+# ------------------------------------------------------------------ without Ray
+def test_local_pool_survives_a_killed_worker() -> None:
+    out = executor.LocalExecutor(2).map(_die_on_two, [1, 2, 3, 4, 5])
+    assert [r.get("x") for r in out] == [1, None, 3, 4, 5]  # only the job that killed its process failed
+    assert out[1]["status"] == "failed" and "worker process died" in out[1]["reason"]
+
+
+def test_executor_settings_are_checked(monkeypatch) -> None:
+    with pytest.raises(ScenarioError, match="--executor"):
+        executor.make_executor("dask")
+    with pytest.raises(ScenarioError, match="--workers"):
+        executor.make_executor("local", 0)
+    with pytest.raises(ScenarioError, match="--address"):
+        executor.make_executor("local", 1, "auto")
+    with pytest.raises(ScenarioError, match="--address"):
+        executor.RayExecutor(1, "not an address")
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+    with pytest.raises(ScenarioError, match=r"pip install -e '\.\[ray\]'"):
+        executor.make_executor("ray", 1)
+
+
+def test_write_folder_is_atomic_and_stays_inside(tmp_path) -> None:
+    dest = tmp_path / "runs" / "abc"
+    executor.write_folder(dest, {"metrics.json": b"{}", "figures/a.png": b"png"})
+    assert sorted(p.relative_to(dest).as_posix() for p in dest.rglob("*") if p.is_file()) == \
+        ["figures/a.png", "metrics.json"]
+    executor.write_folder(dest, {"metrics.json": b"[]"})  # a new attempt replaces the old folder
+    assert [p.name for p in dest.iterdir()] == ["metrics.json"] and (dest / "metrics.json").read_bytes() == b"[]"
+    with pytest.raises(ValueError, match="inside the run folder"):
+        executor.write_folder(tmp_path / "x", {"../escape": b""})
+    assert [p.name for p in (tmp_path / "runs").iterdir()] == ["abc"]  # no temporaries left
+
+
+# ------------------------------------------------------------------ on a local Ray
+SHORT = dict(engines=("analytic",), duration_s=0.1, workers=2, executor="ray")
+
+
+@needs_ray
+def test_ray_and_local_give_the_same_sweep_and_the_driver_writes_it(tmp_path, local_ray, driver_writes) -> None:
+    grid = {"controller.eta": [4.0, 12.0]}
+    a = sweep.run("ch2-smc", grid, out=tmp_path / "local", **{**SHORT, "executor": "local"})
+    assert driver_writes == []  # local processes write their own folders
+    b = sweep.run("ch2-smc", grid, out=tmp_path / "ray", address=local_ray, **SHORT)
+    assert (a["ran"], b["ran"]) == (2, 2) and all(r["status"] == "completed" for r in a["rows"] + b["rows"])
+    assert _metrics(a) == _metrics(b)  # same ids (same code, scenarios, seeds), same metrics
+    runs = tmp_path / "ray" / "runs"
+    assert sorted(driver_writes) == sorted(runs / r["id"] for r in b["rows"])  # every folder written by the driver
+    assert sorted(p.name for p in runs.iterdir()) == sorted(r["id"] for r in b["rows"])  # no temporaries
+    for r in b["rows"]:
+        here, there = runs / r["id"], tmp_path / "local" / "runs" / r["id"]
+        assert sorted(p.relative_to(here) for p in here.rglob("*")) == \
+            sorted(p.relative_to(there) for p in there.rglob("*"))
+        ts_a, ts_b = np.load(here / "timeseries.npz"), np.load(there / "timeseries.npz")
+        assert all(np.array_equal(ts_a[k], ts_b[k], equal_nan=True) for k in ts_a.files)
+
+
+@needs_ray
+def test_a_killed_worker_is_a_failed_row_retried_once(tmp_path, local_ray) -> None:
+    crash = tmp_path / "crash.py"
+    crash.write_text(CRASH)
+    kinds = {"controller.kind": [f"{crash}:Crash", "baseline"]}
+    for ex, died in (("ray", "worker died: WorkerCrashedError"), ("local", "worker process died")):
+        t = sweep.run("ch2-baseline", kinds, out=tmp_path / ex, address=local_ray if ex == "ray" else None,
+                      **{**SHORT, "executor": ex})
+        rows = {r["params"]["controller.kind"]: r for r in t["rows"]}
+        assert rows["baseline"]["status"] == "completed"  # the sweep went on
+        bad = rows[f"{crash}:Crash"]
+        assert bad["status"] == "failed" and bad["retried"] and t["retried"] == 1 and died in bad["reason"]
+        assert [p.name for p in (tmp_path / ex / "runs").iterdir()] == [rows["baseline"]["id"]]
+        on_disk = json.loads((tmp_path / ex / "sweep.json").read_text())["rows"]
+        assert sorted(r["status"] for r in on_disk) == ["completed", "failed"]
+
+
+@needs_ray
+def test_ctrl_c_keeps_completed_runs_and_the_rerun_skips_them(tmp_path, local_ray, monkeypatch) -> None:
+    written: list[Path] = []
+    real = executor.write_folder
+
+    def interrupt_on_second(dest: Path, files: dict[str, bytes]) -> None:
+        if written:
+            raise KeyboardInterrupt
+        real(dest, files)
+        written.append(Path(dest))
+
+    monkeypatch.setattr(executor, "write_folder", interrupt_on_second)
+    grid = {"controller.eta": [2.0, 4.0, 8.0]}
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run("ch2-smc", grid, out=tmp_path, address=local_ray, **SHORT)
+    runs = sorted((tmp_path / "runs").iterdir())
+    assert runs == written  # the completed run, whole; nothing partial
+    assert json.loads((runs[0] / "metrics.json").read_text())["status"] == "completed"
+    monkeypatch.setattr(executor, "write_folder", real)
+    t = sweep.run("ch2-smc", grid, out=tmp_path, address=local_ray, **SHORT)
+    assert (t["skipped"], t["ran"]) == (1, 2)
+
+
+def _imports(log: Path) -> list[tuple[int, str]]:
+    return [(int(pid), f) for pid, f in (line.split(" ", 1) for line in log.read_text().splitlines())]
+
+
+@needs_ray
+def test_a_user_controller_reaches_the_ray_workers(tmp_path, local_ray, monkeypatch) -> None:
+    log = tmp_path / "imports.log"
+    pkg = tmp_path / "src" / "userctl"  # a package the workers cannot import by themselves
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "ctl.py").write_text(LOGGED.format(log=str(log)))
+    monkeypatch.syspath_prepend(str(tmp_path / "src"))  # importable on the driver only
+    single = tmp_path / "mine.py"
+    single.write_text(LOGGED.format(log=str(log)))
+    kinds = ["userctl.ctl:Logged", f"{single}:Logged"]
+    t = sweep.run("ch2-baseline", {"controller.kind": kinds}, out=tmp_path / "o", address=local_ray, **SHORT)
+    assert [r["status"] for r in t["rows"]] == ["completed", "completed"], [r["reason"] for r in t["rows"]]
+    remote = [f for pid, f in _imports(log) if pid != os.getpid()]
+    assert any(f.endswith("userctl/ctl.py") and str(tmp_path) not in f for f in remote)  # the shipped package
+    assert any(Path(f).name.startswith("snake_mj_user_") for f in remote)  # the shipped copy of mine.py
+    for r in t["rows"]:  # the run folder keeps the driver's kind: same scenario, same run id as locally
+        assert r["params"]["controller.kind"] in (tmp_path / "o" / "runs" / r["id"] / "scenario.toml").read_text()
+    board = leaderboard.run(["planar-track-v1"], [f"{single}:Logged"], 1, ("analytic",), 0.3, tmp_path / "board",
+                            workers=2, executor="ray", address=local_ray)  # the leaderboard, on the same executor
+    local = leaderboard.run(["planar-track-v1"], [f"{single}:Logged"], 1, ("analytic",), 0.3, tmp_path / "local")
+    assert board["runs"][0]["status"] == "completed" and board["runs"][0]["score"] == local["runs"][0]["score"]
+    assert board["rows"][0]["metrics"]["distance_m"] == local["rows"][0]["metrics"]["distance_m"] > 0
+    assert Path(board["runs"][0]["dir"], "metrics.json").exists()
+
+
+@needs_ray
+def test_sweep_and_leaderboard_commands_on_ray(tmp_path, local_ray, capsys) -> None:
+    from snake_mj.cli import main
+
+    args = ["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
+            "--executor", "ray"]
+    out = ["--out", str(tmp_path / "s")]
+    assert main(args + out + ["--workers", "1"]) == 0  # no address: a local Ray of its own, 1 CPU, shut down after
+    assert "1 run now, 0 skipped" in capsys.readouterr().out and not ray.is_initialized()
+    assert main(args + out + ["--address", local_ray]) == 0  # joins the running one: resumed
+    assert "0 run now, 1 skipped" in capsys.readouterr().out
+    assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
+                 "--engine", "analytic", "--duration", "0.2", "--out", str(tmp_path / "b"), "--executor", "ray",
+                 "--address", local_ray, "--jobs", "2"]) == 0
+    assert "| 1 | C1 |" in capsys.readouterr().out
+    assert main(args + ["--out", str(tmp_path / "t"), "--address", "127.0.0.1:1"]) == 2  # nothing listens there
+    assert "--address 127.0.0.1:1: no Ray cluster" in capsys.readouterr().err
