@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One-shot set-up on a fresh Debian/Ubuntu machine: Mesa's EGL (off-screen rendering) when it is
-# missing, then a virtual environment in .venv with snake_mj and its test extra installed, at the
+# missing, then a virtual environment in .venv with snake_mj and its test, ray and gym extras, at the
 # pinned versions of scripts/constraints.txt (the ones the tests passed with; a fresh machine gets
 # the same numpy, scipy, mujoco and dm-control as CI). scripts/check_latest.sh tests the newest.
 set -euo pipefail
@@ -20,4 +20,4 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q -c scripts/constraints.txt --upgrade pip
-.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test]'
+.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym]'

@@ -155,10 +155,13 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
 
 
 def _workers(args: argparse.Namespace) -> int | None:
-    """``--workers`` checked (>= 1); None when not given (local: 1, Ray: every CPU)."""
+    """``--workers`` checked (>= 1; None when not given: local 1, Ray every CPU) and ``--address``
+    only with ``--executor ray``."""
     w = args.workers
     if w is not None and w < 1:
         raise InputError(f"--workers {w}: must be >= 1")
+    if args.address is not None and args.executor != "ray":
+        raise InputError(f"--address {args.address}: only with --executor ray")
     if w is None and args.executor == "local":
         return 1
     return w

@@ -112,6 +112,11 @@ class SnakeEnv(dm_env.Environment):
             return dm_env.truncation(reward, obs)
         return dm_env.transition(reward, obs)
 
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current episode (s)."""
+        return self._t
+
     def observation_spec(self) -> dict[str, specs.Array]:
         return dict(self._obs_spec)
 

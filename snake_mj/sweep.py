@@ -9,7 +9,10 @@ under a temporary name and renamed when complete: an interrupted sweep leaves on
 Rerunning the same sweep skips the completed and diverged runs (a divergence is a result) and redoes
 missing or failed ones; a run that fails is retried once and never stops the sweep. The table of all
 runs is ``sweep.csv`` and ``sweep.json`` (the resolved parameters and every scalar metric), with a
-figure of each main metric against each swept key. Runs go through :mod:`snake_mj.executor`.
+figure of each main metric against each swept key. Runs go through :mod:`snake_mj.executor`
+(``--executor local`` or ``ray``): a job carries the resolved scenario's text, so that a worker on
+another node needs no scenario file, and a worker whose code revision differs from the driver's
+fails its run with that reason instead of filing a result under the wrong id.
 """
 
 from __future__ import annotations

@@ -203,16 +203,22 @@ def test_a_user_controller_reaches_the_ray_workers(tmp_path, local_ray, monkeypa
     assert any(Path(f).name.startswith("snake_mj_user_") for f in remote)  # the shipped copy of mine.py
     for r in t["rows"]:  # the run folder keeps the driver's kind: same scenario, same run id as locally
         assert r["params"]["controller.kind"] in (tmp_path / "o" / "runs" / r["id"] / "scenario.toml").read_text()
-    board = leaderboard.run(["planar-track-v1"], [f"{single}:Logged"], 1, ("analytic",), 0.3, tmp_path / "board",
-                            workers=2, executor="ray", address=local_ray)  # the leaderboard, on the same executor
-    local = leaderboard.run(["planar-track-v1"], [f"{single}:Logged"], 1, ("analytic",), 0.3, tmp_path / "local")
-    assert board["runs"][0]["status"] == "completed" and board["runs"][0]["score"] == local["runs"][0]["score"]
-    assert board["rows"][0]["metrics"]["distance_m"] == local["rows"][0]["metrics"]["distance_m"] > 0
-    assert Path(board["runs"][0]["dir"], "metrics.json").exists()
+    from snake_mj.cli import main
+
+    board = ["leaderboard", "--tasks", "planar-track-v1", "--controllers", f"{single}:Logged", "--seeds", "1",
+             "--engine", "analytic", "--duration", "0.3"]
+    assert main(board + ["--out", str(tmp_path / "board"), "--executor", "ray", "--address", local_ray,
+                         "--jobs", "2"]) == 0  # the leaderboard, on the same executor
+    assert main(board + ["--out", str(tmp_path / "local")]) == 0
+    ray_run, local_run = (json.loads((tmp_path / d / "leaderboard.json").read_text())["runs"][0]
+                          for d in ("board", "local"))
+    assert ray_run["status"] == "completed" and ray_run["score"] == local_run["score"]
+    assert ray_run["metrics"]["distance_m"] == local_run["metrics"]["distance_m"] > 0
+    assert Path(ray_run["dir"], "metrics.json").exists()
 
 
 @needs_ray
-def test_sweep_and_leaderboard_commands_on_ray(tmp_path, local_ray, capsys) -> None:
+def test_sweep_command_on_ray(tmp_path, local_ray, capsys) -> None:
     from snake_mj.cli import main
 
     args = ["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
@@ -222,9 +228,5 @@ def test_sweep_and_leaderboard_commands_on_ray(tmp_path, local_ray, capsys) -> N
     assert "1 run now, 0 skipped" in capsys.readouterr().out and not ray.is_initialized()
     assert main(args + out + ["--address", local_ray]) == 0  # joins the running one: resumed
     assert "0 run now, 1 skipped" in capsys.readouterr().out
-    assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
-                 "--engine", "analytic", "--duration", "0.2", "--out", str(tmp_path / "b"), "--executor", "ray",
-                 "--address", local_ray, "--jobs", "2"]) == 0
-    assert "| 1 | C1 |" in capsys.readouterr().out
     assert main(args + ["--out", str(tmp_path / "t"), "--address", "127.0.0.1:1"]) == 2  # nothing listens there
     assert "--address 127.0.0.1:1: no Ray cluster" in capsys.readouterr().err

@@ -66,8 +66,12 @@ def test_unknown_key_fails_before_any_run(tmp_path) -> None:
 def test_sweep_command(tmp_path, capsys) -> None:
     from snake_mj.cli import main
 
-    assert main(["sweep", "ch2-smc", "--executor", "ray"]) == 2
-    assert "--executor ray" in capsys.readouterr().err
+    for bad, key in ((["--workers", "0"], "--workers 0"), (["--address", "auto"], "--address auto")):
+        assert main(["sweep", "ch2-smc", "--engine", "analytic", "--out", str(tmp_path / "x"), *bad]) == 2
+        assert key in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse: not one of local, ray
+        main(["sweep", "ch2-smc", "--executor", "dask"])
+    assert "--executor: invalid choice: 'dask'" in capsys.readouterr().err
     assert main(["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
                  "--out", str(tmp_path)]) == 0
     assert "1 run now, 0 skipped" in capsys.readouterr().out
