@@ -6,10 +6,11 @@ resolved scenario, the engine, the code's revision (git commit, or a hash of the
 outside a checkout; a checkout with local changes adds a hash of them) and the metrics schema, so
 that a resumed sweep never reuses results of other code or other settings. A run folder is written
 under a temporary name and renamed when complete: an interrupted sweep leaves only complete folders.
-Rerunning the same sweep skips the completed and diverged runs (a divergence is a result) and redoes
-missing or failed ones; a run that fails is retried once and never stops the sweep. The table of all
-runs is ``sweep.csv`` and ``sweep.json`` (the resolved parameters and every scalar metric), with a
-figure of each main metric against each swept key. Runs go through :mod:`snake_mj.executor`
+Rerunning the same sweep skips the completed and diverged runs (a divergence is a result), removes
+the temporaries an interrupted one left and redoes missing or failed ones; a run that fails (or
+whose worker dies) is retried once and never stops the sweep. The table of all runs is
+``sweep.csv`` and ``sweep.json`` (the resolved parameters and every scalar metric), with a figure
+of each main metric against each swept key. Runs go through :mod:`snake_mj.executor`
 (``--executor local`` or ``ray``): a job carries the resolved scenario's text, so that a worker on
 another node needs no scenario file, and a worker whose code revision differs from the driver's
 fails its run with that reason instead of filing a result under the wrong id.
@@ -21,6 +22,7 @@ import csv
 import hashlib
 import itertools
 import json
+import shutil
 import time
 import tomllib
 from pathlib import Path
@@ -158,6 +160,8 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     out = Path(out) if out else Path("runs") / f"sweep-{Path(scenario).stem}"
     (out / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "runs").glob(".tmp-*"):  # what an interrupted sweep was writing
+        shutil.rmtree(stale, ignore_errors=True)
     revision = _code_revision()
     jobs, dests, kinds, skipped, rows = [], [], set(), 0, []
     for pt in points(grid, rand, samples):
@@ -181,9 +185,10 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
                 dests.append(final)
                 kinds.add(sc.controller_kind)
     t0 = time.perf_counter()
-    results, retried, retry = [], [], []
+    results, retried, retry, start_s = [], [], [], 0.0
     if jobs:
         with make_executor(executor, workers, address, kinds) as ex:
+            start_s = time.perf_counter() - t0  # starting or joining Ray; nothing for the local pool
             results = ex.map(_one, jobs, dests)
             retry = [i for i, r in enumerate(results) if r.get("status") == "failed"]
             if retry:
@@ -197,7 +202,8 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
         rows.append(r)
     table = {"scenario": scenario, "revision": revision, "grid": grid, "random": {k: list(v) for k, v in rand.items()},
              "samples": samples, "seeds": seeds, "engines": list(engines), "executor": executor, "skipped": skipped,
-             "ran": len(jobs), "retried": len(retry), "wall_time_s": time.perf_counter() - t0, "rows": rows}
+             "ran": len(jobs), "retried": len(retry), "wall_time_s": time.perf_counter() - t0,
+             "executor_start_s": start_s, "rows": rows}
     _write_table(table, out)
     return table
 

@@ -124,10 +124,10 @@ SHORT = dict(engines=("analytic",), duration_s=0.1, workers=2, executor="ray")
 
 @needs_ray
 def test_ray_and_local_give_the_same_sweep_and_the_driver_writes_it(tmp_path, local_ray, driver_writes) -> None:
-    grid = {"controller.eta": [4.0, 12.0]}
-    a = sweep.run("ch2-smc", grid, out=tmp_path / "local", **{**SHORT, "executor": "local"})
+    grid = {"controller.omega_radps": [1.0, 2.0]}
+    a = sweep.run("gait", grid, out=tmp_path / "local", **{**SHORT, "executor": "local"})
     assert driver_writes == []  # local processes write their own folders
-    b = sweep.run("ch2-smc", grid, out=tmp_path / "ray", address=local_ray, **SHORT)
+    b = sweep.run("gait", grid, out=tmp_path / "ray", address=local_ray, **SHORT)
     assert (a["ran"], b["ran"]) == (2, 2) and all(r["status"] == "completed" for r in a["rows"] + b["rows"])
     assert _metrics(a) == _metrics(b)  # same ids (same code, scenarios, seeds), same metrics
     runs = tmp_path / "ray" / "runs"
@@ -170,15 +170,14 @@ def test_ctrl_c_keeps_completed_runs_and_the_rerun_skips_them(tmp_path, local_ra
         written.append(Path(dest))
 
     monkeypatch.setattr(executor, "write_folder", interrupt_on_second)
-    grid = {"controller.eta": [2.0, 4.0, 8.0]}
+    grid = {"controller.omega_radps": [1.0, 1.5, 2.0]}
     with pytest.raises(KeyboardInterrupt):
-        sweep.run("ch2-smc", grid, out=tmp_path, address=local_ray, **SHORT)
+        sweep.run("gait", grid, out=tmp_path, address=local_ray, **SHORT)
     runs = sorted((tmp_path / "runs").iterdir())
     assert runs == written  # the completed run, whole; nothing partial
     assert json.loads((runs[0] / "metrics.json").read_text())["status"] == "completed"
-    monkeypatch.setattr(executor, "write_folder", real)
-    t = sweep.run("ch2-smc", grid, out=tmp_path, address=local_ray, **SHORT)
-    assert (t["skipped"], t["ran"]) == (1, 2)
+    t = sweep.run("gait", grid, out=tmp_path, **{**SHORT, "executor": "local"})  # resumed, here locally
+    assert (t["skipped"], t["ran"]) == (1, 2)  # the same run ids on either executor
 
 
 def _imports(log: Path) -> list[tuple[int, str]]:
@@ -221,7 +220,7 @@ def test_a_user_controller_reaches_the_ray_workers(tmp_path, local_ray, monkeypa
 def test_sweep_command_on_ray(tmp_path, local_ray, capsys) -> None:
     from snake_mj.cli import main
 
-    args = ["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
+    args = ["sweep", "gait", "--grid", "controller.omega_radps=1.5", "--engine", "analytic", "--duration", "0.1",
             "--executor", "ray"]
     out = ["--out", str(tmp_path / "s")]
     assert main(args + out + ["--workers", "1"]) == 0  # no address: a local Ray of its own, 1 CPU, shut down after

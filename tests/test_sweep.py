@@ -17,9 +17,11 @@ def test_grid_seeds_resume_and_table(tmp_path, monkeypatch) -> None:
     assert (a["ran"], a["skipped"]) == (4, 0) and all(r["status"] == "completed" for r in a["rows"])
     ids = {r["id"] for r in a["rows"]}
     assert ids == {p.name for p in (tmp_path / "runs").iterdir()}  # complete folders only, no temporaries
+    (tmp_path / "runs" / ".tmp-0123456789abcdef-99").mkdir()  # left by an interrupted sweep
     b = sweep.run("ch2-smc", sweep.parse_grid(["controller.eta=4,12,20"]), seeds=2, engines=("analytic",),
                   duration_s=0.2, out=tmp_path)
     assert (b["ran"], b["skipped"]) == (2, 4)  # resumed: only the new point ran
+    assert not (tmp_path / "runs" / ".tmp-0123456789abcdef-99").exists()
     with open(tmp_path / "sweep.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 6 and {r["controller.eta"] for r in rows} == {"4", "12", "20"}
