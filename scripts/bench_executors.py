@@ -1,6 +1,7 @@
 """Sweep throughput on the local pool and on a local Ray, 1 and 2 workers, and what a run costs.
 
-Usage: ``.venv/bin/python scripts/bench_executors.py [--runs 20] [--rounds 2] [--out runs/bench-executors]``.
+Usage: ``.venv/bin/python scripts/bench_executors.py [--runs 20] [--rounds 3] [--out runs/bench-executors]``;
+``--long`` instead measures the per-run costs of one 300 s run per engine (``long.json``).
 
 The same sweep (``gait``, analytic, 2 s, ``--seeds N``: N distinct run folders) runs on each
 executor in turn, ``rounds`` times interleaved (local 1, local 2, Ray 1, Ray 2, local 1, ...), each
@@ -62,15 +63,35 @@ def folder_costs(run_dir: Path, tmp: Path, n: int = 20) -> dict:
             "npz_bytes": len(files["timeseries.npz"]), "driver_write_s": (time.perf_counter() - t0) / n}
 
 
+def long_runs(tmp: Path) -> dict:
+    """One 300 s ``ch2-baseline`` run per engine: simulate, write, the folder's bytes and the driver's write."""
+    out = {}
+    for engine in ("analytic", "mujoco"):
+        sc = load("ch2-baseline", ["seed=0"])
+        t0 = time.perf_counter()
+        res = api.simulate(sc, engine)
+        t1 = time.perf_counter()
+        api.write_run(res, tmp / engine, rrd=False)
+        t2 = time.perf_counter()
+        out[engine] = {"simulate_s": t1 - t0, "write_run_s": t2 - t1,
+                       **folder_costs(tmp / engine, tmp / f"w-{engine}", 3)}
+        print(json.dumps({engine: out[engine]}), flush=True)
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=20)
-    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--out", default="runs/bench-executors")
+    ap.add_argument("--long", action="store_true", help="only the per-run costs of 300 s runs (long.json)")
     args = ap.parse_args()
     out = Path(args.out)
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
+    if args.long:
+        (out / "long.json").write_text(json.dumps(long_runs(out / "long"), indent=2))
+        return 0
     result: dict = {"scenario": SCENARIO, "engine": ENGINE, "duration_s": DURATION, "runs": args.runs,
                     "cpus": os.cpu_count(), "cpu": platform.processor() or platform.machine(),
                     "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "sweeps": []}
