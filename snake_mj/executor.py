@@ -305,9 +305,14 @@ def _check_reachable(address: str | None, timeout_s: float = 5.0) -> None:
         raise ScenarioError(f"--address {address}", f"no Ray cluster reachable there ({e})") from None
 
 
+_DEATHS = ("WorkerCrashedError", "NodeDiedError", "OutOfMemoryError", "LocalRayletDiedError", "ActorDiedError")
+
+
 def _died(e: BaseException) -> dict[str, Any]:
+    """The failed row of a Ray task that returned no row (its worker died, its runtime env failed, ...)."""
     first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-    return _failed(f"worker died: {type(e).__name__}: {first}"[:500])
+    what = "worker died" if type(e).__name__ in _DEATHS else "Ray task failed"
+    return _failed(f"{what}: {type(e).__name__}: {first}"[:500])
 
 
 class RayExecutor:

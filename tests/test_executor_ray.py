@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_mj import executor, leaderboard, sweep
+from snake_mj import executor, sweep
 from snake_mj.errors import ScenarioError
 
 try:
