@@ -17,9 +17,11 @@ def test_grid_seeds_resume_and_table(tmp_path, monkeypatch) -> None:
     assert (a["ran"], a["skipped"]) == (4, 0) and all(r["status"] == "completed" for r in a["rows"])
     ids = {r["id"] for r in a["rows"]}
     assert ids == {p.name for p in (tmp_path / "runs").iterdir()}  # complete folders only, no temporaries
+    (tmp_path / "runs" / ".tmp-0123456789abcdef-99").mkdir()  # left by an interrupted sweep
     b = sweep.run("ch2-smc", sweep.parse_grid(["controller.eta=4,12,20"]), seeds=2, engines=("analytic",),
                   duration_s=0.2, out=tmp_path)
     assert (b["ran"], b["skipped"]) == (2, 4)  # resumed: only the new point ran
+    assert not (tmp_path / "runs" / ".tmp-0123456789abcdef-99").exists()
     with open(tmp_path / "sweep.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 6 and {r["controller.eta"] for r in rows} == {"4", "12", "20"}
@@ -66,8 +68,12 @@ def test_unknown_key_fails_before_any_run(tmp_path) -> None:
 def test_sweep_command(tmp_path, capsys) -> None:
     from snake_mj.cli import main
 
-    assert main(["sweep", "ch2-smc", "--executor", "ray"]) == 2
-    assert "--executor ray" in capsys.readouterr().err
+    for bad, key in ((["--workers", "0"], "--workers 0"), (["--address", "auto"], "--address auto")):
+        assert main(["sweep", "ch2-smc", "--engine", "analytic", "--out", str(tmp_path / "x"), *bad]) == 2
+        assert key in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse: not one of local, ray
+        main(["sweep", "ch2-smc", "--executor", "dask"])
+    assert "--executor: invalid choice: 'dask'" in capsys.readouterr().err
     assert main(["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
                  "--out", str(tmp_path)]) == 0
     assert "1 run now, 0 skipped" in capsys.readouterr().out
