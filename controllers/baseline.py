@@ -110,22 +110,28 @@ _EMPTY = np.empty(0)
 class FusedC1:
     """A VHC controller's step through :func:`controllers.c1_kernel.c1_kernel` (``kernels =
     "numba"``): C1 (ground friction of the nominal model), C8 (the channel's nominal loads passed
-    in) and, with ``mode = 1``, the sliding-mode law of C2/C3."""
+    in) and, with ``mode = 1``, the sliding-mode law of C2/C3 (its switching gain η set by
+    :meth:`set_eta`)."""
 
     mode = 0
 
     def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
-        from controllers.c1_kernel import c1_kernel
+        from controllers.c1_kernel import c1_kernel, c1_params
         from snake_mj.analytic import fast
 
         self.kernel = c1_kernel
         prep = fast.prepare(model)
-        self.cst, (self.ct, self.cn) = prep.cst, prep.coef
-        self.alpha, self.delta = float(gait.alpha), float(gait.delta)
-        self.b = np.array(model.ops.b, dtype=float)
-        self.gains = np.asarray(gains, dtype=float)
+        gains = np.asarray(gains, dtype=float)
+        self.prm = c1_params(prep.coef[0], prep.coef[1], float(gait.alpha), float(gait.delta), gains, model.ops.b,
+                             prep.cst)
+        self.gains = self.prm[4:12]  # a view: the kernel reads the gains from prm
         self.dt = dt
         self._comp, self._ref = np.zeros(4), np.zeros(5)  # the kernel's inputs, refilled every step
+        self._last_ref = None
+
+    def set_eta(self, eta: float) -> None:
+        """The sliding-mode switching gain η of this period (mode 1)."""
+        self.prm[6] = eta
 
     @classmethod
     def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
@@ -135,18 +141,22 @@ class FusedC1:
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
-        r, comp, ref = meas.reference, self._comp, self._ref
-        comp[0], comp[1], comp[2], comp[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-        ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-        tau, u_lam, u_phi0, psi3, h, sigma = self.kernel(
-            meas.theta, meas.theta_dot, meas.p_dot, self.cst, self.ct, self.cn, self.alpha, self.delta, comp, self.b,
-            self.gains, ref, loads, want_psi, manifold_f2, self.mode)
-        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
-                       h=h, psi3=psi3)
+        r, comp = meas.reference, self._comp
+        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
+            ref = self._ref
+            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+            self._last_ref = r
+        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+        comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
+        tau, h, u_lam, u_phi0, psi3, s1, s2 = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.prm, comp,
+                                                          self._ref, loads, want_psi, manifold_f2, self.mode)
+        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
+                   "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
         if self.mode == 1:
-            signals.update(sigma=sigma, eta=float(self.gains[2]))
+            signals["sigma"] = np.array((s1, s2))
+            signals["eta"] = float(self.prm[6])
         c.advance(u_lam, u_phi0, self.dt)
-        return ControlOutput(tau=tau, signals=signals)
+        return ControlOutput(tau, signals)
 
 
 class BaselineController(Controller):
@@ -168,6 +178,7 @@ class BaselineController(Controller):
         self._fused = FusedC1.c1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
             if self.k.name == "numba" else None
         self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
+        self._manifold = p.f2_form == "manifold"
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -179,9 +190,9 @@ class BaselineController(Controller):
                                        c.lam, c.lam_dot, c.phi0, c.phi0_dot)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        p, c = self.params, self.comp
         if self._fused is not None:
-            return self._fused(meas, c, _EMPTY, self._want_psi, p.f2_form == "manifold")
+            return self._fused(meas, self.comp, _EMPTY, self._want_psi, self._manifold)
+        p, c = self.params, self.comp
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
         return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2, self.k.body_shape_torque)

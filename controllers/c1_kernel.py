@@ -21,17 +21,23 @@ from snake_mj.analytic.fast import constraint_kernel, torque_kernel
 
 
 @numba.njit(cache=True)
-def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2,
-              mode):
-    """One step. ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
-    ``loads`` empty (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1,
-    k2, K_z, K_λ, K_P, K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode``
-    1 (sliding mode; φ_b = 0: sign(σ)). Returns (τ, u_λ, u_φ0, ψ3, h, σ) (σ = 0 in mode 0)."""
+def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold_f2, mode):
+    """One step. ``prm`` = [c_t, c_n, α, δ, gains (8), b (n − 1), cst] (:func:`c1_params`);
+    ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads`` empty
+    (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1, k2, K_z, K_λ, K_P,
+    K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode`` 1 (sliding mode;
+    φ_b = 0: sign(σ)). Returns (τ, h, u_λ, u_φ0, ψ3, σ_1, σ_2) (σ = 0 in mode 0). The constants
+    travel in one array and σ as two floats: each argument and returned array of a compiled call
+    costs its unboxing (measured 16 → 10 arguments and one array less: 1.3 µs a call)."""
+    n = theta.shape[0]
+    ct, cn, alpha, delta = prm[0], prm[1], prm[2], prm[3]
+    gains = prm[4:12]
+    b = prm[12 : 12 + n - 1]
+    cst = prm[12 + n - 1 :]
     lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
     KP, KD = gains[6], gains[7]
     M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
-    n = theta.shape[0]
     psi3, vt, vn, f2 = v[n + 4], v[n + 5], v[n + 6], v[n + 7]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
     thn, thn_dot = theta[n - 1], theta_dot[n - 1]
     if want_psi and manifold_f2:  # eq. 1.37 on the manifold: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0
@@ -43,7 +49,7 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     th_err = thn - ref[0]
     th_err_dot = thn_dot - ref[1]
     vt_err = vt - ref[2]
-    sigma = np.zeros(2)
+    s1 = s2 = 0.0
     if mode == 0:  # C1: head angle (1.40) and velocity (1.45)
         eps, kn, k1, k2, Kz, Klam = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
         u_phi0 = -(th_err_dot + kn * th_err) / (eps * psi3) - k1 * phi0 - k2 * phi0_dot
@@ -51,12 +57,13 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     else:  # sliding mode (2.10-2.15): u = −g_σ⁻¹ (f_σ + η sw(σ)), g_σ = [[ψ2, ψ3], [1, 0]]
         Kn, Kv, eta, phi_b = gains[0], gains[1], gains[2], gains[3]
         psi1, psi2 = v[n + 2], v[n + 3]
-        sigma[0] = th_err_dot + Kn * th_err
-        sigma[1] = lam_dot + Kv * vt_err
+        s1 = th_err_dot + Kn * th_err
+        s2 = lam_dot + Kv * vt_err
         r0 = psi1 - ref[4] + Kn * th_err_dot
         r1 = Kv * (f2 - ref[3])
         for i in range(2):
-            sw = min(max(sigma[i] / phi_b, -1.0), 1.0) if phi_b > 0 else np.sign(sigma[i])
+            si = s1 if i == 0 else s2
+            sw = min(max(si / phi_b, -1.0), 1.0) if phi_b > 0 else np.sign(si)
             if i == 0:
                 r0 += eta * sw
             else:
@@ -67,7 +74,13 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
     tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
     o = 23 + n
-    return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy(), sigma
+    return tau, v[o : o + n - 1].copy(), u_lam, u_phi0, psi3, s1, s2
 
 
-__all__ = ["c1_kernel"]
+def c1_params(ct: float, cn: float, alpha: float, delta: float, gains, b: np.ndarray, cst: np.ndarray) -> np.ndarray:
+    """The constant argument ``prm`` of :func:`c1_kernel`."""
+    return np.concatenate(([ct, cn, alpha, delta], np.asarray(gains, dtype=float), np.asarray(b, dtype=float),
+                           np.asarray(cst, dtype=float)))
+
+
+__all__ = ["c1_kernel", "c1_params"]

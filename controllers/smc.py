@@ -170,7 +170,7 @@ class SMCController(Controller):
     def step(self, meas: Measurement) -> ControlOutput:
         p, c = self.params, self.comp
         if self._fused is not None:  # the same laws in one compiled call
-            self._fused.gains[2] = self.gain()
+            self._fused.set_eta(self.gain())
             out = self._fused(meas, c, _EMPTY, True, p.f2_form == "manifold")
             self.after_step(out.signals["sigma"])
             return out

@@ -114,6 +114,85 @@ def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
 
 
 @numba.njit(cache=True)
+def clip_write(a: np.ndarray, limit: float, ctrl: np.ndarray, act: np.ndarray) -> np.ndarray:
+    """:func:`clip` that also writes the clipped values into ``ctrl[act]`` (MuJoCo's controls):
+    the saturation and the actuator write of a MuJoCo step in one call."""
+    out = clip(a, limit)
+    for i in range(out.shape[0]):
+        ctrl[act[i]] = out[i]
+    return out
+
+
+@numba.njit(cache=True)
+def chain_read_checked(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt: np.ndarray, max_rate: float,
+                       max_speed: float):
+    """The divergence check of a MuJoCo snake after its physics steps and the book state it reads,
+    in one call: (x, code, value) with x = :func:`chain_read`, code −1 when a qpos or qvel entry is
+    not finite, else :func:`state_status` of x (0: sound)."""
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            return chain_read(qpos, qvel, idx, lNt), -1, 0.0
+    for i in range(qvel.shape[0]):
+        if not math.isfinite(qvel[i]):
+            return chain_read(qpos, qvel, idx, lNt), -1, 0.0
+    x = chain_read(qpos, qvel, idx, lNt)
+    code, v = state_status(x, lNt.shape[0], max_rate, max_speed)
+    return x, code, v
+
+
+@numba.njit(cache=True)
+def link_normals(geom1: np.ndarray, geom2: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarray,
+                 geom_to_link: np.ndarray, n: int) -> np.ndarray:
+    """Normal force on each link from its contacts: the contact's first constraint force, added in
+    contact order to the link of geom1 (or of geom2 when geom1 is not a link's), contacts without
+    a link or without constraint rows skipped (= the numpy bincount of the plant)."""
+    out = np.zeros(n)
+    for c in range(geom1.shape[0]):
+        k = geom_to_link[geom1[c]]
+        if k < 0:
+            k = geom_to_link[geom2[c]]
+        a = efc_address[c]
+        if k >= 0 and a >= 0:
+            out[k] += efc_force[a]
+    return out
+
+
+@numba.njit(cache=True)
+def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarray, z_rest: np.ndarray):
+    """(highest link above its resting height, a qpos/qvel entry is not finite) of the MuJoCo
+    planar snake: link i sits at z + Σ_{k ≥ i} lift_k (lift_k of link k on link k + 1; none per
+    link without lift joints), as :meth:`MujocoPlanarPlant.link_heights`."""
+    n = z_rest.shape[0]
+    z = qpos[q_z]
+    best = -math.inf
+    nan = False
+    acc = 0.0
+    for i in range(n - 1, -1, -1):
+        if q_lift.shape[0] == 0:
+            h = z
+        elif i == n - 1:
+            h = z + 0.0
+        else:
+            acc = qpos[q_lift[i]] if i == n - 2 else acc + qpos[q_lift[i]]  # the running sum from the head
+            h = z + acc
+        d = h - z_rest[i]
+        if d != d:
+            nan = True
+        elif d > best:
+            best = d
+    if nan:  # as numpy's max: NaN wins
+        best = math.nan
+    bad = False
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            bad = True
+    for i in range(qvel.shape[0]):
+        if not math.isfinite(qvel[i]):
+            bad = True
+    return best, bad
+
+
+@numba.njit(cache=True)
 def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
                     substeps: int, max_rate: float, max_speed: float):
     """One analytic-plant period in one call: saturate τ, the compiled RK4 of
@@ -125,4 +204,4 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
     return xn, t, code, v
 
 
-__all__ = ["advance_checked", "chain_read", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]
+__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_write", "lift_and_nan", "link_normals", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]

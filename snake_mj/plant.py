@@ -46,7 +46,7 @@ from scipy.optimize import brentq
 from snake_mj import contact_fit
 from snake_mj.analytic import ChannelModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import chain_read, weighted_bound
+from snake_mj._jit import chain_read, chain_read_checked, clip_write, lift_and_nan, link_normals, weighted_bound
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
@@ -227,6 +227,8 @@ class MujocoPlant(Plant):
         if d.ncon == 0:
             return np.zeros(self.n)
         con = d.contact
+        if getattr(self, "kernels", "numpy") == "numba":  # the same sums, one compiled call (10 µs less)
+            return link_normals(con.geom1, con.geom2, con.efc_address, d.efc_force, self.geom_to_link, self.n)
         l1 = self.geom_to_link[con.geom1]
         link = np.where(l1 >= 0, l1, self.geom_to_link[con.geom2])
         adr = con.efc_address
@@ -279,6 +281,40 @@ class SnakeMujocoPlant(MujocoPlant):
         speed[p.v_yaw] += 2.0 * cum[-1]
         speed[p.v_phi] += 2.0 * cum[:-1]
         self._bound_w = np.maximum(rate / MAX_RATE, speed / MAX_SPEED)
+        # kernels = "numba": the data's arrays, looked up once (MjData's buffers never move), and the
+        # book state read by step() after the physics (observe() hands it out)
+        d = self.data
+        self._qpos, self._qvel, self._ctrl_buf = d.qpos, d.qvel, d.ctrl
+        self._tau_shape = (n - 1,)
+        self._x_obs: np.ndarray | None = None
+
+    def step(self, tau: np.ndarray) -> np.ndarray:
+        """:meth:`MujocoPlant.step`; with ``kernels = "numba"`` the saturation and actuator write are
+        one compiled call, and the divergence check after the physics steps reads the book state
+        exactly (:func:`snake_mj._jit.chain_read_checked`, the test of :meth:`_check` on every step
+        instead of the qpos/qvel bound) and keeps it for :meth:`observe`: two compiled calls around
+        ``mj_step`` instead of five Python-level ones (measured 12 µs less per control step)."""
+        if self.kernels != "numba":
+            return super().step(tau)
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != self._tau_shape:
+            raise ValueError(f"tau must have shape {self._tau_shape}, got {tau.shape}")
+        tau = clip_write(tau, self.torque_limit, self._ctrl_buf, self.act)  # = saturate, then ctrl[act] = τ
+        self._before_step()
+        m, d = self.model, self.data
+        for _ in range(self.n_sub):
+            mujoco.mj_step(m, d)
+        self.time += self.control_dt
+        pose = self.pose
+        x, code, _ = chain_read_checked(self._qpos, self._qvel, pose._read_adr, pose._lNt, MAX_RATE, MAX_SPEED)
+        x.setflags(write=False)  # handed out as views
+        self._x_obs = x
+        if code:  # raise exactly as _full_check does
+            if code < 0:
+                bad = "qpos" if not np.all(np.isfinite(d.qpos)) else "qvel"
+                raise SimulationDiverged(self.time, f"MuJoCo {bad}", "NaN/Inf")
+            self._check(x)
+        return tau
 
     def _state_bounded(self) -> bool:
         """Both divergence bounds under half their limit and Σ|qpos| finite (so are θ and p): then
@@ -295,6 +331,7 @@ class SnakeMujocoPlant(MujocoPlant):
         self.pose.write(d.qpos, state, d.qvel)
         self._write_heights(d.qpos, z)
         mujoco.mj_forward(m, d)
+        self._x_obs = None  # observe() reads the new state
 
     def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
         """Write the vertical pose (none: the snake has no vertical joints)."""
@@ -307,11 +344,17 @@ class SnakeMujocoPlant(MujocoPlant):
         self._warn0 = self._warning_count()
 
     def observe(self) -> BookState:
-        d = self.data
+        """The book state. With ``kernels = "numba"`` it is the state read at the end of the last
+        :meth:`step` (or after :meth:`reset`): code that writes ``data.qpos``/``qvel`` itself
+        and wants to observe without stepping calls :meth:`reset` or sets ``_x_obs = None``."""
         if self.kernels == "numba":
-            x = self.pose.read_compiled(d.qpos, d.qvel)
-            x.setflags(write=False)  # handed out as views
+            x = self._x_obs
+            if x is None:
+                d = self.data
+                x = self._x_obs = self.pose.read_compiled(d.qpos, d.qvel)
+                x.setflags(write=False)  # handed out as views
             return BookState.trusted_view(x, self.n)
+        d = self.data
         return BookState.trusted(*self.pose.read(d.qpos, d.qvel))
 
 
@@ -355,7 +398,12 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         # every ground pair gets the same (μ_t, μ_n): write them as one block when it is one
         self._pair_rows = _index_or_slice(np.sort(self.pairs))
         self._pair_friction = m.pair_friction
+        # the (μ_t, μ_n) columns of the pair block as views when the pairs are one block (they are in
+        # the built models): two fills instead of a tuple assignment (2.1 → 0.6 µs per change)
+        rows = self._pair_rows
+        self._mu_cols = (m.pair_friction[rows, 0], m.pair_friction[rows, 1]) if isinstance(rows, slice) else None
         self._last_fric: tuple[float, float] | None = None
+        self._q_z = int(self.q_z)
         self.z_rest = self._rest_height()
 
     def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
@@ -397,7 +445,12 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
     def set_ground_friction(self, ct: float, cn: float) -> None:
         mu = (self.kappa * ct, self.kappa * cn)
         if mu != self._last_fric:
-            self._pair_friction[self._pair_rows, :2] = mu
+            cols = self._mu_cols
+            if cols is None:
+                self._pair_friction[self._pair_rows, :2] = mu
+            else:
+                cols[0].fill(mu[0])
+                cols[1].fill(mu[1])
             self._last_fric = mu
 
     @property
@@ -417,12 +470,16 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
     def health(self) -> Health:
         normals = self.contact_normals()
         w = self.robot.mass * GRAVITY
+        if self.kernels == "numba":  # the lift and the NaN test in one compiled call (86 → 15 µs a call)
+            lift, nan = lift_and_nan(self._qpos, self._qvel, self._q_z, self.q_lift, self.z_rest)
+        else:
+            lift, nan = float((self.link_heights() - self.z_rest).max()), self._nan()
         return Health(
             normal_force_ratio=float(normals.sum() / (self.n * w)),
             links_without_contact=int((normals <= 0.0).sum()),
-            max_lift_m=float((self.link_heights() - self.z_rest).max()),
+            max_lift_m=lift,
             warnings=self._new_warnings(),
-            nan=self._nan(),
+            nan=nan,
         )
 
 

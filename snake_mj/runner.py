@@ -161,9 +161,10 @@ def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rena
     bad = first_nonfinite(tau)
     if bad >= 0:
         raise ControllerFailed(meas.t, name, f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
-    for k in out.signals:
-        if k not in rename:
-            raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
+    if not out.signals.keys() <= rename.keys():  # one set comparison in C; the loop names the culprit
+        for k in out.signals:
+            if k not in rename:
+                raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
     return out, tau
 
 
