@@ -126,6 +126,7 @@ class FusedC1:
                              prep.cst)
         self.gains = self.prm[4:12]  # a view: the kernel reads the gains from prm
         self.dt = dt
+        self._nj = model.n - 1
         self._comp, self._ref = np.zeros(4), np.zeros(5)  # the kernel's inputs, refilled every step
         self._last_ref = None
 
@@ -148,8 +149,10 @@ class FusedC1:
             self._last_ref = r
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
-        tau, h, u_lam, u_phi0, psi3, s1, s2 = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.prm, comp,
-                                                          self._ref, loads, want_psi, manifold_f2, self.mode)
+        nj = self._nj
+        tau, h = np.empty(nj), np.empty(nj)
+        u_lam, u_phi0, psi3, s1, s2 = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.prm, comp, self._ref,
+                                                  loads, want_psi, manifold_f2, self.mode, tau, h)
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
         if self.mode == 1:

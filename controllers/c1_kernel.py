@@ -21,14 +21,16 @@ from snake_mj.analytic.fast import constraint_kernel, torque_kernel
 
 
 @numba.njit(cache=True)
-def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold_f2, mode):
+def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold_f2, mode, tau_out, h_out):
     """One step. ``prm`` = [c_t, c_n, α, δ, gains (8), b (n − 1), cst] (:func:`c1_params`);
     ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads`` empty
     (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1, k2, K_z, K_λ, K_P,
     K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode`` 1 (sliding mode;
-    φ_b = 0: sign(σ)). Returns (τ, h, u_λ, u_φ0, ψ3, σ_1, σ_2) (σ = 0 in mode 0). The constants
-    travel in one array and σ as two floats: each argument and returned array of a compiled call
-    costs its unboxing (measured 16 → 10 arguments and one array less: 1.3 µs a call)."""
+    φ_b = 0: sign(σ)). Writes τ into ``tau_out`` and h into ``h_out`` (n − 1 each) and returns
+    (u_λ, u_φ0, ψ3, σ_1, σ_2) (σ = 0 in mode 0). The constants travel in one array, the arrays
+    out through buffers the caller allocates: every argument of a compiled call costs its
+    unboxing (~0.07 µs) and every returned array its boxing (~1 µs, measured; an allocation in
+    Python is 0.2 µs)."""
     n = theta.shape[0]
     ct, cn, alpha, delta = prm[0], prm[1], prm[2], prm[3]
     gains = prm[4:12]
@@ -74,7 +76,10 @@ def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold
     no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
     tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
     o = 23 + n
-    return tau, v[o : o + n - 1].copy(), u_lam, u_phi0, psi3, s1, s2
+    for i in range(n - 1):
+        tau_out[i] = tau[i]
+        h_out[i] = v[o + i]
+    return u_lam, u_phi0, psi3, s1, s2
 
 
 def c1_params(ct: float, cn: float, alpha: float, delta: float, gains, b: np.ndarray, cst: np.ndarray) -> np.ndarray:

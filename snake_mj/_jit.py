@@ -114,30 +114,38 @@ def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
 
 
 @numba.njit(cache=True)
-def clip_write(a: np.ndarray, limit: float, ctrl: np.ndarray, act: np.ndarray) -> np.ndarray:
-    """:func:`clip` that also writes the clipped values into ``ctrl[act]`` (MuJoCo's controls):
-    the saturation and the actuator write of a MuJoCo step in one call."""
-    out = clip(a, limit)
+def clip_into(a: np.ndarray, limit: float, out: np.ndarray) -> None:
+    """out = :func:`clip` (a, limit), written into ``out``."""
+    for i in range(a.shape[0]):
+        v = a[i]
+        out[i] = -limit if v < -limit else (limit if v > limit else v)
+
+
+@numba.njit(cache=True)
+def clip_write(a: np.ndarray, limit: float, ctrl: np.ndarray, act: np.ndarray, out: np.ndarray) -> None:
+    """out = :func:`clip` (a, limit), also written into ``ctrl[act]`` (MuJoCo's controls): the
+    saturation and the actuator write of a MuJoCo step in one call."""
+    clip_into(a, limit, out)
     for i in range(out.shape[0]):
         ctrl[act[i]] = out[i]
-    return out
 
 
 @numba.njit(cache=True)
 def chain_read_checked(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt: np.ndarray, max_rate: float,
-                       max_speed: float):
+                       max_speed: float, out: np.ndarray) -> tuple[int, float]:
     """The divergence check of a MuJoCo snake after its physics steps and the book state it reads,
-    in one call: (x, code, value) with x = :func:`chain_read`, code −1 when a qpos or qvel entry is
-    not finite, else :func:`state_status` of x (0: sound)."""
+    in one call: out = :func:`chain_read` (the flat book state x) and (code, value), code −1 when a
+    qpos or qvel entry is not finite, else :func:`state_status` of x (0: sound)."""
+    x = chain_read(qpos, qvel, idx, lNt)
+    for i in range(x.shape[0]):
+        out[i] = x[i]
     for i in range(qpos.shape[0]):
         if not math.isfinite(qpos[i]):
-            return chain_read(qpos, qvel, idx, lNt), -1, 0.0
+            return -1, 0.0
     for i in range(qvel.shape[0]):
         if not math.isfinite(qvel[i]):
-            return chain_read(qpos, qvel, idx, lNt), -1, 0.0
-    x = chain_read(qpos, qvel, idx, lNt)
-    code, v = state_status(x, lNt.shape[0], max_rate, max_speed)
-    return x, code, v
+            return -1, 0.0
+    return state_status(out, lNt.shape[0], max_rate, max_speed)
 
 
 @numba.njit(cache=True)
@@ -194,14 +202,18 @@ def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarra
 
 @numba.njit(cache=True)
 def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
-                    substeps: int, max_rate: float, max_speed: float):
-    """One analytic-plant period in one call: saturate τ, the compiled RK4 of
-    :func:`snake_mj.analytic.fast.rk4_hold_chain`, then :func:`state_status`.
-    Returns (x(t + dt), τ applied, status code, value)."""
-    t = clip(tau, limit)
-    xn = rk4_hold_chain(x, t, prm, c1, c2, dt, substeps)
-    code, v = state_status(xn, t.shape[0] + 1, max_rate, max_speed)
-    return xn, t, code, v
+                    substeps: int, max_rate: float, max_speed: float, x_out: np.ndarray,
+                    tau_out: np.ndarray) -> tuple[int, float]:
+    """One analytic-plant period in one call: saturate τ (into ``tau_out``), the compiled RK4 of
+    :func:`snake_mj.analytic.fast.rk4_hold_chain` (x(t + dt) into ``x_out``), then
+    :func:`state_status`. Returns (status code, value). The results go into arrays the caller
+    allocates: a compiled call that returns an array pays about 1 µs to box it, more than the
+    allocation in Python."""
+    clip_into(tau, limit, tau_out)
+    xn = rk4_hold_chain(x, tau_out, prm, c1, c2, dt, substeps)
+    for i in range(xn.shape[0]):
+        x_out[i] = xn[i]
+    return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)
 
 
-__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_write", "lift_and_nan", "link_normals", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]
+__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]

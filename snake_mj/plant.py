@@ -286,6 +286,7 @@ class SnakeMujocoPlant(MujocoPlant):
         d = self.data
         self._qpos, self._qvel, self._ctrl_buf = d.qpos, d.qvel, d.ctrl
         self._tau_shape = (n - 1,)
+        self._nx = 2 * n + 4
         self._x_obs: np.ndarray | None = None
 
     def step(self, tau: np.ndarray) -> np.ndarray:
@@ -299,14 +300,17 @@ class SnakeMujocoPlant(MujocoPlant):
         tau = np.asarray(tau, dtype=float)
         if tau.shape != self._tau_shape:
             raise ValueError(f"tau must have shape {self._tau_shape}, got {tau.shape}")
-        tau = clip_write(tau, self.torque_limit, self._ctrl_buf, self.act)  # = saturate, then ctrl[act] = τ
+        applied = np.empty(self._tau_shape[0])
+        clip_write(tau, self.torque_limit, self._ctrl_buf, self.act, applied)  # = saturate, then ctrl[act] = τ
+        tau = applied
         self._before_step()
         m, d = self.model, self.data
         for _ in range(self.n_sub):
             mujoco.mj_step(m, d)
         self.time += self.control_dt
         pose = self.pose
-        x, code, _ = chain_read_checked(self._qpos, self._qvel, pose._read_adr, pose._lNt, MAX_RATE, MAX_SPEED)
+        x = np.empty(self._nx)  # compiled calls write into arrays allocated here (boxing one costs ~1 µs)
+        code, _ = chain_read_checked(self._qpos, self._qvel, pose._read_adr, pose._lNt, MAX_RATE, MAX_SPEED, x)
         x.setflags(write=False)  # handed out as views
         self._x_obs = x
         if code:  # raise exactly as _full_check does

@@ -241,8 +241,10 @@ class AnalyticPlant(Plant):
             if tau.shape != self._tau_shape:
                 raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
             prm, c1, c2 = self._kernel_inputs()
-            x, tau, code, _ = advance_checked(self._x, tau, self.torque_limit, prm, c1, c2, self.control_dt,
-                                              self._substeps, MAX_RATE, MAX_SPEED)
+            x, applied = np.empty(self._x.shape[0]), np.empty(self._tau_shape[0])
+            code, _ = advance_checked(self._x, tau, self.torque_limit, prm, c1, c2, self.control_dt, self._substeps,
+                                      MAX_RATE, MAX_SPEED, x, applied)
+            tau = applied
             self.time += self.control_dt
             if code:
                 self._check(x)  # raises with the reason

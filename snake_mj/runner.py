@@ -27,7 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from controllers import Controller, Measurement, Signal
-from snake_mj._jit import first_nonfinite, step_totals
+from snake_mj._jit import clip, first_nonfinite, step_totals
 from snake_mj.errors import SimulationDiverged
 from snake_mj.plant_base import Plant
 from snake_mj.task import Task
@@ -115,6 +115,7 @@ class Recorder:
     def __init__(self, capacity: int) -> None:
         self._cap = max(int(capacity), 1)
         self._cols: dict[str, np.ndarray] = {}
+        self._shapes: dict[str, tuple[int, ...]] = {}
         self._count = 0
 
     def add(self, row: dict[str, Any]) -> None:
@@ -122,13 +123,18 @@ class Recorder:
         if i >= self._cap:  # more samples than planned: grow (never happens in run_loop)
             self._cols = {k: np.concatenate([a, np.full_like(a, np.nan)]) for k, a in self._cols.items()}
             self._cap *= 2
+        cols, shapes = self._cols, self._shapes
         for k, v in row.items():
-            col = self._cols.get(k)
-            shape = getattr(v, "shape", ())  # numpy arrays and scalars; np.shape is slower
+            col = cols.get(k)
             if col is None:
-                col = self._cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
-            elif col.shape[1:] != shape and col.shape[1:] != np.shape(v):
-                raise ValueError(f"signal {k!r} changed shape from {col.shape[1:]} to {np.shape(v)}")
+                col = cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
+                shapes[k] = col.shape[1:]
+            else:
+                # numpy arrays and scalars; np.shape is slower, and getattr fails slowly on a float
+                shape = () if type(v) is float else getattr(v, "shape", ())
+                want = shapes[k]
+                if want != shape and want != np.shape(v):
+                    raise ValueError(f"signal {k!r} changed shape from {want} to {np.shape(v)}")
             col[i] = v
         self._count = i + 1
 
@@ -203,6 +209,8 @@ def run_loop(
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
                health_samples=0, controller_s=0.0)
     clock = time.perf_counter
+    # the per-step totals in locals (written into tot after the loop; a dict update is 4× slower)
+    energy, sat_steps, sat_joint, max_norm, controller_s = 0.0, 0, 0, 0.0, 0.0
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
@@ -224,7 +232,7 @@ def run_loop(
                 try:
                     out, tau_cmd = _controller_step(controller, meas, n - 1, rename)
                     if k:  # the controller's own compute time (the first step loads compiled code)
-                        tot["controller_s"] += clock() - c0
+                        controller_s += clock() - c0
                 except ControllerFailed:
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise
@@ -232,7 +240,7 @@ def run_loop(
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = np.clip(tau_sent, -limit, limit)
+                    row["tau"] = clip(tau_sent, limit)  # = np.clip(τ, −limit, limit), limit > 0
                     for name, v in out.signals.items():
                         row[rename[name]] = v
                 rec.add(row)
@@ -241,11 +249,11 @@ def run_loop(
             applied = plant.step(tau_sent)
             tau_applied = applied
             power, sat_any, sat_count, norm = step_totals(applied, tau_sent, s.theta_dot, limit)
-            tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start
-            tot["sat_steps"] += sat_any
-            tot["sat_joint_samples"] += sat_count
-            if norm > tot["max_tau_norm"]:
-                tot["max_tau_norm"] = norm
+            energy += power * dt  # |τ·φ̇| Te with φ̇ of the period's start
+            sat_steps += sat_any
+            sat_joint += sat_count
+            if norm > max_norm:
+                max_norm = norm
             if logged:  # per-contact health at the logging stride (step() checks NaN every step)
                 h = plant.health()
                 tot["warnings"] += h.warnings  # counted since the last health() call: none lost
@@ -265,6 +273,8 @@ def run_loop(
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
+    tot.update(energy=energy, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
+               controller_s=controller_s)
     tot["warnings"] += plant.health().warnings  # the steps after the last health() call
     wall = time.perf_counter() - t0
     ts = rec.arrays()
