@@ -53,6 +53,7 @@ from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams, GroundFriction
 
 _GAINS = ("Ka1", "Ka2", "Kn1", "Kn2", "Kn_plus_1", "Kv")
+_EMPTY = np.empty(0)
 
 
 @dataclass(frozen=True)
@@ -233,6 +234,21 @@ class FlatController(Controller):
         self.model = self._nominal_model(ctx, p)
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.k = kernels(ctx.kernels)
+        self._fused = None
+        if self.k.name == "numba":  # the whole step in one compiled call (controllers/flat_kernel.py)
+            from controllers.flat_kernel import flat_kernel, flat_params
+            from snake_mj.analytic import fast
+
+            prep = fast.prepare(self.model)
+            channel = prep.kind == "channel"
+            g = lambda k: float(getattr(p, k, 0.0))  # noqa: E731 (C6 has no adaptation keys)
+            self._fused = flat_kernel
+            self._prm = flat_params([p.Ka1, p.Ka2, p.Kn1, p.Kn2, p.Kn_plus_1, p.Kv, g("eps_F"), g("delta"),
+                                     g("eta_bar1"), g("eta_bar2")], ctx.control_dt, prep.coef, self.gait.alpha,
+                                    self.gait.delta, self.robust, p.f2_form == "manifold",
+                                    prep.want_psi and not channel, self.model.ops.b, prep.cst)
+            self._comp_in, self._ref_in, self._last_ref = np.zeros(5), np.zeros(5), None
+            self._no_prev = np.zeros(ctx.robot.n + 1)
         super().__init__(ctx, p)
 
     @staticmethod
@@ -248,7 +264,37 @@ class FlatController(Controller):
         self.eta0 = float(getattr(self.params, "eta0", 0.0))
         self.F_prev: np.ndarray | None = None
 
+    def _step_fused(self, meas: Measurement) -> ControlOutput:
+        c, r, ref, comp = self.comp, meas.reference, self._ref_in, self._comp_in
+        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
+            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+            self._last_ref = r
+        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+        comp[0], comp[1], comp[2], comp[3], comp[4] = lam, lam_dot, phi0, phi0_dot, lam_dot**2
+        nj = self._no_prev.shape[0] - 2
+        buf = np.empty(3 * nj + 2)  # [τ, h, F]
+        prev = self.F_prev
+        eta0 = self.eta0
+        u_lam, u_phi0, psi3, Fv, eta_next = self._fused(
+            meas.theta, meas.theta_dot, meas.p_dot, self._prm, comp, ref, eta0,
+            self._no_prev if prev is None else prev, prev is not None, self._loads_vector(meas), buf)
+        F = buf[2 * nj:]
+        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
+                   "phi0_dot": phi0_dot, "h": buf[nj: 2 * nj], "psi3": psi3, "F_np1": Fv, "F": F}
+        if self.robust:
+            signals["eta0"] = eta0
+            self.eta0 = eta_next
+            self.F_prev = F
+        c.advance(u_lam, u_phi0, self.ctx.control_dt)
+        return ControlOutput(buf[:nj], signals)
+
+    def _loads_vector(self, meas: Measurement) -> np.ndarray:
+        """The nominal loads [F_x; F_y; τ_e] of the fused step (empty: the model's ground friction)."""
+        return _EMPTY
+
     def step(self, meas: Measurement) -> ControlOutput:
+        if self._fused is not None:
+            return self._step_fused(meas)
         p, c, dt = self.params, self.comp, self.ctx.control_dt
         t = self._terms(meas, c)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
@@ -303,6 +349,10 @@ class ChannelFlatARCController(FlatController):
     @staticmethod
     def _nominal_model(ctx: ControlContext, p):
         return ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(), p))
+
+    def _loads_vector(self, meas: Measurement) -> np.ndarray:
+        Fx, Fy, te = self.model.loads(np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
+        return np.concatenate((Fx, Fy, te))
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])

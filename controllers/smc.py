@@ -22,6 +22,7 @@ law's lower bound (see the README's modelling decisions: η(0) decides the resul
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,7 +124,9 @@ def smc_inputs(g_sigma: np.ndarray, f_sigma: np.ndarray, eta: float, sw: np.ndar
 def asmc_rate(eta: float, sigma_norm: float, mu: float, eta_bar: float, dt: float) -> float:
     """η̇ of book eq. 2.34 with ε_η = 4 η Te."""
     if eta > mu:
-        return eta_bar * sigma_norm * float(np.sign(sigma_norm - 4.0 * eta * dt))
+        x = sigma_norm - 4.0 * eta * dt
+        sign = 1.0 if x > 0 else (-1.0 if x < 0 else (0.0 if x == 0 else math.nan))  # = np.sign(x), without its call
+        return eta_bar * sigma_norm * sign
     return mu
 
 
@@ -206,8 +209,9 @@ class ASMCController(SMCController):
 
     def after_step(self, sigma: np.ndarray) -> None:
         p = self.params
-        self.eta += asmc_rate(self.eta, float(np.linalg.norm(sigma)), p.mu, p.eta_bar, self.ctx.control_dt) \
-            * self.ctx.control_dt
+        s1, s2 = sigma.tolist()
+        norm = math.sqrt(s1 * s1 + s2 * s2)  # = np.linalg.norm(σ) (sqrt of σ·σ), 3 µs less
+        self.eta += asmc_rate(self.eta, norm, p.mu, p.eta_bar, self.ctx.control_dt) * self.ctx.control_dt
 
 
 __all__ = ["ASMCController", "ASMCParams", "SMCController", "SMCParams", "asmc_rate", "sliding_surface",

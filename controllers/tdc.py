@@ -283,20 +283,35 @@ def _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot
 
 
 @numba.njit(cache=True)
-def tdc_kernel(theta, theta_dot, p_dot, cst, alpha, delta, comp, b, ref, prm, Mbar, g1, st, tau_applied, first,
-               robust, margin, dt, loads):
+def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
+               out):
     """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic.fast.constraint_kernel`,
-    inertia only: ``loads`` zero) and :func:`_tdc_core`. Returns _tdc_core's tuple, ψ3 and h."""
+    inertia only: ``loads`` zero) and :func:`_tdc_core`. ``prm`` = [_tdc_core's prm (13); α, δ,
+    Te; b (n − 1)]. Writes [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns
+    (u_λ, u_φ0, margin 3.9, margin 3.22, ψ3, η_h, η_σ): returned arrays would cost about 1 µs each
+    to box (measured), a buffer the caller allocates 0.2 µs."""
     n = theta.shape[0]
+    nj = n - 1
+    alpha, delta, dt = prm[13], prm[14], prm[15]
+    b = prm[16: 16 + nj]
     M, W, vec = constraint_kernel(theta, theta_dot, p_dot, cst, 0.0, 0.0, alpha, delta, comp[0], comp[1], comp[2],
                                   comp[3], loads, False)
-    o, nj = 23 + n, n - 1
+    o = 23 + n
     h, h_dot = vec[o: o + nj].copy(), vec[o + nj: o + 2 * nj].copy()
     dPhi, ddPhi = vec[o + 3 * nj: o + 4 * nj], vec[o + 4 * nj: o + 5 * nj]
     psi2, psi3, vt = vec[n + 3], vec[n + 4], vec[n + 5]
-    res = _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm,
-                    Mbar, g1, st, tau_applied, first, robust, margin, dt)
-    return res, psi3, h
+    tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
+        M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm[:13], Mbar, g1,
+        st, tau_applied, first, robust, margin, dt)
+    for i in range(nj):
+        out[i] = tau[i]
+        out[nj + i] = h[i]
+        out[2 * nj + i] = xi[i]
+        out[3 * nj + i] = s[i]
+    for i in range(2):
+        out[4 * nj + i] = sigma[i]
+        out[4 * nj + 2 + i] = eps[i]
+    return u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
 
 
 TDC_SIGNALS = COMPENSATOR_SIGNALS + (
@@ -365,9 +380,12 @@ class TDCController(Controller):
                               g("delta_sigma", 1.0), g("eta_sigma1"), g("eta_sigma2"), g("Gamma12"), g("Gamma22")])
         self._b = np.array(self.model.ops.b, dtype=float)
         self._ref, self._comp = np.zeros(5), np.zeros(4)
+        self._last_ref = None
+        self._zero_tau = np.zeros(n - 1)
         if self.k.name == "numba":
             self._cst = prepare(self.model).cst
             self._loads_vec = np.zeros(3 * n)
+            self._kprm = np.concatenate((self._prm, [self.gait.alpha, self.gait.delta, ctx.control_dt], self._b))
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -400,31 +418,37 @@ class TDCController(Controller):
 
     def step(self, meas: Measurement) -> ControlOutput:
         c, r, ref = self.comp, meas.reference, self._ref
-        ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-        tau_applied = meas.tau_applied if meas.tau_applied is not None else np.zeros(self.ctx.robot.n - 1)
+        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
+            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+            self._last_ref = r
+        tau_applied = self._zero_tau if meas.tau_applied is None else np.asarray(meas.tau_applied, dtype=float)
+        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         if self.k.name == "numba":
             comp = self._comp
-            comp[0], comp[1], comp[2], comp[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-            res, psi3, h = tdc_kernel(meas.theta, meas.theta_dot, meas.p_dot, self._cst, self.gait.alpha,
-                                      self.gait.delta, comp, self._b, ref, self._prm, self.Mbar, self.g1, self.st,
-                                      np.asarray(tau_applied, dtype=float), self.first, self.robust,
-                                      self._margin_mode, self.ctx.control_dt, self._loads_vec)
+            comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
+            nj = self._zero_tau.shape[0]
+            buf = np.empty(4 * nj + 4)
+            u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tdc_kernel(
+                meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
+                tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
+            tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
+            sigma, eps = buf[4 * nj: 4 * nj + 2], buf[4 * nj + 2:]
         else:
-            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
-                                        c.lam_dot, c.phi0, c.phi0_dot, loads=self._zero_loads)
+            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
+                                        phi0, phi0_dot, loads=self._zero_loads)
             h, psi3 = np.array(t.h), t.psi3
-            res = _tdc_core(t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3,
-                            float(meas.theta[-1]), float(meas.theta_dot[-1]), c.lam_dot, ref, self._prm, self.Mbar,
-                            self.g1, self.st, np.asarray(tau_applied, dtype=float), self.first, self.robust,
-                            self._margin_mode, self.ctx.control_dt)
-        tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = res
-        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
-                       h=h, psi3=psi3, sigma=sigma, tde_margin_h=m_h, tde_margin_sigma=m_s, xi=xi, eps_sigma=eps)
+            tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
+                t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
+                float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
+                self.first, self.robust, self._margin_mode, self.ctx.control_dt)
+        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
+                   "phi0_dot": phi0_dot, "h": h, "psi3": psi3, "sigma": sigma, "tde_margin_h": m_h,
+                   "tde_margin_sigma": m_s, "xi": xi, "eps_sigma": eps}
         if self.robust:
-            signals.update(s=s, eta_h=eta_h, eta_sigma=eta_s)
+            signals["s"], signals["eta_h"], signals["eta_sigma"] = s, eta_h, eta_s
         c.advance(u_lam, u_phi0, self.ctx.control_dt)
         self.first = False
-        return ControlOutput(tau=tau, signals=signals)
+        return ControlOutput(tau, signals)
 
 
 class ARTDCController(TDCController):

@@ -85,18 +85,22 @@ class _Recording:
         self.k = 0
         inner_before, inner_step = plant._before_step, plant.step
         rec = self
+        pf, ps = m.pair_friction, m.pair_solref  # views of the model's arrays, looked up once
+        F, S, T = self.friction, self.solref, self.tau
 
         def before() -> None:
             inner_before()
-            if rec.k < steps:
-                rec.friction[rec.k] = m.pair_friction
-                rec.solref[rec.k] = m.pair_solref
+            k = rec.k
+            if k < steps:
+                F[k] = pf
+                S[k] = ps
 
         def step(tau: np.ndarray) -> np.ndarray:
             out = inner_step(tau)
-            if rec.k < steps:
-                rec.tau[rec.k] = out
-                rec.k += 1
+            k = rec.k
+            if k < steps:
+                T[k] = out
+                rec.k = k + 1
             return out
 
         plant._before_step = before

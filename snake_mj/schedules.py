@@ -22,7 +22,10 @@ SCHEDULES = ("ch2", "ch4-random", "constant")
 
 def ch2_polynomial(t: float) -> tuple[float, float]:
     """Book §2.5.1 friction profile (N s/m) at time t (s)."""
-    t = min(max(t, 0.0), 300.0)
+    if t < 0.0:  # = min(max(t, 0), 300), NaN and −0.0 included, without two builtin calls
+        t = 0.0
+    elif t > 300.0:
+        t = 300.0
     if t <= 100.0:
         return (-8e-7 * t**3 + 1.2e-4 * t**2 + 0.1, -4.8e-6 * t**3 + 7.2e-4 * t**2 + 0.6)
     if t <= 200.0:
@@ -52,12 +55,15 @@ class FrictionSchedule:
         self.kind, self.ct, self.cn, self.resample_s, self.seed = kind, ct, cn, resample_s, seed
         self._draws: list[tuple[float, float]] = []
         self._rng = np.random.default_rng(seed)
+        self._at = {"ch2": ch2_polynomial, "constant": self._constant}.get(kind, self._random)
 
     def __call__(self, t: float) -> tuple[float, float]:
-        if self.kind == "ch2":
-            return ch2_polynomial(t)
-        if self.kind == "constant":
-            return (self.ct, self.cn)
+        return self._at(t)
+
+    def _constant(self, t: float) -> tuple[float, float]:
+        return (self.ct, self.cn)
+
+    def _random(self, t: float) -> tuple[float, float]:
         k = int(math.floor(t / self.resample_s + 1e-9))
         while len(self._draws) <= k:  # draws happen in time order: reproducible for a seed
             self._draws.append((float(self._rng.uniform(0.1, 0.5)), float(self._rng.uniform(0.6, 3.0))))
