@@ -46,7 +46,7 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba.extending import register_jitable
+from numba.extending import overload, register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
                               Measurement, Signal, require, warn)
@@ -175,7 +175,6 @@ def dual_rate(eta: float, x: np.ndarray, x_dot: np.ndarray, delta: float, rate1:
     return -rate * nx
 
 
-@register_jitable
 def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     """Outer TDC law (book eq. 3.10 / 4.12) and the margin of condition (3.9).
 
@@ -183,6 +182,9 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂), M_h⁻¹ = D M⁻¹ Dᵀ. ``margin``: 0 skips it (nan),
     1 for M̄_h = m̄ I (I − m̄ M_h⁻¹ is symmetric: its spectral norm is its largest |eigenvalue|),
     2 for any M̄_h (largest singular value).
+
+    This is the reference (numpy's LAPACK solves and eigenvalues); compiled code that calls it
+    (:func:`_tdc_core` inside :func:`tdc_kernel`) gets :func:`_outer_fast` instead.
     """
     n = M.shape[0]
     Dt = np.zeros((n, n - 1))
@@ -200,6 +202,205 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     elif margin == 2:
         m = 1.0 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2)
     return tau, fphi, m
+
+
+# ------------------------------------------------------------- the compiled outer law's linear algebra
+# numba's LAPACK calls copy, query workspaces and check their inputs: for these 9×9 and 10×10
+# matrices that overhead is most of their cost (measured: two solves and the eigenvalues 15 µs a
+# step, the hand-written Cholesky factorizations and Sturm bisection below about 3 µs).
+@register_jitable
+def _cholesky(A):
+    """Lower L with L Lᵀ = A (A symmetric positive definite; NaN where it is not)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        d = np.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    return L
+
+
+@register_jitable
+def _chol_solve(L, b):
+    """x with L Lᵀ x = b."""
+    n = L.shape[0]
+    y = np.empty(n)
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@register_jitable
+def _extreme_eigenvalues(S):
+    """(smallest, largest) eigenvalue of the symmetric matrix S: Householder reduction to a
+    tridiagonal T (the same eigenvalues), then bisection on Sturm counts (the number of negative
+    pivots of T − x I = the number of eigenvalues below x) down to adjacent floating-point numbers."""
+    n = S.shape[0]
+    A = S.copy()
+    v = np.empty(n)
+    p = np.empty(n)
+    for k in range(n - 2):  # zero column k below the subdiagonal: A ← H A H, H = I − 2 v vᵀ / vᵀv
+        sq = 0.0
+        for i in range(k + 1, n):
+            sq += A[i, k] * A[i, k]
+        if sq == 0.0:
+            continue
+        alpha = -np.sqrt(sq) if A[k + 1, k] >= 0.0 else np.sqrt(sq)
+        vv = 0.0
+        for i in range(k + 1, n):
+            v[i] = A[i, k]
+        v[k + 1] -= alpha
+        for i in range(k + 1, n):
+            vv += v[i] * v[i]
+        if vv == 0.0:
+            continue
+        beta = 2.0 / vv
+        for i in range(k + 1, n):  # p = β A v, then q = p − (β vᵀp / 2) v, A ← A − v qᵀ − q vᵀ
+            acc = 0.0
+            for j in range(k + 1, n):
+                acc += A[i, j] * v[j]
+            p[i] = beta * acc
+        K = 0.0
+        for i in range(k + 1, n):
+            K += v[i] * p[i]
+        K *= 0.5 * beta
+        for i in range(k + 1, n):
+            p[i] -= K * v[i]
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                A[i, j] -= v[i] * p[j] + p[i] * v[j]
+        A[k + 1, k] = alpha
+        A[k, k + 1] = alpha
+    d = np.empty(n)
+    e2 = np.zeros(n)
+    lo = np.inf
+    hi = -np.inf
+    for i in range(n):  # Gershgorin bounds of T
+        d[i] = A[i, i]
+        r = 0.0
+        if i > 0:
+            r += abs(A[i, i - 1])
+            e2[i] = A[i, i - 1] * A[i, i - 1]
+        if i < n - 1:
+            r += abs(A[i + 1, i])
+        lo = min(lo, d[i] - r)
+        hi = max(hi, d[i] + r)
+    pivmin = 1e-300 * max(1.0, np.max(e2))
+    # bisect both ends at once: λ_1 = the smallest x with count(x) ≥ 1, λ_n with count(x) ≥ n
+    a1, b1, a2, b2 = lo, hi, lo, hi
+    for _ in range(200):
+        m1 = 0.5 * (a1 + b1)
+        m2 = 0.5 * (a2 + b2)
+        done1 = m1 <= a1 or m1 >= b1
+        done2 = m2 <= a2 or m2 >= b2
+        if done1 and done2:
+            break
+        c1 = 0
+        c2 = 0
+        q1 = d[0] - m1
+        q2 = d[0] - m2
+        for i in range(n):
+            if i > 0:
+                q1 = d[i] - m1 - e2[i] / q1
+                q2 = d[i] - m2 - e2[i] / q2
+            if abs(q1) < pivmin:
+                q1 = -pivmin
+            if abs(q2) < pivmin:
+                q2 = -pivmin
+            if q1 < 0.0:
+                c1 += 1
+            if q2 < 0.0:
+                c2 += 1
+        if not done1:
+            if c1 >= 1:
+                b1 = m1
+            else:
+                a1 = m1
+        if not done2:
+            if c2 >= n:
+                b2 = m2
+            else:
+                a2 = m2
+    return 0.5 * (a1 + b1), 0.5 * (a2 + b2)
+
+
+def _outer_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
+    """:func:`_outer` with Cholesky solves and the extreme eigenvalues by bisection (compiled only).
+
+    M = L Lᵀ, Y = L⁻¹ Dᵀ, M_h⁻¹ = D M⁻¹ Dᵀ = Yᵀ Y (symmetric by construction), f_φ from the
+    Cholesky factor of Yᵀ Y; margin 1: the eigenvalues of I − m̄ M_h⁻¹ are 1 − m̄ λ(M_h⁻¹);
+    margin 2: ‖B‖₂ = √λ_max(BᵀB), B = I − M_h⁻¹ M̄_h. Agrees with :func:`_outer` to rounding."""
+    n = M.shape[0]
+    nj = n - 1
+    L = _cholesky(M)
+    Y = np.zeros((n, nj))  # column c of Dᵀ is e_c − e_{c+1}: the forward solve starts at row c
+    for c in range(nj):
+        for i in range(c, n):
+            acc = 1.0 if i == c else (-1.0 if i == c + 1 else 0.0)
+            for k in range(c, i):
+                acc -= L[i, k] * Y[k, c]
+            Y[i, c] = acc / L[i, i]
+    A = np.empty((nj, nj))
+    for i in range(nj):
+        for j in range(i, nj):
+            acc = 0.0
+            for k in range(n):
+                acc += Y[k, i] * Y[k, j]
+            A[i, j] = acc
+            A[j, i] = acc
+    fphi = _chol_solve(_cholesky(A), w)
+    tau = np.empty(nj)
+    for i in range(nj):
+        mh = 0.0
+        mv = 0.0
+        for j in range(nj):
+            mh += Mbar[i, j] * hdd_prev[j]
+            mv += Mbar[i, j] * v[j]
+        tau[i] = tau_prev[i] + fphi_prev[i] - mh - fphi[i] - mv
+    m = np.nan
+    if margin == 1:
+        lo, hi = _extreme_eigenvalues(A)
+        mb = Mbar[0, 0]
+        m = 1.0 - max(abs(1.0 - mb * lo), abs(1.0 - mb * hi))
+    elif margin == 2:
+        B = np.empty((nj, nj))  # I − M_h⁻¹ M̄_h
+        for i in range(nj):
+            for j in range(nj):
+                acc = 0.0
+                for k in range(nj):
+                    acc += A[i, k] * Mbar[k, j]
+                B[i, j] = (1.0 if i == j else 0.0) - acc
+        BtB = np.empty((nj, nj))
+        for i in range(nj):
+            for j in range(nj):
+                acc = 0.0
+                for k in range(nj):
+                    acc += B[k, i] * B[k, j]
+                BtB[i, j] = acc
+        lo, hi = _extreme_eigenvalues(BtB)
+        m = 1.0 - np.sqrt(max(hi, 0.0))
+    return tau, fphi, m
+
+
+@overload(_outer, jit_options={"error_model": "numpy"})
+def _outer_jit(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
+    return _outer_fast
 
 
 

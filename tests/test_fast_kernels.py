@@ -259,6 +259,42 @@ def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
             np.testing.assert_allclose(a.signals[key], b.signals[key], rtol=1e-9, atol=1e-12, err_msg=key)
 
 
+@pytest.mark.parametrize("scenario", ["ch5-flat", "ch5-flat-arc", "ch6-channel-arc", "ch3-tdc", "ch4-artdc"])
+def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
+    """C6 (book eq. 5.38), C7 (eqs. 5.45-5.54, η0 by 5.54), C9 (C7 on the nominal channel loads,
+    eqs. 6.2-6.22), C4 (eqs. 3.10, 3.20) and C5 (eqs. 4.12, 4.13, 4.21, 4.22): the compiled one-call
+    steps (controllers/flat_kernel.py, controllers/tdc.py: tdc_kernel) give the numpy path's torque,
+    signals and adaptive states within 1e-9 over several steps from random states, with the
+    history (F_prev, the TDE delays) and the compensator advancing alike."""
+    from controllers import Measurement, Reference
+    from snake_mj import build
+    from snake_mj.scenarios import load
+
+    rng = np.random.default_rng(12)
+    sc = {k: load(scenario, [f"kernels={k}"]) for k in ("numba", "numpy")}
+    ctl = {k: build.make_controller(s) for k, s in sc.items()}
+    n = sc["numpy"]["robot"]["n"]
+    ref = Reference(heading=0.3, heading_dot=0.02, heading_ddot=0.01, speed=0.05, speed_dot=0.001)
+    tau_applied = np.zeros(n - 1)
+    for k in range(6):
+        theta = 1.5 + np.cumsum(rng.uniform(-0.3, 0.3, n))
+        x0 = 0.075 if scenario.startswith("ch6") else 0.0
+        meas = Measurement(k * 1e-3, theta, rng.normal(scale=0.3, size=n), np.array([x0, rng.normal()]),
+                           rng.normal(scale=0.05, size=2), tau_applied, ref)
+        out = {k: c.step(meas) for k, c in ctl.items()}
+        a, b = out["numba"], out["numpy"]
+        np.testing.assert_allclose(a.tau, b.tau, rtol=1e-9, atol=1e-9 * np.max(np.abs(b.tau)))
+        assert set(a.signals) == set(b.signals)
+        for key, want in b.signals.items():
+            want = np.asarray(want, dtype=float)
+            np.testing.assert_allclose(a.signals[key], want, rtol=1e-9, atol=1e-12 * max(1.0, np.max(np.abs(want))),
+                                       err_msg=key)
+        for attr in ("eta0", "eta_h", "eta_sigma"):
+            if hasattr(ctl["numpy"], attr):
+                assert getattr(ctl["numba"], attr) == pytest.approx(getattr(ctl["numpy"], attr), rel=1e-9, abs=1e-12)
+        tau_applied = np.clip(b.tau, -7.0, 7.0)
+
+
 def test_compiled_loop_helpers_match_numpy(rng) -> None:
     """The compiled helpers of the loop and the MuJoCo plant (snake_mj/_jit.py) against numpy:
     the state read (θ_i = θ_n + Σ φ_j, the CM from the head link, book eq. 1.3 inverted), the

@@ -17,7 +17,8 @@ import pytest
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator, ControllerWarning
-from controllers.tdc import BOOK_G1, _outer, dual_rate, lyapunov_residual, norm2x2, sat, tde_margin
+from controllers.tdc import (BOOK_G1, _extreme_eigenvalues, _outer, dual_rate, lyapunov_residual, norm2x2, sat,
+                             tde_margin)
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import constraint_terms, manifold_state
@@ -143,6 +144,37 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
     if margin:
         assert a[2] == pytest.approx(1 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2), rel=1e-10)
+
+
+@pytest.mark.parametrize("margin", [0, 1, 2])
+def test_compiled_outer_law_matches_numpy(margin: int, rng) -> None:
+    """Book eq. 3.10 and condition (3.9) as tdc_kernel runs them (Cholesky solves, extreme
+    eigenvalues by Sturm bisection: _outer_fast, what compiled callers of _outer get) against the
+    numpy reference (LAPACK solves and eigenvalues): 1e-9 relative, on random M and states."""
+    call = numba.njit(lambda *a: _outer(*a))  # a compiled caller: resolves to the compiled outer law
+    for _ in range(20):
+        n = 10
+        X = rng.normal(size=(n, n))
+        M = X @ X.T + n * np.eye(n)
+        Mbar = 5e-4 * np.eye(n - 1) if margin < 2 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
+        args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
+        for want, got in zip(_outer(*args), call(*args)):
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True)
+
+
+def test_extreme_eigenvalues_by_bisection(rng) -> None:
+    """The smallest and largest eigenvalue of symmetric matrices (indefinite, positive definite,
+    clustered, diagonal, 1×1) within 1e-12 of numpy's eigvalsh, relative to the largest |λ|."""
+    ext = numba.njit(_extreme_eigenvalues)
+    for trial in range(200):
+        n = int(rng.integers(1, 25))
+        X = rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-3, 3)
+        Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        S = [X + X.T, X @ X.T, Q @ np.diag(np.round(rng.normal(size=n), 1)) @ Q.T, np.diag(rng.normal(size=n))][trial % 4]
+        ev = np.linalg.eigvalsh(S)
+        lo, hi = ext(S)
+        scale = max(float(np.max(np.abs(ev))), 1e-300)
+        assert abs(lo - ev[0]) <= 1e-12 * scale and abs(hi - ev[-1]) <= 1e-12 * scale
 
 
 def test_closed_form_2x2_norm(rng) -> None:
