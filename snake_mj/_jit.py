@@ -166,6 +166,30 @@ def link_normals(geom1: np.ndarray, geom2: np.ndarray, efc_address: np.ndarray, 
 
 
 @numba.njit(cache=True)
+def planar_health(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarray, geom_to_link: np.ndarray,
+                  qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarray, z_rest: np.ndarray,
+                  normals: np.ndarray) -> tuple[int, float, bool]:
+    """The MuJoCo planar snake's health in one call: ``normals`` = :func:`link_normals` (``geom``
+    = the contacts' (geom1, geom2) rows), and (links without contact, :func:`lift_and_nan`)."""
+    n = normals.shape[0]
+    for i in range(n):
+        normals[i] = 0.0
+    for c in range(geom.shape[0]):
+        k = geom_to_link[geom[c, 0]]
+        if k < 0:
+            k = geom_to_link[geom[c, 1]]
+        a = efc_address[c]
+        if k >= 0 and a >= 0:
+            normals[k] += efc_force[a]
+    without = 0
+    for i in range(n):
+        if normals[i] <= 0.0:
+            without += 1
+    lift, nan = lift_and_nan(qpos, qvel, q_z, q_lift, z_rest)
+    return without, lift, nan
+
+
+@numba.njit(cache=True)
 def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarray, z_rest: np.ndarray):
     """(highest link above its resting height, a qpos/qvel entry is not finite) of the MuJoCo
     planar snake: link i sits at z + Σ_{k ≥ i} lift_k (lift_k of link k on link k + 1; none per
@@ -201,6 +225,15 @@ def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarra
 
 
 @numba.njit(cache=True)
+def record_step(k: int, tau: np.ndarray, friction: np.ndarray, solref: np.ndarray, T: np.ndarray, F: np.ndarray,
+                S: np.ndarray) -> None:
+    """T[k] = τ, F[k] = friction, S[k] = solref (the bench's per-step record for its floor replay)."""
+    T[k] = tau
+    F[k] = friction
+    S[k] = solref
+
+
+@numba.njit(cache=True)
 def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
                     substeps: int, max_rate: float, max_speed: float, x_out: np.ndarray,
                     tau_out: np.ndarray) -> tuple[int, float]:
@@ -216,4 +249,4 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
     return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)
 
 
-__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]
+__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "planar_health", "record_step", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]

@@ -75,35 +75,31 @@ def _cases(quick: bool, memory: bool) -> list[Case]:
 
 class _Recording:
     """Wraps a MuJoCo plant's step to record, per control step, the torque and the pair
-    parameters written before the physics steps (for the floor replay)."""
+    parameters the physics steps used (for the floor replay): they are read after the step,
+    since the plant writes them before its physics steps (set_ground_friction, _before_step)
+    and not after. One wrapper and one compiled copy (measured in the loop: 6.7 → ~2 µs a step)."""
 
     def __init__(self, plant: Any, steps: int) -> None:
+        from snake_mj._jit import record_step
+
         m = plant.model
         self.tau = np.zeros((steps, plant.n - 1))
         self.friction = np.zeros((steps,) + m.pair_friction.shape)
         self.solref = np.zeros((steps,) + m.pair_solref.shape)
         self.k = 0
-        inner_before, inner_step = plant._before_step, plant.step
+        inner_step = plant.step
         rec = self
         pf, ps = m.pair_friction, m.pair_solref  # views of the model's arrays, looked up once
         F, S, T = self.friction, self.solref, self.tau
-
-        def before() -> None:
-            inner_before()
-            k = rec.k
-            if k < steps:
-                F[k] = pf
-                S[k] = ps
 
         def step(tau: np.ndarray) -> np.ndarray:
             out = inner_step(tau)
             k = rec.k
             if k < steps:
-                T[k] = out
+                record_step(k, out, pf, ps, T, F, S)
                 rec.k = k + 1
             return out
 
-        plant._before_step = before
         plant.step = step
 
 

@@ -46,7 +46,8 @@ from scipy.optimize import brentq
 from snake_mj import contact_fit
 from snake_mj.analytic import ChannelModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import chain_read, chain_read_checked, clip_write, lift_and_nan, link_normals, weighted_bound
+from snake_mj._jit import (chain_read, chain_read_checked, clip_write, link_normals, planar_health,
+                           weighted_bound)
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
@@ -289,6 +290,7 @@ class SnakeMujocoPlant(MujocoPlant):
         self._qpos, self._qvel, self._ctrl_buf = d.qpos, d.qvel, d.ctrl
         self._tau_shape = (n - 1,)
         self._nx = 2 * n + 4
+        self._slices = BookState.slices(n)
         self._x_obs: np.ndarray | None = None
 
     def step(self, tau: np.ndarray) -> np.ndarray:
@@ -362,7 +364,8 @@ class SnakeMujocoPlant(MujocoPlant):
                 d = self.data
                 x = self._x_obs = self.pose.read_compiled(d.qpos, d.qvel)
                 x.setflags(write=False)  # handed out as views
-            return BookState.trusted_view(x, self.n)
+            a, b, c, e = self._slices
+            return BookState.trusted(x[a], x[b], x[c], x[e])
         d = self.data
         return BookState.trusted(*self.pose.read(d.qpos, d.qvel))
 
@@ -477,18 +480,22 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         return d.qpos[self.q_z] + np.concatenate([np.cumsum(lifts[::-1])[::-1], [0.0]])
 
     def health(self) -> Health:
-        normals = self.contact_normals()
         w = self.robot.mass * GRAVITY
-        if self.kernels == "numba":  # the lift and the NaN test in one compiled call (86 → 15 µs a call)
-            lift, nan = lift_and_nan(self._qpos, self._qvel, self._q_z, self.q_lift, self.z_rest)
-        else:
-            lift, nan = float((self.link_heights() - self.z_rest).max()), self._nan()
+        d = self.data
+        if self.kernels == "numba" and d.ncon:  # normals, lift and NaN test in one compiled call (86 → 12 µs a call)
+            normals = np.empty(self.n)
+            con = d.contact
+            without, lift, nan = planar_health(con.geom, con.efc_address, d.efc_force, self.geom_to_link, self._qpos,
+                                               self._qvel, self._q_z, self.q_lift, self.z_rest, normals)
+            return Health(normal_force_ratio=float(normals.sum() / (self.n * w)), links_without_contact=without,
+                          max_lift_m=lift, warnings=self._new_warnings(), nan=nan)
+        normals = self.contact_normals()
         return Health(
             normal_force_ratio=float(normals.sum() / (self.n * w)),
             links_without_contact=int((normals <= 0.0).sum()),
-            max_lift_m=lift,
+            max_lift_m=float((self.link_heights() - self.z_rest).max()),
             warnings=self._new_warnings(),
-            nan=nan,
+            nan=self._nan(),
         )
 
 

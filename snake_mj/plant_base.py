@@ -189,6 +189,7 @@ class AnalyticPlant(Plant):
         self._substeps = self._pick_substeps()
         self._x = np.zeros(2 * self.n + 4)
         self._tau_shape = (self.n - 1,)
+        self._slices = BookState.slices(self.n)
         self.time = 0.0
         if kernels not in ("numpy", "numba"):
             raise ParameterError("kernels", kernels, "must be 'numba' or 'numpy'")
@@ -258,7 +259,9 @@ class AnalyticPlant(Plant):
         return tau
 
     def observe(self) -> BookState:
-        return BookState.trusted_view(self._x, self.n)  # _x is replaced, never written, by step()
+        x = self._x  # replaced, never written, by step()
+        a, b, c, d = self._slices
+        return BookState.trusted(x[a], x[b], x[c], x[d])
 
     def health(self) -> Health:
         """The analytic planar model carries exactly m g per link; only NaN can go wrong here

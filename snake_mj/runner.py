@@ -156,18 +156,20 @@ def declared_signals(task: Task, controller: Controller) -> tuple[dict[str, Sign
 
 def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rename: dict[str, str]):
     """Call the controller; check its torque and signals (raise :class:`ControllerFailed`)."""
-    name = type(controller).__name__
     try:
         out = controller.step(meas)
         tau = np.asarray(out.tau, dtype=float)
     except Exception as e:  # the user's code: any exception ends the run as failed
-        raise ControllerFailed(meas.t, name, f"{type(e).__name__}: {e}") from e
+        raise ControllerFailed(meas.t, type(controller).__name__, f"{type(e).__name__}: {e}") from e
     if tau.shape != (n_tau,):
-        raise ControllerFailed(meas.t, name, f"torque has shape {tau.shape}, expected ({n_tau},)")
+        raise ControllerFailed(meas.t, type(controller).__name__,
+                               f"torque has shape {tau.shape}, expected ({n_tau},)")
     bad = first_nonfinite(tau)
     if bad >= 0:
-        raise ControllerFailed(meas.t, name, f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
+        raise ControllerFailed(meas.t, type(controller).__name__,
+                               f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
     if not out.signals.keys() <= rename.keys():  # one set comparison in C; the loop names the culprit
+        name = type(controller).__name__
         for k in out.signals:
             if k not in rename:
                 raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
@@ -175,7 +177,7 @@ def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rena
 
 
 def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dict[str, Any]:
-    row: dict[str, Any] = dict(t=t, theta=s.theta, theta_dot=s.theta_dot, p=s.p, p_dot=s.p_dot)
+    row: dict[str, Any] = {"t": t, "theta": s.theta, "theta_dot": s.theta_dot, "p": s.p, "p_dot": s.p_dot}
     row.update(task.errors(s, ref))
     row.update(plant_row)
     return row

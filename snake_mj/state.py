@@ -66,6 +66,12 @@ class BookState:
         """:meth:`trusted` on views into a flat vector (use :meth:`from_vector` elsewhere)."""
         return cls.trusted(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
 
+    @staticmethod
+    def slices(n: int) -> tuple[slice, slice, slice, slice]:
+        """The slices of θ, p, θ̇, ṗ in the flat vector: a plant that builds a state every step keeps
+        them (``trusted(x[a], x[b], x[c], x[d])`` is :meth:`trusted_view` without building them)."""
+        return slice(0, n), slice(n, n + 2), slice(n + 2, 2 * n + 2), slice(2 * n + 2, 2 * n + 4)
+
     @classmethod
     def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> "BookState":
         """All links along ``heading`` at rest with the CM at ``p``."""

@@ -104,8 +104,12 @@ class SnakeTask(Task):
         return self._ref
 
     def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
-        vt, vn = head_frame_velocity(state.theta[-1], state.p_dot)
-        return dict(head_angle_error=state.theta[-1] - ref.heading, vt=vt, vn=vn, vt_error=vt - ref.speed)
+        # Python floats: the same IEEE arithmetic as on numpy scalars, without their per-operation cost
+        thn = float(state.theta[-1])
+        c, s = math.cos(thn), math.sin(thn)
+        px, py = state.p_dot.tolist()
+        vt, vn = c * px + s * py, -s * px + c * py  # head_frame_velocity (book eq. 1.36)
+        return {"head_angle_error": thn - ref.heading, "vt": vt, "vn": vn, "vt_error": vt - ref.speed}
 
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
         p, win = ts["p"], window
@@ -151,8 +155,8 @@ class PlanarSnakeTask(SnakeTask):
         ct, cn = self.friction(t)
         plant.set_ground_friction(ct, cn)
         if plant.coulomb:
-            return dict(mu_t=self.kappa * ct, mu_n=self.kappa * cn, ct=ct, cn=cn)
-        return dict(ct=ct, cn=cn)
+            return {"mu_t": self.kappa * ct, "mu_n": self.kappa * cn, "ct": ct, "cn": cn}
+        return {"ct": ct, "cn": cn}
 
 
 class ChannelSnakeTask(SnakeTask):
