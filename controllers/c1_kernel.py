@@ -17,10 +17,12 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import constraint_kernel, torque_kernel
+from snake_mj.analytic.fast import constraint_inline, torque_inline
 
 
-@numba.njit(cache=True)
+# error_model numpy: the inlined kernels' (a division by ψ3 = 0 gives inf, then the loop's non-finite
+# torque check, instead of an exception)
+@numba.njit(cache=True, error_model="numpy")
 def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold_f2, mode, tau_out, h_out):
     """One step. ``prm`` = [c_t, c_n, α, δ, gains (8), b (n − 1), cst] (:func:`c1_params`);
     ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads`` empty
@@ -38,7 +40,7 @@ def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold
     cst = prm[12 + n - 1 :]
     lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
     KP, KD = gains[6], gains[7]
-    M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
+    M, W, v = constraint_inline(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
     psi3, vt, vn, f2 = v[n + 4], v[n + 5], v[n + 6], v[n + 7]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
     thn, thn_dot = theta[n - 1], theta_dot[n - 1]
@@ -74,7 +76,7 @@ def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold
         u_lam = -r1
         u_phi0 = -(r0 - psi2 * r1) / psi3
     no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
-    tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
+    tau = torque_inline(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
     o = 23 + n
     for i in range(n - 1):
         tau_out[i] = tau[i]

@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import rk4_hold_chain
+from snake_mj.analytic.fast import rk4_hold_inline
 
 
 @numba.njit(cache=True)
@@ -233,7 +233,7 @@ def record_step(k: int, tau: np.ndarray, friction: np.ndarray, solref: np.ndarra
     S[k] = solref
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")  # the inlined RK4's
 def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
                     substeps: int, max_rate: float, max_speed: float, x_out: np.ndarray,
                     tau_out: np.ndarray) -> tuple[int, float]:
@@ -243,7 +243,7 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
     allocates: a compiled call that returns an array pays about 1 µs to box it, more than the
     allocation in Python."""
     clip_into(tau, limit, tau_out)
-    xn = rk4_hold_chain(x, tau_out, prm, c1, c2, dt, substeps)
+    xn = rk4_hold_inline(x, tau_out, prm, c1, c2, dt, substeps)
     for i in range(xn.shape[0]):
         x_out[i] = xn[i]
     return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)

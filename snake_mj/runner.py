@@ -27,7 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from controllers import Controller, Measurement, Signal
-from snake_mj._jit import clip, first_nonfinite, step_totals
+from snake_mj._jit import clip_into, first_nonfinite, step_totals
 from snake_mj.errors import SimulationDiverged
 from snake_mj.plant_base import Plant
 from snake_mj.task import Task
@@ -242,7 +242,8 @@ def run_loop(
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = clip(tau_sent, limit)  # = np.clip(τ, −limit, limit), limit > 0
+                    row["tau"] = sat = np.empty(tau_sent.shape)
+                    clip_into(tau_sent, limit, sat)  # = np.clip(τ, −limit, limit), limit > 0 (the plant's own)
                     for name, v in out.signals.items():
                         row[rename[name]] = v
                 rec.add(row)

@@ -102,6 +102,7 @@ __all__ = [
     "Prepared",
     "body_shape_torque",
     "channel_rhs",
+    "constraint_inline",
     "constraint_kernel",
     "constraint_terms",
     "joint_acceleration_torque",
@@ -109,8 +110,10 @@ __all__ = [
     "prepare",
     "rk4_channel",
     "rk4_hold_chain",
+    "rk4_hold_inline",
     "rk4_hold_planar",
     "rk4_planar",
+    "torque_inline",
     "torque_kernel",
     "vec_layout",
 ]
@@ -120,6 +123,11 @@ _jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
 _jit_inner = numba.njit(
     cache=True, fastmath=False, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True
 )
+# the same kernels inlined into a compiled caller (numba IR inlining, same operations): a call
+# between compiled functions links the callee's module into the caller's and LLVM optimizes the
+# callee a second time there; inlined, it is compiled once (measured: cold start-up 13.9 → ~11 s).
+# A caller must use error_model="numpy" (the callee's) so that a division keeps its meaning.
+_jit_inline = numba.njit(inline="always", fastmath=False, error_model="numpy")
 
 # ---------------------------------------------------------------------------- parameter layout
 # prm[0] is the model kind: 0 planar, 1 channel, 2 any other chain (constraint terms with loads)
@@ -411,7 +419,6 @@ def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
         te[i] = ((xl - Xi) * Cl - (yl - Yi) * Nl + (xr - Xi) * Cr - (yr - Yi) * Nr) + dmp
 
 
-@_jit
 def rk4_hold_chain(
     x: np.ndarray, tau: np.ndarray, prm: np.ndarray, c1: float, c2: float, dt: float, substeps: int
 ) -> np.ndarray:
@@ -489,12 +496,13 @@ def rk4_hold_chain(
     return xc
 
 
+rk4_hold_inline = _jit_inline(rk4_hold_chain)
+rk4_hold_chain = _jit(rk4_hold_chain)
 rk4_hold_planar = rk4_hold_chain
 """``rk4_hold_chain`` with a planar ``prm`` and (c1, c2) = (c_t, c_n) (alias, same kernel)."""
 
 
 # ============================================================================ constraint terms
-@_jit
 def constraint_kernel(
     theta: np.ndarray,
     theta_dot: np.ndarray,
@@ -558,7 +566,12 @@ def constraint_kernel(
             W[j, i] = -wij
         M[i, i] += J
     if loads.shape[0] == 0:
-        _planar_loads(c, s, theta_dot, p_dot[0], p_dot[1], ct, cn, prm, Fx, Fy, te, work[9 * n :])
+        # θ̇ through a writable copy: the RK4's call of _planar_loads passes one, and equal argument
+        # types share one compiled specialization (a read-only θ̇ compiled a second one: 0.7 s)
+        tdw = work[13 * n : 14 * n]
+        for i in range(n):
+            tdw[i] = theta_dot[i]
+        _planar_loads(c, s, tdw, p_dot[0], p_dot[1], ct, cn, prm, Fx, Fy, te, work[9 * n : 12 * n])
     else:
         for i in range(n):
             Fx[i] = loads[i]
@@ -689,6 +702,10 @@ def constraint_kernel(
     return M, W, vec
 
 
+constraint_inline = _jit_inline(constraint_kernel)
+constraint_kernel = _jit(constraint_kernel)
+
+
 @_jit_inner
 def _gain_row(K: np.ndarray, k: float, x: np.ndarray, i: int) -> float:
     """(K x)_i for a gain matrix K, or k x_i when K is empty (a scalar gain times I)."""
@@ -700,7 +717,6 @@ def _gain_row(K: np.ndarray, k: float, x: np.ndarray, i: int) -> float:
     return k * x[i]
 
 
-@_jit
 def torque_kernel(
     M: np.ndarray,
     v: np.ndarray,
@@ -774,6 +790,10 @@ def torque_kernel(
         run += acc - bias[i]
         tau[i] = run
     return tau
+
+
+torque_inline = _jit_inline(torque_kernel)
+torque_kernel = _jit(torque_kernel)
 
 
 def vec_layout(n: int) -> dict[str, slice]:
