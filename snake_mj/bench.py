@@ -10,7 +10,10 @@ case (a scenario on one engine at one link count n):
   torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us;
 - analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
   per step over per_step_us (the speed-up of the compiled kernels);
-- ``real_time_factor`` (simulated / wall time) and ``peak_rss_mb``.
+- ``real_time_factor`` (simulated / wall time), ``peak_rss_mb`` and ``controller_us_per_step``
+  (the controller's own time, the run's metric);
+- controller cases: ``ratio_to_baseline`` (per step against C1, C8 in the channel, same engine)
+  and, on MuJoCo, ``excess_ratio_to_baseline`` (the same for the cost above each run's floor).
 
 The recording of torques and pair parameters for the floor costs the closed loop about 2 µs a
 step (it is included in per_step_us: the ratio is conservative). ``--quick`` (CI) runs a small
@@ -159,6 +162,7 @@ def run_case(case: Case) -> dict[str, Any]:
         res, rec = _loop(sc, case.engine, case.engine == "mujoco" and case.group != "memory")
         per = res.wall_time_s / max(res.steps, 1)
         row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
+                   controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
                    real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                    floor_per_step_us=None, ratio_to_floor=None, numpy_per_step_us=None, ratio_to_numpy=None)
         if rec is not None:
@@ -221,16 +225,24 @@ BASELINES = {"ch2-baseline": "planar", "ch6-channel": "channel"}
 
 def add_ratio_to_baseline(rows: list[dict[str, Any]]) -> None:
     """``ratio_to_baseline``: a controller case's cost per step over C1's (ch2-baseline) on flat
-    ground or C8's (ch6-channel) in the channel, on the same engine, both measured in this run."""
+    ground or C8's (ch6-channel) in the channel, on the same engine, both measured in this run;
+    on MuJoCo also ``excess_ratio_to_baseline``, the same ratio of the costs above each case's
+    physics floor (per_step_us − floor_per_step_us)."""
     is_base = lambda r: r["scenario"] in BASELINES and r["name"] == f"{r['scenario']}-{r['engine']}"  # noqa: E731
-    base = {(BASELINES[r["scenario"]], r["engine"]): r.get("per_step_us") for r in rows if is_base(r)}
+    base = {(BASELINES[r["scenario"]], r["engine"]): r for r in rows if is_base(r)}
     for r in rows:
         if r["group"] != "controllers" and not is_base(r):
             continue
         kind = "channel" if r["scenario"].startswith("ch6") else "planar"
-        b = base.get((kind, r["engine"]))
+        b = base.get((kind, r["engine"]), {})
         r["baseline"] = next(k for k, v in BASELINES.items() if v == kind)
-        r["ratio_to_baseline"] = r["per_step_us"] / b if b and r.get("per_step_us") else None
+        bp = b.get("per_step_us")
+        r["ratio_to_baseline"] = r["per_step_us"] / bp if bp and r.get("per_step_us") else None
+        # MuJoCo: the cost above each run's own physics floor, against the baseline's (a
+        # chattering torque makes the physics itself costlier: the floor replays each run's torques)
+        bf, f = b.get("floor_per_step_us"), r.get("floor_per_step_us")
+        r["excess_ratio_to_baseline"] = ((r["per_step_us"] - f) / (bp - bf)
+                                         if bp and bf and f and r.get("per_step_us") and bp > bf else None)
 
 
 def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
@@ -246,8 +258,8 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_baseline", "real_time_factor",
-            "peak_rss_mb")
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_baseline",
+            "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
     for r in rows:

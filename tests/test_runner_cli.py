@@ -233,13 +233,15 @@ def test_bench_case_rows_have_their_baselines() -> None:
 def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
     from snake_mj.bench import add_ratio_to_baseline
 
-    rows = [dict(name="ch2-baseline-mujoco", scenario="ch2-baseline", engine="mujoco", group="main", per_step_us=100.0),
+    rows = [dict(name="ch2-baseline-mujoco", scenario="ch2-baseline", engine="mujoco", group="main", per_step_us=100.0,
+                 floor_per_step_us=40.0),
             dict(name="ch2-baseline-analytic", scenario="ch2-baseline", engine="analytic", group="main",
                  per_step_us=50.0),
             dict(name="ch6-channel-analytic", scenario="ch6-channel", engine="analytic", group="main", per_step_us=200.0),
             dict(name="ch2-baseline-analytic-coulomb", scenario="ch2-baseline", engine="analytic", group="main",
                  per_step_us=55.0),
-            dict(name="ch3-tdc-mujoco", scenario="ch3-tdc", engine="mujoco", group="controllers", per_step_us=250.0),
+            dict(name="ch3-tdc-mujoco", scenario="ch3-tdc", engine="mujoco", group="controllers", per_step_us=250.0,
+                 floor_per_step_us=100.0),
             dict(name="ch3-tdc-analytic", scenario="ch3-tdc", engine="analytic", group="controllers",
                  per_step_us=150.0),
             dict(name="ch6-channel-arc-analytic", scenario="ch6-channel-arc", engine="analytic", group="controllers",
@@ -249,3 +251,5 @@ def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
     add_ratio_to_baseline(rows)
     assert [r.get("ratio_to_baseline") for r in rows] == [1.0, 1.0, 1.0, None, 2.5, 3.0, 1.5, None]
     assert rows[6]["baseline"] == "ch6-channel" and rows[4]["baseline"] == "ch2-baseline"
+    # above each run's own physics floor: (250 − 100) / (100 − 40); none on the analytic engine
+    assert rows[4]["excess_ratio_to_baseline"] == pytest.approx(2.5) and rows[5]["excess_ratio_to_baseline"] is None
