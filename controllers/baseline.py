@@ -129,10 +129,12 @@ class FusedC1:
         self._nj = model.n - 1
         self._comp, self._ref = np.zeros(4), np.zeros(5)  # the kernel's inputs, refilled every step
         self._last_ref = None
+        self._eta = float(self.prm[6])
 
     def set_eta(self, eta: float) -> None:
         """The sliding-mode switching gain η of this period (mode 1)."""
         self.prm[6] = eta
+        self._eta = float(eta)
 
     @classmethod
     def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
@@ -157,7 +159,7 @@ class FusedC1:
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
         if self.mode == 1:
             signals["sigma"] = np.array((s1, s2))
-            signals["eta"] = float(self.prm[6])
+            signals["eta"] = self._eta
         c.advance(u_lam, u_phi0, self.dt)
         return ControlOutput(tau, signals)
 

@@ -161,6 +161,7 @@ class SMCController(Controller):
             self._fused = FusedC1(self.model, self.gait, [p.Kn, p.Kv, 0.0, p.boundary_layer, 0.0, 0.0, p.KP, p.KD],
                                   ctx.control_dt)
             self._fused.mode = 1
+        self._manifold = p.f2_form == "manifold"
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -174,7 +175,7 @@ class SMCController(Controller):
         p, c = self.params, self.comp
         if self._fused is not None:  # the same laws in one compiled call
             self._fused.set_eta(self.gain())
-            out = self._fused(meas, c, _EMPTY, True, p.f2_form == "manifold")
+            out = self._fused(meas, c, _EMPTY, True, self._manifold)
             self.after_step(out.signals["sigma"])
             return out
         t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
