@@ -116,24 +116,24 @@ class FusedC1:
     mode = 0
 
     def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
-        from controllers.c1_kernel import c1_kernel, c1_params
+        from controllers.c1_kernel import GAINS, c1_kernel, c1_params
         from snake_mj.analytic import fast
 
         self.kernel = c1_kernel
         prep = fast.prepare(model)
         gains = np.asarray(gains, dtype=float)
-        self.prm = c1_params(prep.coef[0], prep.coef[1], float(gait.alpha), float(gait.delta), gains, model.ops.b,
-                             prep.cst)
-        self.gains = self.prm[4:12]  # a view: the kernel reads the gains from prm
+        self.prm = c1_params(prep.coef[0], prep.coef[1], float(gait.alpha), float(gait.delta), float(dt), gains,
+                             model.ops.b, prep.cst)
+        self.gains = self.prm[GAINS]  # a view: the kernel reads the gains from prm
         self.dt = dt
         self._nj = model.n - 1
-        self._comp, self._ref = np.zeros(4), np.zeros(5)  # the kernel's inputs, refilled every step
+        self._ref = np.zeros(5)  # the kernel's reference input, refilled when the reference changes
         self._last_ref = None
-        self._eta = float(self.prm[6])
+        self._eta = float(self.gains[2])
 
     def set_eta(self, eta: float) -> None:
         """The sliding-mode switching gain η of this period (mode 1)."""
-        self.prm[6] = eta
+        self.gains[2] = eta
         self._eta = float(eta)
 
     @classmethod
@@ -144,23 +144,23 @@ class FusedC1:
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
-        r, comp = meas.reference, self._comp
+        r = meas.reference
         if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
             ref = self._ref
             ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
             self._last_ref = r
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-        comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
         nj = self._nj
         tau, h = np.empty(nj), np.empty(nj)
-        u_lam, u_phi0, psi3, s1, s2 = self.kernel(meas.theta, meas.theta_dot, meas.p_dot, self.prm, comp, self._ref,
-                                                  loads, want_psi, manifold_f2, self.mode, tau, h)
+        # the kernel also advances the compensator (Compensator.advance's operations)
+        u_lam, u_phi0, psi3, s1, s2, c.lam, c.lam_dot, c.phi0, c.phi0_dot = self.kernel(
+            meas.theta, meas.theta_dot, meas.p_dot, self.prm, lam, lam_dot, phi0, phi0_dot, self._ref, loads,
+            want_psi, manifold_f2, self.mode, tau, h)
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
         if self.mode == 1:
             signals["sigma"] = np.array((s1, s2))
             signals["eta"] = self._eta
-        c.advance(u_lam, u_phi0, self.dt)
         return ControlOutput(tau, signals)
 
 

@@ -23,22 +23,23 @@ from snake_mj.analytic.fast import constraint_inline, torque_inline
 # error_model numpy: the inlined kernels' (a division by ψ3 = 0 gives inf, then the loop's non-finite
 # torque check, instead of an exception)
 @numba.njit(cache=True, error_model="numpy")
-def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold_f2, mode, tau_out, h_out):
-    """One step. ``prm`` = [c_t, c_n, α, δ, gains (8), b (n − 1), cst] (:func:`c1_params`);
-    ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads`` empty
-    (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1, k2, K_z, K_λ, K_P,
-    K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode`` 1 (sliding mode;
+def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, loads, want_psi, manifold_f2, mode,
+              tau_out, h_out):
+    """One step. ``prm`` = [c_t, c_n, α, δ, T_e, gains (8), b (n − 1), cst] (:func:`c1_params`);
+    (λ, λ̇, φ0, φ̇0) the compensator; ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads``
+    empty (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1, k2, K_z, K_λ,
+    K_P, K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode`` 1 (sliding mode;
     φ_b = 0: sign(σ)). Writes τ into ``tau_out`` and h into ``h_out`` (n − 1 each) and returns
-    (u_λ, u_φ0, ψ3, σ_1, σ_2) (σ = 0 in mode 0). The constants travel in one array, the arrays
-    out through buffers the caller allocates: every argument of a compiled call costs its
-    unboxing (~0.07 µs) and every returned array its boxing (~1 µs, measured; an allocation in
-    Python is 0.2 µs)."""
+    (u_λ, u_φ0, ψ3, σ_1, σ_2, λ, λ̇, φ0, φ̇0 advanced over the period) (σ = 0 in mode 0; the
+    advance is :meth:`controllers.base.Compensator.advance`, operation for operation). The
+    constants travel in one array, the arrays out through buffers the caller allocates: every
+    argument of a compiled call costs its unboxing (~0.07 µs) and every returned array its boxing
+    (~1 µs, measured; an allocation in Python is 0.2 µs)."""
     n = theta.shape[0]
-    ct, cn, alpha, delta = prm[0], prm[1], prm[2], prm[3]
-    gains = prm[4:12]
-    b = prm[12 : 12 + n - 1]
-    cst = prm[12 + n - 1 :]
-    lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
+    ct, cn, alpha, delta, dt = prm[0], prm[1], prm[2], prm[3], prm[4]
+    gains = prm[5:13]
+    b = prm[13 : 13 + n - 1]
+    cst = prm[13 + n - 1 :]
     KP, KD = gains[6], gains[7]
     M, W, v = constraint_inline(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
@@ -81,13 +82,23 @@ def c1_kernel(theta, theta_dot, p_dot, prm, comp, ref, loads, want_psi, manifold
     for i in range(n - 1):
         tau_out[i] = tau[i]
         h_out[i] = v[o + i]
-    return u_lam, u_phi0, psi3, s1, s2
+    # Compensator.advance: x += ẋ Te + ½ u Te², ẋ += u Te
+    lam_n = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
+    lam_dot_n = lam_dot + u_lam * dt
+    phi0_n = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
+    phi0_dot_n = phi0_dot + u_phi0 * dt
+    return u_lam, u_phi0, psi3, s1, s2, lam_n, lam_dot_n, phi0_n, phi0_dot_n
 
 
-def c1_params(ct: float, cn: float, alpha: float, delta: float, gains, b: np.ndarray, cst: np.ndarray) -> np.ndarray:
+GAINS = slice(5, 13)
+"""Where the gains sit in ``prm`` (η, switching gain of mode 1, at GAINS.start + 2)."""
+
+
+def c1_params(ct: float, cn: float, alpha: float, delta: float, dt: float, gains, b: np.ndarray,
+              cst: np.ndarray) -> np.ndarray:
     """The constant argument ``prm`` of :func:`c1_kernel`."""
-    return np.concatenate(([ct, cn, alpha, delta], np.asarray(gains, dtype=float), np.asarray(b, dtype=float),
+    return np.concatenate(([ct, cn, alpha, delta, dt], np.asarray(gains, dtype=float), np.asarray(b, dtype=float),
                            np.asarray(cst, dtype=float)))
 
 
-__all__ = ["c1_kernel", "c1_params"]
+__all__ = ["GAINS", "c1_kernel", "c1_params"]

@@ -36,6 +36,10 @@ and scalars only; ``prepare(model)`` builds their constant arrays once per model
                       phi0_dot, loads, want_psi) -> (M, W, vec)   (vec sliced by vec_layout(n))
     torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, kp, kd, KP, KD, given) -> τ
         body-shape law from constraint_kernel's vec v, or (given) v = [bias; φ̈]
+    constraint_inline, torque_inline, rk4_hold_inline
+        the same three kernels for a compiled caller to inline (numba ``inline="always"``; the
+        caller should use ``error_model="numpy"``, theirs): compiled once with the caller
+        instead of alone and again inside it (what the C1 step and the analytic plant do)
 
 Arrays should be float64 and C-contiguous (other layouts or dtypes work but compile one more
 specialization on first use). Kernels compile lazily on first use and are cached on disk
