@@ -17,21 +17,32 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import constraint_kernel, torque_kernel
+from snake_mj.analytic.fast import constraint_inline, torque_inline
 
 
-@numba.njit(cache=True)
-def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains, ref, loads, want_psi, manifold_f2,
-              mode):
-    """One step. ``comp`` = (λ, λ̇, φ0, φ̇0); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
-    ``loads`` empty (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1,
-    k2, K_z, K_λ, K_P, K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode``
-    1 (sliding mode; φ_b = 0: sign(σ)). Returns (τ, u_λ, u_φ0, ψ3, h, σ) (σ = 0 in mode 0)."""
-    lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
-    KP, KD = gains[6], gains[7]
-    M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
-                                loads, want_psi)
+# error_model numpy: the inlined kernels' (a division by ψ3 = 0 gives inf, then the loop's non-finite
+# torque check, instead of an exception)
+@numba.njit(cache=True, error_model="numpy")
+def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, loads, want_psi, manifold_f2, mode,
+              tau_out, h_out):
+    """One step. ``prm`` = [c_t, c_n, α, δ, T_e, gains (8), b (n − 1), cst] (:func:`c1_params`);
+    (λ, λ̇, φ0, φ̇0) the compensator; ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``loads``
+    empty (the model's ground friction) or [F_x; F_y; τ_e]; ``gains`` = (ε, k_n, k1, k2, K_z, K_λ,
+    K_P, K_D) for ``mode`` 0 (C1), (K_n, K_v, η, φ_b, 0, 0, K_P, K_D) for ``mode`` 1 (sliding mode;
+    φ_b = 0: sign(σ)). Writes τ into ``tau_out`` and h into ``h_out`` (n − 1 each) and returns
+    (u_λ, u_φ0, ψ3, σ_1, σ_2, λ, λ̇, φ0, φ̇0 advanced over the period) (σ = 0 in mode 0; the
+    advance is :meth:`controllers.base.Compensator.advance`, operation for operation). The
+    constants travel in one array, the arrays out through buffers the caller allocates: every
+    argument of a compiled call costs its unboxing (~0.07 µs) and every returned array its boxing
+    (~1 µs, measured; an allocation in Python is 0.2 µs)."""
     n = theta.shape[0]
+    ct, cn, alpha, delta, dt = prm[0], prm[1], prm[2], prm[3], prm[4]
+    gains = prm[5:13]
+    b = prm[13 : 13 + n - 1]
+    cst = prm[13 + n - 1 :]
+    KP, KD = gains[6], gains[7]
+    M, W, v = constraint_inline(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
+                                loads, want_psi)
     psi3, vt, vn, f2 = v[n + 4], v[n + 5], v[n + 6], v[n + 7]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
     thn, thn_dot = theta[n - 1], theta_dot[n - 1]
     if want_psi and manifold_f2:  # eq. 1.37 on the manifold: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0
@@ -43,7 +54,7 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     th_err = thn - ref[0]
     th_err_dot = thn_dot - ref[1]
     vt_err = vt - ref[2]
-    sigma = np.zeros(2)
+    s1 = s2 = 0.0
     if mode == 0:  # C1: head angle (1.40) and velocity (1.45)
         eps, kn, k1, k2, Kz, Klam = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
         u_phi0 = -(th_err_dot + kn * th_err) / (eps * psi3) - k1 * phi0 - k2 * phi0_dot
@@ -51,12 +62,13 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
     else:  # sliding mode (2.10-2.15): u = −g_σ⁻¹ (f_σ + η sw(σ)), g_σ = [[ψ2, ψ3], [1, 0]]
         Kn, Kv, eta, phi_b = gains[0], gains[1], gains[2], gains[3]
         psi1, psi2 = v[n + 2], v[n + 3]
-        sigma[0] = th_err_dot + Kn * th_err
-        sigma[1] = lam_dot + Kv * vt_err
+        s1 = th_err_dot + Kn * th_err
+        s2 = lam_dot + Kv * vt_err
         r0 = psi1 - ref[4] + Kn * th_err_dot
         r1 = Kv * (f2 - ref[3])
         for i in range(2):
-            sw = min(max(sigma[i] / phi_b, -1.0), 1.0) if phi_b > 0 else np.sign(sigma[i])
+            si = s1 if i == 0 else s2
+            sw = min(max(si / phi_b, -1.0), 1.0) if phi_b > 0 else np.sign(si)
             if i == 0:
                 r0 += eta * sw
             else:
@@ -65,9 +77,28 @@ def c1_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, comp, b, gains
         u_lam = -r1
         u_phi0 = -(r0 - psi2 * r1) / psi3
     no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
-    tau = torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
+    tau = torque_inline(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
     o = 23 + n
-    return tau, u_lam, u_phi0, psi3, v[o : o + n - 1].copy(), sigma
+    for i in range(n - 1):
+        tau_out[i] = tau[i]
+        h_out[i] = v[o + i]
+    # Compensator.advance: x += ẋ Te + ½ u Te², ẋ += u Te
+    lam_n = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
+    lam_dot_n = lam_dot + u_lam * dt
+    phi0_n = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
+    phi0_dot_n = phi0_dot + u_phi0 * dt
+    return u_lam, u_phi0, psi3, s1, s2, lam_n, lam_dot_n, phi0_n, phi0_dot_n
 
 
-__all__ = ["c1_kernel"]
+GAINS = slice(5, 13)
+"""Where the gains sit in ``prm`` (η, switching gain of mode 1, at GAINS.start + 2)."""
+
+
+def c1_params(ct: float, cn: float, alpha: float, delta: float, dt: float, gains, b: np.ndarray,
+              cst: np.ndarray) -> np.ndarray:
+    """The constant argument ``prm`` of :func:`c1_kernel`."""
+    return np.concatenate(([ct, cn, alpha, delta, dt], np.asarray(gains, dtype=float), np.asarray(b, dtype=float),
+                           np.asarray(cst, dtype=float)))
+
+
+__all__ = ["GAINS", "c1_kernel", "c1_params"]

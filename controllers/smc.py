@@ -22,6 +22,7 @@ law's lower bound (see the README's modelling decisions: η(0) decides the resul
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,7 +124,9 @@ def smc_inputs(g_sigma: np.ndarray, f_sigma: np.ndarray, eta: float, sw: np.ndar
 def asmc_rate(eta: float, sigma_norm: float, mu: float, eta_bar: float, dt: float) -> float:
     """η̇ of book eq. 2.34 with ε_η = 4 η Te."""
     if eta > mu:
-        return eta_bar * sigma_norm * float(np.sign(sigma_norm - 4.0 * eta * dt))
+        x = sigma_norm - 4.0 * eta * dt
+        sign = 1.0 if x > 0 else (-1.0 if x < 0 else (0.0 if x == 0 else math.nan))  # = np.sign(x), without its call
+        return eta_bar * sigma_norm * sign
     return mu
 
 
@@ -158,6 +161,7 @@ class SMCController(Controller):
             self._fused = FusedC1(self.model, self.gait, [p.Kn, p.Kv, 0.0, p.boundary_layer, 0.0, 0.0, p.KP, p.KD],
                                   ctx.control_dt)
             self._fused.mode = 1
+        self._manifold = p.f2_form == "manifold"
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -170,8 +174,8 @@ class SMCController(Controller):
     def step(self, meas: Measurement) -> ControlOutput:
         p, c = self.params, self.comp
         if self._fused is not None:  # the same laws in one compiled call
-            self._fused.gains[2] = self.gain()
-            out = self._fused(meas, c, _EMPTY, True, p.f2_form == "manifold")
+            self._fused.set_eta(self.gain())
+            out = self._fused(meas, c, _EMPTY, True, self._manifold)
             self.after_step(out.signals["sigma"])
             return out
         t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
@@ -206,8 +210,9 @@ class ASMCController(SMCController):
 
     def after_step(self, sigma: np.ndarray) -> None:
         p = self.params
-        self.eta += asmc_rate(self.eta, float(np.linalg.norm(sigma)), p.mu, p.eta_bar, self.ctx.control_dt) \
-            * self.ctx.control_dt
+        s1, s2 = sigma.tolist()
+        norm = math.sqrt(s1 * s1 + s2 * s2)  # = np.linalg.norm(σ) (sqrt of σ·σ), 3 µs less
+        self.eta += asmc_rate(self.eta, norm, p.mu, p.eta_bar, self.ctx.control_dt) * self.ctx.control_dt
 
 
 __all__ = ["ASMCController", "ASMCParams", "SMCController", "SMCParams", "asmc_rate", "sliding_surface",

@@ -46,7 +46,7 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba.extending import register_jitable
+from numba.extending import overload, register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
                               Measurement, Signal, require, warn)
@@ -175,7 +175,6 @@ def dual_rate(eta: float, x: np.ndarray, x_dot: np.ndarray, delta: float, rate1:
     return -rate * nx
 
 
-@register_jitable
 def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     """Outer TDC law (book eq. 3.10 / 4.12) and the margin of condition (3.9).
 
@@ -183,6 +182,9 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂), M_h⁻¹ = D M⁻¹ Dᵀ. ``margin``: 0 skips it (nan),
     1 for M̄_h = m̄ I (I − m̄ M_h⁻¹ is symmetric: its spectral norm is its largest |eigenvalue|),
     2 for any M̄_h (largest singular value).
+
+    This is the reference (numpy's LAPACK solves and eigenvalues); compiled code that calls it
+    (:func:`_tdc_core` inside :func:`tdc_kernel`) gets :func:`_outer_fast` instead.
     """
     n = M.shape[0]
     Dt = np.zeros((n, n - 1))
@@ -200,6 +202,205 @@ def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     elif margin == 2:
         m = 1.0 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2)
     return tau, fphi, m
+
+
+# ------------------------------------------------------------- the compiled outer law's linear algebra
+# numba's LAPACK calls copy, query workspaces and check their inputs: for these 9×9 and 10×10
+# matrices that overhead is most of their cost (measured: two solves and the eigenvalues 15 µs a
+# step, the hand-written Cholesky factorizations and Sturm bisection below about 3 µs).
+@register_jitable
+def _cholesky(A):
+    """Lower L with L Lᵀ = A (A symmetric positive definite; NaN where it is not)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        d = np.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    return L
+
+
+@register_jitable
+def _chol_solve(L, b):
+    """x with L Lᵀ x = b."""
+    n = L.shape[0]
+    y = np.empty(n)
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@register_jitable
+def _extreme_eigenvalues(S):
+    """(smallest, largest) eigenvalue of the symmetric matrix S: Householder reduction to a
+    tridiagonal T (the same eigenvalues), then bisection on Sturm counts (the number of negative
+    pivots of T − x I = the number of eigenvalues below x) down to adjacent floating-point numbers."""
+    n = S.shape[0]
+    A = S.copy()
+    v = np.empty(n)
+    p = np.empty(n)
+    for k in range(n - 2):  # zero column k below the subdiagonal: A ← H A H, H = I − 2 v vᵀ / vᵀv
+        sq = 0.0
+        for i in range(k + 1, n):
+            sq += A[i, k] * A[i, k]
+        if sq == 0.0:
+            continue
+        alpha = -np.sqrt(sq) if A[k + 1, k] >= 0.0 else np.sqrt(sq)
+        vv = 0.0
+        for i in range(k + 1, n):
+            v[i] = A[i, k]
+        v[k + 1] -= alpha
+        for i in range(k + 1, n):
+            vv += v[i] * v[i]
+        if vv == 0.0:
+            continue
+        beta = 2.0 / vv
+        for i in range(k + 1, n):  # p = β A v, then q = p − (β vᵀp / 2) v, A ← A − v qᵀ − q vᵀ
+            acc = 0.0
+            for j in range(k + 1, n):
+                acc += A[i, j] * v[j]
+            p[i] = beta * acc
+        K = 0.0
+        for i in range(k + 1, n):
+            K += v[i] * p[i]
+        K *= 0.5 * beta
+        for i in range(k + 1, n):
+            p[i] -= K * v[i]
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                A[i, j] -= v[i] * p[j] + p[i] * v[j]
+        A[k + 1, k] = alpha
+        A[k, k + 1] = alpha
+    d = np.empty(n)
+    e2 = np.zeros(n)
+    lo = np.inf
+    hi = -np.inf
+    for i in range(n):  # Gershgorin bounds of T
+        d[i] = A[i, i]
+        r = 0.0
+        if i > 0:
+            r += abs(A[i, i - 1])
+            e2[i] = A[i, i - 1] * A[i, i - 1]
+        if i < n - 1:
+            r += abs(A[i + 1, i])
+        lo = min(lo, d[i] - r)
+        hi = max(hi, d[i] + r)
+    pivmin = 1e-300 * max(1.0, np.max(e2))
+    # bisect both ends at once: λ_1 = the smallest x with count(x) ≥ 1, λ_n with count(x) ≥ n
+    a1, b1, a2, b2 = lo, hi, lo, hi
+    for _ in range(200):
+        m1 = 0.5 * (a1 + b1)
+        m2 = 0.5 * (a2 + b2)
+        done1 = m1 <= a1 or m1 >= b1
+        done2 = m2 <= a2 or m2 >= b2
+        if done1 and done2:
+            break
+        c1 = 0
+        c2 = 0
+        q1 = d[0] - m1
+        q2 = d[0] - m2
+        for i in range(n):
+            if i > 0:
+                q1 = d[i] - m1 - e2[i] / q1
+                q2 = d[i] - m2 - e2[i] / q2
+            if abs(q1) < pivmin:
+                q1 = -pivmin
+            if abs(q2) < pivmin:
+                q2 = -pivmin
+            if q1 < 0.0:
+                c1 += 1
+            if q2 < 0.0:
+                c2 += 1
+        if not done1:
+            if c1 >= 1:
+                b1 = m1
+            else:
+                a1 = m1
+        if not done2:
+            if c2 >= n:
+                b2 = m2
+            else:
+                a2 = m2
+    return 0.5 * (a1 + b1), 0.5 * (a2 + b2)
+
+
+def _outer_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
+    """:func:`_outer` with Cholesky solves and the extreme eigenvalues by bisection (compiled only).
+
+    M = L Lᵀ, Y = L⁻¹ Dᵀ, M_h⁻¹ = D M⁻¹ Dᵀ = Yᵀ Y (symmetric by construction), f_φ from the
+    Cholesky factor of Yᵀ Y; margin 1: the eigenvalues of I − m̄ M_h⁻¹ are 1 − m̄ λ(M_h⁻¹);
+    margin 2: ‖B‖₂ = √λ_max(BᵀB), B = I − M_h⁻¹ M̄_h. Agrees with :func:`_outer` to rounding."""
+    n = M.shape[0]
+    nj = n - 1
+    L = _cholesky(M)
+    Y = np.zeros((n, nj))  # column c of Dᵀ is e_c − e_{c+1}: the forward solve starts at row c
+    for c in range(nj):
+        for i in range(c, n):
+            acc = 1.0 if i == c else (-1.0 if i == c + 1 else 0.0)
+            for k in range(c, i):
+                acc -= L[i, k] * Y[k, c]
+            Y[i, c] = acc / L[i, i]
+    A = np.empty((nj, nj))
+    for i in range(nj):
+        for j in range(i, nj):
+            acc = 0.0
+            for k in range(n):
+                acc += Y[k, i] * Y[k, j]
+            A[i, j] = acc
+            A[j, i] = acc
+    fphi = _chol_solve(_cholesky(A), w)
+    tau = np.empty(nj)
+    for i in range(nj):
+        mh = 0.0
+        mv = 0.0
+        for j in range(nj):
+            mh += Mbar[i, j] * hdd_prev[j]
+            mv += Mbar[i, j] * v[j]
+        tau[i] = tau_prev[i] + fphi_prev[i] - mh - fphi[i] - mv
+    m = np.nan
+    if margin == 1:
+        lo, hi = _extreme_eigenvalues(A)
+        mb = Mbar[0, 0]
+        m = 1.0 - max(abs(1.0 - mb * lo), abs(1.0 - mb * hi))
+    elif margin == 2:
+        B = np.empty((nj, nj))  # I − M_h⁻¹ M̄_h
+        for i in range(nj):
+            for j in range(nj):
+                acc = 0.0
+                for k in range(nj):
+                    acc += A[i, k] * Mbar[k, j]
+                B[i, j] = (1.0 if i == j else 0.0) - acc
+        BtB = np.empty((nj, nj))
+        for i in range(nj):
+            for j in range(nj):
+                acc = 0.0
+                for k in range(nj):
+                    acc += B[k, i] * B[k, j]
+                BtB[i, j] = acc
+        lo, hi = _extreme_eigenvalues(BtB)
+        m = 1.0 - np.sqrt(max(hi, 0.0))
+    return tau, fphi, m
+
+
+@overload(_outer, jit_options={"error_model": "numpy"})
+def _outer_jit(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
+    return _outer_fast
 
 
 
@@ -283,20 +484,35 @@ def _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot
 
 
 @numba.njit(cache=True)
-def tdc_kernel(theta, theta_dot, p_dot, cst, alpha, delta, comp, b, ref, prm, Mbar, g1, st, tau_applied, first,
-               robust, margin, dt, loads):
+def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
+               out):
     """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic.fast.constraint_kernel`,
-    inertia only: ``loads`` zero) and :func:`_tdc_core`. Returns _tdc_core's tuple, ψ3 and h."""
+    inertia only: ``loads`` zero) and :func:`_tdc_core`. ``prm`` = [_tdc_core's prm (13); α, δ,
+    Te; b (n − 1)]. Writes [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns
+    (u_λ, u_φ0, margin 3.9, margin 3.22, ψ3, η_h, η_σ): returned arrays would cost about 1 µs each
+    to box (measured), a buffer the caller allocates 0.2 µs."""
     n = theta.shape[0]
+    nj = n - 1
+    alpha, delta, dt = prm[13], prm[14], prm[15]
+    b = prm[16: 16 + nj]
     M, W, vec = constraint_kernel(theta, theta_dot, p_dot, cst, 0.0, 0.0, alpha, delta, comp[0], comp[1], comp[2],
                                   comp[3], loads, False)
-    o, nj = 23 + n, n - 1
+    o = 23 + n
     h, h_dot = vec[o: o + nj].copy(), vec[o + nj: o + 2 * nj].copy()
     dPhi, ddPhi = vec[o + 3 * nj: o + 4 * nj], vec[o + 4 * nj: o + 5 * nj]
     psi2, psi3, vt = vec[n + 3], vec[n + 4], vec[n + 5]
-    res = _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm,
-                    Mbar, g1, st, tau_applied, first, robust, margin, dt)
-    return res, psi3, h
+    tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
+        M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm[:13], Mbar, g1,
+        st, tau_applied, first, robust, margin, dt)
+    for i in range(nj):
+        out[i] = tau[i]
+        out[nj + i] = h[i]
+        out[2 * nj + i] = xi[i]
+        out[3 * nj + i] = s[i]
+    for i in range(2):
+        out[4 * nj + i] = sigma[i]
+        out[4 * nj + 2 + i] = eps[i]
+    return u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
 
 
 TDC_SIGNALS = COMPENSATOR_SIGNALS + (
@@ -365,9 +581,12 @@ class TDCController(Controller):
                               g("delta_sigma", 1.0), g("eta_sigma1"), g("eta_sigma2"), g("Gamma12"), g("Gamma22")])
         self._b = np.array(self.model.ops.b, dtype=float)
         self._ref, self._comp = np.zeros(5), np.zeros(4)
+        self._last_ref = None
+        self._zero_tau = np.zeros(n - 1)
         if self.k.name == "numba":
             self._cst = prepare(self.model).cst
             self._loads_vec = np.zeros(3 * n)
+            self._kprm = np.concatenate((self._prm, [self.gait.alpha, self.gait.delta, ctx.control_dt], self._b))
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -400,31 +619,37 @@ class TDCController(Controller):
 
     def step(self, meas: Measurement) -> ControlOutput:
         c, r, ref = self.comp, meas.reference, self._ref
-        ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-        tau_applied = meas.tau_applied if meas.tau_applied is not None else np.zeros(self.ctx.robot.n - 1)
+        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
+            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+            self._last_ref = r
+        tau_applied = self._zero_tau if meas.tau_applied is None else np.asarray(meas.tau_applied, dtype=float)
+        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         if self.k.name == "numba":
             comp = self._comp
-            comp[0], comp[1], comp[2], comp[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-            res, psi3, h = tdc_kernel(meas.theta, meas.theta_dot, meas.p_dot, self._cst, self.gait.alpha,
-                                      self.gait.delta, comp, self._b, ref, self._prm, self.Mbar, self.g1, self.st,
-                                      np.asarray(tau_applied, dtype=float), self.first, self.robust,
-                                      self._margin_mode, self.ctx.control_dt, self._loads_vec)
+            comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
+            nj = self._zero_tau.shape[0]
+            buf = np.empty(4 * nj + 4)
+            u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tdc_kernel(
+                meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
+                tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
+            tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
+            sigma, eps = buf[4 * nj: 4 * nj + 2], buf[4 * nj + 2:]
         else:
-            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
-                                        c.lam_dot, c.phi0, c.phi0_dot, loads=self._zero_loads)
+            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
+                                        phi0, phi0_dot, loads=self._zero_loads)
             h, psi3 = np.array(t.h), t.psi3
-            res = _tdc_core(t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3,
-                            float(meas.theta[-1]), float(meas.theta_dot[-1]), c.lam_dot, ref, self._prm, self.Mbar,
-                            self.g1, self.st, np.asarray(tau_applied, dtype=float), self.first, self.robust,
-                            self._margin_mode, self.ctx.control_dt)
-        tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = res
-        signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
-                       h=h, psi3=psi3, sigma=sigma, tde_margin_h=m_h, tde_margin_sigma=m_s, xi=xi, eps_sigma=eps)
+            tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
+                t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
+                float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
+                self.first, self.robust, self._margin_mode, self.ctx.control_dt)
+        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
+                   "phi0_dot": phi0_dot, "h": h, "psi3": psi3, "sigma": sigma, "tde_margin_h": m_h,
+                   "tde_margin_sigma": m_s, "xi": xi, "eps_sigma": eps}
         if self.robust:
-            signals.update(s=s, eta_h=eta_h, eta_sigma=eta_s)
+            signals["s"], signals["eta_h"], signals["eta_sigma"] = s, eta_h, eta_s
         c.advance(u_lam, u_phi0, self.ctx.control_dt)
         self.first = False
-        return ControlOutput(tau=tau, signals=signals)
+        return ControlOutput(tau, signals)
 
 
 class ARTDCController(TDCController):

@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import rk4_hold_chain
+from snake_mj.analytic.fast import rk4_hold_inline
 
 
 @numba.njit(cache=True)
@@ -134,15 +134,139 @@ def weighted_bound(qpos: np.ndarray, qvel: np.ndarray, w: np.ndarray) -> bool:
 
 
 @numba.njit(cache=True)
+def clip_into(a: np.ndarray, limit: float, out: np.ndarray) -> None:
+    """out = :func:`clip` (a, limit), written into ``out``."""
+    for i in range(a.shape[0]):
+        v = a[i]
+        out[i] = -limit if v < -limit else (limit if v > limit else v)
+
+
+@numba.njit(cache=True)
+def clip_write(a: np.ndarray, limit: float, ctrl: np.ndarray, act: np.ndarray, out: np.ndarray) -> None:
+    """out = :func:`clip` (a, limit), also written into ``ctrl[act]`` (MuJoCo's controls): the
+    saturation and the actuator write of a MuJoCo step in one call."""
+    clip_into(a, limit, out)
+    for i in range(out.shape[0]):
+        ctrl[act[i]] = out[i]
+
+
+@numba.njit(cache=True)
+def chain_read_checked(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt: np.ndarray, max_rate: float,
+                       max_speed: float, out: np.ndarray) -> tuple[int, float]:
+    """The divergence check of a MuJoCo snake after its physics steps and the book state it reads,
+    in one call: out = :func:`chain_read` (the flat book state x) and (code, value), code −1 when a
+    qpos or qvel entry is not finite, else :func:`state_status` of x (0: sound)."""
+    x = chain_read(qpos, qvel, idx, lNt)
+    for i in range(x.shape[0]):
+        out[i] = x[i]
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            return -1, 0.0
+    for i in range(qvel.shape[0]):
+        if not math.isfinite(qvel[i]):
+            return -1, 0.0
+    return state_status(out, lNt.shape[0], max_rate, max_speed)
+
+
+@numba.njit(cache=True)
+def link_normals(geom1: np.ndarray, geom2: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarray,
+                 geom_to_link: np.ndarray, n: int) -> np.ndarray:
+    """Normal force on each link from its contacts: the contact's first constraint force, added in
+    contact order to the link of geom1 (or of geom2 when geom1 is not a link's), contacts without
+    a link or without constraint rows skipped (= the numpy bincount of the plant)."""
+    out = np.zeros(n)
+    for c in range(geom1.shape[0]):
+        k = geom_to_link[geom1[c]]
+        if k < 0:
+            k = geom_to_link[geom2[c]]
+        a = efc_address[c]
+        if k >= 0 and a >= 0:
+            out[k] += efc_force[a]
+    return out
+
+
+@numba.njit(cache=True)
+def planar_health(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarray, geom_to_link: np.ndarray,
+                  qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarray, z_rest: np.ndarray,
+                  normals: np.ndarray) -> tuple[int, float, bool]:
+    """The MuJoCo planar snake's health in one call: ``normals`` = :func:`link_normals` (``geom``
+    = the contacts' (geom1, geom2) rows), and (links without contact, :func:`lift_and_nan`)."""
+    n = normals.shape[0]
+    for i in range(n):
+        normals[i] = 0.0
+    for c in range(geom.shape[0]):
+        k = geom_to_link[geom[c, 0]]
+        if k < 0:
+            k = geom_to_link[geom[c, 1]]
+        a = efc_address[c]
+        if k >= 0 and a >= 0:
+            normals[k] += efc_force[a]
+    without = 0
+    for i in range(n):
+        if normals[i] <= 0.0:
+            without += 1
+    lift, nan = lift_and_nan(qpos, qvel, q_z, q_lift, z_rest)
+    return without, lift, nan
+
+
+@numba.njit(cache=True)
+def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarray, z_rest: np.ndarray):
+    """(highest link above its resting height, a qpos/qvel entry is not finite) of the MuJoCo
+    planar snake: link i sits at z + Σ_{k ≥ i} lift_k (lift_k of link k on link k + 1; none per
+    link without lift joints), as :meth:`MujocoPlanarPlant.link_heights`."""
+    n = z_rest.shape[0]
+    z = qpos[q_z]
+    best = -math.inf
+    nan = False
+    acc = 0.0
+    for i in range(n - 1, -1, -1):
+        if q_lift.shape[0] == 0:
+            h = z
+        elif i == n - 1:
+            h = z + 0.0
+        else:
+            acc = qpos[q_lift[i]] if i == n - 2 else acc + qpos[q_lift[i]]  # the running sum from the head
+            h = z + acc
+        d = h - z_rest[i]
+        if d != d:
+            nan = True
+        elif d > best:
+            best = d
+    if nan:  # as numpy's max: NaN wins
+        best = math.nan
+    bad = False
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            bad = True
+    for i in range(qvel.shape[0]):
+        if not math.isfinite(qvel[i]):
+            bad = True
+    return best, bad
+
+
+@numba.njit(cache=True)
+def record_step(k: int, tau: np.ndarray, friction: np.ndarray, solref: np.ndarray, T: np.ndarray, F: np.ndarray,
+                S: np.ndarray) -> None:
+    """T[k] = τ, F[k] = friction, S[k] = solref (the bench's per-step record for its floor replay)."""
+    T[k] = tau
+    F[k] = friction
+    S[k] = solref
+
+
+@numba.njit(cache=True, error_model="numpy")  # the inlined RK4's
 def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarray, c1: float, c2: float, dt: float,
-                    substeps: int, max_rate: float, max_speed: float):
-    """One analytic-plant period in one call: saturate τ, the compiled RK4 of
-    :func:`snake_mj.analytic.fast.rk4_hold_chain`, then :func:`state_status`.
-    Returns (x(t + dt), τ applied, status code, value)."""
-    t = clip(tau, limit)
-    xn = rk4_hold_chain(x, t, prm, c1, c2, dt, substeps)
-    code, v = state_status(xn, t.shape[0] + 1, max_rate, max_speed)
-    return xn, t, code, v
+                    substeps: int, max_rate: float, max_speed: float, x_out: np.ndarray,
+                    tau_out: np.ndarray) -> tuple[int, float]:
+    """One analytic-plant period in one call: saturate τ (into ``tau_out``), the compiled RK4 of
+    :func:`snake_mj.analytic.fast.rk4_hold_chain` (x(t + dt) into ``x_out``), then
+    :func:`state_status`. Returns (status code, value). The results go into arrays the caller
+    allocates: a compiled call that returns an array pays about 1 µs to box it, more than the
+    allocation in Python."""
+    clip_into(tau, limit, tau_out)
+    xn = rk4_hold_inline(x, tau_out, prm, c1, c2, dt, substeps)
+    for i in range(xn.shape[0]):
+        x_out[i] = xn[i]
+    return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)
 
 
-__all__ = ["advance_checked", "chain_read", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals"]
+__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "planar_health", "record_step", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals", "step_totals_mapped"]

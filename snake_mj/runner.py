@@ -115,6 +115,7 @@ class Recorder:
     def __init__(self, capacity: int) -> None:
         self._cap = max(int(capacity), 1)
         self._cols: dict[str, np.ndarray] = {}
+        self._shapes: dict[str, tuple[int, ...]] = {}
         self._count = 0
 
     def add(self, row: dict[str, Any]) -> None:
@@ -122,13 +123,18 @@ class Recorder:
         if i >= self._cap:  # more samples than planned: grow (never happens in run_loop)
             self._cols = {k: np.concatenate([a, np.full_like(a, np.nan)]) for k, a in self._cols.items()}
             self._cap *= 2
+        cols, shapes = self._cols, self._shapes
         for k, v in row.items():
-            col = self._cols.get(k)
-            shape = getattr(v, "shape", ())  # numpy arrays and scalars; np.shape is slower
+            col = cols.get(k)
             if col is None:
-                col = self._cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
-            elif col.shape[1:] != shape and col.shape[1:] != np.shape(v):
-                raise ValueError(f"signal {k!r} changed shape from {col.shape[1:]} to {np.shape(v)}")
+                col = cols[k] = np.full((self._cap,) + np.shape(v), np.nan)
+                shapes[k] = col.shape[1:]
+            else:
+                # numpy arrays and scalars; np.shape is slower, and getattr fails slowly on a float
+                shape = () if type(v) is float else getattr(v, "shape", ())
+                want = shapes[k]
+                if want != shape and want != np.shape(v):
+                    raise ValueError(f"signal {k!r} changed shape from {want} to {np.shape(v)}")
             col[i] = v
         self._count = i + 1
 
@@ -156,25 +162,28 @@ def declared_signals(task: Task, controller: Controller, plant: Plant | None = N
 
 def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rename: dict[str, str]):
     """Call the controller; check its torque and signals (raise :class:`ControllerFailed`)."""
-    name = type(controller).__name__
     try:
         out = controller.step(meas)
         tau = np.asarray(out.tau, dtype=float)
     except Exception as e:  # the user's code: any exception ends the run as failed
-        raise ControllerFailed(meas.t, name, f"{type(e).__name__}: {e}") from e
+        raise ControllerFailed(meas.t, type(controller).__name__, f"{type(e).__name__}: {e}") from e
     if tau.shape != (n_tau,):
-        raise ControllerFailed(meas.t, name, f"torque has shape {tau.shape}, expected ({n_tau},)")
+        raise ControllerFailed(meas.t, type(controller).__name__,
+                               f"torque has shape {tau.shape}, expected ({n_tau},)")
     bad = first_nonfinite(tau)
     if bad >= 0:
-        raise ControllerFailed(meas.t, name, f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
-    for k in out.signals:
-        if k not in rename:
-            raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
+        raise ControllerFailed(meas.t, type(controller).__name__,
+                               f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
+    if not out.signals.keys() <= rename.keys():  # one set comparison in C; the loop names the culprit
+        name = type(controller).__name__
+        for k in out.signals:
+            if k not in rename:
+                raise ControllerFailed(meas.t, name, f"signal {k!r} is not declared in {name}.signals")
     return out, tau
 
 
 def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dict[str, Any]:
-    row: dict[str, Any] = dict(t=t, theta=s.theta, theta_dot=s.theta_dot, p=s.p, p_dot=s.p_dot)
+    row: dict[str, Any] = {"t": t, "theta": s.theta, "theta_dot": s.theta_dot, "p": s.p, "p_dot": s.p_dot}
     row.update(task.errors(s, ref))
     row.update(plant_row)
     return row
@@ -209,6 +218,8 @@ def run_loop(
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
                health_samples=0, controller_s=0.0, ground_health=isinstance(plant, GroundFrictionPlant))
     clock = time.perf_counter
+    # the per-step totals in locals (written into tot after the loop; a dict update is 4× slower)
+    energy, sat_steps, sat_joint, max_norm, controller_s = 0.0, 0, 0, 0.0, 0.0
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
@@ -230,7 +241,7 @@ def run_loop(
                 try:
                     out, tau_cmd = _controller_step(controller, meas, n_in, rename)
                     if k:  # the controller's own compute time (the first step loads compiled code)
-                        tot["controller_s"] += clock() - c0
+                        controller_s += clock() - c0
                 except ControllerFailed:
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise
@@ -238,7 +249,7 @@ def run_loop(
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = plant.saturate(tau_sent)
+                    row["tau"] = plant.saturate(tau_sent)  # at the logging stride only
                     for name, v in out.signals.items():
                         row[rename[name]] = v
                 rec.add(row)
@@ -250,11 +261,11 @@ def run_loop(
                 power, sat_any, sat_count, norm = step_totals(applied, tau_sent, s.theta_dot, limit)
             else:
                 power, sat_any, sat_count, norm = step_totals_mapped(applied, tau_sent, s.theta_dot, rate_map)
-            tot["energy"] += power * dt  # |τ·φ̇| Te with φ̇ of the period's start (NaN: no work known)
-            tot["sat_steps"] += sat_any
-            tot["sat_joint_samples"] += sat_count
-            if norm > tot["max_tau_norm"]:
-                tot["max_tau_norm"] = norm
+            energy += power * dt  # |τ·φ̇| Te with φ̇ of the period's start (NaN: no work known)
+            sat_steps += sat_any
+            sat_joint += sat_count
+            if norm > max_norm:
+                max_norm = norm
             if logged:  # per-contact health at the logging stride (step() checks NaN every step)
                 h = plant.health()
                 tot["warnings"] += h.warnings  # counted since the last health() call: none lost
@@ -274,6 +285,8 @@ def run_loop(
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
+    tot.update(energy=energy, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
+               controller_s=controller_s)
     tot["warnings"] += plant.health().warnings  # the steps after the last health() call
     wall = time.perf_counter() - t0
     ts = rec.arrays()

@@ -57,16 +57,20 @@ class BookState:
         """Around arrays of the right shapes that nobody modifies afterwards (no copies, no checks:
         the plants' hot path, where the constructor's copies cost several µs a step)."""
         s = object.__new__(cls)
-        object.__setattr__(s, "theta", theta)
-        object.__setattr__(s, "p", p)
-        object.__setattr__(s, "theta_dot", theta_dot)
-        object.__setattr__(s, "p_dot", p_dot)
+        # the instance dict directly (what four object.__setattr__ calls would fill; 0.7 µs less)
+        s.__dict__.update(theta=theta, p=p, theta_dot=theta_dot, p_dot=p_dot)
         return s
 
     @classmethod
     def trusted_view(cls, x: np.ndarray, n: int) -> "BookState":
         """:meth:`trusted` on views into a flat vector (use :meth:`from_vector` elsewhere)."""
         return cls.trusted(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
+
+    @staticmethod
+    def slices(n: int) -> tuple[slice, slice, slice, slice]:
+        """The slices of θ, p, θ̇, ṗ in the flat vector: a plant that builds a state every step keeps
+        them (``trusted(x[a], x[b], x[c], x[d])`` is :meth:`trusted_view` without building them)."""
+        return slice(0, n), slice(n, n + 2), slice(n + 2, 2 * n + 2), slice(2 * n + 2, 2 * n + 4)
 
     @classmethod
     def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> "BookState":

@@ -36,6 +36,10 @@ and scalars only; ``prepare(model)`` builds their constant arrays once per model
                       phi0_dot, loads, want_psi) -> (M, W, vec)   (vec sliced by vec_layout(n))
     torque_kernel(M, v, b, lam_dot, u_lam, u_phi0, kp, kd, KP, KD, given) -> τ
         body-shape law from constraint_kernel's vec v, or (given) v = [bias; φ̈]
+    constraint_inline, torque_inline, rk4_hold_inline
+        the same three kernels for a compiled caller to inline (numba ``inline="always"``; the
+        caller should use ``error_model="numpy"``, theirs): compiled once with the caller
+        instead of alone and again inside it (what the C1 step and the analytic plant do)
 
 Arrays should be float64 and C-contiguous (other layouts or dtypes work but compile one more
 specialization on first use). Kernels compile lazily on first use and are cached on disk
@@ -102,6 +106,7 @@ __all__ = [
     "Prepared",
     "body_shape_torque",
     "channel_rhs",
+    "constraint_inline",
     "constraint_kernel",
     "constraint_terms",
     "joint_acceleration_torque",
@@ -109,8 +114,10 @@ __all__ = [
     "prepare",
     "rk4_channel",
     "rk4_hold_chain",
+    "rk4_hold_inline",
     "rk4_hold_planar",
     "rk4_planar",
+    "torque_inline",
     "torque_kernel",
     "vec_layout",
 ]
@@ -120,6 +127,11 @@ _jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
 _jit_inner = numba.njit(
     cache=True, fastmath=False, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True
 )
+# the same kernels inlined into a compiled caller (numba IR inlining, same operations): a call
+# between compiled functions links the callee's module into the caller's and LLVM optimizes the
+# callee a second time there; inlined, it is compiled once (measured: cold start-up 13.9 → ~11 s).
+# A caller must use error_model="numpy" (the callee's) so that a division keeps its meaning.
+_jit_inline = numba.njit(inline="always", fastmath=False, error_model="numpy")
 
 # ---------------------------------------------------------------------------- parameter layout
 # prm[0] is the model kind: 0 planar, 1 channel, 2 any other chain (constraint terms with loads)
@@ -411,7 +423,6 @@ def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
         te[i] = ((xl - Xi) * Cl - (yl - Yi) * Nl + (xr - Xi) * Cr - (yr - Yi) * Nr) + dmp
 
 
-@_jit
 def rk4_hold_chain(
     x: np.ndarray, tau: np.ndarray, prm: np.ndarray, c1: float, c2: float, dt: float, substeps: int
 ) -> np.ndarray:
@@ -489,12 +500,13 @@ def rk4_hold_chain(
     return xc
 
 
+rk4_hold_inline = _jit_inline(rk4_hold_chain)
+rk4_hold_chain = _jit(rk4_hold_chain)
 rk4_hold_planar = rk4_hold_chain
 """``rk4_hold_chain`` with a planar ``prm`` and (c1, c2) = (c_t, c_n) (alias, same kernel)."""
 
 
 # ============================================================================ constraint terms
-@_jit
 def constraint_kernel(
     theta: np.ndarray,
     theta_dot: np.ndarray,
@@ -558,7 +570,12 @@ def constraint_kernel(
             W[j, i] = -wij
         M[i, i] += J
     if loads.shape[0] == 0:
-        _planar_loads(c, s, theta_dot, p_dot[0], p_dot[1], ct, cn, prm, Fx, Fy, te, work[9 * n :])
+        # θ̇ through a writable copy: the RK4's call of _planar_loads passes one, and equal argument
+        # types share one compiled specialization (a read-only θ̇ compiled a second one: 0.7 s)
+        tdw = work[13 * n : 14 * n]
+        for i in range(n):
+            tdw[i] = theta_dot[i]
+        _planar_loads(c, s, tdw, p_dot[0], p_dot[1], ct, cn, prm, Fx, Fy, te, work[9 * n : 12 * n])
     else:
         for i in range(n):
             Fx[i] = loads[i]
@@ -689,6 +706,10 @@ def constraint_kernel(
     return M, W, vec
 
 
+constraint_inline = _jit_inline(constraint_kernel)
+constraint_kernel = _jit(constraint_kernel)
+
+
 @_jit_inner
 def _gain_row(K: np.ndarray, k: float, x: np.ndarray, i: int) -> float:
     """(K x)_i for a gain matrix K, or k x_i when K is empty (a scalar gain times I)."""
@@ -700,7 +721,6 @@ def _gain_row(K: np.ndarray, k: float, x: np.ndarray, i: int) -> float:
     return k * x[i]
 
 
-@_jit
 def torque_kernel(
     M: np.ndarray,
     v: np.ndarray,
@@ -774,6 +794,10 @@ def torque_kernel(
         run += acc - bias[i]
         tau[i] = run
     return tau
+
+
+torque_inline = _jit_inline(torque_kernel)
+torque_kernel = _jit(torque_kernel)
 
 
 def vec_layout(n: int) -> dict[str, slice]:
