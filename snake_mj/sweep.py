@@ -120,7 +120,16 @@ def _one(job: tuple[str, str, str, dict[str, Any], str], folder: Path) -> dict[s
 def _row(rid: str, engine: str, params: dict[str, Any], m: dict[str, Any]) -> dict[str, Any]:
     """The table row of one run from its metrics.json."""
     return {"id": rid, "engine": engine, "params": params, "status": m["status"], "reason": m.get("reason") or "",
-            "metrics": {k: v for k, v in m.items() if _scalar(v)}}
+            "metrics": {k: v for k, v in m.items() if _scalar(v)}, "main_metrics": m.get("main_metrics") or []}
+
+
+def figure_metrics(rows: list[dict[str, Any]]) -> tuple[str, ...]:
+    """The metrics the sweep figures plot: :data:`FIGURE_METRICS` (the snake's), or for another
+    robot (the side examples) the scalar ones of its task's main metrics."""
+    if any("distance_m" in r["metrics"] for r in rows):  # a snake task's runs
+        return FIGURE_METRICS
+    main = next((r.get("main_metrics") for r in rows if r.get("main_metrics")), [])
+    return tuple(k for k in main if any(isinstance(r["metrics"].get(k), (int, float)) for r in rows))
 
 
 def _toml(v: Any) -> str:
@@ -221,7 +230,7 @@ def _write_table(table: dict[str, Any], out: Path) -> None:
                         *(r["metrics"].get(k) for k in mkeys)])
     from snake_mj.figures import sweep_figures
 
-    sweep_figures(rows, [k for k in pkeys if k != "seed"], FIGURE_METRICS, out / "figures")
+    sweep_figures(rows, [k for k in pkeys if k != "seed"], figure_metrics(rows), out / "figures")
 
 
 __all__ = ["parse_grid", "parse_random", "points", "run", "run_id"]

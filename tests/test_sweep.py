@@ -80,3 +80,13 @@ def test_sweep_command(tmp_path, capsys) -> None:
     assert main(["sweep", "ch2-smc", "--grid", "controller.eta=6", "--engine", "analytic", "--duration", "0.1",
                  "--out", str(tmp_path)]) == 0
     assert "0 run now, 1 skipped" in capsys.readouterr().out
+
+
+def test_sweep_figures_plot_the_tasks_own_main_metrics() -> None:
+    """A snake sweep plots the snake's metrics; a side example's (no distance_m) its task's
+    scalar main metrics, skipping those that are null in every run."""
+    snake = [{"metrics": {"distance_m": 1.0, "mean_torque_norm_nm": 2.0}, "main_metrics": []}]
+    assert sweep.figure_metrics(snake) == sweep.FIGURE_METRICS
+    wmr = [{"metrics": {"final_position_error_m": 1e-3, "position_settle_time_s": None, "mean_torque_norm_nm": 0.5},
+            "main_metrics": ["final_position_error_m", "position_settle_time_s", "mean_torque_norm_nm"]}]
+    assert sweep.figure_metrics(wmr) == ("final_position_error_m", "mean_torque_norm_nm")
