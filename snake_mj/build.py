@@ -137,13 +137,11 @@ def wmr_params(sc: Scenario):
 
 
 def _pendulum_task(sc: Scenario) -> Task:
-    from snake_mj.robots.double_pendulum import DoublePendulumTask, VHCReference
+    from snake_mj.robots.double_pendulum import DoublePendulumModel, DoublePendulumTask, VHCReference
 
     params = pendulum_params(sc)
     ini = sc["initial"]
     q, qd = np.array(ini["theta_rad"], float), np.array(ini["theta_dot_radps"], float)
-    from snake_mj.robots.double_pendulum import DoublePendulumModel
-
     return DoublePendulumTask(DoublePendulumModel(params).state(q, qd),
                               VHCReference(sc["reference"]["vhc_amplitude_rad"]), params)
 
