@@ -67,15 +67,13 @@ def schedule(sc: Scenario) -> FrictionSchedule:
 
 
 def perturb_params(sc: Scenario) -> PerturbParams:
-    """The ``[perturb]`` table (all off by default; see :mod:`snake_mj.perturb`)."""
-    return PerturbParams(**sc["perturb"])
+    """The ``[perturb]`` table (all off by default, and for the side examples, which have no such
+    table; see :mod:`snake_mj.perturb`)."""
+    return PerturbParams(**sc.data.get("perturb", {}))
 
 
 def make_perturbation(sc: Scenario) -> Perturbation | None:
-    """The run's measurement and actuation perturbations, or None when none is set (or the robot
-    kind has no ``[perturb]`` table: the side examples)."""
-    if "perturb" not in sc.data:
-        return None
+    """The run's measurement and actuation perturbations, or None when none is set."""
     p = perturb_params(sc)
     return Perturbation(p, sc["seed"]) if p.acts_in_loop else None
 
@@ -131,7 +129,7 @@ def wmr_params(sc: Scenario):
 
     r = sc["robot"]
     try:
-        return WMRParams(**{f: r[key.split(".")[1]] for f, key in WMRParams.KEYS.items()})
+        return WMRParams(**{f: r[key] for f, key in WMRParams.KEYS.items()})
     except ParameterError as e:
         raise ScenarioError(e.field, str(e)) from None
 
@@ -319,7 +317,7 @@ def make_controller(sc: Scenario) -> Controller:
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be finite")
         if isinstance(v, list) and types[k] in ("float", "int"):
             raise ScenarioError(f"controller.{k}", f"bad value {v!r}: must be a number")
-    scale = perturb_params(sc).nominal_friction_scale if "perturb" in sc.data else 1.0
+    scale = perturb_params(sc).nominal_friction_scale
     if scale != 1.0:
         for k in NOMINAL_FRICTION_KEYS:
             if k in types:
@@ -382,11 +380,10 @@ def scene(sc: Scenario) -> dict[str, Any]:
 def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
     """Labels of a run for its metrics (scenario, engine, controller, seed, options; the snake's
     offset, κ and perturbations only where the robot has them)."""
-    snake = "perturb" in sc.data
     return {"scenario": sc.name, "engine": engine, "controller": sc.controller_kind, "seed": sc["seed"],
-            "offset": sc["robot"]["offset"] if snake else None, "kappa": sc["friction"]["kappa"] if snake else None,
+            "offset": sc["robot"].get("offset"), "kappa": sc.data.get("friction", {}).get("kappa"),
             "robot_kind": sc.robot_kind, "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(),
-            "scene": scene(sc), "perturb": perturb_params(sc).active if snake else {}}
+            "scene": scene(sc), "perturb": perturb_params(sc).active}
 
 
 def matched_assumptions(sc: Scenario) -> Scenario:

@@ -39,7 +39,7 @@ def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
 
 def _health(res: RunResult) -> dict[str, Any]:
     tot = res.totals
-    if not tot.get("ground_health", res.info.get("robot_kind") != "channel"):  # no floor under each link
+    if not tot["ground_health"]:  # no floor under each link (the channel, the side examples)
         return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
                     max_link_lift_m=None)
     if math.isinf(tot["ratio_min"]):
@@ -88,7 +88,7 @@ def compute(res: RunResult) -> dict[str, Any]:
     """All metrics of a run as a JSON-ready dict (numbers, strings, lists and null)."""
     ts, tot, info = res.timeseries, res.totals, res.info
     t = ts.get("t", np.zeros(0))
-    n_in = int(tot.get("n_inputs", int(tot["n"]) - 1))
+    n_in = int(tot["n_inputs"])
     win = settling_window(t, res.config.t_settle_s)
     tau = ts.get("tau", np.full((len(t), n_in), np.nan))
     valid_tau = np.all(np.isfinite(tau), axis=1)

@@ -152,8 +152,10 @@ class MujocoPlant(Plant):
 
     A subclass sets ``kind``, ``n``, implements ``reset`` and ``observe`` and fills
     ``geom_to_link`` (geom id → link index, −1 for other geoms) for :meth:`contact_normals`.
-    It may override :meth:`_before_step` (per-step model updates) and :meth:`_state_bounded`
-    (a cheap sufficient test that the state cannot fail :meth:`_check`).
+    It may override :meth:`_before_step` (per-step model updates), :meth:`_controls` (actuator
+    controls of an input that is not the actuators' own, e.g. the WMR's (v, ω) → wheel speeds),
+    :meth:`_after_step` (bookkeeping of the new state) and :meth:`_state_bounded` (a cheap
+    sufficient test that the state cannot fail :meth:`_check`).
 
     Args:
         model: the compiled model (auto-reset is disabled on it).
@@ -185,6 +187,13 @@ class MujocoPlant(Plant):
     def _before_step(self) -> None:
         """Per-control-step model updates before the physics steps (none here)."""
 
+    def _controls(self, tau: np.ndarray):
+        """The actuator controls of the saturated input (default: the input itself)."""
+        return tau
+
+    def _after_step(self) -> None:
+        """Per-control-step bookkeeping after the physics steps, before the check (none here)."""
+
     def _state_bounded(self) -> bool:
         """True when the state certainly passes the divergence check (default: never known)."""
         return False
@@ -201,10 +210,11 @@ class MujocoPlant(Plant):
         tau = self.saturate(tau)
         self._before_step()
         m, d = self.model, self.data
-        d.ctrl[self._ctrl] = tau
+        d.ctrl[self._ctrl] = self._controls(tau)
         for _ in range(self.n_sub):
             mujoco.mj_step(m, d)
         self.time += self.control_dt
+        self._after_step()
         if not self._state_bounded():
             self._full_check()
         return tau

@@ -157,7 +157,9 @@ def _wmr_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[st
     rec.log("world/path", rr.LineStrips3D([np.column_stack([p, np.full(len(p), 0.003)])], colors=[[255, 200, 0]],
                                           radii=0.003), static=True)
     idx = _pose_index(t)
-    rec.log("world/robot", rr.Boxes3D(half_sizes=[[0.08, 0.055, 0.02]], colors=[[60, 110, 200]], fill_mode="solid"),
+    from snake_mj.robots.wmr import CHASSIS_HALF_M
+
+    rec.log("world/robot", rr.Boxes3D(half_sizes=[list(CHASSIS_HALF_M)], colors=[[60, 110, 200]], fill_mode="solid"),
             static=True)
     rec.log("world/robot/wheels", rr.Boxes3D(centers=[[0, -B / 2, 0], [0, B / 2, 0]], half_sizes=[[r, 0.005, r]] * 2,
                                              colors=[[30, 30, 30]] * 2, fill_mode="solid"), static=True)

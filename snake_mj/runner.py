@@ -145,13 +145,13 @@ class Recorder:
 def declared_signals(task: Task, controller: Controller, plant: Plant | None = None
                      ) -> tuple[dict[str, Signal], dict[str, str]]:
     """All signal declarations of a run, and the controller's name → logged name map (a name
-    the loop or the task already uses gets :data:`CONTROLLER_PREFIX`). A plant whose inputs are
-    not torques (its ``input_unit``, ``input_label``) relabels ``tau_cmd`` and ``tau``."""
+    the loop or the task already uses gets :data:`CONTROLLER_PREFIX`). ``tau_cmd`` and ``tau``
+    carry the plant's input unit and symbol (the snake's: N m, τ, as in :data:`STATE_SIGNALS`)."""
     sig = {s.name: s for s in STATE_SIGNALS + task.signals}
-    if plant is not None and (plant.input_unit, plant.input_label) != ("N m", "τ"):
+    if plant is not None:
         u, lab = plant.input_unit, plant.input_label
         sig["tau_cmd"] = Signal("tau_cmd", u, f"{lab} commanded [{u}]")
-        sig["tau"] = Signal("tau", u, f"‖{lab}‖ applied [{u}]", plot=True, figure="torque_norm")
+        sig["tau"] = Signal("tau", u, f"‖{lab}‖ [{u}]", plot=True, figure="torque_norm")
     rename: dict[str, str] = {}
     for s in controller.signals:
         name = CONTROLLER_PREFIX + s.name if s.name in sig else s.name

@@ -50,6 +50,15 @@ def finite_maxabs(x: np.ndarray) -> float | None:
     return float(np.max(np.abs(x))) if x.size else None
 
 
+def settle_time(t: np.ndarray, e: np.ndarray, bound: float) -> float | None:
+    """The time from which |e| stays below ``bound`` to the end (NaN counts as above); None when
+    the last sample is above it."""
+    above = np.flatnonzero(~(np.abs(e) < bound))
+    if not above.size:
+        return 0.0
+    return None if above[-1] == len(e) - 1 else float(t[above[-1] + 1])
+
+
 class Task(ABC):
     """One robot kind's task (see the module docstring)."""
 
@@ -209,4 +218,4 @@ class ChannelSnakeTask(SnakeTask):
 TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
 """Task classes by robot kind."""
 
-__all__ = ["ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task", "head_frame_velocity"]
+__all__ = ["ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task", "head_frame_velocity", "settle_time"]

@@ -43,11 +43,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from controllers.base import Signal
-from snake_mj.errors import ParameterError, SimulationDiverged
+from snake_mj.errors import ParameterError
 from snake_mj.integrate import rk4_hold
-from snake_mj.plant_base import MAX_RATE, Plant
+from snake_mj.params import _positive
+from snake_mj.plant_base import Plant
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_mean, finite_rms
+from snake_mj.task import Task, finite_maxabs, finite_mean, finite_rms, settle_time
 
 
 @dataclass(frozen=True)
@@ -60,14 +61,11 @@ class PendulumParams:
     torque_limit: float = math.inf
 
     def __post_init__(self) -> None:
-        for name, key in (("mass", "robot.mass_kg"), ("length", "robot.link_length_m")):
-            v = getattr(self, name)
-            if not (v > 0) or not math.isfinite(v):
-                raise ParameterError(key, v, "must be a positive finite number")
+        _positive("robot", "mass_kg", self.mass)
+        _positive("robot", "link_length_m", self.length)
+        _positive("robot", "torque_limit_nm", self.torque_limit, allow_inf=True)  # inf: none
         if not (self.gravity >= 0) or not math.isfinite(self.gravity):
             raise ParameterError("robot.gravity_mps2", self.gravity, "must be a finite number >= 0")
-        if not (self.torque_limit > 0):
-            raise ParameterError("robot.torque_limit_nm", self.torque_limit, "must be > 0 (inf: none)")
 
 
 class DoublePendulumModel:
@@ -170,22 +168,12 @@ class AnalyticDoublePendulumPlant(Plant):
         with np.errstate(all="ignore"):
             x = rk4_hold(lambda y: self.model.rhs(y, u), self._x, self.control_dt, self._substeps)
         self.time += self.control_dt
-        check_pendulum_state(x, self.time)
+        self._check(self.model.state(x[:2], x[2:]).to_vector())
         self._x = x
         return tau
 
     def observe(self) -> BookState:
         return self.model.state(self._x[:2], self._x[2:])
-
-
-def check_pendulum_state(x: np.ndarray, time: float) -> None:
-    """Raise :class:`SimulationDiverged` on NaN/Inf or |θ̇| over the loop's limit (rad/s)."""
-    if not np.all(np.isfinite(x)):
-        bad = int(np.flatnonzero(~np.isfinite(x))[0])
-        raise SimulationDiverged(time, f"state[{bad}]", x[bad])
-    rate = float(np.max(np.abs(x[2:4])))
-    if rate > MAX_RATE:
-        raise SimulationDiverged(time, "max |theta_dot| (rad/s)", rate)
 
 
 # ----------------------------------------------------------------------------- the task
@@ -251,19 +239,17 @@ class DoublePendulumTask(Task):
                     mech_energy=self._model.energy(th, thd))
 
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
-        e, t = ts["vhc_error"], ts["t"]
-        bad = np.flatnonzero(~(np.abs(e) < VHC_TOLERANCE_RAD))  # NaN counts as not converged
-        conv = None if bad.size and bad[-1] == len(e) - 1 else float(t[bad[-1] + 1]) if bad.size else 0.0
+        e = ts["vhc_error"]
         fin = e[np.isfinite(e)]
         return {
             "final_abs_vhc_error_rad": float(abs(fin[-1])) if fin.size else None,
             "max_abs_vhc_error_after_settle_rad": finite_maxabs(e[window]),
             "rms_vhc_error_rad": finite_rms(e[window]),
-            "vhc_convergence_time_s": conv,
+            "vhc_convergence_time_s": settle_time(ts["t"], e, VHC_TOLERANCE_RAD),
             "mean_theta2_after_settle_rad": finite_mean(ts["theta"][window, 1]),
             "final_theta_rad": [float(v) for v in ts["theta"][-1]],
         }
 
 
 __all__ = ["AnalyticDoublePendulumPlant", "DoublePendulumModel", "DoublePendulumTask", "PendulumParams",
-           "VHCReference", "VHC_TOLERANCE_RAD", "check_pendulum_state"]
+           "VHCReference", "VHC_TOLERANCE_RAD"]

@@ -19,7 +19,7 @@ import numpy as np
 
 from snake_mj.mjcf_builder import _fmt_root, compile_model
 from snake_mj.plant import MujocoPlant
-from snake_mj.robots.double_pendulum import DoublePendulumModel, PendulumParams, check_pendulum_state
+from snake_mj.robots.double_pendulum import DoublePendulumModel, PendulumParams
 from snake_mj.state import BookState
 
 POINT_INERTIA = 1e-9
@@ -107,9 +107,6 @@ class MujocoDoublePendulumPlant(MujocoPlant):
 
     def observe(self) -> BookState:
         return self.pose.read(self.data.qpos, self.data.qvel)
-
-    def _full_check(self) -> None:
-        check_pendulum_state(np.concatenate([self.data.qpos, self.data.qvel]), self.time)
 
 
 __all__ = ["MujocoDoublePendulumPlant", "PendulumPose", "build_double_pendulum"]

@@ -35,10 +35,11 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from controllers.base import Signal
-from snake_mj.errors import ParameterError, SimulationDiverged
-from snake_mj.plant_base import MAX_SPEED, Plant
+from snake_mj.errors import ParameterError
+from snake_mj.params import _positive
+from snake_mj.plant_base import Plant
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_rms
+from snake_mj.task import Task, finite_maxabs, finite_rms, settle_time
 
 
 @dataclass(frozen=True)
@@ -54,17 +55,14 @@ class WMRParams:
     wheel_friction: float = 1.0
 
     KEYS: ClassVar[dict[str, str]] = {
-        "wheel_radius": "robot.wheel_radius_m", "track": "robot.track_m", "mass": "robot.mass_kg",
-        "max_wheel_speed": "robot.max_wheel_speed_radps", "wheel_kv": "robot.wheel_kv_nms",
-        "wheel_torque_limit": "robot.wheel_torque_limit_nm", "wheel_friction": "robot.wheel_friction"}
-    """Field → scenario key."""
+        "wheel_radius": "wheel_radius_m", "track": "track_m", "mass": "mass_kg",
+        "max_wheel_speed": "max_wheel_speed_radps", "wheel_kv": "wheel_kv_nms",
+        "wheel_torque_limit": "wheel_torque_limit_nm", "wheel_friction": "wheel_friction"}
+    """Field → key of the scenario's ``[robot]``."""
 
     def __post_init__(self) -> None:
         for name, key in self.KEYS.items():
-            v = getattr(self, name)
-            if not (v > 0) or (not math.isfinite(v) and name != "max_wheel_speed"):
-                raise ParameterError(key, v, "must be a positive finite number" +
-                                     (" (inf: no limit)" if name == "max_wheel_speed" else ""))
+            _positive("robot", key, getattr(self, name), allow_inf=name == "max_wheel_speed")  # inf: no limit
         if self.mass <= 0.1:
             raise ParameterError("robot.mass_kg", self.mass, "must exceed the two 0.05 kg wheels")
 
@@ -141,13 +139,9 @@ class AnalyticWMRPlant(WMRPlant):
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         u = self.saturate(tau)
-        x = unicycle_step(self._x, float(u[0]), float(u[1]), self.control_dt)
+        self._x, self._u = unicycle_step(self._x, float(u[0]), float(u[1]), self.control_dt), u
         self.time += self.control_dt
-        if not np.all(np.isfinite(x)):
-            raise SimulationDiverged(self.time, "WMR pose", x.tolist())
-        if abs(u[0]) > MAX_SPEED:
-            raise SimulationDiverged(self.time, "|v| (m/s)", float(u[0]))
-        self._x, self._u = x, u
+        self._check(self.observe().to_vector())
         return u
 
     def observe(self) -> BookState:
@@ -216,6 +210,9 @@ def initial_pose(ref: PoseReference, ex: float, ey: float, etheta: float) -> Boo
     return BookState(np.array([th]), p, np.zeros(1), np.zeros(2))
 
 
+CHASSIS_HALF_M = (0.08, 0.055, 0.02)
+"""Half sizes of the chassis box (m): the MJCF's body and the recording's."""
+
 SETTLE_BOUND_M = 0.02
 """The issue's bound on the position error after settling (m)."""
 
@@ -269,9 +266,7 @@ class WMRTask(Task):
                     x_ref=ref.x, y_ref=ref.y, v_ref=ref.v, omega_ref=ref.omega)
 
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
-        e, t = ts["position_error"], ts["t"]
-        bad = np.flatnonzero(~(e < SETTLE_BOUND_M))
-        settle = None if bad.size and bad[-1] == len(e) - 1 else float(t[bad[-1] + 1]) if bad.size else 0.0
+        e = ts["position_error"]
         fin = e[np.isfinite(e)]
         return {
             "final_position_error_m": float(fin[-1]) if fin.size else None,
@@ -281,11 +276,11 @@ class WMRTask(Task):
             # e_θ is not a flat output: F → 0 holds with the robot facing forwards (0) or driving
             # backwards along the reference (π); which one the transient picks is measured here
             "final_abs_heading_error_rad": finite_maxabs(ts["etheta"][-1:]),
-            "position_settle_time_s": settle,
+            "position_settle_time_s": settle_time(ts["t"], e, SETTLE_BOUND_M),
             "final_pose": [float(ts["p"][-1, 0]), float(ts["p"][-1, 1]), float(ts["theta"][-1, 0])],
         }
 
 
-__all__ = ["AnalyticWMRPlant", "PoseReference", "SETTLE_BOUND_M", "TRAJECTORIES", "WMRParams", "WMRPlant", "WMRTask",
+__all__ = ["AnalyticWMRPlant", "CHASSIS_HALF_M", "PoseReference", "SETTLE_BOUND_M", "TRAJECTORIES", "WMRParams", "WMRPlant", "WMRTask",
            "initial_pose", "pose_reference", "posture_error", "saturate_inputs", "unicycle_step", "wheel_speeds",
            "wrap"]

@@ -22,17 +22,13 @@ import math
 import mujoco
 import numpy as np
 
-from snake_mj.errors import SimulationDiverged
 from snake_mj.mjcf_builder import _fmt_root, compile_model
 from snake_mj.plant import MujocoPlant
-from snake_mj.plant_base import MAX_SPEED
-from snake_mj.robots.wmr import WMRParams, WMRPlant, wheel_speeds
+from snake_mj.robots.wmr import CHASSIS_HALF_M, WMRParams, WMRPlant, wheel_speeds
 from snake_mj.state import BookState
 
 WHEEL_MASS = 0.05
 """kg, each wheel."""
-CHASSIS = (0.08, 0.055, 0.02)
-"""Chassis half sizes (m)."""
 CASTER_RADIUS = 0.01
 """m; the casters touch the floor at the chassis ends."""
 
@@ -61,7 +57,7 @@ def build_wmr(params: WMRParams | None = None, timestep: float = 1e-3,
     body = wb.add("body", name="chassis", pos=[0, 0, r])
     body.add("freejoint", name="root")
     body.add("camera", name="track", mode="track", pos=[0.0, -0.9, 1.2], xyaxes=[1, 0, 0, 0, 0.8, 0.6])
-    hx, hy, hz = CHASSIS
+    hx, hy, hz = CHASSIS_HALF_M
     body_mass = params.mass - 2 * WHEEL_MASS
     body.add("geom", name="chassis", type="box", size=[hx, hy, hz], mass=body_mass, material="body",
              contype=0, conaffinity=0)
@@ -129,21 +125,12 @@ class MujocoWMRPlant(WMRPlant, MujocoPlant):
         self.time = 0.0
         self._warn0 = self._warning_count()
 
-    def step(self, tau: np.ndarray) -> np.ndarray:
-        u = self.saturate(tau)
-        d = self.data
-        d.ctrl[self._ctrl] = wheel_speeds(self.params, float(u[0]), float(u[1]))
-        for _ in range(self.n_sub):
-            mujoco.mj_step(self.model, d)
-        self.time += self.control_dt
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            raise SimulationDiverged(self.time, "MuJoCo qpos/qvel", "NaN/Inf")
-        speed = math.hypot(d.qvel[self.pose.v], d.qvel[self.pose.v + 1])
-        if speed > MAX_SPEED:
-            raise SimulationDiverged(self.time, "|p_dot| (m/s)", speed)
-        y = yaw_of(d.qpos[self.pose.q + 3 : self.pose.q + 7])  # unwrapped: the nearest to the last yaw
+    def _controls(self, u: np.ndarray) -> tuple[float, float]:
+        return wheel_speeds(self.params, float(u[0]), float(u[1]))
+
+    def _after_step(self) -> None:
+        y = yaw_of(self.data.qpos[self.pose.q + 3 : self.pose.q + 7])  # unwrapped: the nearest to the last yaw
         self._yaw += math.remainder(y - self._yaw, 2 * math.pi)
-        return u
 
     def observe(self) -> BookState:
         d, q, v = self.data, self.pose.q, self.pose.v

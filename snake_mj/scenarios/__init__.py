@@ -97,10 +97,8 @@ def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> 
         for k in _SNAKE_ONLY:
             del d[k]
         d.update(copy.deepcopy(_SIDE_EXAMPLES[robot_kind]))
-        if controller_kind is not None:
-            d["controller"] = {"kind": controller_kind, **controller_defaults(controller_kind)}
-        return d
-    d["robot"] = copy.deepcopy(_PLANAR_ROBOT if robot_kind == "planar" else _CHANNEL_ROBOT)
+    else:
+        d["robot"] = copy.deepcopy(_PLANAR_ROBOT if robot_kind == "planar" else _CHANNEL_ROBOT)
     if robot_kind == "channel":
         d["channel"] = copy.deepcopy(_CHANNEL)
         d["reference"] = {"heading_rad": math.pi / 2, "speed_mps": 0.07}
@@ -354,11 +352,10 @@ def _validate(t: dict[str, Any]) -> None:
 def _validate_side_example(t: dict[str, Any]) -> None:
     """The side examples' arrays hold finite numbers; the rest is checked by their parameter
     dataclasses when the scenario is built."""
-    for sec in ("initial",):
-        for key, v in t[sec].items():
-            if isinstance(v, list) and not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                               and math.isfinite(x) for x in v):
-                raise ScenarioError(f"{sec}.{key}", f"bad value {v!r}: must be finite numbers")
+    for key, v in t["initial"].items():
+        if isinstance(v, list) and not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                           and math.isfinite(x) for x in v):
+            raise ScenarioError(f"initial.{key}", f"bad value {v!r}: must be finite numbers")
     a = t.get("analytic", {})
     if "substeps" in a and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
         raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: an integer >= 1")
