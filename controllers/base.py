@@ -73,6 +73,23 @@ class Measurement(NamedTuple):
     reference: Reference | None = None
 
 
+class ReferenceVector:
+    """A :class:`Reference` as the compiled steps take it, [θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref],
+    refilled only when the task hands over another one (a Reference is immutable)."""
+
+    def __init__(self) -> None:
+        self.array = np.zeros(5)
+        self._last: Reference | None = None
+
+    def fill(self, r: Reference) -> np.ndarray:
+        """The array of ``r`` (the same array every call)."""
+        if r is not self._last:
+            a = self.array
+            a[0], a[1], a[2], a[3], a[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
+            self._last = r
+        return self.array
+
+
 @dataclass
 class ControlOutput:
     """Torque command τ (N m, book order) and the declared signals' values this period."""

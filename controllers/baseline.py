@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, require)
+                              Measurement, ReferenceVector, require)
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
                               velocity_law)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
@@ -127,8 +127,7 @@ class FusedC1:
         self.gains = self.prm[GAINS]  # a view: the kernel reads the gains from prm
         self.dt = dt
         self._nj = model.n - 1
-        self._ref = np.zeros(5)  # the kernel's reference input, refilled when the reference changes
-        self._last_ref = None
+        self._ref = ReferenceVector()  # the kernel's reference input
         self._eta = float(self.gains[2])
 
     def set_eta(self, eta: float) -> None:
@@ -144,17 +143,13 @@ class FusedC1:
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
-        r = meas.reference
-        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
-            ref = self._ref
-            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-            self._last_ref = r
+        ref = self._ref.fill(meas.reference)
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         nj = self._nj
         tau, h = np.empty(nj), np.empty(nj)
         # the kernel also advances the compensator (Compensator.advance's operations)
         u_lam, u_phi0, psi3, s1, s2, c.lam, c.lam_dot, c.phi0, c.phi0_dot = self.kernel(
-            meas.theta, meas.theta_dot, meas.p_dot, self.prm, lam, lam_dot, phi0, phi0_dot, self._ref, loads,
+            meas.theta, meas.theta_dot, meas.p_dot, self.prm, lam, lam_dot, phi0, phi0_dot, ref, loads,
             want_psi, manifold_f2, self.mode, tau, h)
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3}

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, Signal, require)
+                              Measurement, ReferenceVector, Signal, require)
 from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
@@ -247,7 +247,7 @@ class FlatController(Controller):
                                      g("eta_bar1"), g("eta_bar2")], ctx.control_dt, prep.coef, self.gait.alpha,
                                     self.gait.delta, self.robust, p.f2_form == "manifold",
                                     prep.want_psi and not channel, self.model.ops.b, prep.cst)
-            self._comp_in, self._ref_in, self._last_ref = np.zeros(5), np.zeros(5), None
+            self._comp_in, self._ref_in = np.zeros(5), ReferenceVector()
             self._no_prev = np.zeros(ctx.robot.n + 1)
         super().__init__(ctx, p)
 
@@ -265,10 +265,8 @@ class FlatController(Controller):
         self.F_prev: np.ndarray | None = None
 
     def _step_fused(self, meas: Measurement) -> ControlOutput:
-        c, r, ref, comp = self.comp, meas.reference, self._ref_in, self._comp_in
-        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
-            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-            self._last_ref = r
+        c, comp = self.comp, self._comp_in
+        ref = self._ref_in.fill(meas.reference)
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         comp[0], comp[1], comp[2], comp[3], comp[4] = lam, lam_dot, phi0, phi0_dot, lam_dot**2
         nj = self._no_prev.shape[0] - 2

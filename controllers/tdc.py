@@ -49,7 +49,7 @@ import numpy as np
 from numba.extending import overload, register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, Signal, require, warn)
+                              Measurement, ReferenceVector, Signal, require, warn)
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import constraint_kernel, prepare
 from snake_mj.analytic.kernels import kernels
@@ -580,8 +580,7 @@ class TDCController(Controller):
         self._prm = np.array([p.KP, p.KD, p.Kn, p.Kv, p.K, g("delta_h", 1.0), g("eta_h1"), g("eta_h2"),
                               g("delta_sigma", 1.0), g("eta_sigma1"), g("eta_sigma2"), g("Gamma12"), g("Gamma22")])
         self._b = np.array(self.model.ops.b, dtype=float)
-        self._ref, self._comp = np.zeros(5), np.zeros(4)
-        self._last_ref = None
+        self._ref, self._comp = ReferenceVector(), np.zeros(4)
         self._zero_tau = np.zeros(n - 1)
         if self.k.name == "numba":
             self._cst = prepare(self.model).cst
@@ -618,10 +617,8 @@ class TDCController(Controller):
         return float(self.st[_ETA_S])
 
     def step(self, meas: Measurement) -> ControlOutput:
-        c, r, ref = self.comp, meas.reference, self._ref
-        if r is not self._last_ref:  # a Reference is immutable: refill only when the task gives a new one
-            ref[0], ref[1], ref[2], ref[3], ref[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
-            self._last_ref = r
+        c = self.comp
+        ref = self._ref.fill(meas.reference)
         tau_applied = self._zero_tau if meas.tau_applied is None else np.asarray(meas.tau_applied, dtype=float)
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         if self.k.name == "numba":

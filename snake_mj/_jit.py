@@ -81,9 +81,7 @@ def first_nonfinite(a: np.ndarray) -> int:
 def clip(a: np.ndarray, limit: float) -> np.ndarray:
     """min(max(a, −limit), limit) elementwise (NaN stays NaN), a new array."""
     out = np.empty_like(a)
-    for i in range(a.shape[0]):
-        v = a[i]
-        out[i] = -limit if v < -limit else (limit if v > limit else v)
+    clip_into(a, limit, out)
     return out
 
 
@@ -159,12 +157,8 @@ def chain_read_checked(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt:
     x = chain_read(qpos, qvel, idx, lNt)
     for i in range(x.shape[0]):
         out[i] = x[i]
-    for i in range(qpos.shape[0]):
-        if not math.isfinite(qpos[i]):
-            return -1, 0.0
-    for i in range(qvel.shape[0]):
-        if not math.isfinite(qvel[i]):
-            return -1, 0.0
+    if first_nonfinite(qpos) >= 0 or first_nonfinite(qvel) >= 0:
+        return -1, 0.0
     return state_status(out, lNt.shape[0], max_rate, max_speed)
 
 
@@ -174,7 +168,16 @@ def link_normals(geom1: np.ndarray, geom2: np.ndarray, efc_address: np.ndarray, 
     """Normal force on each link from its contacts: the contact's first constraint force, added in
     contact order to the link of geom1 (or of geom2 when geom1 is not a link's), contacts without
     a link or without constraint rows skipped (= the numpy bincount of the plant)."""
-    out = np.zeros(n)
+    out = np.empty(n)
+    _link_normals_into(geom1, geom2, efc_address, efc_force, geom_to_link, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _link_normals_into(geom1, geom2, efc_address, efc_force, geom_to_link, out) -> None:
+    """:func:`link_normals` written into ``out`` (zeroed first)."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
     for c in range(geom1.shape[0]):
         k = geom_to_link[geom1[c]]
         if k < 0:
@@ -182,7 +185,6 @@ def link_normals(geom1: np.ndarray, geom2: np.ndarray, efc_address: np.ndarray, 
         a = efc_address[c]
         if k >= 0 and a >= 0:
             out[k] += efc_force[a]
-    return out
 
 
 @numba.njit(cache=True)
@@ -192,15 +194,7 @@ def planar_health(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarr
     """The MuJoCo planar snake's health in one call: ``normals`` = :func:`link_normals` (``geom``
     = the contacts' (geom1, geom2) rows), and (links without contact, :func:`lift_and_nan`)."""
     n = normals.shape[0]
-    for i in range(n):
-        normals[i] = 0.0
-    for c in range(geom.shape[0]):
-        k = geom_to_link[geom[c, 0]]
-        if k < 0:
-            k = geom_to_link[geom[c, 1]]
-        a = efc_address[c]
-        if k >= 0 and a >= 0:
-            normals[k] += efc_force[a]
+    _link_normals_into(geom[:, 0], geom[:, 1], efc_address, efc_force, geom_to_link, normals)
     without = 0
     for i in range(n):
         if normals[i] <= 0.0:

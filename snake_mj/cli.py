@@ -11,6 +11,7 @@ from typing import Any
 
 import snake_mj
 from snake_mj.errors import ControlPeriodError, ParameterError, RenderUnavailable, ScenarioError
+from snake_mj.scenarios import ENGINES
 
 EXIT_OK, EXIT_INPUT, EXIT_DIVERGED = 0, 2, 3
 
@@ -146,7 +147,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
 
     seeds = 2 if args.quick else (10 if args.seeds is None else args.seeds)
     duration = _duration(args) or (10.0 if args.quick else 60.0)
-    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
                           workers=_workers(args), executor=args.executor, address=args.address)
     print((Path(res["out"]) / "leaderboard.md").read_text())
@@ -187,7 +188,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     _duration(args)
     if args.random and args.samples < 1:
         raise InputError(f"--samples {args.samples}: at least one sample")
-    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    engines = ENGINES if args.engine == "both" else (args.engine,)
     t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
                   args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None,
                   _workers(args), args.executor, args.address)

@@ -61,15 +61,10 @@ class BookState:
         s.__dict__.update(theta=theta, p=p, theta_dot=theta_dot, p_dot=p_dot)
         return s
 
-    @classmethod
-    def trusted_view(cls, x: np.ndarray, n: int) -> "BookState":
-        """:meth:`trusted` on views into a flat vector (use :meth:`from_vector` elsewhere)."""
-        return cls.trusted(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
-
     @staticmethod
     def slices(n: int) -> tuple[slice, slice, slice, slice]:
         """The slices of θ, p, θ̇, ṗ in the flat vector: a plant that builds a state every step keeps
-        them (``trusted(x[a], x[b], x[c], x[d])`` is :meth:`trusted_view` without building them)."""
+        them and hands out ``trusted(x[a], x[b], x[c], x[d])``, views into the vector."""
         return slice(0, n), slice(n, n + 2), slice(n + 2, 2 * n + 2), slice(2 * n + 2, 2 * n + 4)
 
     @classmethod

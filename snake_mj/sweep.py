@@ -19,6 +19,7 @@ fails its run with that reason instead of filing a result under the wrong id.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import itertools
 import json
@@ -67,7 +68,9 @@ def parse_random(items: list[str]) -> dict[str, tuple[float, float]]:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _code_revision() -> str:
+    """The code revision of this process (computed once: a dirty checkout hashes its source)."""
     from snake_mj.provenance import METRICS_SCHEMA_VERSION, source_hash, source_revision
 
     rev = source_revision()
@@ -139,7 +142,7 @@ def _toml(v: Any) -> str:
 
 
 def _scalar(v: Any) -> bool:
-    return v is None or (isinstance(v, (int, float, str, bool)) and not isinstance(v, dict))
+    return v is None or isinstance(v, (int, float, str, bool))
 
 
 def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]] | None = None,

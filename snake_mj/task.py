@@ -28,12 +28,6 @@ from snake_mj.schedules import FrictionSchedule
 from snake_mj.state import BookState
 
 
-def head_frame_velocity(theta_n: float, p_dot: np.ndarray) -> tuple[float, float]:
-    """(v_t, v_n): CM velocity along / across the head link (book eq. 1.36)."""
-    c, s = math.cos(theta_n), math.sin(theta_n)
-    return c * p_dot[0] + s * p_dot[1], -s * p_dot[0] + c * p_dot[1]
-
-
 # statistics over the finite samples; None when there are none (metrics report null, never 0)
 def finite_rms(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
@@ -119,7 +113,7 @@ class SnakeTask(Task):
         thn = float(state.theta[-1])
         c, s = math.cos(thn), math.sin(thn)
         px, py = state.p_dot.tolist()
-        vt, vn = c * px + s * py, -s * px + c * py  # head_frame_velocity (book eq. 1.36)
+        vt, vn = c * px + s * py, -s * px + c * py  # (v_t, v_n): along / across the head link (book eq. 1.36)
         return {"head_angle_error": thn - ref.heading, "vt": vt, "vn": vn, "vt_error": vt - ref.speed}
 
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
@@ -218,4 +212,4 @@ class ChannelSnakeTask(SnakeTask):
 TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
 """Task classes by robot kind."""
 
-__all__ = ["ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task", "head_frame_velocity", "settle_time"]
+__all__ = ["ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task", "settle_time"]
