@@ -149,23 +149,10 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     duration = _duration(args) or (10.0 if args.quick else 60.0)
     engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
-                          workers=_workers(args), executor=args.executor, address=args.address)
+                          workers=args.workers, executor=args.executor, address=args.address)
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
-
-
-def _workers(args: argparse.Namespace) -> int | None:
-    """``--workers`` checked (>= 1; None when not given: local 1, Ray every CPU) and ``--address``
-    only with ``--executor ray``."""
-    w = args.workers
-    if w is not None and w < 1:
-        raise InputError(f"--workers {w}: must be >= 1")
-    if args.address is not None and args.executor != "ray":
-        raise InputError(f"--address {args.address}: only with --executor ray")
-    if w is None and args.executor == "local":
-        return 1
-    return w
 
 
 def _add_executor(p: argparse.ArgumentParser, jobs_alias: bool = False) -> None:
@@ -191,7 +178,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
                   args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None,
-                  _workers(args), args.executor, args.address)
+                  args.workers, args.executor, args.address)
     bad = [r for r in t["rows"] if r["status"] == "failed"]
     print(f"{len(t['rows'])} runs: {t['ran']} run now, {t['skipped']} skipped (already complete), "
           f"{t['retried']} retried once, {len(bad)} failed; table sweep.csv / sweep.json")

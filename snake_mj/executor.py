@@ -441,13 +441,21 @@ def make_executor(kind: str = "local", workers: int | None = None, address: str 
     Raises:
         ScenarioError: an unknown kind, a bad worker count, ``--address`` without Ray, or Ray missing.
     """
-    if kind not in EXECUTORS:
-        raise ScenarioError(f"--executor {kind}", f"expected one of {list(EXECUTORS)}")
+    check_settings(kind, workers, address)
     if kind == "local":
-        if address is not None:
-            raise ScenarioError(f"--address {address}", "only with --executor ray")
         return LocalExecutor(workers)
     return RayExecutor(workers, address, controllers)
+
+
+def check_settings(kind: str, workers: int | None, address: str | None) -> None:
+    """Raise :class:`ScenarioError` for an unknown executor, a bad worker count or ``--address``
+    without Ray (what :func:`make_executor` checks; sweeps and boards call it before any run, even
+    when every run is skipped)."""
+    if kind not in EXECUTORS:
+        raise ScenarioError(f"--executor {kind}", f"expected one of {list(EXECUTORS)}")
+    _check_workers(workers)
+    if kind == "local" and address is not None:
+        raise ScenarioError(f"--address {address}", "only with --executor ray")
 
 
 def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: int = 1) -> list[dict[str, Any]]:
@@ -456,5 +464,5 @@ def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: 
     return LocalExecutor(max(1, workers)).map(fn, items)
 
 
-__all__ = ["EXECUTORS", "RAY_INSTALL", "Executor", "LocalExecutor", "RayExecutor", "make_executor", "run_all",
+__all__ = ["EXECUTORS", "RAY_INSTALL", "Executor", "LocalExecutor", "RayExecutor", "check_settings", "make_executor", "run_all",
            "ship_controllers", "write_folder"]

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
-from snake_mj.executor import make_executor
+from snake_mj.executor import check_settings, make_executor
 from snake_mj.scenarios import catalog_dir
 from snake_mj.score import mean_ci95, score, success
 
@@ -136,6 +136,7 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     Raises:
         ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds or executor.
     """
+    check_settings(executor, workers, address)
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     chosen = [load_task(t) for t in (tasks or task_names())]

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from snake_mj.errors import ScenarioError
-from snake_mj.executor import make_executor
+from snake_mj.executor import check_settings, make_executor
 from snake_mj.scenarios import load, parse_override
 
 FIGURE_METRICS = ("distance_m", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
@@ -168,6 +168,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
         ScenarioError: bad keys or values (before any run), a bad executor setting.
     """
     rand = rand or {}
+    check_settings(executor, workers, address)
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     out = Path(out) if out else Path("runs") / f"sweep-{Path(scenario).stem}"
