@@ -174,6 +174,9 @@ class Controller(ABC):
     Params: ClassVar[type]
     signals: ClassVar[tuple[Signal, ...]] = ()
     robot_kinds: ClassVar[tuple[str, ...]] = ("planar",)
+    kernel_family: ClassVar[str] = ""
+    """Controllers that call the same compiled kernels name the same family ("": none shared);
+    ``snake-mj compile`` warms one family in one process (:mod:`snake_mj.precompile`)."""
 
     def __init__(self, ctx: ControlContext, params: Any | None = None) -> None:
         self.ctx = ctx

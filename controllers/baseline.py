@@ -163,6 +163,7 @@ class BaselineController(Controller):
     """C1 (see the module docstring)."""
 
     kind = "baseline"
+    kernel_family = "c1_kernel"  # controllers/c1_kernel.py
     Params = BaselineParams
     signals = COMPENSATOR_SIGNALS
 

@@ -225,6 +225,7 @@ class FlatController(Controller):
     """C6 (see the module docstring)."""
 
     kind = "flat"
+    kernel_family = "flat_kernel"  # controllers/flat_kernel.py
     Params = FlatParams
     signals = FLAT_SIGNALS
     robust = False

@@ -143,6 +143,7 @@ class SMCController(Controller):
     """C2 (see the module docstring)."""
 
     kind = "smc"
+    kernel_family = "c1_kernel"  # controllers/c1_kernel.py
     Params = SMCParams
     signals = SMC_SIGNALS
 

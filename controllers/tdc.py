@@ -424,6 +424,23 @@ def tde_margin(g_sigma: np.ndarray, g1: np.ndarray) -> float:
     return float(_margin_sigma(float(g_sigma[0, 0]), float(g_sigma[0, 1]), np.asarray(g1, dtype=float)))
 
 
+def _put(dst: np.ndarray, start: int, src: np.ndarray) -> None:
+    """dst[start : start + len(src)] = src (numpy; compiled code gets :func:`_put_jit`'s loop)."""
+    dst[start: start + src.shape[0]] = src
+
+
+@overload(_put, jit_options={"error_model": "numpy"})
+def _put_jit(dst, start, src):
+    # numba compiles an array slice assignment with its shape-mismatch error message, i.e. its
+    # string formatting: the seven of _tdc_core cost about 3 s of the first compilation (measured
+    # with cProfile, numba 0.68); the loop writes the same values
+    def impl(dst, start, src):
+        for i in range(src.shape[0]):
+            dst[start + i] = src[i]
+
+    return impl
+
+
 # the history vector of one controller: [u_σ(t−γ) (2), σ(t−γ) (2), desired −σ̇ of the last period (2),
 # η_h, η_σ, f_φ(t−γ), ḣ(t−γ), desired −ḧ of the last period, s(t−γ) (n−1 each)]
 _U, _SIG, _R, _ETA_H, _ETA_S, _VEC = 0, 2, 4, 6, 7, 8
@@ -473,13 +490,13 @@ def _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot
         s_dot = np.zeros(nj) if first else (s - s_prev) / dt
         st[_ETA_H] = eta_h + dual_rate(eta_h, s, s_dot, prm[5], prm[6], prm[7]) * dt
         st[_ETA_S] = eta_s + dual_rate(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10]) * dt
-        st[_VEC + 3 * nj: _VEC + 4 * nj] = s
-    st[_U: _U + 2] = u
-    st[_SIG: _SIG + 2] = sigma
-    st[_R: _R + 2] = r
-    st[_VEC: _VEC + nj] = fphi
-    st[_VEC + nj: _VEC + 2 * nj] = h_dot
-    st[_VEC + 2 * nj: _VEC + 3 * nj] = v
+        _put(st, _VEC + 3 * nj, s)
+    _put(st, _U, u)
+    _put(st, _SIG, sigma)
+    _put(st, _R, r)
+    _put(st, _VEC, fphi)
+    _put(st, _VEC + nj, h_dot)
+    _put(st, _VEC + 2 * nj, v)
     return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
 
 
@@ -549,6 +566,7 @@ class TDCController(Controller):
     """C4 (see the module docstring)."""
 
     kind = "tdc"
+    kernel_family = "tdc_kernel"  # controllers/tdc.py
     Params = TDCParams
     signals = TDC_SIGNALS
     robust = False

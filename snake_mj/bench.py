@@ -7,7 +7,8 @@ case (a scenario on one engine at one link count n):
   control step, after a short warm-up run (numba compiled, caches filled);
 - MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
   with the same per-step pair friction and stiffness writes, driven by the run's recorded
-  torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us;
+  torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
+  constraint solver's mean iterations per physics step in that replay;
 - analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
   per step over per_step_us (the speed-up of the compiled kernels);
 - ``real_time_factor`` (simulated / wall time), ``peak_rss_mb`` and ``controller_us_per_step``
@@ -106,31 +107,40 @@ class _Recording:
         plant.step = step
 
 
-def _floor(sc: Any, engine: str, rec: _Recording) -> float:
-    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant."""
+def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
+    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant, and the
+    constraint solver's mean iteration count per physics step (a second, untimed replay: what
+    makes one run's physics costlier than another's on the same model)."""
     import mujoco
 
     from snake_mj import build
 
-    plant = build.make_plant(sc, engine)
-    plant.reset(build.initial_state(sc))
-    m, d = plant.model, plant.data
-    act, n_sub, steps = plant.act, plant.n_sub, rec.k
-    pf, ps = m.pair_friction, m.pair_solref
+    steps = rec.k
     F, S, tau = rec.friction[:steps], rec.solref[:steps], rec.tau[:steps]
     # write the pair parameters only in the steps where the plant changed them (as it does)
     new_f = [k == 0 or not np.array_equal(F[k], F[k - 1]) for k in range(steps)]
     new_s = [k == 0 or not np.array_equal(S[k], S[k - 1]) for k in range(steps)]
-    t0 = time.perf_counter()
-    for k in range(steps):
-        if new_f[k]:
-            pf[:] = F[k]
-        if new_s[k]:
-            ps[:] = S[k]
-        d.ctrl[act] = tau[k]
-        for _ in range(n_sub):
-            mujoco.mj_step(m, d)
-    return (time.perf_counter() - t0) / max(steps, 1)
+    out = []
+    for timed in (True, False):
+        plant = build.make_plant(sc, engine)
+        plant.reset(build.initial_state(sc))
+        m, d = plant.model, plant.data
+        act, n_sub = plant.act, plant.n_sub
+        pf, ps = m.pair_friction, m.pair_solref
+        niter = 0
+        t0 = time.perf_counter()
+        for k in range(steps):
+            if new_f[k]:
+                pf[:] = F[k]
+            if new_s[k]:
+                ps[:] = S[k]
+            d.ctrl[act] = tau[k]
+            for _ in range(n_sub):
+                mujoco.mj_step(m, d)
+                if not timed:
+                    niter += int(d.solver_niter[0])
+        out.append((time.perf_counter() - t0) / max(steps, 1) if timed else niter / max(steps * n_sub, 1))
+    return out[0], out[1]
 
 
 def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
@@ -164,10 +174,10 @@ def run_case(case: Case) -> dict[str, Any]:
         row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
                    controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
                    real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
-                   floor_per_step_us=None, ratio_to_floor=None, numpy_per_step_us=None, ratio_to_numpy=None)
+                   floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None, ratio_to_numpy=None)
         if rec is not None:
-            floor = _floor(sc, case.engine, rec)
-            row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor)
+            floor, niter = _floor(sc, case.engine, rec)
+            row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor, solver_iterations=niter)
         elif case.engine == "analytic" and case.numpy_duration_s > 0:
             scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
             rn, _ = _loop(scn, case.engine, False)
@@ -185,21 +195,28 @@ def _in_fresh_process(fn, arg):
 
 
 def startup_times() -> dict[str, float]:
-    """Seconds to the first control step of ``ch2-baseline`` (analytic, numba) from a fresh process:
-    with an empty numba cache (compiling every kernel) and with the cache filled."""
+    """Seconds to the first control steps of ``ch2-baseline`` and ``ch6-channel`` (analytic, numba)
+    from a fresh process: with an empty numba cache, compiling every kernel on its first call
+    (``cold_compile_s``), then with the cache filled (``cached_start_s``); and, into another
+    empty cache, after :func:`snake_mj.precompile.warm` has compiled the same kernels in two
+    processes (``parallel_compile_s``: what ``snake-mj compile`` saves a first run)."""
     import subprocess
     import sys
     import tempfile
 
-    code = ("import time; t0 = time.perf_counter(); from snake_mj.scenarios import load; "
-            "from snake_mj.api import simulate; simulate(load('ch2-baseline', ['duration_s=0.002']), 'analytic'); "
+    runs = ("from snake_mj.scenarios import load; from snake_mj.api import simulate; "
+            "simulate(load('ch2-baseline', ['duration_s=0.002']), 'analytic'); "
             "simulate(load('ch6-channel', ['duration_s=0.002']), 'analytic'); print(time.perf_counter() - t0)")
+    lazy = "import time; t0 = time.perf_counter(); " + runs
+    parallel = ("import time; t0 = time.perf_counter(); from snake_mj.precompile import warm; "
+                "warm(['ch2-baseline', 'ch6-channel'], ['analytic'], workers=2); " + runs)
     out = {}
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for label in ("cold_compile_s", "cached_start_s"):
-            r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
-            out[label] = float(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else float("nan")
+    for labels, code in ((("cold_compile_s", "cached_start_s"), lazy), (("parallel_compile_s",), parallel)):
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            for label in labels:
+                r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+                out[label] = float(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else float("nan")
     return out
 
 
@@ -258,7 +275,7 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "ratio_to_numpy", "ratio_to_baseline",
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "solver_iterations", "ratio_to_numpy", "ratio_to_baseline",
             "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
@@ -268,7 +285,8 @@ def table(result: dict[str, Any]) -> str:
     for k, d in scaling_ratios(rows).items():
         lines.append(f"scaling {k}: cost(n)/cost(10) = " + ", ".join(f"n={n}: {v:.3g}" for n, v in d.items()))
     s = result["startup"]
-    lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, {s['cached_start_s']:.2f} s cached")
+    lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, {s['cached_start_s']:.2f} s cached, "
+                 f"{s['parallel_compile_s']:.1f} s with an empty cache compiled in two processes (snake-mj compile)")
     return "\n".join(lines)
 
 

@@ -358,7 +358,36 @@ def _add_bench(sub) -> None:
     p.set_defaults(func=cmd_bench)
 
 
-_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench]
+def cmd_compile(args: argparse.Namespace) -> int:
+    import time
+
+    from snake_mj import precompile
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be at least 1")
+    engines = ENGINES if args.engine == "both" else (args.engine,)
+    t0 = time.perf_counter()
+    rows = precompile.warm(args.scenarios or None, engines, args.workers)
+    failed = [r for r in rows if r["status"] != "ok"]
+    if not args.quiet:
+        for r in rows:
+            what = r.get("error") or (", ".join(r["compiled"]) if r["compiled"] else "nothing new")
+            print(f"{r['scenario']:<24} {r['engine']:<8} {r['part']:<5} {r['seconds']:6.2f} s  {r['status']}: {what}")
+    print(f"snake-mj compile: {len(rows)} warm-up runs in {time.perf_counter() - t0:.1f} s, {len(failed)} failed")
+    return 1 if failed else EXIT_OK
+
+
+def _add_compile(sub) -> None:
+    p = sub.add_parser("compile", help="compile the numba kernels of scenarios into the on-disk cache, in "
+                       "parallel processes (scripts/setup.sh runs it once for the whole catalogue)")
+    p.add_argument("scenarios", nargs="*", help="catalog names or TOML paths (default: the whole catalogue)")
+    p.add_argument("--engine", choices=("mujoco", "analytic", "both"), default="both")
+    p.add_argument("--workers", type=int, help="processes (default: the CPU count)")
+    p.add_argument("--quiet", action="store_true", help="only the summary line")
+    p.set_defaults(func=cmd_compile)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench, _add_compile]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -227,6 +227,8 @@ def test_bench_case_rows_have_their_baselines() -> None:
         assert r["status"] == "completed" and r["steps"] == 200 and r["per_step_us"] > 0 and r["peak_rss_mb"] > 0
     assert m["floor_per_step_us"] > 0 and m["ratio_to_floor"] == pytest.approx(m["per_step_us"] / m["floor_per_step_us"])
     assert m["ratio_to_numpy"] is None and a["ratio_to_floor"] is None
+    # the replay's solver iterations: CG on 20 ground contacts iterates every step (about 2.5 for C1)
+    assert 1.0 <= m["solver_iterations"] <= 100 and a["solver_iterations"] is None
     assert a["ratio_to_numpy"] == pytest.approx(a["numpy_per_step_us"] / a["per_step_us"])
     rows = [dict(r, group="scaling", n=n, per_step_us=c) for r, n, c in ((m, 10, 2.0), (m, 20, 3.0))]
     assert scaling_ratios(rows) == {"ch2-baseline-mujoco": {10: 1.0, 20: 1.5}}

@@ -1,0 +1,78 @@
+"""``snake-mj compile`` (snake_mj.precompile): the warm-up jobs, their families, and the proof that
+it works: a run in a fresh process after :func:`warm` compiles nothing (numba's compile events).
+No timing assertions (the start-up times are measured by ``snake-mj bench``)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from snake_mj.cli import main
+from snake_mj.precompile import Job, plan, run_job, warm
+from snake_mj.scenarios import ENGINES
+
+
+def test_plan_has_one_job_per_kernel_set_and_groups_shared_kernels() -> None:
+    fams = plan(["ch2-baseline", "ch2-smc", "ch6-channel", "ch3-tdc", "ch4-artdc", "gait"], ENGINES)
+    jobs = [j for f in fams for j in f]
+    assert len(jobs) == len(set(jobs))
+    plants = {(j.scenario, j.engine) for j in jobs if j.part == "plant"}
+    # one plant job per robot kind and engine: ch2-smc's planar plants are ch2-baseline's
+    assert plants == {("ch2-baseline", "analytic"), ("ch2-baseline", "mujoco"), ("ch6-channel", "analytic"),
+                      ("ch6-channel", "mujoco")}
+    loops = [j.scenario for j in jobs if j.part == "loop"]
+    assert sorted(loops) == sorted(["ch2-baseline", "ch2-smc", "ch6-channel", "ch3-tdc", "ch4-artdc", "gait"])
+    as_sets = [{(j.scenario, j.part) for j in f} for f in fams]
+    # C1, C2 and C8 call controllers/c1_kernel.py, C4 and C5 controllers/tdc.py: one process each,
+    # the compiled controllers first
+    assert as_sets[0] == {("ch2-baseline", "loop"), ("ch2-smc", "loop"), ("ch6-channel", "loop")}
+    assert as_sets[1] == {("ch3-tdc", "loop"), ("ch4-artdc", "loop")}
+    assert {("ch2-baseline", "plant"), ("ch6-channel", "plant")} in as_sets  # the analytic plants: one RK4 kernel
+    assert as_sets[-1] == {("gait", "loop")}  # no compiled controller kernel: last
+    with pytest.raises(ValueError, match="warp"):
+        plan(["gait"], ["warp"])
+
+
+def test_a_failing_job_is_a_row_with_its_reason() -> None:
+    r = run_job(Job("no-such-scenario", "analytic", "loop"))
+    assert r["status"] == "failed" and "no-such-scenario" in r["error"] and r["compiled"] == []
+    with pytest.raises(ValueError, match="workers"):
+        warm(["gait"], ["analytic"], workers=0)
+
+
+def test_a_run_after_warm_compiles_nothing(tmp_path) -> None:
+    """Warm ch2-baseline on both engines into an empty cache (two processes), then run it in a
+    fresh process: numba reports no compilation, so every kernel had the argument types of a real
+    run. The plant's kernels and the controller's were compiled by different jobs."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    warm_code = ("import json; from snake_mj.precompile import warm; "
+                 "print(json.dumps(warm(['ch2-baseline'], ['analytic', 'mujoco'], workers=2)))")
+    r = subprocess.run([sys.executable, "-c", warm_code], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout.strip().splitlines()[-1])
+    assert [row["status"] for row in rows] == ["ok"] * 3
+    by_part = {(row["engine"], row["part"]): set(row["compiled"]) for row in rows}
+    assert "c1_kernel" in by_part["analytic", "loop"] and "advance_checked" not in by_part["analytic", "loop"]
+    assert "advance_checked" in by_part["analytic", "plant"] and "c1_kernel" not in by_part["analytic", "plant"]
+    assert "chain_read_checked" in by_part["mujoco", "plant"]
+    run_code = (
+        "import json; from numba.core import event\n"
+        "from snake_mj.api import simulate; from snake_mj.scenarios import load\n"
+        "with event.install_recorder('numba:compile') as rec:\n"
+        "    st = [simulate(load('ch2-baseline', ['duration_s=0.05']), e).status for e in ('analytic', 'mujoco')]\n"
+        "print(json.dumps([st, sorted({ev.data['dispatcher'].py_func.__qualname__ for _, ev in rec.buffer})]))\n")
+    r = subprocess.run([sys.executable, "-c", run_code], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    status, compiled = json.loads(r.stdout.strip().splitlines()[-1])
+    assert status == ["completed", "completed"] and compiled == []
+
+
+def test_cli_compile(capsys) -> None:
+    assert main(["compile", "gait", "--engine", "analytic", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "gait" in out and "plant" in out and "loop" in out and "0 failed" in out
+    assert main(["compile", "gait", "--workers", "0"]) == 2
