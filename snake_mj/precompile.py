@@ -43,16 +43,16 @@ class Job:
     part: str
 
 
-def _family(job: Job) -> tuple[int, str]:
-    """(rank, name): jobs of one family share compiled kernels and run in one process; rank 0
-    for the controllers with compiled kernels (the largest compilations: C4/C5's alone is 15 s
-    here), 1 for the plants, 2 for the controllers without, so that the big ones start first."""
+def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
+    """(rank, name) of a job on scenario ``sc``: jobs of one family share compiled kernels and run
+    in one process; rank 0 for the controllers with compiled kernels (the largest compilations:
+    C4/C5's alone is 15 s here), 1 for the plants, 2 for the controllers without, so that the big
+    ones start first."""
     from snake_mj import build
-    from snake_mj.scenarios import load
 
-    if job.part == "plant":
-        return 1, f"plant:{job.engine}"
-    cls = build.controller_class(load(job.scenario).controller_kind)
+    if part == "plant":
+        return 1, f"plant:{engine}"
+    cls = build.controller_class(sc.controller_kind)
     return (0, f"controller:{cls.kernel_family}") if cls.kernel_family else (2, f"controller:{cls.kind}")
 
 
@@ -80,8 +80,7 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
                 if key in seen:
                     continue
                 seen.add(key)
-                job = Job(name, engine, part)
-                families.setdefault(_family(job), []).append(job)
+                families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
 
 
