@@ -120,14 +120,13 @@ def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
     # write the pair parameters only in the steps where the plant changed them (as it does)
     new_f = [k == 0 or not np.array_equal(F[k], F[k - 1]) for k in range(steps)]
     new_s = [k == 0 or not np.array_equal(S[k], S[k - 1]) for k in range(steps)]
-    out = []
-    for timed in (True, False):
+
+    def replay(step) -> float:  # seconds per control step, ``step`` called for every mj_step
         plant = build.make_plant(sc, engine)
         plant.reset(build.initial_state(sc))
         m, d = plant.model, plant.data
         act, n_sub = plant.act, plant.n_sub
         pf, ps = m.pair_friction, m.pair_solref
-        niter = 0
         t0 = time.perf_counter()
         for k in range(steps):
             if new_f[k]:
@@ -136,11 +135,19 @@ def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
                 ps[:] = S[k]
             d.ctrl[act] = tau[k]
             for _ in range(n_sub):
-                mujoco.mj_step(m, d)
-                if not timed:
-                    niter += int(d.solver_niter[0])
-        out.append((time.perf_counter() - t0) / max(steps, 1) if timed else niter / max(steps * n_sub, 1))
-    return out[0], out[1]
+                step(m, d)
+        return (time.perf_counter() - t0) / max(steps, 1)
+
+    niter = [0, 0]  # iterations, physics steps
+
+    def counted(m, d) -> None:
+        mujoco.mj_step(m, d)
+        niter[0] += int(d.solver_niter[0])
+        niter[1] += 1
+
+    floor = replay(mujoco.mj_step)
+    replay(counted)
+    return floor, niter[0] / max(niter[1], 1)
 
 
 def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
@@ -174,7 +181,8 @@ def run_case(case: Case) -> dict[str, Any]:
         row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
                    controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
                    real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
-                   floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None, ratio_to_numpy=None)
+                   floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
+                   ratio_to_numpy=None)
         if rec is not None:
             floor, niter = _floor(sc, case.engine, rec)
             row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor, solver_iterations=niter)
@@ -275,8 +283,8 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "solver_iterations", "ratio_to_numpy", "ratio_to_baseline",
-            "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb")
+    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "solver_iterations", "ratio_to_numpy",
+            "ratio_to_baseline", "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
     for r in rows:
@@ -286,7 +294,8 @@ def table(result: dict[str, Any]) -> str:
         lines.append(f"scaling {k}: cost(n)/cost(10) = " + ", ".join(f"n={n}: {v:.3g}" for n, v in d.items()))
     s = result["startup"]
     lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, {s['cached_start_s']:.2f} s cached, "
-                 f"{s['parallel_compile_s']:.1f} s with an empty cache compiled in two processes (snake-mj compile)")
+                 f"{s['parallel_compile_s']:.1f} s with an empty cache compiled in two processes "
+                 "(snake-mj compile)")
     return "\n".join(lines)
 
 

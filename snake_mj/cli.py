@@ -363,11 +363,12 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     from snake_mj import precompile
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers {args.workers}: must be at least 1")
     engines = ENGINES if args.engine == "both" else (args.engine,)
     t0 = time.perf_counter()
-    rows = precompile.warm(args.scenarios or None, engines, args.workers)
+    try:
+        rows = precompile.warm(args.scenarios or None, engines, args.workers)
+    except ValueError as e:  # the settings, checked in one place (precompile.warm)
+        raise InputError(str(e)) from None
     failed = [r for r in rows if r["status"] != "ok"]
     if not args.quiet:
         for r in rows:

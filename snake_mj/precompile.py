@@ -125,12 +125,13 @@ def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
          workers: int | None = None) -> list[dict[str, Any]]:
     """Compile the kernels of ``scenarios`` on ``engines`` into numba's cache, one family per
     process, ``workers`` processes at a time (default: the CPU count, at most one per family).
-    Returns one row per job (see :func:`run_job`)."""
+    Returns one row per job (see :func:`run_job`). Raises ValueError for a bad ``workers`` or
+    engine, before any work."""
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers = {workers!r}: must be at least 1")
     families = plan(scenarios, engines)
     if not families:
         return []
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers = {workers!r}: must be at least 1")
     workers = min(workers or os.cpu_count() or 1, len(families))
     if workers == 1:
         return [r for f in families for r in _run_family(f)]
