@@ -106,10 +106,9 @@ class ChannelBaselineController(Controller):
     def step(self, meas: Measurement) -> ControlOutput:
         c, m = self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
-        loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         if self._fused is not None:  # f_v = f2 of the nominal loads (the state form)
-            lv = np.concatenate([loads[0], loads[1], np.broadcast_to(loads[2], loads[0].shape)])
-            return self._fused(meas, c, lv, False, False)
+            return self._fused(meas, c, self.k.channel_loads(m, x), False, False)
+        loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         t = self.k.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
         # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads

@@ -350,8 +350,7 @@ class ChannelFlatARCController(FlatController):
         return ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(), p))
 
     def _loads_vector(self, meas: Measurement) -> np.ndarray:
-        Fx, Fy, te = self.model.loads(np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
-        return np.concatenate((Fx, Fy, te))
+        return self.k.channel_loads(self.model, np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])

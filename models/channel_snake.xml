@@ -28,23 +28,23 @@
       <joint name="root_y" class="/" type="slide" axis="0 1 0" limited="false"/>
       <joint name="root_yaw" class="/" type="hinge" axis="0 0 1" limited="false"/>
       <body name="link_9" pos="-0.2 0 0">
-        <joint name="joint_9" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+        <joint name="joint_9" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
         <body name="link_8" pos="-0.2 0 0">
-          <joint name="joint_8" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+          <joint name="joint_8" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
           <body name="link_7" pos="-0.2 0 0">
-            <joint name="joint_7" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+            <joint name="joint_7" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
             <body name="link_6" pos="-0.2 0 0">
-              <joint name="joint_6" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+              <joint name="joint_6" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
               <body name="link_5" pos="-0.2 0 0">
-                <joint name="joint_5" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+                <joint name="joint_5" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
                 <body name="link_4" pos="-0.2 0 0">
-                  <joint name="joint_4" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+                  <joint name="joint_4" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
                   <body name="link_3" pos="-0.2 0 0">
-                    <joint name="joint_3" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+                    <joint name="joint_3" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
                     <body name="link_2" pos="-0.2 0 0">
-                      <joint name="joint_2" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+                      <joint name="joint_2" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
                       <body name="link_1" pos="-0.2 0 0">
-                        <joint name="joint_1" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0.4"/>
+                        <joint name="joint_1" class="/" type="hinge" pos="0.1 0 0" axis="0 0 1" limited="false" damping="0"/>
                         <inertial pos="0 0 0" mass="1" diaginertia="0.0026 0.0026 0.0026"/>
                         <geom name="ellipse_1" class="/" type="ellipsoid" contype="0" conaffinity="0" size="0.1 0.02 0.02" material="link" mass="0" margin="0.001"/>
                       </body>
@@ -80,26 +80,26 @@
     <site name="heading_ref" class="/" type="box" group="2" pos="0.075 0 -0.0194" size="0.004 50 0.0005" rgba="0.1 0.9 0.3 0.8"/>
   </worldbody>
   <contact>
-    <pair name="wall_left_1" class="/" geom1="ellipse_1" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_1" class="/" geom1="ellipse_1" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_2" class="/" geom1="ellipse_2" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_2" class="/" geom1="ellipse_2" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_3" class="/" geom1="ellipse_3" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_3" class="/" geom1="ellipse_3" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_4" class="/" geom1="ellipse_4" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_4" class="/" geom1="ellipse_4" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_5" class="/" geom1="ellipse_5" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_5" class="/" geom1="ellipse_5" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_6" class="/" geom1="ellipse_6" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_6" class="/" geom1="ellipse_6" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_7" class="/" geom1="ellipse_7" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_7" class="/" geom1="ellipse_7" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_8" class="/" geom1="ellipse_8" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_8" class="/" geom1="ellipse_8" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_9" class="/" geom1="ellipse_9" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_9" class="/" geom1="ellipse_9" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_left_10" class="/" geom1="ellipse_10" geom2="wall_left" condim="3" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
-    <pair name="wall_right_10" class="/" geom1="ellipse_10" geom2="wall_right" condim="3" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_1" class="/" geom1="ellipse_1" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_1" class="/" geom1="ellipse_1" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_2" class="/" geom1="ellipse_2" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_2" class="/" geom1="ellipse_2" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_3" class="/" geom1="ellipse_3" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_3" class="/" geom1="ellipse_3" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_4" class="/" geom1="ellipse_4" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_4" class="/" geom1="ellipse_4" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_5" class="/" geom1="ellipse_5" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_5" class="/" geom1="ellipse_5" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_6" class="/" geom1="ellipse_6" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_6" class="/" geom1="ellipse_6" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-937.9843788 -0.3778636153" solreffriction="-0.2541083742 -2.541083742" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_7" class="/" geom1="ellipse_7" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_7" class="/" geom1="ellipse_7" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-938.2691206 -0.3779783225" solreffriction="-0.2541855133 -2.541855133" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_8" class="/" geom1="ellipse_8" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_8" class="/" geom1="ellipse_8" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-941.0017272 -0.3790791432" solreffriction="-0.254925801 -2.54925801" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_9" class="/" geom1="ellipse_9" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_9" class="/" geom1="ellipse_9" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-966.9412264 -0.3895287767" solreffriction="-0.2619530438 -2.619530438" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_left_10" class="/" geom1="ellipse_10" geom2="wall_left" condim="1" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
+    <pair name="wall_right_10" class="/" geom1="ellipse_10" geom2="wall_right" condim="1" friction="0.5 0.5 0 0 0" solref="-1213.144442 -0.4887108518" solreffriction="-0.3286517012 -3.286517012" solimp="0.000149113845 0.0005 0.014716615 0.01 12" margin="0.001"/>
   </contact>
   <actuator>
     <motor name="motor_1" class="/" ctrllimited="false" gear="1" joint="joint_1"/>

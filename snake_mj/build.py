@@ -49,7 +49,7 @@ def channel_params(sc: Scenario) -> ChannelParams:
         return ChannelParams(a=c["a_m"], b=sc["robot"]["link_length_m"] / 2, width=c["width_m"],
                              modulus=c["modulus_pa"], poisson=c["poisson"], r_rub=c["r_rub_m"],
                              mu_fric=c["mu_fric"], mu_tau=c["mu_tau"], k_con=c["k_con"], k_fric=c["k_fric"],
-                             wall_law=sc["friction"]["wall"], eps_slip=c["eps_slip_mps"])
+                             wall_law=sc["friction"]["wall"], eps_slip=c["eps_slip_mps"], damping=c["damping"])
     except ParameterError as e:
         raise ScenarioError(e.field, str(e)) from None
 

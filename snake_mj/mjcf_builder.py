@@ -20,8 +20,10 @@ aligned with the link, whose plane contact frame keeps its first tangent along t
 ``contact="capsule"`` (the full capsule: two contacts near the link ends).
 
 Channel model: ellipsoid links, two wall planes at x = 0 and x = d, no gravity and no floor (the
-book's channel has no ground friction, so nothing must touch a floor), joint damping μ_τ, and
-wall pairs whose softness follows the Hertz law of book eqs. 6.8-6.10 (see :mod:`snake_mj.contact_fit`).
+book's channel has no ground friction, so nothing must touch a floor), joint damping μ_τ when the
+damping has the joint form (the link form is a torque the plant applies), and wall pairs whose
+softness follows the Hertz law of book eqs. 6.8-6.10 (see :mod:`snake_mj.contact_fit`), frictionless
+when the plant applies the wall law itself (``wall_friction = "applied"``, the default).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
 
 CONTACT_OPTIONS = ("point", "capsule")
 VERTICAL_OPTIONS = ("per_link", "root")
+WALL_FRICTION_OPTIONS = ("applied", "native")
+"""How the MuJoCo channel realizes wall friction (:class:`ChannelMJCF`)."""
 POINT_HALF_LENGTH = 1e-4
 """Half length (m) of the collision capsule of ``contact="point"``."""
 
@@ -229,6 +233,11 @@ class ChannelMJCF:
             that the force follows the Hertz law exactly at every penetration
             (:func:`snake_mj.contact_fit.secant_solref`); the XML keeps the static fit.
         margin: contact margin (m); contact engages within r_rub of the wall (book eqs. 6.8-6.9).
+        wall_friction: ``"applied"`` (default): the wall pairs are frictionless (``condim`` 1) and
+            the plant applies the configured wall law (:meth:`ChannelModel.wall_friction`) as an
+            external force on each link every physics step, from MuJoCo's normal force and the
+            slip of the contact point; ``"native"``: MuJoCo's own friction cone (``condim`` 3,
+            the coefficient set from the slip direction every step), which can only resist slip.
     """
 
     thickness: float = 0.02
@@ -243,12 +252,16 @@ class ChannelMJCF:
     iterations: int = 100
     tolerance: float = 1e-10
     integrator: str = "Euler"
+    wall_friction: str = "applied"
 
     def __post_init__(self) -> None:
         for name in ("thickness", "timestep", "tolerance"):
             v = getattr(self, name)
             if not (v > 0) or not math.isfinite(v):
                 raise ParameterError(f"mujoco.{name}", v, "must be a positive finite number")
+        if self.wall_friction not in WALL_FRICTION_OPTIONS:
+            raise ParameterError("mujoco.wall_friction", self.wall_friction,
+                                 f"must be one of {WALL_FRICTION_OPTIONS}")
 
 
 def build_channel(
@@ -295,11 +308,14 @@ def build_channel(
                               size=[channel.b, channel.a, opts.thickness], contype=0, conaffinity=0,
                               material=mat, mass=0, margin=margin))
 
-    _chain(root, robot, geom, lift=None, damping=channel.mu_tau, z0=0.0)
+    # the link form of the damping (−μ_τ θ̇ on each link) is an applied body torque (the plant's);
+    # MuJoCo's joint damping realizes the joint form
+    _chain(root, robot, geom, lift=None, damping=channel.mu_tau if channel.damping == "joint" else 0.0, z0=0.0)
+    condim = 1 if opts.wall_friction == "applied" else 3
     for g in sorted(links, key=lambda g: int(g.name.split("_")[1])):
         i = int(g.name.split("_")[1])
         for side, wall in (("left", left), ("right", right)):
-            root.contact.add("pair", name=f"wall_{side}_{i}", geom1=g, geom2=wall, condim=3,
+            root.contact.add("pair", name=f"wall_{side}_{i}", geom1=g, geom2=wall, condim=condim,
                              friction=[channel.mu_fric, channel.mu_fric, 0.0, 0.0, 0.0],
                              solref=list(opts.wall_solref), solimp=list(opts.wall_solimp), margin=margin,
                              solreffriction=list(opts.wall_solreffriction))
@@ -373,5 +389,5 @@ def compile_model(root):
     return mujoco.MjModel.from_xml_string(to_xml(root))
 
 
-__all__ = ["CONTACT_OPTIONS", "ChannelMJCF", "PlanarMJCF", "VERTICAL_OPTIONS", "build_channel",
+__all__ = ["CONTACT_OPTIONS", "WALL_FRICTION_OPTIONS", "ChannelMJCF", "PlanarMJCF", "VERTICAL_OPTIONS", "build_channel",
            "build_drag_probe", "build_planar", "compile_model", "to_xml"]

@@ -16,6 +16,7 @@ Units are SI throughout:
 | ``ChannelParams.r_rub`` | r_rub | m | 1e-3 |
 | ``ChannelParams.mu_fric`` | μ_fric | 1 | 0.5 |
 | ``ChannelParams.mu_tau`` | μ_τ | N m s/rad | 0.4 |
+| ``ChannelParams.damping`` | | | ``"link"`` (−μ_τ θ̇ on each link, eq. 6.22; also ``"joint"``) |
 | ``ChannelParams.k_con`` / ``k_fric`` | | 1/m, s/m | 1000, 150 |
 | ``ChannelParams.wall_law`` | | | ``"book"`` (also ``"coulomb"``, ``"ratchet"``) |
 | ``ChannelParams.eps_slip`` | | m/s | 1e-4 (slip regularization of ``"ratchet"``) |
@@ -38,6 +39,10 @@ GRAVITY = 9.81
 OFFSETS = ("neck", "all")
 GROUND_LAWS = ("viscous", "coulomb")
 WALL_LAWS = ("book", "coulomb", "ratchet")
+DAMPING_FORMS = ("link", "joint")
+"""Where the channel's viscous damping μ_τ acts: ``"link"`` on each link's absolute rate,
+−μ_τ θ̇_i (book eqs. 6.22-6.23 as printed), or ``"joint"`` on the joint rates, −Dᵀ μ_τ D θ̇ (a
+joint damper: it does not resist a rigid rotation of the whole snake)."""
 
 
 class FrictionWarning(UserWarning):
@@ -158,6 +163,7 @@ class ChannelParams:
     k_fric: float = 150.0
     wall_law: str = "book"
     eps_slip: float = 1e-4
+    damping: str = "link"
 
     def __post_init__(self) -> None:
         p = "channel"
@@ -176,6 +182,8 @@ class ChannelParams:
             )
         if self.wall_law not in WALL_LAWS:
             raise ParameterError(f"{p}.wall_law", self.wall_law, f"must be one of {WALL_LAWS}")
+        if self.damping not in DAMPING_FORMS:
+            raise ParameterError(f"{p}.damping", self.damping, f"must be one of {DAMPING_FORMS}")
 
     @property
     def e_star(self) -> float:
@@ -209,6 +217,7 @@ BOOK_CHANNEL = ChannelParams()
 __all__ = [
     "BOOK_CHANNEL",
     "ChannelParams",
+    "DAMPING_FORMS",
     "FrictionWarning",
     "GRAVITY",
     "GaitParams",

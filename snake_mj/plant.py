@@ -187,6 +187,13 @@ class MujocoPlant(Plant):
     def _before_step(self) -> None:
         """Per-control-step model updates before the physics steps (none here)."""
 
+    def _advance_physics(self) -> None:
+        """The physics steps of one control period (a plant that acts between physics steps
+        overrides this)."""
+        m, d = self.model, self.data
+        for _ in range(self.n_sub):
+            mujoco.mj_step(m, d)
+
     def _controls(self, tau: np.ndarray):
         """The actuator controls of the saturated input (default: the input itself)."""
         return tau
@@ -209,10 +216,8 @@ class MujocoPlant(Plant):
     def step(self, tau: np.ndarray) -> np.ndarray:
         tau = self.saturate(tau)
         self._before_step()
-        m, d = self.model, self.data
-        d.ctrl[self._ctrl] = self._controls(tau)
-        for _ in range(self.n_sub):
-            mujoco.mj_step(m, d)
+        self.data.ctrl[self._ctrl] = self._controls(tau)
+        self._advance_physics()
         self.time += self.control_dt
         self._after_step()
         if not self._state_bounded():
@@ -318,12 +323,8 @@ class SnakeMujocoPlant(MujocoPlant):
         clip_write(tau, self.torque_limit, self._ctrl_buf, self.act, applied)  # = saturate, then ctrl[act] = τ
         tau = applied
         self._before_step()
-        m, d = self.model, self.data
-        if self.n_sub == 1:
-            mujoco.mj_step(m, d)
-        else:
-            for _ in range(self.n_sub):
-                mujoco.mj_step(m, d)
+        d = self.data
+        self._advance_physics()
         self.time += self.control_dt
         pose = self.pose
         x = np.empty(self._nx)  # compiled calls write into arrays allocated here (boxing one costs ~1 µs)
@@ -512,12 +513,28 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
 class MujocoChannelPlant(SnakeMujocoPlant):
     """The MuJoCo snake of ellipsoid links between two walls (book ch. 6); no ground friction.
 
+    MuJoCo computes the wall normal forces (soft contacts whose stiffness follows the Hertz law,
+    :mod:`snake_mj.contact_fit`). What acts along the wall depends on ``channel_mjcf.wall_friction``:
+
+    - ``"applied"`` (default): the wall pairs are frictionless, and before every physics step each
+      link gets the configured wall law (:meth:`ChannelModel.wall_friction`: ``book``, ``ratchet``
+      or ``coulomb``) as an external force along +Y at its extreme point, with the moment of that
+      force about the link CM. Its magnitude uses MuJoCo's own normal force of the link's wall
+      contact at the previous physics step and the slip of the material point at the extreme point
+      now, ``v_c = Ẏ_i + θ̇_i (x_c − X_i)``. So MuJoCo realizes the book's active law (a forward push
+      at zero slip), which no friction cone can.
+    - ``"native"``: MuJoCo's friction cone, its coefficient set from the slip direction before
+      every physics step, ``μ (1 − tanh(k v_c))`` (the physical skin: it only resists slip).
+
+    The damping of the link form (``channel.damping = "link"``, −μ_τ θ̇_i on each link) is an
+    applied body torque every physics step; the joint form is MuJoCo's joint damping (in the MJCF).
+
     Args:
         robot: robot parameters (Table 6.1 by default).
         control_dt: control period (s), a whole multiple of the physics step.
         channel: channel parameters (Table 6.1).
-        channel_mjcf: channel MJCF options (by default the Hertz wall fit and the per-step
-            stiffness schedule).
+        channel_mjcf: channel MJCF options (by default the Hertz wall fit, the per-step
+            stiffness schedule and the applied wall law).
     """
 
     kind = "channel"
@@ -548,30 +565,66 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         if self.opts.hertz_schedule:
             d = contact_fit.SCHEDULE_IMPEDANCE
             m.pair_solimp[:, 0] = m.pair_solimp[:, 1] = d
-        self._slip_mu = c.wall_law in ("book", "ratchet")  # MuJoCo: Coulomb with a slip-direction coefficient
+        self._applied = self.opts.wall_friction == "applied"
+        # native cone: Coulomb with a slip-direction coefficient for the laws that have one
+        self._slip_mu = not self._applied and c.wall_law in ("book", "ratchet")
+        self._link_damping = c.damping == "link"
         self._pair_friction, self._pair_solref = m.pair_friction, m.pair_solref
         an = self.analytic
         self._Nt, self._l, self._aa, self._bb = an.ops.Nt, an.l, c.a * c.a, c.b * c.b
         self._sides = np.array([[-1.0], [1.0]])  # X ∓ w = X + (∓1) w exactly
         self._neg_inv = -self._inv  # P (1 − d)(−Â)/x = −(P (1 − d) Â / x) exactly (IEEE is sign-symmetric)
+        # wall side of each geom (0 left, 1 right, −1 neither), for the normal forces of the contacts
+        self._geom_side = np.full(m.ngeom, -1)
+        for side, name in enumerate(("wall_left", "wall_right")):
+            self._geom_side[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)] = side
+        self._xfrc = self.data.xfrc_applied
+        self._acts_per_physics_step = self._applied or self._link_damping or self.opts.hertz_schedule or self._slip_mu
+        if kernels == "numba":  # the same work as one compiled call (snake_mj._channel_kernel)
+            from snake_mj._channel_kernel import wall_parameters
+
+            self._wall_prm = wall_parameters(
+                half_length=an.l, a=c.a, b=c.b, width=c.width, r_rub=c.r_rub, k_con=c.k_con, hertz_c=an.hertz_c,
+                mu_fric=c.mu_fric, k_fric=c.k_fric, eps_slip=c.eps_slip, mu_tau=c.mu_tau, wall_law=c.wall_law,
+                link_damping=self._link_damping, applied=self._applied, schedule=self.opts.hertz_schedule,
+                slip_mu=self._slip_mu, schedule_floor=contact_fit.SCHEDULE_FLOOR_M,
+                schedule_impedance=contact_fit.SCHEDULE_IMPEDANCE)
+            self._Nt_c = np.ascontiguousarray(self._Nt, dtype=np.float64)
+            self._body_c = np.ascontiguousarray(self.body, dtype=np.int64)
+            self._pairs_c = np.ascontiguousarray(self._pairs, dtype=np.int64)
+            self._neg_inv_c = np.ascontiguousarray(self._neg_inv, dtype=np.float64)
+            self._g2l = np.ascontiguousarray(self.geom_to_link, dtype=np.int64)
+            self._gside = np.ascontiguousarray(self._geom_side, dtype=np.int64)
 
     def reset(self, state: BookState) -> None:
         super().reset(state)
-        if not self._slip_mu:
+        if not (self._slip_mu or self._applied):
             self._pair_friction[self._pairs, :2] = self.channel.mu_fric  # constant: set once
         if self.opts.hertz_schedule:  # both columns once; per step only the stiffness changes
-            g, _ = self._wall_gaps_slips()
+            g = self._wall_kinematics()[0]
             self._pair_solref[self._pairs.ravel()] = contact_fit.secant_solref(self.analytic, g.ravel(),
                                                                              self._inv.ravel())
+        self._xfrc[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)  # the normal forces of the scheduled walls at t = 0
         self._update_walls()
+
+    def _advance_physics(self) -> None:
+        if not self._acts_per_physics_step:
+            super()._advance_physics()
+            return
+        m, d = self.model, self.data
+        for k in range(self.n_sub):
+            if k:  # the control step's first update ran in _before_step
+                self._update_walls()
+            mujoco.mj_step(m, d)
 
     def _before_step(self) -> None:
         self._update_walls()
 
-    def _wall_gaps_slips(self) -> tuple[np.ndarray, np.ndarray]:
-        """Gap g and slip velocity v (+Y) of each link's extreme point, 2 × n (left wall row,
-        right wall row): ``ChannelModel.wall_contacts``' g_l, g_r, v_l, v_r in the same
-        floating-point operations, without the forces (a test checks it)."""
+    def _wall_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Gap g, slip velocity v (+Y) and moment arm x_c − X of each link's extreme point, 2 × n
+        (left wall row, right wall row), and θ̇: ``ChannelModel.wall_contacts``' g_l, g_r, v_l, v_r
+        in the same floating-point operations, without the forces (a test checks it)."""
         d = self.data
         theta, p, theta_dot, p_dot, c, s = self.pose._read(d.qpos, d.qvel)
         Nt, l = self._Nt, self._l
@@ -581,8 +634,26 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         ext = X + self._sides * w  # [x_l; x_r]
         g = ext.copy()
         g[1] = self.channel.width - ext[1]
-        v = Yd + theta_dot * (ext - X)
-        return g, v
+        arm = ext - X
+        v = Yd + theta_dot * arm
+        return g, v, arm, theta_dot
+
+    def wall_normals(self) -> np.ndarray:
+        """MuJoCo's normal force (N, ≥ 0) of each link's contact with each wall at the last physics
+        step, 2 × n (left wall row, right wall row)."""
+        d = self.data
+        out = np.zeros((2, self.n))
+        if d.ncon == 0:
+            return out
+        con = d.contact
+        l1 = self.geom_to_link[con.geom1]
+        link = np.where(l1 >= 0, l1, self.geom_to_link[con.geom2])
+        s1 = self._geom_side[con.geom1]
+        side = np.where(s1 >= 0, s1, self._geom_side[con.geom2])
+        adr = con.efc_address
+        ok = (link >= 0) & (side >= 0) & (adr >= 0)
+        np.add.at(out, (side[ok], link[ok]), d.efc_force[adr[ok]])
+        return out
 
     def _scheduled_stiffness(self, g: np.ndarray) -> np.ndarray:
         """The stiffness column −k of :func:`contact_fit.secant_solref` at the gaps g, in its
@@ -593,19 +664,37 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         return P * (1.0 - contact_fit.SCHEDULE_IMPEDANCE) * self._neg_inv / x
 
     def _update_walls(self) -> None:
-        """Per control step: each link-wall friction coefficient from its contact point's slip
-        direction (wall laws ``book``, ``ratchet``; constant otherwise, set at reset) and, with
-        ``hertz_schedule``, each pair's stiffness from its penetration (see
-        :mod:`snake_mj.contact_fit`)."""
-        if not (self.opts.hertz_schedule or self._slip_mu):
+        """Before every physics step: with ``hertz_schedule`` each pair's stiffness from its
+        penetration (:mod:`snake_mj.contact_fit`); the wall law as applied forces and moments
+        (``"applied"``) or each pair's friction coefficient from its contact point's slip direction
+        (``"native"``, laws ``book`` and ``ratchet``); the link-form damping torque."""
+        if not self._acts_per_physics_step:
             return
-        g, v = self._wall_gaps_slips()
+        if self.kernels == "numba":
+            from snake_mj._channel_kernel import update_walls
+
+            d = self.data
+            con = d.contact
+            update_walls(self._qpos, self._qvel, self.pose._read_adr, self.pose._lNt, self._Nt_c, self._wall_prm,
+                         con.geom, con.efc_address, d.efc_force, self._g2l, self._gside, self._body_c, self._pairs_c,
+                         self._neg_inv_c, self._xfrc, self._pair_solref, self._pair_friction)
+            return
+        g, v, arm, theta_dot = self._wall_kinematics()
         if self.opts.hertz_schedule:
             self._pair_solref[self._pairs, 0] = self._scheduled_stiffness(g)
-        if self._slip_mu:
-            c = self.channel
-            mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * v))
-            self._pair_friction[self._pairs, :2] = mu[..., None]
+        c = self.channel
+        moment = -c.mu_tau * theta_dot if self._link_damping else 0.0
+        if self._applied:
+            C = self.analytic.wall_friction(self.wall_normals(), v)
+            xf = self._xfrc
+            xf[self.body, 1] = C[0] + C[1]
+            xf[self.body, 5] = arm[0] * C[0] + arm[1] * C[1] + moment
+        else:
+            if self._link_damping:
+                self._xfrc[self.body, 5] = moment
+            if self._slip_mu:
+                mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * v))
+                self._pair_friction[self._pairs, :2] = mu[..., None]
 
     def health(self) -> Health:
         normals = self.contact_normals()

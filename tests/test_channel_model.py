@@ -90,10 +90,12 @@ def _wavy_state(m: ChannelModel, rng, amp: float = 0.35) -> np.ndarray:
     return x
 
 
-@pytest.mark.parametrize("wall", ["book", "coulomb"])
-def test_power_balance(rng, wall) -> None:
-    """d(T + U)/dt = Σ C v_c − μ_τ |φ̇|² + τ·φ̇ (eqs. 6.23-6.24 with exact contact arms)."""
-    m = ChannelModel(channel=ChannelParams(wall_law=wall))
+@pytest.mark.parametrize("damping", ["link", "joint"])
+@pytest.mark.parametrize("wall", ["book", "coulomb", "ratchet"])
+def test_power_balance(rng, wall, damping) -> None:
+    """d(T + U)/dt = Σ C v_c + P_damp + τ·φ̇ (eqs. 6.23-6.24 with exact contact arms), with the
+    damping power P_damp = −μ_τ θ̇·θ̇ of the book's link form (eq. 6.22) or −μ_τ φ̇·φ̇ of the joint form."""
+    m = ChannelModel(channel=ChannelParams(wall_law=wall, damping=damping))
     n = m.n
     checked = 0
     for _ in range(30):
@@ -106,10 +108,22 @@ def test_power_balance(rng, wall) -> None:
         xd = m.rhs(x, tau)
         h = 1e-6
         dE = (m.mechanical_energy(x + h * xd) - m.mechanical_energy(x - h * xd)) / (2 * h)
-        phi_dot = -np.diff(x[n + 2 : 2 * n + 2])
-        power = float(k["C_l"] @ k["v_l"] + k["C_r"] @ k["v_r"]) - m.channel.mu_tau * phi_dot @ phi_dot + tau @ phi_dot
+        theta_dot = x[n + 2 : 2 * n + 2]
+        phi_dot = -np.diff(theta_dot)
+        rates = theta_dot if damping == "link" else phi_dot
+        power = float(k["C_l"] @ k["v_l"] + k["C_r"] @ k["v_r"]) - m.channel.mu_tau * rates @ rates + tau @ phi_dot
         assert dE == pytest.approx(power, rel=1e-5, abs=1e-7)
     assert checked >= 5
+
+
+def test_damping_forms_differ_on_a_rigid_rotation() -> None:
+    """The link form (book eq. 6.22) resists a rigid rotation of the whole snake; the joint form
+    does not (it sees only the joint rates)."""
+    x = np.zeros(2 * 10 + 4)
+    x[10 + 2 : 2 * 10 + 2] = 0.7  # every link turning at 0.7 rad/s
+    link = ChannelModel(channel=ChannelParams(damping="link")).damping_torque(x[12:22])
+    joint = ChannelModel(channel=ChannelParams(damping="joint")).damping_torque(x[12:22])
+    assert np.allclose(link, -0.4 * 0.7) and np.all(joint == 0.0)
 
 
 @pytest.mark.parametrize("wall,mu", [("coulomb", 0.5), ("book", 0.0)])

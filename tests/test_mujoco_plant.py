@@ -14,7 +14,7 @@ from snake_mj import contact_fit
 from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
-from snake_mj.params import RobotParams
+from snake_mj.params import ChannelParams, RobotParams, channel_robot
 from snake_mj.plant import PLANTS, MujocoChannelPlant, MujocoPlanarPlant, MujocoPlant, book_state_error
 from snake_mj.plant_base import GroundFrictionPlant, Plant
 from snake_mj.state import BookState
@@ -303,11 +303,19 @@ def test_observe_is_the_chain_kinematics_bit_for_bit(rng, n: int) -> None:
             plant.step(rng.normal(size=n - 1))
 
 
-def test_channel_wall_update_is_the_analytic_contact(rng) -> None:
-    """Gaps, slips, scheduled solref and slip-direction friction written by the channel plant
-    equal ``ChannelModel.wall_contacts`` and ``contact_fit.secant_solref`` exactly."""
-    plant = MujocoChannelPlant()
+@pytest.mark.parametrize("wall_friction", ["native", "applied"])
+@pytest.mark.parametrize("kernels", ["numpy", "numba"])
+def test_channel_wall_update_is_the_analytic_contact(rng, wall_friction: str, kernels: str) -> None:
+    """What the channel plant writes before a physics step is the analytic contact: gaps, slips
+    and moment arms equal ``ChannelModel.wall_contacts`` exactly; the scheduled solref is
+    ``contact_fit.secant_solref``; ``native``: each pair's coefficient μ (1 − tanh(k v_c));
+    ``applied``: the force along +Y on each link is the wall law (book eqs. 6.14-6.15) at MuJoCo's
+    normal force and the slip, its moment the force's arm plus the link damping −μ_τ θ̇ (eq. 6.22).
+    The numpy path exactly, the compiled one (``kernels = "numba"``) to rounding."""
+    plant = MujocoChannelPlant(channel_mjcf=ChannelMJCF(wall_friction=wall_friction), kernels=kernels)
     n, c, m = plant.n, plant.channel, plant.model
+    same = np.array_equal if kernels == "numpy" else (lambda a, b: np.allclose(a, b, rtol=1e-12, atol=1e-12))
+    pressed = 0
     for _ in range(5):
         plant.reset(BookState(np.pi / 2 + rng.uniform(-0.4, 0.4, n), [c.width / 2 + rng.normal(scale=5e-3), 0.0],
                               rng.normal(size=n), rng.normal(scale=0.05, size=2)))
@@ -315,13 +323,83 @@ def test_channel_wall_update_is_the_analytic_contact(rng) -> None:
         plant._update_walls()
         x = _reference_observe(plant)
         k = plant.analytic.wall_contacts(x)
-        g, v = plant._wall_gaps_slips()
+        g, v, arm, theta_dot = plant._wall_kinematics()
         assert np.array_equal(g, [k["g_l"], k["g_r"]]) and np.array_equal(v, [k["v_l"], k["v_r"]])
+        assert np.array_equal(arm, [k["xl"] - k["X"], k["xr"] - k["X"]])
         for pairs, gap, slip in ((plant.pairs_l, k["g_l"], k["v_l"]), (plant.pairs_r, k["g_r"], k["v_r"])):
             sol = contact_fit.secant_solref(plant.analytic, gap, plant._pair_inv[pairs])
-            assert np.array_equal(m.pair_solref[pairs], sol)
-            mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * slip))
-            assert np.array_equal(m.pair_friction[pairs, 0], mu) and np.array_equal(m.pair_friction[pairs, 1], mu)
+            assert same(m.pair_solref[pairs], sol)
+            if wall_friction == "native":
+                mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * slip))
+                assert same(m.pair_friction[pairs, 0], mu) and same(m.pair_friction[pairs, 1], mu)
+        xf = plant.data.xfrc_applied[plant.body]
+        if wall_friction == "applied":
+            N = plant.wall_normals()
+            pressed += int(np.any(N > 0.1))
+            C = plant.analytic.wall_friction(N, v)
+            assert same(xf[:, 1], C[0] + C[1])
+            assert same(xf[:, 5], arm[0] * C[0] + arm[1] * C[1] - c.mu_tau * theta_dot)
+        else:
+            assert np.all(xf[:, 1] == 0.0) and same(xf[:, 5], -c.mu_tau * theta_dot)
+        assert np.all(xf[:, [0, 2, 3, 4]] == 0.0)
+    assert wall_friction == "native" or pressed >= 2  # the states really press links into a wall
+
+
+def test_channel_applied_wall_pairs_are_frictionless() -> None:
+    """``wall_friction = "applied"``: MuJoCo's wall pairs carry only the normal (condim 1), so the
+    friction the links feel is the applied law alone; ``"native"`` keeps MuJoCo's cone (condim 3)."""
+    for opt, condim in (("applied", 1), ("native", 3)):
+        plant = MujocoChannelPlant(channel_mjcf=ChannelMJCF(wall_friction=opt))
+        assert np.all(plant.model.pair_dim[plant._pairs.ravel()] == condim)
+
+
+def _angular_momentum(chain: ChannelModel, s: BookState) -> float:
+    """Σ J θ̇_i + m ((X_i − p_x) Ẏ_i − (Y_i − p_y) Ẋ_i): the chain's angular momentum about its CM."""
+    X, Y = chain.link_positions(s.theta, s.p)
+    Xd, Yd = chain.link_velocities(s.theta, s.theta_dot, s.p_dot)
+    return float(np.sum(chain.J * s.theta_dot + chain.m * ((X - s.p[0]) * (Yd - s.p_dot[1])
+                                                          - (Y - s.p[1]) * (Xd - s.p_dot[0]))))
+
+
+@pytest.mark.parametrize("damping", ["link", "joint"])
+def test_channel_damping_power_balance(damping: str) -> None:
+    """Away from the walls with no torque, the kinetic energy falls at the damping power:
+    dT/dt = −μ_τ θ̇·θ̇ (the book's link form, eq. 6.22, an applied body torque) or −μ_τ φ̇·φ̇
+    (the joint form, MuJoCo's joint damping), on MuJoCo (0.25 ms) as on the analytic model;
+    a rigid rotation decays only with the link form."""
+    from snake_mj.plant_base import AnalyticChannelPlant
+
+    ch = ChannelParams(damping=damping)
+    robot = channel_robot()
+    n = robot.n
+    theta_dot = 0.6 * np.sin(np.arange(n)) + 0.4  # bending plus a rigid rotation
+    s0 = BookState(np.full(n, np.pi / 2), [ch.width / 2, 0.0], theta_dot, np.zeros(2))
+    chain = ChannelModel(robot, ch)
+    for plant in (MujocoChannelPlant(robot, 1e-3, ch, ChannelMJCF(timestep=2.5e-4)),
+                  AnalyticChannelPlant(ChannelModel(robot, ch), 1e-3)):
+        plant.reset(s0)
+        T, lost = [], 0.0
+        for _ in range(40):  # 40 ms: the snake turns by < 0.03 rad, far from either wall
+            s = plant.observe()
+            T.append(chain.kinetic_energy(s.theta, s.theta_dot, s.p_dot))
+            rates = s.theta_dot if damping == "link" else -np.diff(s.theta_dot)
+            p0 = -ch.mu_tau * rates @ rates
+            plant.step(np.zeros(n - 1))
+            s1 = plant.observe()
+            r1 = s1.theta_dot if damping == "link" else -np.diff(s1.theta_dot)
+            lost += 0.5 * (p0 - ch.mu_tau * r1 @ r1) * 1e-3  # trapezoid of the damping power
+        T.append(chain.kinetic_energy(s1.theta, s1.theta_dot, s1.p_dot))
+        assert plant.health().warnings == 0
+        # MuJoCo's step is first order (Euler, implicit in the joint damping, explicit in the applied
+        # torque): 0.3 % at 0.25 ms; the other form's power differs by more than 2×
+        assert T[-1] - T[0] == pytest.approx(lost, rel=5e-3), type(plant).__name__
+        # angular momentum about the CM: conserved by the joint damper (internal torques), while
+        # the link form is an external torque, dL/dt = −μ_τ Σ θ̇_i
+        L0, L1 = _angular_momentum(chain, s0), _angular_momentum(chain, s1)
+        if damping == "joint":
+            assert L1 == pytest.approx(L0, rel=1e-3)
+        else:
+            assert L1 < 0.95 * L0
 
 
 def test_ground_friction_is_one_block_written_on_change() -> None:

@@ -18,6 +18,10 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ParameterError
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
 
+REFERENCE_DEPTH_M = 3e-3
+"""Wall penetration (m) at which :meth:`ChannelModel.stiffness_rate` sets its floor: the depths
+the book's C8 holds the links at are 1-10 mm (the deepest measured over 300 s: 9.5 mm)."""
+
 
 class ChannelModel(ChainModel):
     """Analytic channel model (book eqs. 6.2-6.24).
@@ -127,10 +131,10 @@ class ChannelModel(ChainModel):
                     v_l=v_l, v_r=v_r, C_l=C_l, C_r=C_r)
 
     def loads(self, x: np.ndarray, mu: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per-link wall loads (F_x, F_y, τ_e) plus joint damping folded into τ_e.
+        """Per-link wall loads (F_x, F_y, τ_e) plus the viscous damping folded into τ_e.
 
-        τ_e = Σ_c (x_c − x_i) F_y,c − (y_c − y_i) F_x,c (exact arms), and the joint damping
-        τ_damp = −Dᵀ(μ_τ D θ̇) (joint form; the book's eq. 6.22 writes it on θ̇: the project's reading).
+        τ_e = Σ_c (x_c − x_i) F_y,c − (y_c − y_i) F_x,c (exact arms), plus
+        :meth:`damping_torque` (book eq. 6.22).
         """
         k = self.wall_contacts(x, mu)
         theta_dot = self.split(x)[2]
@@ -142,8 +146,15 @@ class ChannelModel(ChainModel):
         return Fx, Fy, tau_e + self.damping_torque(theta_dot)
 
     def damping_torque(self, theta_dot: np.ndarray, mu_tau: float | None = None) -> np.ndarray:
-        """Joint viscous damping on the θ equation: −Dᵀ (μ_τ D θ̇)."""
+        """The viscous damping on the θ equation (book eqs. 6.22-6.23).
+
+        ``damping = "link"`` (the book's form as printed): −μ_τ θ̇, on each link's absolute rate.
+        ``damping = "joint"``: −Dᵀ (μ_τ D θ̇), a damper in each joint (no torque on a rigid rotation
+        of the whole snake). See :data:`snake_mj.params.DAMPING_FORMS`.
+        """
         mu_tau = self.channel.mu_tau if mu_tau is None else mu_tau
+        if self.channel.damping == "link":
+            return -mu_tau * theta_dot
         phi_dot = -np.diff(theta_dot)
         out = np.zeros_like(theta_dot)
         out[:-1] -= mu_tau * phi_dot
@@ -164,10 +175,31 @@ class ChannelModel(ChainModel):
         U = self.contact_potential(k["g_l"]).sum() + self.contact_potential(k["g_r"]).sum()
         return self.kinetic_energy(theta, theta_dot, p_dot) + float(U)
 
-    def stiffness_rate(self) -> float:
-        """Rough upper bound (1/s) of the fastest mode: Hertz spring at 3 mm and friction slope."""
+    def stiffness_rate(self, x: np.ndarray | None = None) -> float:
+        """Upper bound (1/s) of the fastest rate of the wall contact, for the RK4 substep choice.
+
+        Two rates, per link and wall: the Hertz spring ω = sqrt(P'(δ) / m_eff) and the slope of the
+        wall law in the slip, |∂C/∂v_c| / m_eff, with ``|∂C/∂v_c| ≤ μ k_fric |N|`` (laws ``book``
+        and ``coulomb``) or ``μ |N| (k_fric + 2/ε_slip)`` (``ratchet``, whose tanh(v_c/ε_slip) makes
+        it the stiff one). 1/m_eff = 1/m + w²/J bounds the inverse mass of a link at its extreme
+        point (arm w; the joints only add inertia). At a state ``x`` the bound uses each link's own
+        arm and the larger of its force now and P(3 mm); without a state, every link at 3 mm with
+        the largest arm b. (Measured on C8 with the ratchet law, 5 s: an eighth of the substeps this
+        bound gives still lands within 1e-10 m of it; what RK4 needs here is stability.)
+
+        Args:
+            x: the flat state (θ, p, θ̇, ṗ), or None for the state-free bound.
+        """
         c = self.channel
-        k_spring = 1.5 * self.hertz_c * np.sqrt(3e-3)
-        omega = np.sqrt(k_spring / self.m * max(1.0, self.m * c.b**2 / self.J))
-        fric = 2 * c.mu_fric * c.k_fric * self.hertz(3e-3) / self.m
-        return float(max(omega, fric))
+        slope = c.mu_fric * (c.k_fric + 2.0 / c.eps_slip) if c.wall_law == "ratchet" else c.mu_fric * c.k_fric
+        floor = self.hertz(REFERENCE_DEPTH_M)
+        if x is None:
+            depth, force, arm2 = np.array([REFERENCE_DEPTH_M]), np.array([floor]), np.array([c.b**2])
+        else:
+            k = self.wall_contacts(x)
+            force = np.maximum(floor, np.maximum(np.abs(k["N_l"]), np.abs(k["N_r"])))
+            depth = (force / self.hertz_c) ** (2.0 / 3.0)  # the depth of that force, P⁻¹
+            arm2 = (k["X"] - k["xl"]) ** 2
+        inv_mass = 1.0 / self.m + arm2 / self.J
+        omega = np.sqrt(1.5 * self.hertz_c * np.sqrt(depth) * inv_mass)
+        return float(max(np.max(omega), np.max(slope * force * inv_mass)))

@@ -12,6 +12,7 @@ Public API (wrappers; the models are treated as immutable after construction)::
     rk4_planar(model, x, tau, coef, dt, substeps) -> x(t + dt)
                                                      # = integrate.rk4_hold(PlanarModel.rhs ...)
     channel_rhs(model, x, tau, mu=None) -> ẋ         # = ChannelModel.rhs         (book eqs. 6.23-6.24)
+    channel_loads(model, x, mu=None) -> [F_x; F_y; τ_e]  # = ChannelModel.loads, flat (eqs. 6.2-6.22)
     rk4_channel(model, x, tau, dt, substeps, mu=None) -> x(t + dt)
     constraint_terms(model, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot,
                      loads=None, coef=None) -> ConstraintTerms        (book eqs. 1.29-1.38)
@@ -105,6 +106,8 @@ from snake_mj.analytic.planar import PlanarModel
 __all__ = [
     "Prepared",
     "body_shape_torque",
+    "channel_loads",
+    "channel_loads_kernel",
     "channel_rhs",
     "constraint_inline",
     "constraint_kernel",
@@ -138,10 +141,12 @@ _jit_inline = numba.njit(inline="always", fastmath=False, error_model="numpy")
 _KIND_PLANAR, _KIND_CHANNEL, _KIND_CHAIN = 0.0, 1.0, 2.0
 # planar prm: [kind, m, l, J, normal_load, eps_v², contact_s (0 = CM), law (0 viscous, 1 coulomb)]
 _P_KIND, _P_M, _P_L, _P_J, _P_NLOAD, _P_EPS2, _P_S, _P_LAW = range(8)
-# channel prm: [kind, m, l, J, a, b, width, r_rub, k_con, hertz_c, mu_fric, k_fric, eps_slip, mu_tau, law]
+# channel prm: [kind, m, l, J, a, b, width, r_rub, k_con, hertz_c, mu_fric, k_fric, eps_slip, mu_tau, law,
+#               damping (0 link, 1 joint)]
 (_C_KIND, _C_M, _C_L, _C_J, _C_A, _C_B, _C_W, _C_RRUB, _C_KCON, _C_HERTZ, _C_MU, _C_KFRIC, _C_EPS, _C_MUTAU,
- _C_LAW) = range(15)
+ _C_LAW, _C_DAMP) = range(16)
 _WALL_LAWS = {"book": 0.0, "coulomb": 1.0, "ratchet": 2.0}
+_DAMPING_FORMS = {"link": 0.0, "joint": 1.0}
 _N_WORK = 18  # the per-call workspace is one flat array of _N_WORK·n floats
 
 
@@ -343,7 +348,7 @@ def _planar_loads(c, s, theta_dot, pdx, pdy, ct, cn, prm, Fx, Fy, tau_e, work) -
 # ============================================================================ channel model
 @_jit_inner
 def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
-    """Wall loads (F_x, F_y, τ_e + joint damping) at x (ChannelModel.loads, book eqs. 6.2-6.22).
+    """Wall loads (F_x, F_y, τ_e + damping) at x (ChannelModel.loads, book eqs. 6.2-6.22).
 
     ``c``, ``s`` hold cos θ, sin θ; ``work`` holds 4 n floats.
     """
@@ -373,6 +378,7 @@ def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
     eps = prm[_C_EPS]
     law = prm[_C_LAW]
     mu_tau = prm[_C_MUTAU]
+    joint_damping = prm[_C_DAMP] == 1.0
     width = prm[_C_W]
     for i in range(n):
         Xi = -l * X[i] + px
@@ -414,13 +420,31 @@ def _channel_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
                 Cr = C
         Fx[i] = Nl + Nr
         Fy[i] = Cl + Cr
-        # joint damping −Dᵀ(μ_τ D θ̇), φ̇ = −diff θ̇, folded into τ_e
-        dmp = 0.0
-        if i < n - 1:
-            dmp = dmp - mu_tau * -(theta_dot[i + 1] - theta_dot[i])
-        if i > 0:
-            dmp = dmp + mu_tau * -(theta_dot[i] - theta_dot[i - 1])
+        # damping folded into τ_e (ChannelModel.damping_torque): −μ_τ θ̇ (link form) or the
+        # joint form −Dᵀ(μ_τ D θ̇), φ̇ = −diff θ̇
+        if joint_damping:
+            dmp = 0.0
+            if i < n - 1:
+                dmp = dmp - mu_tau * -(theta_dot[i + 1] - theta_dot[i])
+            if i > 0:
+                dmp = dmp + mu_tau * -(theta_dot[i] - theta_dot[i - 1])
+        else:
+            dmp = -mu_tau * theta_dot[i]
         te[i] = ((xl - Xi) * Cl - (yl - Yi) * Nl + (xr - Xi) * Cr - (yr - Yi) * Nr) + dmp
+
+
+@_jit
+def channel_loads_kernel(x: np.ndarray, prm: np.ndarray, mu: float, out: np.ndarray) -> None:
+    """[F_x; F_y; τ_e + damping] (3n) of the channel model at x into ``out``
+    (:meth:`ChannelModel.loads` flattened; ``prm`` = ``prepare(model).prm``)."""
+    n = (x.shape[0] - 4) // 2
+    work = np.empty(6 * n)
+    c = work[0:n]
+    s = work[n : 2 * n]
+    for i in range(n):
+        c[i] = math.cos(x[i])
+        s[i] = math.sin(x[i])
+    _channel_loads(x, prm, mu, c, s, out[0:n], out[n : 2 * n], out[2 * n : 3 * n], work[2 * n :])
 
 
 def rk4_hold_chain(
@@ -868,7 +892,7 @@ def prepare(model: ChainModel) -> Prepared:
         ch = model.channel
         prm = np.array([
             _KIND_CHANNEL, m, l, J, ch.a, ch.b, ch.width, ch.r_rub, ch.k_con, float(model.hertz_c), ch.mu_fric,
-            ch.k_fric, ch.eps_slip, ch.mu_tau, _WALL_LAWS[ch.wall_law],
+            ch.k_fric, ch.eps_slip, ch.mu_tau, _WALL_LAWS[ch.wall_law], _DAMPING_FORMS[ch.damping],
         ], dtype=np.float64)
         p = Prepared("channel", prm, (float(ch.mu_fric), 0.0), np.concatenate((head, prm)), False, layout, slices)
     else:
@@ -906,6 +930,17 @@ def channel_rhs(model: ChannelModel, x: np.ndarray, tau: np.ndarray, mu: float |
     if p.kind != "channel":
         raise TypeError(f"channel_rhs needs a ChannelModel, got {type(model).__name__}")
     return rk4_hold_chain(x, tau, p.prm, p.coef[0] if mu is None else float(mu), 0.0, 0.0, 0)
+
+
+def channel_loads(model: ChannelModel, x: np.ndarray, mu: float | None = None) -> np.ndarray:
+    """Compiled :meth:`ChannelModel.loads` as one flat vector [F_x; F_y; τ_e] (3n)."""
+    p = _CACHE.get(model) or prepare(model)
+    if p.kind != "channel":
+        raise TypeError(f"channel_loads needs a ChannelModel, got {type(model).__name__}")
+    out = np.empty(3 * model.n)
+    channel_loads_kernel(np.ascontiguousarray(x, dtype=np.float64), p.prm, p.coef[0] if mu is None else float(mu),
+                         out)
+    return out
 
 
 def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, substeps: int = 1,

@@ -60,6 +60,7 @@ _CHANNEL_ROBOT: dict[str, Any] = {
 _CHANNEL: dict[str, Any] = {
     "width_m": 0.15, "a_m": 0.02, "modulus_pa": 0.05e6, "poisson": 0.49, "r_rub_m": 0.001,
     "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-4,
+    "damping": "link",
 }
 _SIDE_EXAMPLES: dict[str, dict[str, Any]] = {
     # book §1.4.2: unit point masses on unit massless links, q(0) = [π/2, 0], VHC θ1 = sin(2θ2)/4
