@@ -213,7 +213,8 @@ def _mujoco_channel(sc: Scenario) -> Plant:
     from snake_mj.mjcf_builder import ChannelMJCF
     from snake_mj.plant import MujocoChannelPlant
 
-    opts = ChannelMJCF(timestep=sc["physics_dt_s"], **_solver_overrides(sc))
+    opts = ChannelMJCF(timestep=sc["physics_dt_s"], wall_friction=sc["mujoco"]["wall_friction"],
+                       **_solver_overrides(sc))
     return MujocoChannelPlant(plant_robot(sc), sc["control_dt_s"], channel=channel_params(sc), channel_mjcf=opts,
                               kernels=sc["kernels"])
 
@@ -388,16 +389,19 @@ def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
 
 def matched_assumptions(sc: Scenario) -> Scenario:
     """The analytic engine set to MuJoCo's assumptions (the engine cross-check): Coulomb ellipse
-    with contact points matching the MJCF geometry on flat ground; the ``ratchet`` wall law (what
-    MuJoCo implements) in the channel; the side examples' models already match (nothing to set).
+    with contact points matching the MJCF geometry on flat ground; in the channel nothing when
+    MuJoCo applies the wall law itself (``mujoco.wall_friction = "applied"``: the same law on both
+    engines), the ``ratchet`` law for the book's when MuJoCo's cone realizes it (``"native"``); the
+    side examples' models already match (nothing to set).
     Modifies and returns ``sc``."""
     if sc.robot_kind == "planar":
         a = sc.data["analytic"]
         a["friction_law"] = "coulomb"
         r = sc.data["robot"]
         a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
-    elif sc.robot_kind == "channel" and sc.data["friction"]["wall"] == "book":
-        sc.data["friction"]["wall"] = "ratchet"
+    elif sc.robot_kind == "channel" and sc.data["mujoco"]["wall_friction"] == "native" \
+            and sc.data["friction"]["wall"] == "book":
+        sc.data["friction"]["wall"] = "ratchet"  # what MuJoCo's cone realizes of the book's law
     return sc
 
 

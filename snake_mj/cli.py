@@ -30,12 +30,13 @@ def cmd_list(args: argparse.Namespace) -> int:
     from snake_mj.scenarios import catalog_names, load
 
     if getattr(args, "tasks", False):
-        from snake_mj.leaderboard import load_task, task_names
+        from snake_mj.leaderboard import RETIRED, load_task, task_names
 
-        for name in task_names():
+        for name in task_names(include_retired=True):
             t = load_task(name)
-            print(f"{t.name}  robot={t.robot_kind}  base={t.base}  set={list(t.overrides)}\n    {t.description}\n"
-                  f"    success: {t.success}; score scales: {t.scales}")
+            retired = f"  RETIRED: {RETIRED[name][0]}" if name in RETIRED else ""
+            print(f"{t.name}  robot={t.robot_kind}  base={t.base}  set={list(t.overrides)}{retired}\n"
+                  f"    {t.description}\n    success: {t.success}; score scales: {t.scales}")
         return EXIT_OK
 
     width = max(len(n) for n in catalog_names())

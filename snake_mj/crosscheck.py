@@ -5,8 +5,10 @@ Matched assumptions per case: the same controller, initial state and friction co
 analytic ground law is the Coulomb friction ellipse with μ = κ c (MuJoCo's elliptic cone), its
 contact points match the MJCF contact geometry (the link CM for ``contact="point"``, ±(l − r) for
 ``contact="capsule"``, whose two plane contacts sit at the segment ends); in the channel both
-engines have the same joint damping and the analytic wall law is ``"ratchet"`` (Coulomb with the
-book's slip-direction coefficient), which is what MuJoCo implements.
+engines have the same damping and the same wall law: MuJoCo applies the configured law itself
+(``mujoco.wall_friction = "applied"``), or, with MuJoCo's own friction cone (``"native"``), the
+analytic law is ``"ratchet"`` (Coulomb with the book's slip-direction coefficient), which is what
+the cone implements (:func:`snake_mj.build.matched_assumptions`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class Case:
     threshold: float | None = 0.05
     """Required max_cm_gap_ratio (None: reported only)."""
     head_threshold: float | None = 0.05
+    duration_s: float | None = None
+    """Simulated seconds of this case (None: the scenario's, or the command's ``--duration``)."""
 
 
 DEFAULT_CASES: tuple[Case, ...] = (
@@ -45,6 +49,8 @@ DEFAULT_CASES: tuple[Case, ...] = (
     Case("gait-capsule", "gait", ("robot.contact=capsule",), threshold=None, head_threshold=None),
     Case("channel-gait", "gait", ("robot.kind=channel", "friction.wall=ratchet"), threshold=None,
          head_threshold=None),
+    # the book's in-channel controller in closed loop, the book's wall law and damping on both engines
+    Case("channel-c8", "ch6-channel", (), duration_s=20.0),
 )
 
 
@@ -103,7 +109,7 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
         workers: int | None = None) -> CrosscheckResult:
     """Run every case on both engines (in parallel processes) and write the outputs to ``out``."""
     t0 = time.perf_counter()
-    jobs = [(c.scenario, c.overrides, e, duration_s) for c in cases for e in ("mujoco", "analytic")]
+    jobs = [(c.scenario, c.overrides, e, duration_s or c.duration_s) for c in cases for e in ("mujoco", "analytic")]
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
     if workers == 1:
         series = [_simulate(j) for j in jobs]
@@ -142,8 +148,10 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
 
 
 def cases_for(scenario: str | None) -> tuple[Case, ...]:
-    """The default set, or one case for a named scenario (reported, not thresholded)."""
+    """The default set, or one case for a named scenario: the default set's case of that scenario
+    (with its threshold and duration) when there is one, else a case reported, not thresholded."""
     if scenario is None:
         return DEFAULT_CASES
     load(scenario)  # fail early with the scenario error
-    return (Case(Path(scenario).stem, scenario, (), threshold=None, head_threshold=None),)
+    own = tuple(c for c in DEFAULT_CASES if c.scenario == scenario and not c.overrides)
+    return own or (Case(Path(scenario).stem, scenario, (), threshold=None, head_threshold=None),)

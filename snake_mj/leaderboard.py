@@ -61,16 +61,28 @@ def tasks_dir() -> Path:
     return catalog_dir() / "tasks"
 
 
-def task_names() -> list[str]:
-    """The released tasks, sorted."""
-    return sorted(p.stem for p in tasks_dir().glob("*.toml"))
+RETIRED: dict[str, tuple[str, tuple[str, ...]]] = {
+    "channel-v1": (
+        "superseded by channel-v2: released with the joint form of the channel damping (a misreading of the "
+        "book's eq. 6.22) and a MuJoCo plant whose friction cone could not realize the book's wall law",
+        ("channel.damping='joint'", "mujoco.wall_friction='native'", "physics_dt_s=0.001")),
+}
+"""Retired tasks: why, and the defaults of their release as overrides. A retired task's file never
+changes; it still runs (``--tasks NAME``) with those pins, so it gives what it gave at release, but
+it is not on the board by default."""
+
+
+def task_names(include_retired: bool = False) -> list[str]:
+    """The released tasks, sorted (without the retired ones unless asked)."""
+    names = sorted(p.stem for p in tasks_dir().glob("*.toml"))
+    return names if include_retired else [n for n in names if n not in RETIRED]
 
 
 def load_task(name: str) -> BenchTask:
     """A released task by name (strict keys; errors name the key)."""
     path = tasks_dir() / f"{name}.toml"
     if not path.exists():
-        raise ScenarioError("--tasks", f"{name!r}: no such task (tasks: {task_names()})")
+        raise ScenarioError("--tasks", f"{name!r}: no such task (tasks: {task_names(include_retired=True)})")
     d = tomllib.loads(path.read_text())
     for k, allowed, where in ((d, _TASK_KEYS, ""), (d.get("success", {}), _SUCCESS_KEYS, "success."),
                               (d.get("score", {}), _SCORE_KEYS, "score.")):
@@ -79,7 +91,8 @@ def load_task(name: str) -> BenchTask:
                 raise ScenarioError(f"{name}: {where}{key}", f"unknown key (keys: {sorted(allowed)})")
     if d.get("name") != name:
         raise ScenarioError(f"{name}: name", f"{d.get('name')!r} differs from the file name")
-    return BenchTask(name, d["description"], d["robot_kind"], d["base"], tuple(d.get("set", ())),
+    pins = RETIRED[name][1] if name in RETIRED else ()
+    return BenchTask(name, d["description"], d["robot_kind"], d["base"], tuple(d.get("set", ())) + pins,
                      dict(d["success"]), dict(d["score"]))
 
 

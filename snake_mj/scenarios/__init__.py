@@ -106,6 +106,13 @@ def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> 
         d["gait"] = {"alpha_rad": 0.35, "delta_rad": 1.048}
         d["initial"] = {"heading_rad": math.pi / 2, "p_m": [_CHANNEL["width_m"] / 2, 0.0]}
         d["friction"]["schedule"] = "constant"
+        # how MuJoCo realizes the wall friction: "applied" (the wall law as a force; realizes every
+        # law) or "native" (MuJoCo's friction cone; only resists slip), see snake_mj.plant
+        d["mujoco"]["wall_friction"] = "applied"
+        # MuJoCo's first-order step at 1 ms holds each wall force for the whole control period, as
+        # the controller's cancellation assumes, and so reports a VHC error 5× below the converged
+        # one (C8, 20 s: RMS ‖h‖ 0.0074 at 1 ms, 0.034 at 0.25 ms, 0.037 at 0.125 ms, analytic 0.038)
+        d["physics_dt_s"] = 0.00025
     if controller_kind is not None:
         d["controller"] = {"kind": controller_kind, **controller_defaults(controller_kind)}
     return d
@@ -343,6 +350,12 @@ def _validate(t: dict[str, Any]) -> None:
         raise ScenarioError("friction.schedule", f"bad value {f['schedule']!r}: must be one of {SCHEDULES}")
     if f["wall"] not in WALL_LAWS:
         raise ScenarioError("friction.wall", f"bad value {f['wall']!r}: must be one of {WALL_LAWS}")
+    if "wall_friction" in t["mujoco"]:
+        from snake_mj.mjcf_builder import WALL_FRICTION_OPTIONS
+
+        if t["mujoco"]["wall_friction"] not in WALL_FRICTION_OPTIONS:
+            raise ScenarioError("mujoco.wall_friction", f"bad value {t['mujoco']['wall_friction']!r}: must be one of "
+                                f"{WALL_FRICTION_OPTIONS}")
     a = t["analytic"]
     if a["friction_law"] not in ("viscous", "coulomb"):
         raise ScenarioError("analytic.friction_law", f"bad value {a['friction_law']!r}: 'viscous' or 'coulomb'")
