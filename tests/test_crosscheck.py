@@ -1,7 +1,9 @@
 """Engine cross-check: MuJoCo against the analytic model under matched assumptions (issue 4).
 
 A shortened case set (6 s instead of 20 s, for CI time) with the thresholds of the full check:
-planar point contact max CM gap ≤ 5 % of the distance travelled, head-angle RMS gap ≤ 0.05 rad.
+planar point contact max CM gap ≤ 5 % of the distance travelled, head-angle RMS gap ≤ 0.05 rad;
+the same for the book's C8 in closed loop in the channel (the book's wall law and damping on both
+engines; 2.5 % at 6 s, 1.3 % at 20 s, measured).
 The full default set runs with ``snake-mj crosscheck`` (see the README's model-fidelity section).
 """
 
@@ -23,6 +25,7 @@ SHORT = (
     Case("gait-n5", "gait", ("robot.n=5",)),
     Case("channel-gait", "gait", ("robot.kind=channel", "friction.wall=ratchet"), threshold=None,
          head_threshold=None),
+    Case("channel-c8", "ch6-channel"),
 )
 
 
@@ -31,7 +34,7 @@ def test_short_crosscheck_meets_thresholds(tmp_path: Path) -> None:
     res = crosscheck.run(SHORT, duration_s=6.0, out=tmp_path)
     for name, g in res.cases.items():
         assert g["distance_mujoco_m"] > 0.005, name  # something to compare
-        if name.startswith("gait"):
+        if name.startswith("gait") or name == "channel-c8":
             assert g["max_cm_gap_ratio"] <= 0.05, (name, g["max_cm_gap_ratio"])
             assert g["rms_head_angle_gap_rad"] <= 0.05, (name, g["rms_head_angle_gap_rad"])
             assert g["forward_speed_ratio"] == pytest.approx(1.0, abs=0.05)
@@ -49,7 +52,11 @@ def test_matched_assumptions() -> None:
     sc = matched_assumptions(load("gait", ["robot.contact=capsule"]))
     assert sc["analytic"]["friction_law"] == "coulomb"
     assert sc["analytic"]["contact_s"] == pytest.approx(0.07 - 0.02)
+    # MuJoCo applies the book's wall law itself: the analytic side keeps it
     sc = matched_assumptions(load("gait", ["robot.kind=channel"]))
+    assert sc["friction"]["wall"] == "book"
+    # MuJoCo's own friction cone only resists slip: the analytic side gets the ratchet law it realizes
+    sc = matched_assumptions(load("gait", ["robot.kind=channel", "mujoco.wall_friction=native"]))
     assert sc["friction"]["wall"] == "ratchet"
 
 

@@ -35,7 +35,7 @@ class MujocoEnvTest(_Base, absltest.TestCase):
 
 
 class ChannelEnvTest(_Base, absltest.TestCase):
-    task = "channel-v1"
+    task = "channel-v2"
 
 
 def _episode(seed: int) -> list[float]:
@@ -71,13 +71,13 @@ def test_time_out_is_a_truncation_and_divergence_a_termination(monkeypatch) -> N
 
 
 def test_specs_and_bad_task() -> None:
-    env = envs.load("channel-v1", "analytic")
+    env = envs.load("channel-v2", "analytic")
     assert float(env.action_spec().maximum) == envs.CHANNEL_TORQUE_BOUND  # the channel robot has no limit
     assert float(envs.load("planar-track-v1", "analytic").action_spec().maximum) == 7.0
     assert set(env.observation_spec()) == {"theta", "theta_dot", "p", "p_dot", "head_angle_error", "vt_error"}
     with pytest.raises(ScenarioError, match="task_name"):
         envs.load("nope-v1")
-    assert set(envs.TASKS) == {"planar-track-v1", "planar-uncertain-v1", "channel-v1"}
+    assert set(envs.TASKS) == {"planar-track-v1", "planar-uncertain-v1", "channel-v2"}
 
 
 def test_readme_random_policy_runs(monkeypatch, capsys) -> None:

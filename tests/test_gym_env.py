@@ -22,7 +22,7 @@ ADVISORY = ("symmetric and normalized space", "is probably too low", "is probabl
 
 
 @pytest.mark.parametrize("task,engine", [("planar-uncertain-v1", "analytic"), ("planar-track-v1", "mujoco"),
-                                         ("channel-v1", "analytic")])
+                                         ("channel-v2", "analytic")])
 def test_passes_gymnasiums_env_checker(task: str, engine: str) -> None:
     env = gym.make(f"snake_mj/{task}", engine=engine, duration_s=0.05).unwrapped  # a spec: determinism checked
     with warnings.catch_warnings(record=True) as caught:

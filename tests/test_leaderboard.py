@@ -20,7 +20,8 @@ GOOD = {"status": "completed", "distance_m": 1.0, "rms_head_angle_error_rad": 0.
 RELEASED = {  # sha256 of each released task file: a released task never changes (a change is a new version)
     "planar-track-v1": "7ba61e493a11c9bb425234e2ac151e53920135fbdfd10b05607c9f79dabad842",
     "planar-uncertain-v1": "1d8da129cc55dbd2dab58ba6aa57aae41764150ef27ccb3b02b1c99b476830c8",
-    "channel-v1": "fc284feef3bb6cca1b1e154c8c1d82e3c2dbf89e2fee1b174c83f474329f210e",
+    "channel-v1": "fc284feef3bb6cca1b1e154c8c1d82e3c2dbf89e2fee1b174c83f474329f210e",  # retired
+    "channel-v2": "515148eae71f19d558fd8e0b78c01002d1670a6920d0e4933613972ac65db32c",
 }
 
 
@@ -28,7 +29,23 @@ def test_released_tasks_do_not_change() -> None:
     for name, digest in RELEASED.items():
         text = (leaderboard.tasks_dir() / f"{name}.toml").read_bytes()
         assert hashlib.sha256(text).hexdigest() == digest, f"{name} changed: release it as a new version"
-    assert set(leaderboard.task_names()) >= set(RELEASED)
+    assert set(leaderboard.task_names(include_retired=True)) >= set(RELEASED)
+
+
+def test_a_retired_task_is_off_the_board_and_runs_as_released() -> None:
+    """channel-v1 is retired (superseded by channel-v2): not among the default tasks, its file
+    unchanged, and loading it pins the defaults of its release (the joint damping, MuJoCo's native
+    wall friction, the 1 ms step), so that it gives what it gave."""
+    from snake_mj.scenarios import load
+
+    assert "channel-v1" not in leaderboard.task_names() and "channel-v2" in leaderboard.task_names()
+    t = leaderboard.load_task("channel-v1")
+    sc = load(t.base, list(t.overrides))
+    assert sc["channel"]["damping"] == "joint" and sc["mujoco"]["wall_friction"] == "native"
+    assert sc["physics_dt_s"] == 0.001
+    v2 = leaderboard.load_task("channel-v2")
+    sc = load(v2.base, list(v2.overrides))
+    assert sc["channel"]["damping"] == "link" and sc["mujoco"]["wall_friction"] == "applied"
 
 
 def test_score_is_one_for_perfect_tracking_and_zero_for_failure() -> None:
@@ -98,7 +115,7 @@ def test_a_failing_controller_is_a_row_with_its_reason(tmp_path, failing_control
 
 @pytest.mark.parametrize("kw,key", [(dict(tasks=["nope-v1"]), "--tasks"), (dict(seeds=0), "--seeds"),
                                     (dict(controllers=["no-such"]), "controller.kind"),
-                                    (dict(tasks=["channel-v1"], controllers=["tdc"]), "--controllers")])
+                                    (dict(tasks=["channel-v2"], controllers=["tdc"]), "--controllers")])
 def test_bad_board_input_names_it(kw: dict, key: str, tmp_path) -> None:
     args = dict(tasks=["planar-track-v1"], controllers=None, seeds=1, engines=("analytic",), duration_s=0.1,
                 out=tmp_path)
