@@ -17,7 +17,7 @@ import re
 import time
 import tomllib
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,7 @@ TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("me
               ("torque_saturation_fraction", "saturation"))
 """The chapter table's columns (settling window t ≥ t_settle, as in metrics.json)."""
 
-_STUDY_KEYS = {"title", "book", "engines", "runs", "claims"}
+_STUDY_KEYS = {"title", "book", "engines", "runs", "claims", "base", "set"}
 _RUN_KEYS = {"label", "scenario", "set"}
 
 
@@ -78,6 +78,10 @@ def load_study(name_or_path: str) -> Study:
     for k in d:
         if k not in _STUDY_KEYS:
             raise ScenarioError(k, f"unknown study key (keys: {sorted(_STUDY_KEYS)})")
+    if "base" in d:
+        return _variant(path.stem, d)
+    if "set" in d:
+        raise ScenarioError("set", "only a variant study (with `base`) takes overrides for all its runs")
     engines = tuple(d.get("engines", ENGINES))
     for e in engines:
         if e not in ENGINES:
@@ -99,6 +103,23 @@ def load_study(name_or_path: str) -> Study:
     if len({c.id for c in claims}) != len(claims):
         raise ScenarioError("claims", "claim ids must be unique")
     return Study(path.stem, d.get("title", path.stem), d.get("book", ""), engines, tuple(runs), claims)
+
+
+def _variant(name: str, d: dict[str, Any]) -> Study:
+    """A study that repeats another one's runs and claims (``base``) with overrides added to every
+    run (``set``): the same chapter on a differently configured plant, its rules unchanged."""
+    if "runs" in d or "claims" in d:
+        raise ScenarioError("base", "a variant study takes its runs and claims from its base study")
+    base = load_study(str(d["base"]))
+    extra = d.get("set", [])
+    if not isinstance(extra, list) or not all(isinstance(x, str) for x in extra):
+        raise ScenarioError("set", f"bad value {extra!r}: a list of 'key=value' strings")
+    engines = tuple(d.get("engines", base.engines))
+    for e in engines:
+        if e not in ENGINES:
+            raise ScenarioError("engines", f"{e!r}: must be one of {ENGINES}")
+    runs = tuple(replace(r, overrides=r.overrides + tuple(extra)) for r in base.runs)
+    return Study(name, d.get("title", base.title), d.get("book", base.book), engines, runs, base.claims)
 
 
 def slug(label: str) -> str:
