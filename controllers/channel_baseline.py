@@ -98,7 +98,12 @@ class ChannelBaselineController(Controller):
         super().__init__(ctx, params)
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
-        self._fused = FusedC1.c1(self.model, self.gait, *self._gains, ctx.control_dt) if self.k.name == "numba" else None
+        self._fused = None
+        if self.k.name == "numba":
+            from snake_mj.analytic.fast import ChannelLoads
+
+            self._fused = FusedC1.c1(self.model, self.gait, *self._gains, ctx.control_dt)
+            self._loads = ChannelLoads(self.model)
 
     def reset(self) -> None:
         self.comp = Compensator()
@@ -107,7 +112,7 @@ class ChannelBaselineController(Controller):
         c, m = self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         if self._fused is not None:  # f_v = f2 of the nominal loads (the state form)
-            return self._fused(meas, c, self.k.channel_loads(m, x), False, False)
+            return self._fused(meas, c, self._loads(x), False, False)
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         t = self.k.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)

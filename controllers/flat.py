@@ -344,13 +344,18 @@ class ChannelFlatARCController(FlatController):
     signals = FLAT_ARC_SIGNALS
     robot_kinds = ("channel",)
     robust = True
+    _loads = None  # the compiled nominal wall loads, bound on the first fused step
 
     @staticmethod
     def _nominal_model(ctx: ControlContext, p):
         return ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(), p))
 
     def _loads_vector(self, meas: Measurement) -> np.ndarray:
-        return self.k.channel_loads(self.model, np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
+        if self._loads is None:
+            from snake_mj.analytic.fast import ChannelLoads
+
+            self._loads = ChannelLoads(self.model)
+        return self._loads(np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])

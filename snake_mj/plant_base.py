@@ -407,13 +407,22 @@ class AnalyticChannelPlant(AnalyticPlant):
         torque_limit: float | None = None,
         kernels: str = "numpy",
     ) -> None:
+        from snake_mj.analytic.channel import REFERENCE_DEPTH_M
+
+        self._floor_force = float(model.hertz(REFERENCE_DEPTH_M))
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
 
     def _auto_substeps(self) -> int:
         return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(self.model.stiffness_rate(), self.control_dt))
 
     def _substeps_at(self, x: np.ndarray) -> int:
-        return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(self.model.stiffness_rate(x), self.control_dt))
+        if self.kernels == "numba":  # the same bound, compiled (agreement to rounding)
+            from snake_mj.analytic.fast import channel_rate_kernel
+
+            rate = channel_rate_kernel(x, self._prm, self._floor_force)
+        else:
+            rate = self.model.stiffness_rate(x)
+        return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(rate, self.control_dt))
 
     def reset(self, state: BookState) -> None:
         super().reset(state)

@@ -84,13 +84,20 @@ def test_ratchet_substeps_are_converged(rng) -> None:
     assert np.max(np.abs(finals["four"] - finals["auto"])) > 1e-5
 
 
-def test_book_law_keeps_four_substeps_near_the_wall(rng) -> None:
-    """The book's wall law is mild (slope μ k_fric |N|): 4 substeps per millisecond at a pressed
-    state, as measured sufficient (4 and 64 give the same 10 s run of C8 to 1e-10 m)."""
+def test_book_law_needs_few_substeps_where_the_ratchet_needs_many(rng) -> None:
+    """The book's wall law is mild (slope μ k_fric |N|): a few substeps per millisecond at pressed
+    states (4 and 64 give the same 10 s run of C8 to 1e-10 m, measured), where the ratchet law
+    (slope μ|N|/ε_slip) needs tens to hundreds."""
     from snake_mj.analytic import ChannelModel
     from snake_mj.params import channel_robot
 
-    model = ChannelModel(channel_robot(), ChannelParams())
-    plant = AnalyticChannelPlant(model, 1e-3)
-    plant.reset(BookState.from_vector(_pressed_state(model, rng)))
-    assert plant.substeps == 4
+    book = ChannelModel(channel_robot(), ChannelParams())
+    ratchet = ChannelModel(channel_robot(), ChannelParams(wall_law="ratchet"))
+    for _ in range(5):
+        x = _pressed_state(book, rng)
+        counts = []
+        for model in (book, ratchet):
+            plant = AnalyticChannelPlant(model, 1e-3)
+            plant.reset(BookState.from_vector(x))
+            counts.append(plant.substeps)
+        assert 4 <= counts[0] <= 8 and counts[1] >= 10 * counts[0], counts

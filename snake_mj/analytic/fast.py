@@ -104,10 +104,12 @@ from snake_mj.analytic.operators import Operators
 from snake_mj.analytic.planar import PlanarModel
 
 __all__ = [
+    "ChannelLoads",
     "Prepared",
     "body_shape_torque",
     "channel_loads",
     "channel_loads_kernel",
+    "channel_rate_kernel",
     "channel_rhs",
     "constraint_inline",
     "constraint_kernel",
@@ -445,6 +447,58 @@ def channel_loads_kernel(x: np.ndarray, prm: np.ndarray, mu: float, out: np.ndar
         c[i] = math.cos(x[i])
         s[i] = math.sin(x[i])
     _channel_loads(x, prm, mu, c, s, out[0:n], out[n : 2 * n], out[2 * n : 3 * n], work[2 * n :])
+
+
+@_jit
+def channel_rate_kernel(x: np.ndarray, prm: np.ndarray, floor_force: float) -> float:
+    """:meth:`ChannelModel.stiffness_rate` at the state x (1/s): per link and wall, the Hertz
+    spring and the wall law's slope at the larger of the force now and ``floor_force``, over the
+    link's inverse mass at its extreme point 1/m + w²/J."""
+    n = (x.shape[0] - 4) // 2
+    m = prm[_C_M]
+    l = prm[_C_L]
+    J = prm[_C_J]
+    aa = prm[_C_A] * prm[_C_A]
+    bb = prm[_C_B] * prm[_C_B]
+    hz = prm[_C_HERTZ]
+    r_rub = prm[_C_RRUB]
+    k_con = prm[_C_KCON]
+    width = prm[_C_W]
+    slope = prm[_C_MU] * prm[_C_KFRIC]
+    if prm[_C_LAW] == 2.0:
+        slope = prm[_C_MU] * (prm[_C_KFRIC] + 2.0 / prm[_C_EPS])
+    work = np.empty(2 * n)
+    c = work[0:n]
+    X = work[n : 2 * n]
+    for i in range(n):
+        c[i] = math.cos(x[i])
+    _nt_apply(c, X)
+    px = x[n]
+    rate = 0.0
+    for i in range(n):
+        th = x[i]
+        ci = c[i]
+        si = math.sin(th)
+        w = math.sqrt(bb * ci * ci + aa * si * si)
+        Xi = -l * X[i] + px
+        force = floor_force
+        for side in range(2):
+            gap = Xi - w if side == 0 else width - (Xi + w)
+            xg = r_rub - gap
+            d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
+            if d > 0.0:
+                P = hz * d * math.sqrt(d)
+                if P > force:
+                    force = P
+        inv_mass = 1.0 / m + w * w / J
+        depth = (force / hz) ** (2.0 / 3.0)
+        omega = math.sqrt(1.5 * hz * math.sqrt(depth) * inv_mass)
+        fric = slope * force * inv_mass
+        if omega > rate:
+            rate = omega
+        if fric > rate:
+            rate = fric
+    return rate
 
 
 def rk4_hold_chain(
@@ -941,6 +995,22 @@ def channel_loads(model: ChannelModel, x: np.ndarray, mu: float | None = None) -
     channel_loads_kernel(np.ascontiguousarray(x, dtype=np.float64), p.prm, p.coef[0] if mu is None else float(mu),
                          out)
     return out
+
+
+class ChannelLoads:
+    """:func:`channel_loads` bound to one model: ``loads(x)`` writes [F_x; F_y; τ_e] into one array
+    it owns and returns it (a controller's per-step call without the wrapper's lookups)."""
+
+    def __init__(self, model: ChannelModel, mu: float | None = None) -> None:
+        p = prepare(model)
+        if p.kind != "channel":
+            raise TypeError(f"ChannelLoads needs a ChannelModel, got {type(model).__name__}")
+        self._prm, self._mu = p.prm, p.coef[0] if mu is None else float(mu)
+        self._out = np.empty(3 * model.n)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        channel_loads_kernel(x, self._prm, self._mu, self._out)
+        return self._out
 
 
 def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, substeps: int = 1,

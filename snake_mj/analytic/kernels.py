@@ -24,14 +24,6 @@ class Kernels:
     constraint_terms: Callable
     body_shape_torque: Callable
     joint_acceleration_torque: Callable
-    channel_loads: Callable
-    """``(model, x) -> [F_x; F_y; τ_e]`` (3n): :meth:`ChannelModel.loads` as one flat vector."""
-
-
-def _numpy_channel_loads(model, x):
-    import numpy as np
-
-    return np.concatenate(model.loads(x))
 
 
 @lru_cache(maxsize=2)
@@ -40,12 +32,11 @@ def kernels(name: str = "numba") -> Kernels:
     if name == "numpy":
         from snake_mj.analytic import constraint as c
 
-        return Kernels("numpy", c.constraint_terms, c.body_shape_torque, c.joint_acceleration_torque,
-                       _numpy_channel_loads)
+        return Kernels("numpy", c.constraint_terms, c.body_shape_torque, c.joint_acceleration_torque)
     if name == "numba":
         from snake_mj.analytic import fast as f
 
-        return Kernels("numba", f.constraint_terms, f.body_shape_torque, f.joint_acceleration_torque, f.channel_loads)
+        return Kernels("numba", f.constraint_terms, f.body_shape_torque, f.joint_acceleration_torque)
     raise ValueError(f"kernels = {name!r}: must be one of {KERNELS}")
 
 
