@@ -188,11 +188,16 @@ class MujocoPlant(Plant):
         """Per-control-step model updates before the physics steps (none here)."""
 
     def _advance_physics(self) -> None:
-        """The physics steps of one control period (a plant that acts between physics steps
-        overrides this)."""
+        """The physics steps of one control period, each after :meth:`_before_physics_step`."""
         m, d = self.model, self.data
-        for _ in range(self.n_sub):
+        before = self._before_physics_step
+        for k in range(self.n_sub):
+            before(k)
             mujoco.mj_step(m, d)
+
+    def _before_physics_step(self, k: int) -> None:
+        """Model or data updates before physics step ``k`` of a control period (none here); the
+        inputs of that step are then final (what the bench's physics floor replays)."""
 
     def _controls(self, tau: np.ndarray):
         """The actuator controls of the saturated input (default: the input itself)."""
@@ -608,15 +613,9 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         mujoco.mj_forward(self.model, self.data)  # the normal forces of the scheduled walls at t = 0
         self._update_walls()
 
-    def _advance_physics(self) -> None:
-        if not self._acts_per_physics_step:
-            super()._advance_physics()
-            return
-        m, d = self.model, self.data
-        for k in range(self.n_sub):
-            if k:  # the control step's first update ran in _before_step
-                self._update_walls()
-            mujoco.mj_step(m, d)
+    def _before_physics_step(self, k: int) -> None:
+        if k:  # the control step's first update ran in _before_step
+            self._update_walls()
 
     def _before_step(self) -> None:
         self._update_walls()
