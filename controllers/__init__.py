@@ -1,7 +1,9 @@
-"""The book's controllers, one module per family, behind one protocol (:mod:`controllers.base`).
+"""The book's controllers, one module per family, behind one protocol (the values passed each
+period in :mod:`snake_mj.protocol`, the base class in :mod:`controllers.base`; both re-exported here).
 
-Controllers use their own nominal model from :mod:`snake_mj.analytic` and never import MuJoCo or
-a plant (``tests/test_controllers.py`` checks that importing this package leaves mujoco unloaded).
+Controllers use their own nominal model from :mod:`snake_mj.analytic` (a side-example robot's from
+its ``model`` module, e.g. :mod:`snake_mj.robots.wmr.model`) and never import MuJoCo or a plant
+(``tests/test_runner_cli.py`` checks that importing this package leaves mujoco unloaded).
 :func:`resolve` turns a scenario's ``controller.kind`` into a class: a registry name, or a user's
 own ``Controller`` subclass given as ``"package.module:ClassName"`` or ``"path/to/file.py:ClassName"``.
 """
@@ -13,8 +15,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from controllers.base import (ControlContext, ControlOutput, Controller, ControllerWarning, Measurement, Reference,
-                              Signal)
+from controllers.base import ControlContext, Controller, ControllerWarning
 from controllers.baseline import BaselineController
 from controllers.channel_baseline import ChannelBaselineController
 from controllers.double_pendulum import DoublePendulumVHCController
@@ -23,6 +24,7 @@ from controllers.gait import GaitController
 from controllers.smc import ASMCController, SMCController
 from controllers.tdc import ARTDCController, TDCController
 from controllers.wmr import WMRFlatController
+from snake_mj.protocol import ControlOutput, Measurement, Reference, Signal
 
 REGISTRY: dict[str, type[Controller]] = {
     c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController,

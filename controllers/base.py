@@ -1,7 +1,10 @@
-"""The controller protocol: what a controller sees, what it returns, what it declares.
+"""The controller base class: what a controller declares and what it is told at construction.
 
-A controller sees only the :class:`Measurement` (time, the measured state, the torque it knows
-was applied during the last period after the actuator's saturation, and the task's
+The values passed each period (:class:`~snake_mj.protocol.Measurement`,
+:class:`~snake_mj.protocol.Reference`, :class:`~snake_mj.protocol.ControlOutput`,
+:class:`~snake_mj.protocol.Signal`) are defined in :mod:`snake_mj.protocol` and re-exported
+here. A controller sees only the :class:`Measurement` (time, the measured state, the torque it
+knows was applied during the last period after the actuator's saturation, and the task's
 :class:`Reference`) and its own nominal model from :mod:`snake_mj.analytic`; it never imports
 MuJoCo or a plant. Each controller class declares:
 
@@ -22,55 +25,17 @@ from __future__ import annotations
 
 import warnings
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field, fields
-from typing import Any, ClassVar, NamedTuple
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
 
 import numpy as np
 
 from snake_mj.params import ChannelParams, GaitParams, RobotParams
+from snake_mj.protocol import ControlOutput, Measurement, Reference, Signal
 
 
 class ControllerWarning(UserWarning):
     """A controller setting that is legal but likely to misbehave (e.g. sampled-data instability)."""
-
-
-@dataclass(frozen=True)
-class Reference:
-    """The task's reference at one instant (book §1.6: θ_ref, v_ref; constant in the book's snake
-    scenarios, time-varying for tasks that change heading).
-
-    Attributes:
-        heading: θ_ref (rad); heading_dot: θ̇_ref (rad/s); heading_ddot: θ̈_ref (rad/s²).
-        speed: v_ref (m/s); speed_dot: v̇_ref (m/s²).
-    """
-
-    heading: float
-    heading_dot: float = 0.0
-    heading_ddot: float = 0.0
-    speed: float = 0.0
-    speed_dot: float = 0.0
-
-
-class Measurement(NamedTuple):
-    """What a controller may see at time t (s), book order (immutable; a NamedTuple because it is
-    built every control step: 0.5 µs instead of a frozen dataclass's 2.2 µs).
-
-    Attributes:
-        t: time (s).
-        theta, theta_dot: link angles (rad) and rates (rad/s).
-        p, p_dot: CM position (m) and velocity (m/s).
-        tau_applied: the torque applied during the last period after the actuator's saturation
-            (N m, zeros at t = 0): what a real controller knows it sent (time-delay control).
-        reference: the task's reference at t.
-    """
-
-    t: float
-    theta: np.ndarray
-    theta_dot: np.ndarray
-    p: np.ndarray
-    p_dot: np.ndarray
-    tau_applied: np.ndarray | None = None
-    reference: Reference | None = None
 
 
 class ReferenceVector:
@@ -90,42 +55,6 @@ class ReferenceVector:
         return self.array
 
 
-@dataclass
-class ControlOutput:
-    """Torque command τ (N m, book order) and the declared signals' values this period."""
-
-    tau: np.ndarray
-    signals: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Signal:
-    """A logged signal: name (the time-series key), unit, label, and how it is summarized.
-
-    Attributes:
-        name: key in ``timeseries.npz`` and in the rerun plots.
-        unit: SI unit ("rad", "m/s", "N m", "-", ...).
-        label: axis label (book symbol).
-        plot: draw it as a time plot (vectors are drawn as their norm).
-        figure: figure file stem ("" = the name).
-        summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min"
-            (e.g. TDE margins), "min_abs", "rms"; a vector signal is summarized by its norm.
-        logy: logarithmic y axis.
-    """
-
-    name: str
-    unit: str
-    label: str
-    plot: bool = False
-    figure: str = ""
-    summary: tuple[str, ...] = ()
-    logy: bool = False
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"unit": self.unit, "label": self.label, "plot": self.plot, "figure": self.figure or self.name,
-                "summary": list(self.summary), "logy": self.logy}
-
-
 @dataclass(frozen=True)
 class ControlContext:
     """What a controller is told about the task at construction (never the plant's truth).
@@ -138,8 +67,8 @@ class ControlContext:
         kernels: implementation of the nominal-model terms, ``"numba"`` or ``"numpy"``
             (:func:`snake_mj.analytic.kernels.kernels`).
         model: the nominal parameters of a robot that is not a snake (robot and gait are then
-            None): :class:`snake_mj.robots.double_pendulum.PendulumParams`,
-            :class:`snake_mj.robots.wmr.WMRParams`.
+            None): :class:`snake_mj.robots.double_pendulum.model.PendulumParams`,
+            :class:`snake_mj.robots.wmr.model.WMRParams`.
     """
 
     robot: RobotParams | None

@@ -14,14 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, require)
+from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, ReferenceVector,
+                              require)
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
                               velocity_law)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
+from snake_mj.protocol import ControlOutput, Measurement
 
 
 @dataclass(frozen=True)

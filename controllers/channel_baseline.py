@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement,
-                              require)
+from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, require
 from controllers.baseline import FusedC1, c1_step
 from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
 from snake_mj.analytic import ChannelModel, Serpenoid
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams
+from snake_mj.protocol import ControlOutput, Measurement
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """VHC control of the double pendulum (book §1.4.2, eq. 1.26).
 
-The constraint θ1 = φ(θ2) (the task's :class:`~snake_mj.robots.double_pendulum.VHCReference`;
+The constraint θ1 = φ(θ2) (the task's :class:`~snake_mj.robots.double_pendulum.model.VHCReference`;
 book eq. 1.23: φ = sin(2θ2)/4) has the error e = θ1 − φ(θ2) (eq. 1.24). Along the dynamics
 M q̈ + C q̇ + G = B τ, ë = [1, −φ'] q̈ − φ'' θ̇2², so with M̄ = [1, −φ'] M⁻¹ and B̄ = M̄ B
 
@@ -17,8 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, ControlOutput, Controller, Measurement, Signal, require
-import snake_mj.robots.double_pendulum as dp_model  # imports controllers.base: attributes read at call time
+from controllers.base import ControlContext, Controller, require
+from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,8 @@ class DoublePendulumParams:
 
 
 class DoublePendulumVHCController(Controller):
-    """Book eq. 1.26 on the nominal pendulum (``ctx.model``, a :class:`~snake_mj.robots.double_pendulum.PendulumParams`)."""
+    """Book eq. 1.26 on the nominal pendulum (``ctx.model``, a
+    :class:`~snake_mj.robots.double_pendulum.model.PendulumParams`)."""
 
     kind = "double-pendulum"
     Params = DoublePendulumParams
@@ -50,9 +52,9 @@ class DoublePendulumVHCController(Controller):
     )
 
     def __init__(self, ctx: ControlContext, params: DoublePendulumParams | None = None) -> None:
-        if not isinstance(ctx.model, dp_model.PendulumParams):
+        if not isinstance(ctx.model, PendulumParams):
             raise ValueError("the double-pendulum controller needs the nominal pendulum (ControlContext.model)")
-        self.model = dp_model.DoublePendulumModel(ctx.model)
+        self.model = DoublePendulumModel(ctx.model)
         super().__init__(ctx, params)
 
     def reset(self) -> None:

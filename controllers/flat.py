@@ -43,14 +43,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, Signal, require)
+from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, ReferenceVector,
+                              require)
 from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams, GroundFriction
+from snake_mj.protocol import ControlOutput, Measurement, Signal
 
 _GAINS = ("Ka1", "Ka2", "Kn1", "Kn2", "Kn_plus_1", "Kv")
 _EMPTY = np.empty(0)

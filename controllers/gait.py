@@ -21,10 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, ControlOutput, Controller, Measurement, Signal, warn
+from controllers.base import ControlContext, Controller, warn
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.params import GroundFriction
+from snake_mj.protocol import ControlOutput, Measurement, Signal
 
 
 @dataclass(frozen=True)

@@ -27,14 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, Signal, require)
+from controllers.base import COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, require
 from controllers.baseline import f2_of
 from controllers.laws import BodyShapeGains, body_shape_law
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
+from snake_mj.protocol import ControlOutput, Measurement, Signal
 
 
 @dataclass(frozen=True)

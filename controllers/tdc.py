@@ -48,12 +48,13 @@ import numba
 import numpy as np
 from numba.extending import overload, register_jitable
 
-from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, Signal, require, warn)
+from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, ReferenceVector, require,
+                              warn)
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import constraint_kernel, prepare
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
+from snake_mj.protocol import ControlOutput, Measurement, Signal
 
 BOOK_G1 = ((0.0, 0.6), (-0.6, 0.2))
 """ḡ1 of book eq. 3.29 (neck offset)."""

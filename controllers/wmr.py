@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, ControlOutput, Controller, Measurement, Signal, require
-import snake_mj.robots.wmr as wmr_model  # the robot module imports controllers.base: attributes are read at call time
+from controllers.base import ControlContext, Controller, require
+from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.robots.wmr.model import posture_error
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,7 @@ class WMRFlatController(Controller):
         return ref.v * np.cos(eth) + vb, ref.omega + wb, band
 
     def step(self, meas: Measurement) -> ControlOutput:
-        ex, ey, eth = wmr_model.posture_error(meas.reference, meas.p, float(meas.theta[0]))
+        ex, ey, eth = posture_error(meas.reference, meas.p, float(meas.theta[0]))
         v, w, band = self.inputs(meas.reference, ex, ey, eth)
         return ControlOutput(np.array([v, w]), {"v_cmd": v, "omega_cmd": w, "singular_band": float(band)})
 

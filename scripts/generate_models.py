@@ -14,8 +14,8 @@ from pathlib import Path
 
 import snake_mj  # noqa: F401  (sets MUJOCO_GL before dm_control is imported)
 from snake_mj.mjcf_builder import build_channel, build_planar, to_xml
-from snake_mj.robots.double_pendulum_mujoco import build_double_pendulum
-from snake_mj.robots.wmr_mujoco import build_wmr
+from snake_mj.robots.double_pendulum.mujoco import build_double_pendulum
+from snake_mj.robots.wmr.mujoco import build_wmr
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 

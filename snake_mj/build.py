@@ -112,8 +112,8 @@ def _channel_task(sc: Scenario) -> Task:
 
 
 def pendulum_params(sc: Scenario):
-    """The double pendulum's ``[robot]`` (:class:`snake_mj.robots.double_pendulum.PendulumParams`)."""
-    from snake_mj.robots.double_pendulum import PendulumParams
+    """The double pendulum's ``[robot]`` (:class:`snake_mj.robots.double_pendulum.model.PendulumParams`)."""
+    from snake_mj.robots.double_pendulum.model import PendulumParams
 
     r = sc["robot"]
     try:
@@ -124,8 +124,8 @@ def pendulum_params(sc: Scenario):
 
 
 def wmr_params(sc: Scenario):
-    """The wheeled robot's ``[robot]`` (:class:`snake_mj.robots.wmr.WMRParams`)."""
-    from snake_mj.robots.wmr import WMRParams
+    """The wheeled robot's ``[robot]`` (:class:`snake_mj.robots.wmr.model.WMRParams`)."""
+    from snake_mj.robots.wmr.model import WMRParams
 
     r = sc["robot"]
     try:
@@ -135,7 +135,8 @@ def wmr_params(sc: Scenario):
 
 
 def _pendulum_task(sc: Scenario) -> Task:
-    from snake_mj.robots.double_pendulum import DoublePendulumModel, DoublePendulumTask, VHCReference
+    from snake_mj.robots.double_pendulum.model import DoublePendulumModel, VHCReference
+    from snake_mj.robots.double_pendulum.task import DoublePendulumTask
 
     params = pendulum_params(sc)
     ini = sc["initial"]
@@ -145,7 +146,7 @@ def _pendulum_task(sc: Scenario) -> Task:
 
 
 def _wmr_task(sc: Scenario) -> Task:
-    from snake_mj.robots.wmr import WMRTask
+    from snake_mj.robots.wmr.task import WMRTask
 
     ini = sc["initial"]
     try:
@@ -219,25 +220,25 @@ def _mujoco_channel(sc: Scenario) -> Plant:
 
 
 def _analytic_pendulum(sc: Scenario) -> Plant:
-    from snake_mj.robots.double_pendulum import AnalyticDoublePendulumPlant
+    from snake_mj.robots.double_pendulum.plant import AnalyticDoublePendulumPlant
 
     return AnalyticDoublePendulumPlant(pendulum_params(sc), sc["control_dt_s"], sc["analytic"]["substeps"])
 
 
 def _mujoco_pendulum(sc: Scenario) -> Plant:
-    from snake_mj.robots.double_pendulum_mujoco import MujocoDoublePendulumPlant
+    from snake_mj.robots.double_pendulum.mujoco import MujocoDoublePendulumPlant
 
     return MujocoDoublePendulumPlant(pendulum_params(sc), sc["control_dt_s"], sc["physics_dt_s"])
 
 
 def _analytic_wmr(sc: Scenario) -> Plant:
-    from snake_mj.robots.wmr import AnalyticWMRPlant
+    from snake_mj.robots.wmr.plant import AnalyticWMRPlant
 
     return AnalyticWMRPlant(wmr_params(sc), sc["control_dt_s"])
 
 
 def _mujoco_wmr(sc: Scenario) -> Plant:
-    from snake_mj.robots.wmr_mujoco import MujocoWMRPlant
+    from snake_mj.robots.wmr.mujoco import MujocoWMRPlant
 
     return MujocoWMRPlant(wmr_params(sc), sc["control_dt_s"], sc["physics_dt_s"])
 
@@ -418,15 +419,15 @@ def _channel_root(sc: Scenario):
 
 
 def _pendulum_root(sc: Scenario):
-    from snake_mj.robots.double_pendulum_mujoco import PendulumPose, build_double_pendulum
+    from snake_mj.robots.double_pendulum.mujoco import PendulumPose, build_double_pendulum
 
     params = pendulum_params(sc)
     return (lambda model, prefix="": PendulumPose(model, params, prefix)), lambda: build_double_pendulum(params)
 
 
 def _wmr_root(sc: Scenario):
-    from snake_mj.robots.wmr import pose_reference
-    from snake_mj.robots.wmr_mujoco import WMRPose, build_wmr
+    from snake_mj.robots.wmr.model import pose_reference
+    from snake_mj.robots.wmr.mujoco import WMRPose, build_wmr
 
     params = wmr_params(sc)
     traj = sc["reference"]["trajectory"]

@@ -29,8 +29,8 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from controllers.base import Measurement
 from snake_mj.errors import ScenarioError, SimulationDiverged
+from snake_mj.protocol import Measurement
 
 CHANNEL_TORQUE_BOUND = 50.0
 """Action bound (N m) for robots without an actuator limit (the channel robot; C8 uses about 15 N m)."""

@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import Measurement
 from snake_mj.errors import ScenarioError
+from snake_mj.protocol import Measurement
 
 STREAMS = {"noise_theta": 1, "noise_theta_dot": 2, "noise_p": 3, "noise_p_dot": 4, "initial_heading": 5,
            "initial_posture": 6}

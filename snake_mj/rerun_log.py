@@ -157,7 +157,7 @@ def _wmr_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[st
     rec.log("world/path", rr.LineStrips3D([np.column_stack([p, np.full(len(p), 0.003)])], colors=[[255, 200, 0]],
                                           radii=0.003), static=True)
     idx = _pose_index(t)
-    from snake_mj.robots.wmr import CHASSIS_HALF_M
+    from snake_mj.robots.wmr.model import CHASSIS_HALF_M
 
     rec.log("world/robot", rr.Boxes3D(half_sizes=[list(CHASSIS_HALF_M)], colors=[[60, 110, 200]], fill_mode="solid"),
             static=True)

@@ -22,15 +22,18 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from controllers import Controller, Measurement, Signal
 from snake_mj._jit import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
 from snake_mj.plant_base import GroundFrictionPlant, Plant
+from snake_mj.protocol import Measurement, Signal
 from snake_mj.task import Task
+
+if TYPE_CHECKING:  # the loop calls a controller's methods only; the controllers package is not needed to run it
+    from controllers import Controller
 
 STATE_SIGNALS = (
     Signal("t", "s", "time t [s]"),

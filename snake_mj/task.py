@@ -3,7 +3,7 @@
 A :class:`Task` owns, for one robot kind:
 
 - the initial state;
-- the reference and its derivatives at any time (:class:`controllers.Reference`: θ_ref, θ̇_ref,
+- the reference and its derivatives at any time (:class:`snake_mj.protocol.Reference`: θ_ref, θ̇_ref,
   θ̈_ref, v_ref, v̇_ref; constant in the book's snake scenarios);
 - what changes in the plant before each control step (:meth:`Task.before_step`: the true ground
   friction schedule c(t) of book §2.5.1 / Table 4.1; later disturbances), returning what it did
@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from controllers.base import Reference, Signal
+from snake_mj.protocol import Reference, Signal
 from snake_mj.schedules import FrictionSchedule
 from snake_mj.state import BookState
 

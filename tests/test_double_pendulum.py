@@ -13,8 +13,8 @@ from controllers.double_pendulum import DoublePendulumParams, DoublePendulumVHCC
 from snake_mj.api import simulate
 from snake_mj.build import make_controller
 from snake_mj.errors import ScenarioError
-from snake_mj.robots.double_pendulum import (AnalyticDoublePendulumPlant, DoublePendulumModel, PendulumParams,
-                                             VHCReference)
+from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams, VHCReference
+from snake_mj.robots.double_pendulum.plant import AnalyticDoublePendulumPlant
 from snake_mj.scenarios import load
 from snake_mj.state import BookState
 
@@ -41,7 +41,7 @@ def _power_residual(model: DoublePendulumModel, x: np.ndarray, tau: float, h: fl
 
 def test_power_balance_fixes_the_sign_of_the_coriolis_term() -> None:
     """dE/dt = τ θ̇1 (the motor's power) at random states and torques with the sign derived in
-    :mod:`snake_mj.robots.double_pendulum`; the book's printed sign violates it."""
+    :mod:`snake_mj.robots.double_pendulum.model`; the book's printed sign violates it."""
     good, printed = DoublePendulumModel(PendulumParams()), PrintedSign(PendulumParams())
     worst_good, worst_printed = 0.0, 0.0
     for _ in range(20):
@@ -72,7 +72,7 @@ def test_mjcf_matches_the_model() -> None:
     (angles from the upward vertical, θ2 absolute = shoulder + elbow)."""
     import mujoco
 
-    from snake_mj.robots.double_pendulum_mujoco import MujocoDoublePendulumPlant
+    from snake_mj.robots.double_pendulum.mujoco import MujocoDoublePendulumPlant
 
     p = PendulumParams()
     plant = MujocoDoublePendulumPlant(p)

@@ -15,8 +15,10 @@ from controllers.wmr import WMRFlatController, WMRFlatParams
 from snake_mj.api import simulate
 from snake_mj.errors import ScenarioError
 from snake_mj.metrics import compute
-from snake_mj.robots.wmr import (SETTLE_BOUND_M, AnalyticWMRPlant, PoseReference, WMRParams, initial_pose,
-                                 pose_reference, posture_error, saturate_inputs, unicycle_step, wheel_speeds)
+from snake_mj.robots.wmr.model import (PoseReference, WMRParams, initial_pose, pose_reference, posture_error,
+                                       saturate_inputs, unicycle_step, wheel_speeds)
+from snake_mj.robots.wmr.plant import AnalyticWMRPlant
+from snake_mj.robots.wmr.task import SETTLE_BOUND_M
 from snake_mj.scenarios import load
 from snake_mj.state import BookState
 
@@ -122,7 +124,7 @@ def test_engines_open_loop() -> None:
     commanded one within 2 % after the servo's start-up; the turn rate falls short by a few
     per cent (the wheels' contact patches scrub when turning: the servos hold their speed only
     to k_v (ω_cmd − ω) = the scrub torque) and the pose gap stays below 2 cm."""
-    from snake_mj.robots.wmr_mujoco import MujocoWMRPlant
+    from snake_mj.robots.wmr.mujoco import MujocoWMRPlant
 
     p = WMRParams()
     s0 = BookState(np.array([0.3]), np.array([0.1, -0.2]), np.zeros(1), np.zeros(2))

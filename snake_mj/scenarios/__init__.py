@@ -71,7 +71,7 @@ _SIDE_EXAMPLES: dict[str, dict[str, Any]] = {
         "reference": {"vhc_amplitude_rad": 0.25},
         "analytic": {"substeps": 1},
     },
-    # book §5.2.6: F(0) = (0.1, 0.2), 20 s; the robot's dimensions are ours (snake_mj/robots/wmr.py)
+    # book §5.2.6: F(0) = (0.1, 0.2), 20 s; the robot's dimensions are ours (snake_mj/robots/wmr/model.py)
     "wmr": {
         "duration_s": 20.0, "t_settle_s": 5.0,
         "robot": {"kind": "wmr", "wheel_radius_m": 0.03, "track_m": 0.15, "mass_kg": 1.0,

@@ -1,6 +1,6 @@
 """The double pendulum on MuJoCo: the MJCF built in code, the plant and the pose writer.
 
-The MJCF matches the analytic convention of :mod:`snake_mj.robots.double_pendulum`: the links
+The MJCF matches the analytic convention of :mod:`snake_mj.robots.double_pendulum.model`: the links
 hang from a pivot at the world origin in the x-z plane; hinge ``shoulder`` (axis +y) turns link 1
 from the upward vertical, so that its tip is at (l sin q0, l cos q0); hinge ``elbow`` is the
 *relative* angle, θ2 = q0 + q1. Each link body carries its point mass as an ``inertial`` at its
@@ -19,7 +19,7 @@ import numpy as np
 
 from snake_mj.mjcf_builder import _fmt_root, compile_model
 from snake_mj.plant import MujocoPlant
-from snake_mj.robots.double_pendulum import DoublePendulumModel, PendulumParams
+from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams
 from snake_mj.state import BookState
 
 POINT_INERTIA = 1e-9

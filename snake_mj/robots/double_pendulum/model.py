@@ -1,6 +1,10 @@
-"""The double pendulum of book §1.4.2: parameters, analytic model, analytic plant and task.
+"""The double pendulum of book §1.4.2: what a controller may know of it.
 
-Convention (derived here, and matched by the MJCF of :mod:`snake_mj.robots.double_pendulum_mujoco`):
+Parameters, the analytic model and the virtual holonomic constraint (the task's reference); no
+plant, no task, no MuJoCo (those are :mod:`~snake_mj.robots.double_pendulum.plant`,
+:mod:`~snake_mj.robots.double_pendulum.task` and :mod:`~snake_mj.robots.double_pendulum.mujoco`).
+
+Convention (derived here, and matched by the MJCF of :mod:`snake_mj.robots.double_pendulum.mujoco`):
 two massless links of length l in a vertical plane, a point mass m at the tip of each; θ1, θ2
 are the *absolute* angles of links 1 and 2 from the upward vertical (θ = 0: pointing up, θ = π:
 hanging). Tip positions (horizontal x, height z)::
@@ -38,17 +42,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar
 
 import numpy as np
 
-from controllers.base import Signal
 from snake_mj.errors import ParameterError
-from snake_mj.integrate import rk4_hold
 from snake_mj.params import _positive
-from snake_mj.plant_base import Plant
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_mean, finite_rms, settle_time
 
 
 @dataclass(frozen=True)
@@ -127,56 +126,7 @@ class DoublePendulumModel:
         return BookState(q, p, qd, pd)
 
 
-class AnalyticDoublePendulumPlant(Plant):
-    """The model of book eq. 1.22 integrated with fixed-step RK4, torque held per period.
-
-    Args:
-        params: the true pendulum.
-        control_dt: control period (s).
-        substeps: RK4 steps per period (at 1 ms one step keeps the energy of a free swing to
-            about 1e-10 J over 10 s: ``tests/test_double_pendulum.py``).
-    """
-
-    kind = "double-pendulum"
-    engine = "analytic"
-    n_inputs = 1
-    power_map = np.array([[1.0, 0.0]])  # the motor works on θ̇1
-
-    def __init__(self, params: PendulumParams, control_dt: float = 1e-3, substeps: int = 1) -> None:
-        if not (control_dt > 0) or not math.isfinite(control_dt):
-            raise ParameterError("control_dt_s", control_dt, "must be a positive finite number")
-        if not isinstance(substeps, int) or substeps < 1:
-            raise ParameterError("analytic.substeps", substeps, "must be an integer >= 1")
-        self.model = DoublePendulumModel(params)
-        self.n = 2
-        self.control_dt = float(control_dt)
-        self.torque_limit = params.torque_limit
-        self._substeps = substeps
-        self._x = np.zeros(4)
-        self.time = 0.0
-
-    def physics_dt(self) -> float:
-        return self.control_dt / self._substeps
-
-    def reset(self, state: BookState) -> None:
-        self._x = np.concatenate([state.theta, state.theta_dot]).astype(float)
-        self.time = 0.0
-
-    def step(self, tau: np.ndarray) -> np.ndarray:
-        tau = self.saturate(tau)
-        u = float(tau[0])
-        with np.errstate(all="ignore"):
-            x = rk4_hold(lambda y: self.model.rhs(y, u), self._x, self.control_dt, self._substeps)
-        self.time += self.control_dt
-        self._check(self.model.state(x[:2], x[2:]).to_vector())
-        self._x = x
-        return tau
-
-    def observe(self) -> BookState:
-        return self.model.state(self._x[:2], self._x[2:])
-
-
-# ----------------------------------------------------------------------------- the task
+# ----------------------------------------------------------------------------- the reference
 @dataclass(frozen=True)
 class VHCReference:
     """The virtual holonomic constraint θ1 = φ(θ2) = A sin(2 θ2) (book eq. 1.23: A = 1/4).
@@ -193,63 +143,4 @@ class VHCReference:
         return a * math.sin(2 * th2), 2 * a * math.cos(2 * th2), -4 * a * math.sin(2 * th2)
 
 
-VHC_TOLERANCE_RAD = 0.01
-"""|e| below which the VHC counts as enforced (``vhc_convergence_time_s``): 0.6° of θ1."""
-
-
-class DoublePendulumTask(Task):
-    """Enforce the VHC θ1 = A sin 2θ2 on the double pendulum (book §1.4.2, Fig. 1.3).
-
-    Errors: e = θ1 − φ(θ2) (book eq. 1.24), ė, and the mechanical energy. Metrics:
-    ``final_abs_vhc_error_rad``, ``max_abs_vhc_error_after_settle_rad`` (t ≥ t_settle),
-    ``vhc_convergence_time_s`` (from then on |e| < :data:`VHC_TOLERANCE_RAD`; None if never),
-    ``rms_vhc_error_rad``, ``mean_theta2_after_settle_rad`` (the passive link's mean angle),
-    ``final_theta_rad``.
-
-    Args:
-        initial: the state at t = 0.
-        reference: the constraint.
-        params: the true pendulum (for the logged energy).
-    """
-
-    robot_kind = "double-pendulum"
-    signals = (
-        Signal("vhc_error", "rad", "VHC error e = θ1 − sin(2θ2)/4 [rad]", plot=True),
-        Signal("vhc_error_rate", "rad/s", "ė [rad/s]"),
-        Signal("mech_energy", "J", "mechanical energy T + V [J]"),
-    )
-    main_metrics: ClassVar[tuple[str, ...]] = ("final_abs_vhc_error_rad", "max_abs_vhc_error_after_settle_rad",
-                                               "vhc_convergence_time_s", "mean_theta2_after_settle_rad")
-
-    def __init__(self, initial: BookState, reference: VHCReference, params: PendulumParams) -> None:
-        self._initial = initial
-        self._ref = reference
-        self._model = DoublePendulumModel(params)
-
-    def initial_state(self) -> BookState:
-        return self._initial
-
-    def reference(self, t: float) -> VHCReference:
-        return self._ref
-
-    def errors(self, state: BookState, ref: Any) -> dict[str, float]:
-        th, thd = state.theta, state.theta_dot
-        phi, dphi, _ = ref.phi(th[1])
-        return dict(vhc_error=th[0] - phi, vhc_error_rate=thd[0] - dphi * thd[1],
-                    mech_energy=self._model.energy(th, thd))
-
-    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
-        e = ts["vhc_error"]
-        fin = e[np.isfinite(e)]
-        return {
-            "final_abs_vhc_error_rad": float(abs(fin[-1])) if fin.size else None,
-            "max_abs_vhc_error_after_settle_rad": finite_maxabs(e[window]),
-            "rms_vhc_error_rad": finite_rms(e[window]),
-            "vhc_convergence_time_s": settle_time(ts["t"], e, VHC_TOLERANCE_RAD),
-            "mean_theta2_after_settle_rad": finite_mean(ts["theta"][window, 1]),
-            "final_theta_rad": [float(v) for v in ts["theta"][-1]],
-        }
-
-
-__all__ = ["AnalyticDoublePendulumPlant", "DoublePendulumModel", "DoublePendulumTask", "PendulumParams",
-           "VHCReference", "VHC_TOLERANCE_RAD"]
+__all__ = ["DoublePendulumModel", "PendulumParams", "VHCReference"]

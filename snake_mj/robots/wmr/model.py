@@ -1,5 +1,9 @@
-"""The differential-drive wheeled mobile robot of book §5.2: parameters, kinematic model, the
-analytic plant, the reference trajectories and the task.
+"""The differential-drive wheeled mobile robot of book §5.2: what a controller may know of it.
+
+Parameters, the kinematic model, the input saturation through the wheels, the reference
+trajectories and the posture error; no plant, no task, no MuJoCo (those are
+:mod:`~snake_mj.robots.wmr.plant`, :mod:`~snake_mj.robots.wmr.task` and
+:mod:`~snake_mj.robots.wmr.mujoco`).
 
 Kinematics (book eq. 5.3), q = (x, y, θ) of the wheel-axle centre, which the book takes as the
 CM: ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω. The inputs (v, ω) reach the wheels as
@@ -7,8 +11,9 @@ CM: ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω. The inputs (v, ω) reach the whee
 limited to ±``max_wheel_speed`` (default none: the book's robot has no limit, and its law asks
 for 142 rad/s at t = 0 from F(0) = (0.1, 0.2) on the cubic reference, and spikes of several
 hundred rad/s whenever F1 nears the band ±ε; a limit is applied identically on both engines:
-when a wheel saturates, the applied (v, ω) are the ones its clipped speeds give). The analytic plant integrates (5.3) exactly over a period with
-(v, ω) held (an arc of radius v/ω).
+when a wheel saturates, the applied (v, ω) are the ones its clipped speeds give).
+:func:`unicycle_step` integrates (5.3) exactly over a period with (v, ω) held (an arc of radius
+v/ω); the analytic plant steps it.
 
 The book gives no dimensions; this robot is a typical small one:
 
@@ -30,16 +35,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar
+from typing import Callable, ClassVar
 
 import numpy as np
 
-from controllers.base import Signal
 from snake_mj.errors import ParameterError
 from snake_mj.params import _positive
-from snake_mj.plant_base import Plant
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_rms, settle_time
 
 
 @dataclass(frozen=True)
@@ -97,56 +99,6 @@ def unicycle_step(x: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
     th1 = th + w * dt
     R = v / w
     return np.array([x[0] + R * (math.sin(th1) - math.sin(th)), x[1] - R * (math.cos(th1) - math.cos(th)), th1])
-
-
-class WMRPlant(Plant):
-    """Base of the WMR plants: n = 1 (θ), two inputs (v, ω) saturated through the wheels."""
-
-    kind = "wmr"
-    n_inputs = 2
-    input_unit = "m/s, rad/s"
-    input_label = "u = (v, ω)"
-    power_map = np.full((2, 1), np.nan)  # kinematic inputs: the model knows no mechanical work (energy null)
-    params: WMRParams
-
-    def saturate(self, tau: np.ndarray) -> np.ndarray:
-        return saturate_inputs(self.params, tau)
-
-
-class AnalyticWMRPlant(WMRPlant):
-    """The kinematic model (5.3) integrated exactly per period (module docstring).
-
-    ``observe`` gives the velocities of the inputs applied during the last period (zero at t = 0).
-    """
-
-    engine = "analytic"
-
-    def __init__(self, params: WMRParams, control_dt: float = 1e-3) -> None:
-        if not (control_dt > 0) or not math.isfinite(control_dt):
-            raise ParameterError("control_dt_s", control_dt, "must be a positive finite number")
-        self.params = params
-        self.n = 1
-        self.control_dt = float(control_dt)
-        self.torque_limit = math.inf
-        self.time = 0.0
-        self._x = np.zeros(3)
-        self._u = np.zeros(2)
-
-    def reset(self, state: BookState) -> None:
-        self._x = np.array([state.p[0], state.p[1], state.theta[0]], dtype=float)
-        self._u = np.zeros(2)
-        self.time = 0.0
-
-    def step(self, tau: np.ndarray) -> np.ndarray:
-        u = self.saturate(tau)
-        self._x, self._u = unicycle_step(self._x, float(u[0]), float(u[1]), self.control_dt), u
-        self.time += self.control_dt
-        self._check(self.observe().to_vector())
-        return u
-
-    def observe(self) -> BookState:
-        x, (v, w) = self._x, self._u
-        return BookState(x[2:3], x[:2], np.array([w]), np.array([v * math.cos(x[2]), v * math.sin(x[2])]))
 
 
 # ----------------------------------------------------------------------------- references
@@ -213,74 +165,6 @@ def initial_pose(ref: PoseReference, ex: float, ey: float, etheta: float) -> Boo
 CHASSIS_HALF_M = (0.08, 0.055, 0.02)
 """Half sizes of the chassis box (m): the MJCF's body and the recording's."""
 
-SETTLE_BOUND_M = 0.02
-"""The issue's bound on the position error after settling (m)."""
 
-
-class WMRTask(Task):
-    """Track a reference trajectory with the WMR (book §5.2.6, Figs. 5.2-5.7).
-
-    Errors: the flat outputs F = (e_x, e_y) and e_θ (body frame, eq. 5.6), the global position
-    error ‖(x_r − x, y_r − y)‖ (Figs. 5.4, 5.7), and the reference (x_r, y_r, v_r, ω_r). Metrics:
-    ``final_position_error_m``, ``max_position_error_after_settle_m`` (t ≥ t_settle),
-    ``rms_position_error_m``, ``max_abs_heading_error_after_settle_rad``,
-    ``position_settle_time_s`` (from then on the error stays below :data:`SETTLE_BOUND_M`),
-    ``final_abs_heading_error_rad`` (0: forwards, π: driving backwards along the reference).
-
-    Args:
-        trajectory: a key of :data:`TRAJECTORIES`.
-        initial_error: (e_x, e_y) at t = 0 (m), the book's F(0) = (0.1, 0.2).
-        initial_heading_error: e_θ at t = 0 (rad).
-    """
-
-    robot_kind = "wmr"
-    signals = (
-        Signal("ex", "m", "F1 = e_x [m]"),
-        Signal("ey", "m", "F2 = e_y [m]"),
-        Signal("etheta", "rad", "e_θ [rad]", plot=True, figure="heading_error"),
-        Signal("position_error", "m", "global position error ‖q_r − q‖ [m]", plot=True, logy=True),
-        Signal("x_ref", "m", "x_r [m]"),
-        Signal("y_ref", "m", "y_r [m]"),
-        Signal("v_ref", "m/s", "v_r [m/s]"),
-        Signal("omega_ref", "rad/s", "ω_r [rad/s]"),
-    )
-    main_metrics: ClassVar[tuple[str, ...]] = ("final_position_error_m", "max_position_error_after_settle_m",
-                                               "position_settle_time_s", "rms_position_error_m",
-                                               "final_abs_heading_error_rad")
-
-    def __init__(self, trajectory: str, initial_error: tuple[float, float], initial_heading_error: float) -> None:
-        if trajectory not in TRAJECTORIES:
-            raise ParameterError("reference.trajectory", trajectory, f"must be one of {sorted(TRAJECTORIES)}")
-        self.trajectory = trajectory
-        self._initial = initial_pose(pose_reference(trajectory, 0.0), *initial_error, initial_heading_error)
-
-    def initial_state(self) -> BookState:
-        return self._initial
-
-    def reference(self, t: float) -> PoseReference:
-        return pose_reference(self.trajectory, t)
-
-    def errors(self, state: BookState, ref: Any) -> dict[str, float]:
-        ex, ey, eth = posture_error(ref, state.p, float(state.theta[0]))
-        return dict(ex=ex, ey=ey, etheta=eth, position_error=math.hypot(ref.x - state.p[0], ref.y - state.p[1]),
-                    x_ref=ref.x, y_ref=ref.y, v_ref=ref.v, omega_ref=ref.omega)
-
-    def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
-        e = ts["position_error"]
-        fin = e[np.isfinite(e)]
-        return {
-            "final_position_error_m": float(fin[-1]) if fin.size else None,
-            "max_position_error_after_settle_m": finite_maxabs(e[window]),
-            "rms_position_error_m": finite_rms(e[window]),
-            "max_abs_heading_error_after_settle_rad": finite_maxabs(ts["etheta"][window]),
-            # e_θ is not a flat output: F → 0 holds with the robot facing forwards (0) or driving
-            # backwards along the reference (π); which one the transient picks is measured here
-            "final_abs_heading_error_rad": finite_maxabs(ts["etheta"][-1:]),
-            "position_settle_time_s": settle_time(ts["t"], e, SETTLE_BOUND_M),
-            "final_pose": [float(ts["p"][-1, 0]), float(ts["p"][-1, 1]), float(ts["theta"][-1, 0])],
-        }
-
-
-__all__ = ["AnalyticWMRPlant", "CHASSIS_HALF_M", "PoseReference", "SETTLE_BOUND_M", "TRAJECTORIES", "WMRParams", "WMRPlant", "WMRTask",
-           "initial_pose", "pose_reference", "posture_error", "saturate_inputs", "unicycle_step", "wheel_speeds",
-           "wrap"]
+__all__ = ["CHASSIS_HALF_M", "PoseReference", "TRAJECTORIES", "WMRParams", "initial_pose", "pose_reference",
+           "posture_error", "saturate_inputs", "unicycle_step", "wheel_speeds", "wrap"]

@@ -1,6 +1,6 @@
-"""The wheeled mobile robot on MuJoCo: a differential-drive body on a plane.
+"""The wheeled mobile robot on MuJoCo: the MJCF built in code, the plant and the pose writer.
 
-A chassis box (0.9 kg, 0.16 × 0.11 × 0.04 m) on a free joint, its CM on the wheel axle as the
+A differential-drive body on a plane: a chassis box (0.9 kg, 0.16 × 0.11 × 0.04 m) on a free joint, its CM on the wheel axle as the
 book assumes; two wheels (cylinders of radius r, 0.05 kg each, 10 mm wide) on hinges at ±B/2
 driven by velocity servos (torque k_v (ω_cmd − ω), clipped to ±``wheel_torque_limit``; wheel
 speed commands clipped to ±``max_wheel_speed`` when it is finite); two frictionless caster spheres (front and
@@ -24,7 +24,8 @@ import numpy as np
 
 from snake_mj.mjcf_builder import _fmt_root, compile_model
 from snake_mj.plant import MujocoPlant
-from snake_mj.robots.wmr import CHASSIS_HALF_M, WMRParams, WMRPlant, wheel_speeds
+from snake_mj.robots.wmr.model import CHASSIS_HALF_M, WMRParams, wheel_speeds
+from snake_mj.robots.wmr.plant import WMRPlant
 from snake_mj.state import BookState
 
 WHEEL_MASS = 0.05

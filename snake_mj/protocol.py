@@ -1,0 +1,104 @@
+"""The protocol between the control loop, the task and the controller: the values they pass.
+
+Per control period k (t = k Te), :func:`snake_mj.runner.run_loop` asks the task for its
+:class:`Reference` at t (``Task.reference``), reads the plant's state and hands the controller a
+:class:`Measurement`: t, the measured θ, θ̇, p, ṗ (with noise when the scenario perturbs them),
+the torque the actuators applied during the last period after the saturation, and the task's
+reference. The controller returns a :class:`ControlOutput`: the command τ for the coming period
+(one value per plant input, finite) and the values of the signals it declared. The loop saturates
+τ, holds it for Te and records the state, the task's errors and the controller's signals.
+
+A :class:`Signal` declares one logged series (name, unit, label, how it is plotted and
+summarized); tasks, controllers and the loop each declare theirs, and the metrics, figures and
+the rerun writer iterate over these declarations. A signal a controller returns that it did not
+declare ends the run as failed.
+
+This module imports nothing of the controllers, the plants or MuJoCo: tasks, plants and robot
+models use it without importing :mod:`controllers`, which imports it to define
+:class:`controllers.Controller`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The task's reference at one instant (book §1.6: θ_ref, v_ref; constant in the book's snake
+    scenarios, time-varying for tasks that change heading).
+
+    Attributes:
+        heading: θ_ref (rad); heading_dot: θ̇_ref (rad/s); heading_ddot: θ̈_ref (rad/s²).
+        speed: v_ref (m/s); speed_dot: v̇_ref (m/s²).
+    """
+
+    heading: float
+    heading_dot: float = 0.0
+    heading_ddot: float = 0.0
+    speed: float = 0.0
+    speed_dot: float = 0.0
+
+
+class Measurement(NamedTuple):
+    """What a controller may see at time t (s), book order (immutable; a NamedTuple because it is
+    built every control step: 0.5 µs instead of a frozen dataclass's 2.2 µs).
+
+    Attributes:
+        t: time (s).
+        theta, theta_dot: link angles (rad) and rates (rad/s).
+        p, p_dot: CM position (m) and velocity (m/s).
+        tau_applied: the torque applied during the last period after the actuator's saturation
+            (N m, zeros at t = 0): what a real controller knows it sent (time-delay control).
+        reference: the task's reference at t.
+    """
+
+    t: float
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    p: np.ndarray
+    p_dot: np.ndarray
+    tau_applied: np.ndarray | None = None
+    reference: Reference | None = None
+
+
+@dataclass
+class ControlOutput:
+    """Torque command τ (N m, book order) and the declared signals' values this period."""
+
+    tau: np.ndarray
+    signals: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A logged signal: name (the time-series key), unit, label, and how it is summarized.
+
+    Attributes:
+        name: key in ``timeseries.npz`` and in the rerun plots.
+        unit: SI unit ("rad", "m/s", "N m", "-", ...).
+        label: axis label (book symbol).
+        plot: draw it as a time plot (vectors are drawn as their norm).
+        figure: figure file stem ("" = the name).
+        summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min"
+            (e.g. TDE margins), "min_abs", "rms"; a vector signal is summarized by its norm.
+        logy: logarithmic y axis.
+    """
+
+    name: str
+    unit: str
+    label: str
+    plot: bool = False
+    figure: str = ""
+    summary: tuple[str, ...] = ()
+    logy: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"unit": self.unit, "label": self.label, "plot": self.plot, "figure": self.figure or self.name,
+                "summary": list(self.summary), "logy": self.logy}
+
+
+__all__ = ["ControlOutput", "Measurement", "Reference", "Signal"]
