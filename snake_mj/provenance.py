@@ -41,9 +41,17 @@ def _cpu_model() -> str:
 @lru_cache(maxsize=1)
 def source_revision() -> dict[str, Any]:
     """The git commit of the checkout (and whether it has local changes), else a hash of the
-    package source files."""
+    package source files.
+
+    The commit counts only when the packages' parent folder is the top of a git work tree: an
+    installed copy (site-packages of a virtual environment that lies inside some other
+    repository) is described by its source hash, not by that repository's commit."""
     root = Path(__file__).resolve().parent.parent
     try:
+        top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"], capture_output=True,
+                             text=True, timeout=5, check=True).stdout.strip()
+        if Path(top).resolve() != root:
+            raise FileNotFoundError(f"{root} is inside the git work tree {top}, not its top")
         commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
                                 timeout=5, check=True).stdout.strip()
         dirty = bool(subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
