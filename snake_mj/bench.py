@@ -4,7 +4,12 @@ Each case runs in its own (spawned) process, so that its peak resident memory is
 case (a scenario on one engine at one link count n):
 
 - ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
-  control step, after a short warm-up run (numba compiled, caches filled);
+  control step, after the warm-up (:func:`_warm`), so that no timed loop compiles: with an empty
+  numba cache the first case of a run would otherwise time its kernels' compilation;
+- ``compile_s``: the seconds of that warm-up (compiling the case's kernels into an empty cache, or
+  loading them from a filled one), ``compiled_kernels`` the kernels numba compiled in it (none
+  with a filled cache) and ``compiled_while_timed`` those compiled inside a timed loop (none: a
+  non-empty list means the warm-up missed a kernel, and the case's timings include its compile);
 - MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
   with the same per-step pair friction and stiffness writes, driven by the run's recorded
   torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
@@ -161,9 +166,55 @@ def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
     return res, rec
 
 
+def _records(case: Case) -> bool:
+    """Whether the case records its run for the floor replay (MuJoCo; the memory cases measure
+    the run alone, since the per-step recording grows with the run)."""
+    return case.engine == "mujoco" and case.group != "memory"
+
+
+def _warm(case: Case) -> tuple[float, list[str]]:
+    """Compile (or load from numba's cache) every kernel the case's timed loops call, before any
+    of them: :func:`snake_mj.precompile.run_job`'s two warm-up jobs (the plant's kernels, then the
+    controller's and the loop's) with the case's overrides, on MuJoCo the floor's per-step
+    recorder (one step of a recorded plant), then a 0.05 s run of the closed loop (Python-level
+    caches filled). Returns (seconds, the kernels numba compiled). Raises RuntimeError when a
+    warm-up job fails (the case's own error, e.g. a bad override)."""
+    from numba.core import event
+
+    from snake_mj import build
+    from snake_mj.precompile import PARTS, Job, run_job
+    from snake_mj.scenarios import load
+
+    t0 = time.perf_counter()
+    compiled: set[str] = set()
+    for part in PARTS:
+        r = run_job(Job(case.scenario, case.engine, part, case.overrides))
+        if r["status"] != "ok":
+            raise RuntimeError(f"warm-up ({part} kernels): {r['error']}")
+        compiled.update(r["compiled"])
+    with event.install_recorder("numba:compile") as rec:
+        base = list(case.overrides)
+        if _records(case):
+            sc = load(case.scenario, base)
+            plant = build.make_plant(sc, case.engine)
+            plant.reset(build.initial_state(sc))
+            _Recording(plant, 1)
+            plant.step(np.zeros(plant.n - 1))
+        _loop(load(case.scenario, base + ["duration_s=0.05"]), case.engine, False)
+    compiled.update(_kernels(rec))
+    return time.perf_counter() - t0, sorted(compiled)
+
+
+def _kernels(recorder: Any) -> list[str]:
+    """The kernels a numba compile-event recorder saw compiled (as :func:`snake_mj.precompile.run_job` names them)."""
+    return sorted({ev.data["dispatcher"].py_func.__qualname__ for _, ev in recorder.buffer if ev.is_start})
+
+
 def run_case(case: Case) -> dict[str, Any]:
     """Measure one case (meant to run in a fresh process; see the module docstring)."""
     import warnings
+
+    from numba.core import event
 
     from snake_mj.scenarios import load
 
@@ -171,30 +222,40 @@ def run_case(case: Case) -> dict[str, Any]:
     row: dict[str, Any] = {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
                            "scenario": case.scenario, "overrides": list(case.overrides)}
     try:
+        row["compile_s"], row["compiled_kernels"] = _warm(case)
         base = list(case.overrides)
-        _loop(load(case.scenario, base + ["duration_s=0.05"]), case.engine, False)  # warm-up: JIT, caches
         sc = load(case.scenario, base + [f"duration_s={case.duration_s!r}"])
         row["controller"] = sc.controller_kind
-        # the memory cases measure the run alone (the floor's per-step recording grows with the run)
-        res, rec = _loop(sc, case.engine, case.engine == "mujoco" and case.group != "memory")
-        per = res.wall_time_s / max(res.steps, 1)
-        row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
-                   controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
-                   real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
-                   floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
-                   ratio_to_numpy=None)
-        if rec is not None:
-            floor, niter = _floor(sc, case.engine, rec)
-            row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor, solver_iterations=niter)
-        elif case.engine == "analytic" and case.numpy_duration_s > 0:
-            scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
-            rn, _ = _loop(scn, case.engine, False)
-            pn = rn.wall_time_s / max(rn.steps, 1)
-            row.update(numpy_per_step_us=pn * 1e6, ratio_to_numpy=pn / per)
+        with event.install_recorder("numba:compile") as compiles:
+            _timed(case, sc, row)
+        row["compiled_while_timed"] = _kernels(compiles)
     except Exception as e:  # a failing case is a row with its reason, never a lost table
         row.update(status="failed", error=f"{type(e).__name__}: {e}")
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return row
+
+
+def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
+    """The case's timed loops (the closed loop, then its floor replay or its numpy reference run),
+    their numbers into ``row``."""
+    from snake_mj.scenarios import load
+
+    base = list(case.overrides)
+    res, rec = _loop(sc, case.engine, _records(case))
+    per = res.wall_time_s / max(res.steps, 1)
+    row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
+               controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
+               real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
+               floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
+               ratio_to_numpy=None)
+    if rec is not None:
+        floor, niter = _floor(sc, case.engine, rec)
+        row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor, solver_iterations=niter)
+    elif case.engine == "analytic" and case.numpy_duration_s > 0:
+        scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
+        rn, _ = _loop(scn, case.engine, False)
+        pn = rn.wall_time_s / max(rn.steps, 1)
+        row.update(numpy_per_step_us=pn * 1e6, ratio_to_numpy=pn / per)
 
 
 def _in_fresh_process(fn, arg):
@@ -284,12 +345,14 @@ def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
     cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "solver_iterations", "ratio_to_numpy",
-            "ratio_to_baseline", "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb")
+            "ratio_to_baseline", "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb", "compile_s")
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
     for r in rows:
         lines.append(f"{r['name']:<{width}}  " + "  ".join(fmt(r.get(c)) for c in cols) + f"  {r.get('status')}"
-                     + (f" ({r['error']})" if r.get("error") else ""))
+                     + (f" ({r['error']})" if r.get("error") else "")
+                     + (f" (compiled while timed: {', '.join(r['compiled_while_timed'])})"
+                        if r.get("compiled_while_timed") else ""))
     for k, d in scaling_ratios(rows).items():
         lines.append(f"scaling {k}: cost(n)/cost(10) = " + ", ".join(f"n={n}: {v:.3g}" for n, v in d.items()))
     s = result["startup"]

@@ -36,11 +36,13 @@ PARTS = ("plant", "loop")
 
 @dataclass(frozen=True)
 class Job:
-    """One warm-up run: a scenario on one engine, compiling one part's kernels."""
+    """One warm-up run: a scenario (with ``--set`` overrides) on one engine, compiling one part's kernels."""
 
     scenario: str
     engine: str
     part: str
+    overrides: tuple[str, ...] = ()
+    """Overrides of the scenario (a friction law, a link count: what a bench case sets)."""
 
 
 def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
@@ -100,8 +102,8 @@ def run_job(job: Job) -> dict[str, Any]:
     try:
         with warnings.catch_warnings(), event.install_recorder("numba:compile") as rec:
             warnings.simplefilter("ignore")
-            dt = build.run_config(load(job.scenario)).control_dt_s
-            over = [f"duration_s={2 * dt!r}"]
+            dt = build.run_config(load(job.scenario, list(job.overrides))).control_dt_s
+            over = list(job.overrides) + [f"duration_s={2 * dt!r}"]
             sc, sc_np = load(job.scenario, over), load(job.scenario, over + ["kernels=numpy"])
             compiled, reference = (sc, sc_np) if job.part == "plant" else (sc_np, sc)
             plant = build.make_plant(compiled, job.engine)
