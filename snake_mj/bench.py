@@ -4,12 +4,15 @@ Each case runs in its own (spawned) process, so that its peak resident memory is
 case (a scenario on one engine at one link count n):
 
 - ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
-  control step, after the warm-up (:func:`_warm`), so that no timed loop compiles: with an empty
-  numba cache the first case of a run would otherwise time its kernels' compilation;
-- ``compile_s``: the seconds of that warm-up (compiling the case's kernels into an empty cache, or
-  loading them from a filled one), ``compiled_kernels`` the kernels numba compiled in it (none
-  with a filled cache) and ``compiled_while_timed`` those compiled inside a timed loop (none: a
-  non-empty list means the warm-up missed a kernel, and the case's timings include its compile);
+  control step, after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
+  the same run), so that no timed loop compiles: with an empty numba cache the first case of a
+  run, and the first MuJoCo channel case, would otherwise time kernels' compilation;
+- ``compile_s``: the seconds of precompile's jobs in that warm-up (compiling the case's kernels
+  into an empty cache, or loading them from a filled one), ``rehearsal_s`` those of the
+  rehearsal (with the compiles of the kernels two control steps do not reach),
+  ``compiled_kernels`` the kernels numba compiled in the warm-up (none with a filled cache) and
+  ``compiled_while_timed`` those compiled inside a timed loop (none: a non-empty list means the
+  warm-up missed a kernel, and the case's timings include its compile);
 - MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
   with the same per-step pair friction and stiffness writes, driven by the run's recorded
   torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
@@ -172,16 +175,24 @@ def _records(case: Case) -> bool:
     return case.engine == "mujoco" and case.group != "memory"
 
 
-def _warm(case: Case) -> tuple[float, list[str]]:
+REHEARSAL_MAX_S = 10.0
+"""The longest untimed rehearsal of a case's closed loop (only the memory cases are longer)."""
+
+
+def _warm(case: Case) -> tuple[float, float, list[str]]:
     """Compile (or load from numba's cache) every kernel the case's timed loops call, before any
     of them: :func:`snake_mj.precompile.run_job`'s two warm-up jobs (the plant's kernels, then the
-    controller's and the loop's) with the case's overrides, on MuJoCo the floor's per-step
-    recorder (one step of a recorded plant), then a 0.05 s run of the closed loop (Python-level
-    caches filled). Returns (seconds, the kernels numba compiled). Raises RuntimeError when a
-    warm-up job fails (the case's own error, e.g. a bad override)."""
+    controller's and the loop's) with the case's overrides, then an untimed rehearsal of the
+    case's own closed loop, recorded as the timed one is (its duration, at most
+    :data:`REHEARSAL_MAX_S`). Two control steps do not reach every kernel: the floor's recorder
+    is called by the bench alone, and a kernel called only from a state reached later (the MuJoCo
+    channel's wall contact forces, :func:`snake_mj._jit.link_normals`, compile on the first wall
+    contact, of each array layout) is compiled by the rehearsal, which takes the timed run's path
+    (the same deterministic run). Returns (seconds of the jobs, seconds of the rehearsal, the
+    kernels numba compiled in either). Raises RuntimeError when a warm-up job fails (the case's
+    own error, e.g. a bad override)."""
     from numba.core import event
 
-    from snake_mj import build
     from snake_mj.precompile import PARTS, Job, run_job
     from snake_mj.scenarios import load
 
@@ -192,17 +203,12 @@ def _warm(case: Case) -> tuple[float, list[str]]:
         if r["status"] != "ok":
             raise RuntimeError(f"warm-up ({part} kernels): {r['error']}")
         compiled.update(r["compiled"])
+    jobs_s = time.perf_counter() - t0
+    rehearsal = load(case.scenario, list(case.overrides) + [f"duration_s={min(case.duration_s, REHEARSAL_MAX_S)!r}"])
     with event.install_recorder("numba:compile") as rec:
-        base = list(case.overrides)
-        if _records(case):
-            sc = load(case.scenario, base)
-            plant = build.make_plant(sc, case.engine)
-            plant.reset(build.initial_state(sc))
-            _Recording(plant, 1)
-            plant.step(np.zeros(plant.n - 1))
-        _loop(load(case.scenario, base + ["duration_s=0.05"]), case.engine, False)
+        _loop(rehearsal, case.engine, _records(case))
     compiled.update(_kernels(rec))
-    return time.perf_counter() - t0, sorted(compiled)
+    return jobs_s, time.perf_counter() - t0 - jobs_s, sorted(compiled)
 
 
 def _kernels(recorder: Any) -> list[str]:
@@ -222,7 +228,7 @@ def run_case(case: Case) -> dict[str, Any]:
     row: dict[str, Any] = {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
                            "scenario": case.scenario, "overrides": list(case.overrides)}
     try:
-        row["compile_s"], row["compiled_kernels"] = _warm(case)
+        row["compile_s"], row["rehearsal_s"], row["compiled_kernels"] = _warm(case)
         base = list(case.overrides)
         sc = load(case.scenario, base + [f"duration_s={case.duration_s!r}"])
         row["controller"] = sc.controller_kind
