@@ -8,11 +8,11 @@ case (a scenario on one engine at one link count n):
   the same run), so that no timed loop compiles: with an empty numba cache the first case of a
   run, and the first MuJoCo channel case, would otherwise time kernels' compilation;
 - ``compile_s``: the seconds of precompile's jobs in that warm-up (compiling the case's kernels
-  into an empty cache, or loading them from a filled one), ``rehearsal_s`` those of the
-  rehearsal (with the compiles of the kernels two control steps do not reach),
-  ``compiled_kernels`` the kernels numba compiled in the warm-up (none with a filled cache) and
-  ``compiled_while_timed`` those compiled inside a timed loop (none: a non-empty list means the
-  warm-up missed a kernel, and the case's timings include its compile);
+  into an empty cache, or loading them from a filled one) and ``compiled_kernels`` the kernels
+  numba compiled in them (none with a filled cache); ``rehearsal_s`` the seconds of the
+  rehearsal and ``rehearsal_compiled`` the kernels it compiled (those precompile's two control
+  steps do not reach); ``compiled_while_timed`` the kernels compiled inside a timed loop (none:
+  a non-empty list means the warm-up missed one, and the case's timings include its compile);
 - MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
   with the same per-step pair friction and stiffness writes, driven by the run's recorded
   torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
@@ -179,7 +179,7 @@ REHEARSAL_MAX_S = 10.0
 """The longest untimed rehearsal of a case's closed loop (only the memory cases are longer)."""
 
 
-def _warm(case: Case) -> tuple[float, float, list[str]]:
+def _warm(case: Case) -> dict[str, Any]:
     """Compile (or load from numba's cache) every kernel the case's timed loops call, before any
     of them: :func:`snake_mj.precompile.run_job`'s two warm-up jobs (the plant's kernels, then the
     controller's and the loop's) with the case's overrides, then an untimed rehearsal of the
@@ -188,9 +188,9 @@ def _warm(case: Case) -> tuple[float, float, list[str]]:
     is called by the bench alone, and a kernel called only from a state reached later (the MuJoCo
     channel's wall contact forces, :func:`snake_mj._jit.link_normals`, compile on the first wall
     contact, of each array layout) is compiled by the rehearsal, which takes the timed run's path
-    (the same deterministic run). Returns (seconds of the jobs, seconds of the rehearsal, the
-    kernels numba compiled in either). Raises RuntimeError when a warm-up job fails (the case's
-    own error, e.g. a bad override)."""
+    (the same deterministic run). Returns the row's ``compile_s`` and ``compiled_kernels`` (the
+    jobs'), ``rehearsal_s`` and ``rehearsal_compiled`` (the kernels the jobs did not reach).
+    Raises RuntimeError when a warm-up job fails (the case's own error, e.g. a bad override)."""
     from numba.core import event
 
     from snake_mj.precompile import PARTS, Job, run_job
@@ -203,12 +203,12 @@ def _warm(case: Case) -> tuple[float, float, list[str]]:
         if r["status"] != "ok":
             raise RuntimeError(f"warm-up ({part} kernels): {r['error']}")
         compiled.update(r["compiled"])
-    jobs_s = time.perf_counter() - t0
+    out: dict[str, Any] = {"compile_s": time.perf_counter() - t0, "compiled_kernels": sorted(compiled)}
     rehearsal = load(case.scenario, list(case.overrides) + [f"duration_s={min(case.duration_s, REHEARSAL_MAX_S)!r}"])
+    t0 = time.perf_counter()
     with event.install_recorder("numba:compile") as rec:
         _loop(rehearsal, case.engine, _records(case))
-    compiled.update(_kernels(rec))
-    return jobs_s, time.perf_counter() - t0 - jobs_s, sorted(compiled)
+    return out | {"rehearsal_s": time.perf_counter() - t0, "rehearsal_compiled": _kernels(rec)}
 
 
 def _kernels(recorder: Any) -> list[str]:
@@ -228,7 +228,7 @@ def run_case(case: Case) -> dict[str, Any]:
     row: dict[str, Any] = {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
                            "scenario": case.scenario, "overrides": list(case.overrides)}
     try:
-        row["compile_s"], row["rehearsal_s"], row["compiled_kernels"] = _warm(case)
+        row.update(_warm(case))
         base = list(case.overrides)
         sc = load(case.scenario, base + [f"duration_s={case.duration_s!r}"])
         row["controller"] = sc.controller_kind
