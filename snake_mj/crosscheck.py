@@ -100,19 +100,23 @@ class CrosscheckResult:
 
 
 def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None, out: Path | None = None,
-        workers: int | None = None) -> CrosscheckResult:
-    """Run every case on both engines (in parallel processes) and write the outputs to ``out``."""
+        workers: int | None = None, quiet: bool = False) -> CrosscheckResult:
+    """Run every case on both engines (in parallel processes) and write the outputs to ``out``
+    (``quiet``: no progress bar, which is shown on a terminal only: :mod:`snake_mj.progress`)."""
+    from snake_mj.progress import Progress
+
     t0 = time.perf_counter()
     jobs = [(c.scenario, c.overrides, e, duration_s) for c in cases for e in ("mujoco", "analytic")]
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
-    if workers == 1:
-        series = [_simulate(j) for j in jobs]
-    else:
-        # the slow analytic jobs first, so that the pool stays busy
-        order = sorted(range(len(jobs)), key=lambda i: jobs[i][2] != "analytic")
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            done = dict(zip(order, pool.map(_simulate, [jobs[i] for i in order])))
-        series = [done[i] for i in range(len(jobs))]
+    with Progress(len(jobs), "crosscheck", quiet) as tick:
+        if workers == 1:
+            series = [tick(_simulate(j)) for j in jobs]
+        else:
+            # the slow analytic jobs first, so that the pool stays busy
+            order = sorted(range(len(jobs)), key=lambda i: jobs[i][2] != "analytic")
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                done = dict(zip(order, map(tick, pool.map(_simulate, [jobs[i] for i in order]))))
+            series = [done[i] for i in range(len(jobs))]
     res = CrosscheckResult()
     for i, c in enumerate(cases):
         ts_m, ts_a = series[2 * i], series[2 * i + 1]

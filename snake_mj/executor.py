@@ -4,10 +4,12 @@ Studies, the leaderboard and sweeps submit their runs here; a job that raises, o
 process dies, becomes a result with its reason (``status = "failed"``), never a lost batch.
 
 Jobs are module-level functions returning a JSON-ready dict; results come back in submission
-order. A job that writes a run folder is given ``dests`` (one final folder per item): it is then
-called as ``fn(item, folder)`` with an empty temporary folder to fill, and the executor puts that
-folder in place atomically (written under ``.tmp-<name>-<pid>`` beside the destination, then
-renamed), so that an interrupted batch leaves complete run folders only.
+order, and each one is also passed, as soon as its job finishes, to the caller's ``on_result``
+(on the driver; the commands' progress, :mod:`snake_mj.progress`). A job that writes a run
+folder is given ``dests`` (one final folder per item): it is then called as ``fn(item, folder)``
+with an empty temporary folder to fill, and the executor puts that folder in place atomically
+(written under ``.tmp-<name>-<pid>`` beside the destination, then renamed), so that an
+interrupted batch leaves complete run folders only.
 
 - :class:`LocalExecutor` (``--executor local``, the default): ``workers`` processes of a
   :class:`concurrent.futures.ProcessPoolExecutor` (this process when 1). Each process writes its
@@ -53,6 +55,8 @@ RAY_INSTALL = "pip install -e '.[ray]'"
 _ADDRESS = re.compile(r"^(auto|(ray://)?[A-Za-z0-9_.\-\[\]:]+:\d{1,5})$")
 
 Job = Callable[..., dict[str, Any]]
+OnResult = Callable[[dict[str, Any]], Any] | None
+"""Called on the driver with each job's row as the job finishes (in finishing order)."""
 
 
 def _failed(reason: str, tb: str = "") -> dict[str, Any]:
@@ -143,13 +147,15 @@ class LocalExecutor:
     def close(self) -> None:
         """Nothing to release (a pool lives for one :meth:`map`)."""
 
-    def map(self, fn: Job, items: Iterable[Any], dests: Sequence[str | Path] | None = None) -> list[dict[str, Any]]:
+    def map(self, fn: Job, items: Iterable[Any], dests: Sequence[str | Path] | None = None,
+            on_result: OnResult = None) -> list[dict[str, Any]]:
         """Run ``fn`` on every item; see the module docstring.
 
         Args:
             fn: a module-level job, ``fn(item)`` or, with ``dests``, ``fn(item, folder)``.
             items: the jobs' arguments (picklable).
             dests: the final run folder of each item, or None when the jobs write nothing.
+            on_result: called with each row as its job finishes.
 
         Returns:
             One row per item, in order.
@@ -159,15 +165,21 @@ class LocalExecutor:
         if len(ds) != len(items):
             raise ValueError(f"{len(ds)} destinations for {len(items)} jobs")
         jobs = [(fn, it, d) for it, d in zip(items, ds)]
+        report = on_result or (lambda row: None)
         if self.workers <= 1:  # in this process (a job that kills it ends the batch; finished folders stay)
-            return [_local_job(j) for j in jobs]
-        return _pool_map(jobs, self.workers)
+            rows = []
+            for j in jobs:
+                rows.append(_local_job(j))
+                report(rows[-1])
+            return rows
+        return _pool_map(jobs, self.workers, report)
 
 
-def _pool_map(jobs: list[tuple[Job, Any, str | None]], workers: int) -> list[dict[str, Any]]:
+def _pool_map(jobs: list[tuple[Job, Any, str | None]], workers: int,
+              report: Callable[[dict[str, Any]], Any]) -> list[dict[str, Any]]:
     """The jobs on a process pool, at most ``workers`` in flight; a pool broken by a dying
     process is replaced, and the jobs in flight at that moment are run again alone, so that the
-    one that kills its process is found and recorded as failed."""
+    one that kills its process is found and recorded as failed. ``report`` gets each row as it comes."""
     results: list[dict[str, Any] | None] = [None] * len(jobs)
     queue = list(range(len(jobs)))
     while queue:
@@ -185,6 +197,7 @@ def _pool_map(jobs: list[tuple[Job, Any, str | None]], workers: int) -> list[dic
                     i = flying.pop(f)
                     try:
                         results[i] = f.result()
+                        report(results[i])
                     except BrokenProcessPool:
                         suspects.append(i)
                         broken = True
@@ -201,6 +214,7 @@ def _pool_map(jobs: list[tuple[Job, Any, str | None]], workers: int) -> list[dic
                     results[i] = solo.submit(_local_job, jobs[i]).result()
                 except BrokenProcessPool as e:
                     results[i] = _failed(f"worker process died (BrokenProcessPool: {e})")
+            report(results[i])
             dest = jobs[i][2]
             if dest is not None:  # what the dead processes left half-written
                 for stale in Path(dest).parent.glob(f".tmp-{Path(dest).name}-*"):
@@ -381,13 +395,15 @@ class RayExecutor:
             self._ray.shutdown()
         self._started = False
 
-    def map(self, fn: Job, items: Iterable[Any], dests: Sequence[str | Path] | None = None) -> list[dict[str, Any]]:
+    def map(self, fn: Job, items: Iterable[Any], dests: Sequence[str | Path] | None = None,
+            on_result: OnResult = None) -> list[dict[str, Any]]:
         """Run ``fn`` on every item as a Ray task; the driver writes the run folders as results come.
 
         Args:
             fn: a module-level job, ``fn(item)`` or, with ``dests``, ``fn(item, folder)``.
             items: the jobs' arguments (picklable).
             dests: the final run folder of each item (written here, on the driver), or None.
+            on_result: called with each row as its job finishes (after its folder is written).
 
         Returns:
             One row per item, in order; a task whose worker died is a failed row with the reason.
@@ -415,6 +431,8 @@ class RayExecutor:
                     if dests is not None and files is not None:
                         write_folder(Path(dests[i]), files)
                     results[i] = row
+                    if on_result is not None:
+                        on_result(row)
         except BaseException:  # Ctrl-C: completed folders are written; cancel the rest
             for ref in flying:
                 try:
@@ -458,10 +476,11 @@ def check_settings(kind: str, workers: int | None, address: str | None) -> None:
         raise ScenarioError(f"--address {address}", "only with --executor ray")
 
 
-def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: int = 1) -> list[dict[str, Any]]:
+def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: int = 1,
+            on_result: OnResult = None) -> list[dict[str, Any]]:
     """``[fn(item) for item in items]`` on ``workers`` local processes when > 1; an exception
-    inside ``fn`` gives ``{"status": "failed", "reason": ...}``."""
-    return LocalExecutor(max(1, workers)).map(fn, items)
+    inside ``fn`` gives ``{"status": "failed", "reason": ...}``; ``on_result`` gets each row as it comes."""
+    return LocalExecutor(max(1, workers)).map(fn, items, on_result=on_result)
 
 
 __all__ = ["EXECUTORS", "RAY_INSTALL", "Executor", "LocalExecutor", "RayExecutor", "check_settings", "make_executor", "run_all",

@@ -23,7 +23,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -124,21 +124,29 @@ def _run_family(jobs: list[Job]) -> list[dict[str, Any]]:
 
 
 def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES,
-         workers: int | None = None) -> list[dict[str, Any]]:
+         workers: int | None = None, quiet: bool = False) -> list[dict[str, Any]]:
     """Compile the kernels of ``scenarios`` on ``engines`` into numba's cache, one family per
-    process, ``workers`` processes at a time (default: the CPU count, at most one per family).
-    Returns one row per job (see :func:`run_job`). Raises ValueError for a bad ``workers`` or
-    engine, before any work."""
+    process, ``workers`` processes at a time (default: the CPU count, at most one per family),
+    with a progress bar of the jobs on a terminal unless ``quiet`` (:mod:`snake_mj.progress`).
+    Returns one row per job (see :func:`run_job`), in :func:`plan`'s order. Raises ValueError for a
+    bad ``workers`` or engine, before any work."""
+    from snake_mj.progress import Progress
+
     if workers is not None and workers < 1:
         raise ValueError(f"workers = {workers!r}: must be at least 1")
     families = plan(scenarios, engines)
     if not families:
         return []
     workers = min(workers or os.cpu_count() or 1, len(families))
-    if workers == 1:
-        return [r for f in families for r in _run_family(f)]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        return [r for rows in pool.map(_run_family, families) for r in rows]
+    with Progress(sum(len(f) for f in families), "compile", quiet) as tick:
+        if workers == 1:
+            return [tick(run_job(j)) for f in families for j in f]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = [pool.submit(_run_family, f) for f in families]
+            for done in as_completed(futures):  # a family's rows as soon as it finishes
+                for r in done.result():
+                    tick(r)
+            return [r for f in futures for r in f.result()]
 
 
 __all__ = ["Job", "PARTS", "plan", "run_job", "warm"]

@@ -24,6 +24,7 @@ from typing import Any
 from snake_mj.claims import DIRECTION_MARGIN, SIZE_BAND, Claim, evaluate, metric_value, parse_claim
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import run_all
+from snake_mj.progress import Progress
 from snake_mj.scenarios import ENGINES, catalog_dir
 
 TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
@@ -132,15 +133,17 @@ def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str,
 
 
 def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: float | None = None,
-              out: Path | None = None, jobs: int = 1, rrd: bool = True) -> dict[str, Any]:
-    """Run every (run, engine) of ``study``, draw the overlays, decide the claims; return claims.json's dict."""
+              out: Path | None = None, jobs: int = 1, rrd: bool = True, quiet: bool = False) -> dict[str, Any]:
+    """Run every (run, engine) of ``study``, draw the overlays, decide the claims; return claims.json's dict
+    (``quiet``: no progress bar, which is shown on a terminal only: :mod:`snake_mj.progress`)."""
     engines = tuple(e for e in (engines or study.engines) if e in study.engines) or study.engines
     out = Path(out) if out else Path("runs") / f"study-{study.name}-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
     out.mkdir(parents=True, exist_ok=True)
     extra = (f"duration_s={duration_s!r}",) if duration_s is not None else ()
     tasks = [(r, e, extra, str(out / "runs" / f"{slug(r.label)}-{e}"), rrd) for e in engines for r in study.runs]
     t0 = time.perf_counter()
-    rows = run_all(_one_run, tasks, jobs)
+    with Progress(len(tasks), f"study {study.name}", quiet) as tick:
+        rows = run_all(_one_run, tasks, jobs, on_result=tick)
     wall = time.perf_counter() - t0
     for e in engines:
         done = [r for r in rows if r["engine"] == e and Path(r["dir"], "metrics.json").exists()]

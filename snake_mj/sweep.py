@@ -33,6 +33,7 @@ import numpy as np
 
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import check_settings, make_executor
+from snake_mj.progress import Progress
 from snake_mj.scenarios import load, parse_override
 
 FIGURE_METRICS = ("distance_m", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
@@ -148,7 +149,7 @@ def _scalar(v: Any) -> bool:
 def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]] | None = None,
         samples: int = 1, seeds: int = 1, engines: tuple[str, ...] = ("mujoco",), duration_s: float | None = None,
         out: Path | None = None, workers: int | None = 1, executor: str = "local",
-        address: str | None = None) -> dict[str, Any]:
+        address: str | None = None, quiet: bool = False) -> dict[str, Any]:
     """Run (or resume) a sweep; return the table as a dict (also written to ``out``).
 
     Args:
@@ -163,6 +164,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
         workers: worker processes (local) or Ray CPUs / jobs in flight (see :mod:`snake_mj.executor`).
         executor: ``"local"`` or ``"ray"``.
         address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+        quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.progress`).
 
     Raises:
         ScenarioError: bad keys or values (before any run), a bad executor setting.
@@ -200,12 +202,14 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
     t0 = time.perf_counter()
     results, retried, retry, start_s = [], [], [], 0.0
     if jobs:
-        with make_executor(executor, workers, address, kinds) as ex:
+        desc = f"sweep ({skipped} already complete)" if skipped else "sweep"
+        with make_executor(executor, workers, address, kinds) as ex, Progress(len(jobs), desc, quiet) as tick:
             start_s = time.perf_counter() - t0  # starting or joining Ray; nothing for the local pool
-            results = ex.map(_one, jobs, dests)
+            results = ex.map(_one, jobs, dests, on_result=tick)
             retry = [i for i, r in enumerate(results) if r.get("status") == "failed"]
-            if retry:
-                retried = ex.map(_one, [jobs[i] for i in retry], [dests[i] for i in retry])
+            if retry:  # the bar counts the retries as runs to come (and their first failures as failures)
+                tick.add(len(retry))
+                retried = ex.map(_one, [jobs[i] for i in retry], [dests[i] for i in retry], on_result=tick)
     for i, r2 in zip(retry, retried):
         results[i] = r2 if r2.get("status") != "failed" else {**r2, "retried": True}
     for j, r in zip(jobs, results):
