@@ -15,6 +15,8 @@ from snake_mj.scenarios import ENGINES
 
 EXIT_OK, EXIT_INPUT, EXIT_DIVERGED = 0, 2, 3
 
+QUIET_HELP = "no progress bar (runs done, failures, ETA; shown only when stderr is a terminal)"
+
 
 class InputError(Exception):
     """Bad command-line input (exit 2)."""
@@ -132,7 +134,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     if engines and engines[0] not in study.engines:
         raise InputError(f"--engine {args.engine}: study {study.name!r} is about {list(study.engines)}")
     out = Path(args.out) if args.out else None
-    res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd)
+    res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd, quiet=args.quiet)
     print((Path(res["out"]) / "claims.md").read_text())
     print(f"output: {res['out']}")
     bad = [r for r in res["runs"] if r["status"] in ("failed", "diverged")]
@@ -149,7 +151,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     duration = _duration(args) or (10.0 if args.quick else 60.0)
     engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
-                          workers=args.workers, executor=args.executor, address=args.address)
+                          workers=args.workers, executor=args.executor, address=args.address, quiet=args.quiet)
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
@@ -178,7 +180,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
                   args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None,
-                  args.workers, args.executor, args.address)
+                  args.workers, args.executor, args.address, quiet=args.quiet)
     bad = [r for r in t["rows"] if r["status"] == "failed"]
     print(f"{len(t['rows'])} runs: {t['ran']} run now, {t['skipped']} skipped (already complete), "
           f"{t['retried']} retried once, {len(bad)} failed; table sweep.csv / sweep.json")
@@ -226,6 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default runs/study-<name>-<UTC stamp>/)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd for the runs")
+    p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_study)
     p = sub.add_parser("leaderboard", help="every controller on the versioned benchmark tasks over seeds: "
                        "success rate, score with its 95 %% interval (leaderboard.md, .json, .png)")
@@ -237,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="2 seeds of 10 s")
     _add_executor(p, jobs_alias=True)
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
+    p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_leaderboard)
     p = sub.add_parser("sweep", help="a scenario over a grid / random samples of its keys, seeds and engines; "
                        "resumable (sweep.csv, sweep.json, figures)")
@@ -249,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, help="simulated seconds per run (default: the scenario's)")
     _add_executor(p)
     p.add_argument("--out", help="output folder (default runs/sweep-<scenario>/; rerun to resume)")
+    p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_sweep)
     for extra in _EXTRA_COMMANDS:
         extra(sub)
@@ -261,7 +266,7 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     _duration(args)
     out = Path(args.out or "runs/crosscheck")
     cases = crosscheck.cases_for(args.scenario)
-    res = crosscheck.run(cases, args.duration, out, workers=args.workers)
+    res = crosscheck.run(cases, args.duration, out, workers=args.workers, quiet=args.quiet)
     cols = ("distance_mujoco_m", "distance_analytic_m", "max_cm_gap_ratio", "rms_head_angle_gap_rad",
             "forward_speed_ratio", "max_angle_gap_rad")
     width = max(len(k) for k in res.cases)
@@ -282,6 +287,7 @@ def _add_crosscheck(sub) -> None:
     p.add_argument("--duration", type=float, help="simulated seconds per case (default: the scenario's)")
     p.add_argument("--out", help="output folder (default runs/crosscheck)")
     p.add_argument("--workers", type=int, help="parallel processes (default: CPU count)")
+    p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_crosscheck)
 
 
@@ -366,7 +372,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     t0 = time.perf_counter()
     try:
-        rows = precompile.warm(args.scenarios or None, engines, args.workers)
+        rows = precompile.warm(args.scenarios or None, engines, args.workers, quiet=args.quiet)
     except ValueError as e:  # the settings, checked in one place (precompile.warm)
         raise InputError(str(e)) from None
     failed = [r for r in rows if r["status"] != "ok"]
@@ -384,7 +390,7 @@ def _add_compile(sub) -> None:
     p.add_argument("scenarios", nargs="*", help="catalog names or TOML paths (default: the whole catalogue)")
     p.add_argument("--engine", choices=("mujoco", "analytic", "both"), default="both")
     p.add_argument("--workers", type=int, help="processes (default: the CPU count)")
-    p.add_argument("--quiet", action="store_true", help="only the summary line")
+    p.add_argument("--quiet", action="store_true", help="only the summary line (no progress bar)")
     p.set_defaults(func=cmd_compile)
 
 

@@ -7,6 +7,12 @@ A controller enters by its kind with its own defaults (the book's chapter gains:
 3.2, 4.2, 5.2, 5.3-5.4, 6.2, 6.4), or as a user's ``module:Class`` / ``file.py:Class``. Each
 (task, controller, engine, seed) is one ordinary run folder under ``OUT/runs/``; the board is
 ``leaderboard.md``, ``leaderboard.json`` and ``leaderboard.png``. The same seeds give the same board.
+
+A task's success rule is stated for runs of 60 s (:data:`snake_mj.score.REFERENCE_DURATION_S`, the
+board's default ``--duration``, at which the released boards were computed); a board of another
+duration judges each run by that rule as it applies to its duration (:func:`snake_mj.score.rule_at`:
+the distance rule as a mean speed; the settling window the run's own), recorded per task
+(``tasks[].success_at_duration``) and per run (``runs[].rule``, with ``settle_from_s``).
 """
 
 from __future__ import annotations
@@ -18,13 +24,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import check_settings, make_executor
+from snake_mj.progress import Progress
 from snake_mj.scenarios import catalog_dir
-from snake_mj.score import mean_ci95, score, success
+from snake_mj.score import mean_ci95, rule_at, score, success
 
-BOARD_VERSION = 1
-"""Version of the leaderboard's format and scoring (bumped with any change to either)."""
+BOARD_VERSION = 2
+"""Version of the leaderboard's format and scoring (bumped with any change to either): 2 judges
+a run by its task's rule scaled to the run's duration (the same verdicts at 60 s as version 1)
+and records the rule applied."""
 
 BOOK_CONTROLLERS: dict[str, tuple[tuple[str, str], ...]] = {
     "planar": (("C1", "baseline"), ("C2 SMC", "smc"), ("C3 ASMC", "asmc"), ("C4 TDC", "tdc"), ("C5 ARTDC", "artdc"),
@@ -95,10 +106,15 @@ def _one(job: tuple[BenchTask, str, str, str, int, float, str], folder: Path) ->
                                                  f"duration_s={duration!r}"])
     res = api.simulate(sc, engine)
     m = api.write_run(res, folder, rrd=False).metrics
-    ok, why = success(m, task.success)
-    s, terms = score(m, task.success, task.scales, sc["reference"]["speed_mps"])
+    from snake_mj.metrics import settling_window
+
+    t = res.timeseries.get("t", np.zeros(0))
+    window = settling_window(t, res.config.t_settle_s)  # the window of the run's heading metric
+    rule = {**rule_at(task.success, duration), "settle_from_s": float(t[window][0]) if window.any() else None}
+    ok, why = success(m, rule)
+    s, terms = score(m, rule, task.scales, sc["reference"]["speed_mps"])
     row.update(status=m["status"], reason=m.get("reason") or "", success=ok, why=why, score=s, terms=terms,
-               metrics={k: m.get(k) for k in METRIC_KEYS})
+               rule=rule, metrics={k: m.get(k) for k in METRIC_KEYS})
     return row
 
 
@@ -119,7 +135,8 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
 
 def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
         engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
-        workers: int | None = 1, executor: str = "local", address: str | None = None) -> dict[str, Any]:
+        workers: int | None = 1, executor: str = "local", address: str | None = None,
+        quiet: bool = False) -> dict[str, Any]:
     """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json.
 
     Args:
@@ -132,14 +149,20 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
         workers: worker processes (local) or Ray CPUs / jobs in flight (``--jobs`` / ``--workers``).
         executor: ``"local"`` or ``"ray"`` (:mod:`snake_mj.executor`).
         address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+        quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.progress`).
 
     Raises:
-        ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds or executor.
+        ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds, executor
+            or duration.
     """
     check_settings(executor, workers, address)
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
     chosen = [load_task(t) for t in (tasks or task_names())]
+    try:
+        at_duration = {t.name: rule_at(t.success, duration_s) for t in chosen}
+    except ValueError as e:
+        raise ScenarioError(f"--duration {duration_s}", str(e)) from None
     out = Path(out) if out else Path("runs") / f"leaderboard-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
     jobs, entered = [], set()
     for t in chosen:
@@ -152,17 +175,18 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     if controllers and not entered:
         raise ScenarioError("--controllers", f"{controllers} drive none of the tasks' robots")
     t0 = time.perf_counter()
-    with make_executor(executor, workers, address, entered) as ex:
-        results = ex.map(_one, jobs, [j[-1] for j in jobs])
+    with make_executor(executor, workers, address, entered) as ex, Progress(len(jobs), "leaderboard", quiet) as tick:
+        results = ex.map(_one, jobs, [j[-1] for j in jobs], on_result=tick)
     for job, r in zip(jobs, results):  # a job that raised: its row with the reason
         if "task" not in r:
             t, label, kind, e, s, _, d = job
             r.update(task=t.name, controller=label, kind=kind, engine=e, seed=s, dir=d, success=False, score=0.0,
-                     why=r.get("reason", ""), metrics={})
+                     why=r.get("reason", ""), rule=at_duration[t.name], metrics={})
     board = aggregate(results)
     from snake_mj.provenance import provenance
 
-    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() for t in chosen], "engines": list(engines),
+    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() | {"success_at_duration": at_duration[t.name]}
+                                                  for t in chosen], "engines": list(engines),
               "seeds": seeds, "duration_s": duration_s, "wall_time_s": time.perf_counter() - t0,
               "provenance": provenance(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
@@ -211,6 +235,15 @@ def markdown(result: dict[str, Any]) -> str:
              f"wall time {result['wall_time_s']:.0f} s. Score and success: `snake_mj/score.py`.", ""]
     for t in result["tasks"]:
         lines += [f"## {t['name']}", "", t["description"], ""]
+        rule = t.get("success_at_duration")
+        if rule:
+            settle = sorted({r["rule"]["settle_from_s"] for r in result["runs"] if r.get("task") == t["name"]
+                             and r.get("status") == "completed" and r.get("rule", {}).get("settle_from_s") is not None})
+            lines += [f"Success in {rule['duration_s']:g} s: distance ≥ {rule['min_distance_m']:.3g} m "
+                      f"({rule['released_min_distance_m']:g} m per {rule['reference_duration_s']:g} s), "
+                      f"RMS θ̃_n ≤ {rule['max_rms_head_angle_error_rad']:g} rad over t ≥ "
+                      f"{' / '.join(f'{x:g}' for x in settle) or '–'} s"
+                      + (", every link inside the channel" if rule.get("inside_channel") else "") + ".", ""]
         for e in result["engines"]:
             rows = [r for r in result["rows"] if r["task"] == t["name"] and r["engine"] == e]
             if not rows:
