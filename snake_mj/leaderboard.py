@@ -98,6 +98,7 @@ def _one(job: tuple[BenchTask, str, str, str, int, float, str], folder: Path) ->
     """One (task, controller, engine, seed) run written into ``folder`` (put in place as ``out_dir``)."""
     task, label, kind, engine, seed, duration, out_dir = job
     from snake_mj import api
+    from snake_mj.metrics import settling_window
     from snake_mj.scenarios import load
 
     row: dict[str, Any] = {"task": task.name, "controller": label, "kind": kind, "engine": engine, "seed": seed,
@@ -106,8 +107,6 @@ def _one(job: tuple[BenchTask, str, str, str, int, float, str], folder: Path) ->
                                                  f"duration_s={duration!r}"])
     res = api.simulate(sc, engine)
     m = api.write_run(res, folder, rrd=False).metrics
-    from snake_mj.metrics import settling_window
-
     t = res.timeseries.get("t", np.zeros(0))
     window = settling_window(t, res.config.t_settle_s)  # the window of the run's heading metric
     rule = {**rule_at(task.success, duration), "settle_from_s": float(t[window][0]) if window.any() else None}
