@@ -23,7 +23,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -36,11 +36,13 @@ PARTS = ("plant", "loop")
 
 @dataclass(frozen=True)
 class Job:
-    """One warm-up run: a scenario on one engine, compiling one part's kernels."""
+    """One warm-up run: a scenario (with ``--set`` overrides) on one engine, compiling one part's kernels."""
 
     scenario: str
     engine: str
     part: str
+    overrides: tuple[str, ...] = ()
+    """Overrides of the scenario (a friction law, a link count: what a bench case sets)."""
 
 
 def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
@@ -100,8 +102,8 @@ def run_job(job: Job) -> dict[str, Any]:
     try:
         with warnings.catch_warnings(), event.install_recorder("numba:compile") as rec:
             warnings.simplefilter("ignore")
-            dt = build.run_config(load(job.scenario)).control_dt_s
-            over = [f"duration_s={2 * dt!r}"]
+            dt = build.run_config(load(job.scenario, list(job.overrides))).control_dt_s
+            over = list(job.overrides) + [f"duration_s={2 * dt!r}"]
             sc, sc_np = load(job.scenario, over), load(job.scenario, over + ["kernels=numpy"])
             compiled, reference = (sc, sc_np) if job.part == "plant" else (sc_np, sc)
             plant = build.make_plant(compiled, job.engine)
@@ -122,21 +124,29 @@ def _run_family(jobs: list[Job]) -> list[dict[str, Any]]:
 
 
 def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES,
-         workers: int | None = None) -> list[dict[str, Any]]:
+         workers: int | None = None, quiet: bool = False) -> list[dict[str, Any]]:
     """Compile the kernels of ``scenarios`` on ``engines`` into numba's cache, one family per
-    process, ``workers`` processes at a time (default: the CPU count, at most one per family).
-    Returns one row per job (see :func:`run_job`). Raises ValueError for a bad ``workers`` or
-    engine, before any work."""
+    process, ``workers`` processes at a time (default: the CPU count, at most one per family),
+    with a progress bar of the jobs on a terminal unless ``quiet`` (:mod:`snake_mj.progress`).
+    Returns one row per job (see :func:`run_job`), in :func:`plan`'s order. Raises ValueError for a
+    bad ``workers`` or engine, before any work."""
+    from snake_mj.progress import Progress
+
     if workers is not None and workers < 1:
         raise ValueError(f"workers = {workers!r}: must be at least 1")
     families = plan(scenarios, engines)
     if not families:
         return []
     workers = min(workers or os.cpu_count() or 1, len(families))
-    if workers == 1:
-        return [r for f in families for r in _run_family(f)]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        return [r for rows in pool.map(_run_family, families) for r in rows]
+    with Progress(sum(len(f) for f in families), "compile", quiet) as tick:
+        if workers == 1:
+            return [tick(run_job(j)) for f in families for j in f]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = [pool.submit(_run_family, f) for f in families]
+            for done in as_completed(futures):  # a family's rows as soon as it finishes
+                for r in done.result():
+                    tick(r)
+            return [r for f in futures for r in f.result()]
 
 
 __all__ = ["Job", "PARTS", "plan", "run_job", "warm"]
