@@ -239,12 +239,13 @@ def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarra
 
 
 @numba.njit(cache=True)
-def record_step(k: int, tau: np.ndarray, friction: np.ndarray, solref: np.ndarray, T: np.ndarray, F: np.ndarray,
-                S: np.ndarray) -> None:
-    """T[k] = τ, F[k] = friction, S[k] = solref (the bench's per-step record for its floor replay)."""
-    T[k] = tau
-    F[k] = friction
-    S[k] = solref
+def record_step(j: int, friction: np.ndarray, solref: np.ndarray, xfrc: np.ndarray, F: np.ndarray, S: np.ndarray,
+                X: np.ndarray) -> None:
+    """F[j] = friction, S[j] = solref, X[j] = xfrc (the bench's record of the inputs of physics
+    step j, for its floor replay)."""
+    F[j] = friction
+    S[j] = solref
+    X[j] = xfrc
 
 
 @numba.njit(cache=True, error_model="numpy")  # the inlined RK4's

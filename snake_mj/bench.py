@@ -14,7 +14,8 @@ case (a scenario on one engine at one link count n):
   steps do not reach); ``compiled_while_timed`` the kernels compiled inside a timed loop (none:
   a non-empty list means the warm-up missed one, and the case's timings include its compile);
 - MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
-  with the same per-step pair friction and stiffness writes, driven by the run's recorded
+  with the same pair friction, pair stiffness and applied-force writes before each physics step
+  (the channel's wall law and link damping are applied forces), driven by the run's recorded
   torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
   constraint solver's mean iterations per physics step in that replay;
 - analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
@@ -24,7 +25,7 @@ case (a scenario on one engine at one link count n):
 - controller cases: ``ratio_to_baseline`` (per step against C1, C8 in the channel, same engine)
   and, on MuJoCo, ``excess_ratio_to_baseline`` (the same for the cost above each run's floor).
 
-The recording of torques and pair parameters for the floor costs the closed loop about 2 µs a
+The recording for the floor costs the closed loop a wrapper call and a compiled copy per physics
 step (it is included in per_step_us: the ratio is conservative). ``--quick`` (CI) runs a small
 set of short cases; ``--memory`` adds 300 s and 3000 s runs of ``ch2-baseline`` on both engines.
 Rates are machine dependent; only ratios within one run compare across machines.
@@ -69,8 +70,7 @@ def _cases(quick: bool, memory: bool) -> list[Case]:
                     ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
     for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc", "ch5-flat", "ch5-flat-arc", "ch6-channel-arc"):
         for e in ("mujoco", "analytic"):  # each controller's cost against C1's (C8's in the channel)
-            dur = min(d, 2.0) if s == "ch6-channel-arc" else d  # C9 diverges after about 2.3 s (README, ch. 6)
-            out.append(Case(f"{s}-{e}", s, e, 10, dur, numpy_duration_s=nd, group="controllers"))
+            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers"))
     sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
     for s in ("gait", "ch2-baseline"):
         for e in ("mujoco", "analytic"):
@@ -86,32 +86,44 @@ def _cases(quick: bool, memory: bool) -> list[Case]:
 
 
 class _Recording:
-    """Wraps a MuJoCo plant's step to record, per control step, the torque and the pair
-    parameters the physics steps used (for the floor replay): they are read after the step,
-    since the plant writes them before its physics steps (set_ground_friction, _before_step)
-    and not after. One wrapper and one compiled copy (measured in the loop: 6.7 → ~2 µs a step)."""
+    """Records what the physics steps of a MuJoCo run were given (for the floor replay): the
+    torque of each control step, and before every physics step, once the plant's own hook
+    (:meth:`MujocoPlant._before_physics_step`: the channel's wall stiffness, friction and applied
+    forces) has run, the pair friction, the pair stiffness and the applied body forces. One
+    wrapper and one compiled copy per physics step."""
 
     def __init__(self, plant: Any, steps: int) -> None:
         from snake_mj._jit import record_step
 
-        m = plant.model
-        self.tau = np.zeros((steps, plant.n - 1))
-        self.friction = np.zeros((steps,) + m.pair_friction.shape)
-        self.solref = np.zeros((steps,) + m.pair_solref.shape)
-        self.k = 0
-        inner_step = plant.step
+        m, d = plant.model, plant.data
+        physics = steps * plant.n_sub
+        self.n_sub = plant.n_sub
+        self.tau = np.zeros((steps, plant.n_inputs))
+        self.friction = np.zeros((physics,) + m.pair_friction.shape)
+        self.solref = np.zeros((physics,) + m.pair_solref.shape)
+        self.xfrc = np.zeros((physics,) + d.xfrc_applied.shape)
+        self.k = 0  # control steps recorded
+        self.j = 0  # physics steps recorded
+        inner_step, inner_hook = plant.step, plant._before_physics_step
         rec = self
-        pf, ps = m.pair_friction, m.pair_solref  # views of the model's arrays, looked up once
-        F, S, T = self.friction, self.solref, self.tau
+        pf, ps, xf = m.pair_friction, m.pair_solref, d.xfrc_applied  # views, looked up once
+        F, S, X, T = self.friction, self.solref, self.xfrc, self.tau
+
+        def hook(k: int) -> None:
+            inner_hook(k)
+            j = rec.j
+            if j < physics:
+                record_step(j, pf, ps, xf, F, S, X)
+                rec.j = j + 1
 
         def step(tau: np.ndarray) -> np.ndarray:
             out = inner_step(tau)
-            k = rec.k
-            if k < steps:
-                record_step(k, out, pf, ps, T, F, S)
-                rec.k = k + 1
+            if rec.k < steps:
+                T[rec.k] = out
+                rec.k += 1
             return out
 
+        plant._before_physics_step = hook
         plant.step = step
 
 
@@ -123,27 +135,33 @@ def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
 
     from snake_mj import build
 
-    steps = rec.k
-    F, S, tau = rec.friction[:steps], rec.solref[:steps], rec.tau[:steps]
-    # write the pair parameters only in the steps where the plant changed them (as it does)
-    new_f = [k == 0 or not np.array_equal(F[k], F[k - 1]) for k in range(steps)]
-    new_s = [k == 0 or not np.array_equal(S[k], S[k - 1]) for k in range(steps)]
+    steps, n_sub = rec.k, rec.n_sub
+    physics = steps * n_sub
+    F, S, X, tau = rec.friction[:physics], rec.solref[:physics], rec.xfrc[:physics], rec.tau[:steps]
+    # write the model and data inputs only in the physics steps where the plant changed them
+    new_f = [j == 0 or not np.array_equal(F[j], F[j - 1]) for j in range(physics)]
+    new_s = [j == 0 or not np.array_equal(S[j], S[j - 1]) for j in range(physics)]
+    new_x = [j == 0 or not np.array_equal(X[j], X[j - 1]) for j in range(physics)]
 
     def replay(step) -> float:  # seconds per control step, ``step`` called for every mj_step
         plant = build.make_plant(sc, engine)
         plant.reset(build.initial_state(sc))
         m, d = plant.model, plant.data
-        act, n_sub = plant.act, plant.n_sub
-        pf, ps = m.pair_friction, m.pair_solref
+        act = plant.act
+        pf, ps, xf = m.pair_friction, m.pair_solref, d.xfrc_applied
         t0 = time.perf_counter()
+        j = 0
         for k in range(steps):
-            if new_f[k]:
-                pf[:] = F[k]
-            if new_s[k]:
-                ps[:] = S[k]
-            d.ctrl[act] = tau[k]
+            d.ctrl[act] = plant._controls(tau[k])
             for _ in range(n_sub):
+                if new_f[j]:
+                    pf[:] = F[j]
+                if new_s[j]:
+                    ps[:] = S[j]
+                if new_x[j]:
+                    xf[:] = X[j]
                 step(m, d)
+                j += 1
         return (time.perf_counter() - t0) / max(steps, 1)
 
     niter = [0, 0]  # iterations, physics steps

@@ -101,3 +101,35 @@ def test_book_law_needs_few_substeps_where_the_ratchet_needs_many(rng) -> None:
             plant.reset(BookState.from_vector(x))
             counts.append(plant.substeps)
         assert 4 <= counts[0] <= 8 and counts[1] >= 10 * counts[0], counts
+
+
+def _body_shape_loop_max_real(form: str, dmu: float, kp: float, kd: float) -> float:
+    """Largest real part of the linearized body-shape error dynamics on the VHC manifold with a
+    nominal damping μ̂_τ = μ_τ + Δμ (the law cancels Δμ too much): ḧ = −K_P h − K_D ḣ + Δμ D M⁻¹ B θ̇,
+    B = I (link form, eq. 6.22) or DᵀD (joint form), θ̇ = (H + e c) ḣ with the head rate of zero
+    angular momentum c = −eᵀMH/eᵀMe, at a serpenoid posture of the channel gait."""
+    from snake_mj.analytic import ChannelModel
+
+    m = ChannelModel()
+    n, ops = m.n, m.ops
+    theta = np.pi / 2 + 0.35 * np.sin(1.048 * np.arange(n))
+    M = m.mass_matrix(theta)
+    T = ops.H + np.outer(ops.e, -(ops.e @ M @ ops.H) / (ops.e @ M @ ops.e))
+    B = np.eye(n) if form == "link" else ops.D.T @ ops.D
+    A = ops.D @ np.linalg.solve(M, B @ T)
+    z, one = np.zeros((n - 1, n - 1)), np.eye(n - 1)
+    return float(np.max(np.linalg.eigvals(np.block([[z, one], [-kp * one, -kd * one + dmu * A]])).real))
+
+
+def test_overestimated_damping_destabilizes_c8_in_both_forms_and_c9_only_in_the_joint_form() -> None:
+    """The mechanism of Table 6.3's μ̂_τ = 0.45 against 0.4 (measured one parameter at a time, 60 s:
+    C8 runs away with it alone on both engines, Ê, ν̂ or μ̂_fric alone do not; C9 runs with the
+    book's damping and diverged with the joint form): the over-cancelled damping is a negative
+    damping Δμ D M⁻¹ B on the body modes, whose fastest rate is about 18 1/s with the book's link
+    form and 67 1/s with the joint form. C8's body-shape loop (K_P = K_D = 10, Table 6.2) has
+    10 1/s of damping, C9's filtered outputs (K_a1 = K_a2 = 20, Table 6.4) 40 1/s."""
+    c8, c9 = (10.0, 10.0), (400.0, 40.0)
+    assert _body_shape_loop_max_real("link", 0.05, *c8) > 0 and _body_shape_loop_max_real("joint", 0.05, *c8) > 0
+    assert _body_shape_loop_max_real("link", 0.05, *c9) < 0 < _body_shape_loop_max_real("joint", 0.05, *c9)
+    for form in ("link", "joint"):  # an underestimate only adds damping
+        assert _body_shape_loop_max_real(form, -0.05, *c8) < 0 and _body_shape_loop_max_real(form, -0.05, *c9) < 0
