@@ -600,6 +600,9 @@ class MujocoChannelPlant(SnakeMujocoPlant):
             self._neg_inv_c = np.ascontiguousarray(self._neg_inv, dtype=np.float64)
             self._g2l = np.ascontiguousarray(self.geom_to_link, dtype=np.int64)
             self._gside = np.ascontiguousarray(self._geom_side, dtype=np.int64)
+            self._update_walls = self._compiled_walls()
+        if not self._acts_per_physics_step:
+            self._update_walls = lambda: None
 
     def reset(self, state: BookState) -> None:
         super().reset(state)
@@ -666,18 +669,8 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         """Before every physics step: with ``hertz_schedule`` each pair's stiffness from its
         penetration (:mod:`snake_mj.contact_fit`); the wall law as applied forces and moments
         (``"applied"``) or each pair's friction coefficient from its contact point's slip direction
-        (``"native"``, laws ``book`` and ``ratchet``); the link-form damping torque."""
-        if not self._acts_per_physics_step:
-            return
-        if self.kernels == "numba":
-            from snake_mj._channel_kernel import update_walls
-
-            d = self.data
-            con = d.contact
-            update_walls(self._qpos, self._qvel, self.pose._read_adr, self.pose._lNt, self._Nt_c, self._wall_prm,
-                         con.geom, con.efc_address, d.efc_force, self._g2l, self._gside, self._body_c, self._pairs_c,
-                         self._neg_inv_c, self._xfrc, self._pair_solref, self._pair_friction)
-            return
+        (``"native"``, laws ``book`` and ``ratchet``); the link-form damping torque. The plant binds
+        the compiled copy (``kernels = "numba"``) or this one when it is built."""
         g, v, arm, theta_dot = self._wall_kinematics()
         if self.opts.hertz_schedule:
             self._pair_solref[self._pairs, 0] = self._scheduled_stiffness(g)
@@ -694,6 +687,27 @@ class MujocoChannelPlant(SnakeMujocoPlant):
             if self._slip_mu:
                 mu = c.mu_fric * (1.0 - np.tanh(c.k_fric * v))
                 self._pair_friction[self._pairs, :2] = mu[..., None]
+
+    def _compiled_walls(self):
+        """:meth:`_update_walls` as one call of :func:`snake_mj._channel_kernel.update_walls`."""
+        from snake_mj._channel_kernel import update_walls
+
+        d = self.data
+        args = (self._qpos, self._qvel, self.pose._read_adr, self.pose._lNt, self._Nt_c, self._wall_prm)
+        rest = (self._g2l, self._gside, self._body_c, self._pairs_c, self._neg_inv_c, self._xfrc,
+                self._pair_solref, self._pair_friction)
+        no_geom, no_adr, no_force = np.zeros((0, 2), dtype=np.int32), np.zeros(0, dtype=np.int32), np.zeros(0)
+
+        def walls() -> None:
+            # the contacts and constraint forces are views of MuJoCo's arena for this step: looked up
+            # every call, and only for the applied law (the others need no normal force)
+            if self._applied:
+                con = d.contact
+                update_walls(*args, con.geom, con.efc_address, d.efc_force, *rest)
+            else:
+                update_walls(*args, no_geom, no_adr, no_force, *rest)
+
+        return walls
 
     def health(self) -> Health:
         normals = self.contact_normals()
