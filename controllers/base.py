@@ -19,6 +19,22 @@ MuJoCo or a plant. Each controller class declares:
 for the coming period and advances internal states. A user's own controller is a subclass in any
 module, run with ``[controller] kind = "package.module:ClassName"`` or ``"path/to/file.py:ClassName"``
 (see :func:`controllers.resolve` and the README).
+
+What ``snake-mj tune`` may change (:mod:`snake_mj.search_space`, :mod:`snake_mj.tune`), declared
+by the controller too:
+
+- ``tunable``: ``{key: Tunable(lo, hi, log)}`` of the ``Params`` keys a tuner may set;
+  ``Tunable()`` is a positive gain between its scenario value ÷ 10 and × 10 on a log scale
+  (``search_space.gains("KP", "KD")`` declares several); empty: not tunable;
+- ``stability_bounds(ctx, values)``: ``{key: Bound(lo, hi, why)}`` from the law's stability
+  conditions (TDC's (3.9), the sampled-data bound k·Te·λmax < 2); they tighten the default bounds;
+- ``derived_gains(values, tuned)``: keys that follow from the tuned ones (C5's Γ from K_P, K_D);
+- ``stability_violations()``: the conditions the built controller's gains break, checked before
+  a tuning run (a trial that breaks one is a recorded failure, not run);
+- ``stability_metrics``: the run metrics that report the law's margins during the run.
+
+A user's controller declares its own the same way, e.g.
+``tunable = {"kp": Tunable(), "kd": Tunable(0.1, 5.0), "alpha": Tunable(0.0, 1.0, log=False)}``.
 """
 
 from __future__ import annotations
@@ -32,6 +48,7 @@ import numpy as np
 
 from snake_mj.params import ChannelParams, GaitParams, RobotParams
 from snake_mj.protocol import ControlOutput, Measurement, Reference, Signal
+from snake_mj.search_space import Bound, Tunable
 
 
 class ControllerWarning(UserWarning):
@@ -106,6 +123,10 @@ class Controller(ABC):
     kernel_family: ClassVar[str] = ""
     """Controllers that call the same compiled kernels name the same family ("": none shared);
     ``snake-mj compile`` warms one family in one process (:mod:`snake_mj.precompile`)."""
+    tunable: ClassVar[dict[str, Tunable]] = {}
+    """The ``Params`` keys ``snake-mj tune`` may change, with bounds and scale (module docstring)."""
+    stability_metrics: ClassVar[tuple[str, ...]] = ()
+    """Run metrics that report the law's stability margins (negative: a condition broken)."""
 
     def __init__(self, ctx: ControlContext, params: Any | None = None) -> None:
         self.ctx = ctx
@@ -117,6 +138,21 @@ class Controller(ABC):
         """The scenario keys this controller accepts, with their defaults."""
         p = cls.Params()
         return {f.name: getattr(p, f.name) for f in fields(p)}
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict[str, Any]) -> dict[str, Bound]:
+        """Bounds on single keys from the law's stability conditions, for the scenario's ``values``
+        of the ``[controller]`` keys; they take precedence over the default search bounds."""
+        return {}
+
+    @classmethod
+    def derived_gains(cls, values: dict[str, Any], tuned: dict[str, Any]) -> dict[str, Any]:
+        """Keys that follow from the ``tuned`` ones given the scenario's ``values`` ({}: none)."""
+        return {}
+
+    def stability_violations(self) -> list[str]:
+        """The stability conditions these gains break at the initial posture ([]: none)."""
+        return []
 
     @abstractmethod
     def reset(self) -> None:

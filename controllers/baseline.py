@@ -17,12 +17,13 @@ import numpy as np
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, ReferenceVector,
                               require)
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
-                              velocity_law)
+                              loop_bounds, velocity_law)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.search_space import gains
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,11 @@ class BaselineController(Controller):
     kernel_family = "c1_kernel"  # controllers/c1_kernel.py
     Params = BaselineParams
     signals = COMPENSATOR_SIGNALS
+    tunable = gains("KP", "KD", "eps", "kn", "k1", "k2", "Kz", "Klam")
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:
+        return loop_bounds(ctx.control_dt, "KD", "Kz")
 
     def __init__(self, ctx: ControlContext, params: BaselineParams | None = None) -> None:
         p = params or BaselineParams()

@@ -22,11 +22,12 @@ import numpy as np
 
 from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, require
 from controllers.baseline import FusedC1, c1_step
-from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
+from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains, loop_bounds
 from snake_mj.analytic import ChannelModel, Serpenoid
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams
 from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.search_space import gains
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,11 @@ class ChannelBaselineController(Controller):
     Params = ChannelBaselineParams
     signals = COMPENSATOR_SIGNALS
     robot_kinds = ("channel",)
+    tunable = gains("KP", "KD", "eps", "kN", "k1", "k2", "kz", "klam")
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:
+        return loop_bounds(ctx.control_dt, "KD", "kz")
 
     def __init__(self, ctx: ControlContext, params: ChannelBaselineParams | None = None) -> None:
         self.model = ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(),

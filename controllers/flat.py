@@ -47,13 +47,16 @@ from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, Contro
                               require)
 from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
+from controllers.laws import loop_bounds
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import ChannelParams, GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.search_space import gains
 
 _GAINS = ("Ka1", "Ka2", "Kn1", "Kn2", "Kn_plus_1", "Kv")
+_ARC_GAINS = ("eps_F", "delta", "eta0", "eta_bar1", "eta_bar2")
 _EMPTY = np.empty(0)
 
 
@@ -230,6 +233,11 @@ class FlatController(Controller):
     Params = FlatParams
     signals = FLAT_SIGNALS
     robust = False
+    tunable = gains(*_GAINS)
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:
+        return loop_bounds(ctx.control_dt, "Ka1", "Kn1", "Kn_plus_1")
 
     def __init__(self, ctx: ControlContext, params: FlatParams | None = None) -> None:
         p = params or self.Params()
@@ -332,6 +340,7 @@ class FlatARCController(FlatController):
     Params = FlatARCParams
     signals = FLAT_ARC_SIGNALS
     robust = True
+    tunable = gains(*_GAINS, *_ARC_GAINS)
 
 
 class ChannelFlatARCController(FlatController):
@@ -345,6 +354,7 @@ class ChannelFlatARCController(FlatController):
     signals = FLAT_ARC_SIGNALS
     robot_kinds = ("channel",)
     robust = True
+    tunable = gains(*_GAINS, *_ARC_GAINS)
 
     @staticmethod
     def _nominal_model(ctx: ControlContext, p):

@@ -26,6 +26,7 @@ from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.search_space import Bound, gains
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,21 @@ class GaitController(Controller):
         Signal("lam_dot", "rad/s", "λ̇ [rad/s]", plot=True, figure="gait_frequency"),
     )
     robot_kinds = ("planar", "channel")
+    tunable = gains("kp_t", "kd_t")
+    """The PD mode's gains (the computed-torque mode's kp, kd: give them with ``--space``)."""
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict[str, Bound]:
+        if values.get("torque_mode", "pd") != "pd":
+            return {}
+        hi = 2.0 / (ctx.control_dt * cls.fastest_joint_rate(ctx))
+        return {"kd_t": Bound(hi=hi, why=f"sampled-data bound kd_t·Te·λmax(DM⁻¹Dᵀ) < 2: kd_t < {hi:.4g}")}
+
+    def stability_violations(self) -> list[str]:
+        p, ctx = self.params, self.ctx
+        r = p.kd_t * ctx.control_dt * self._lam_max
+        return [f"kd_t·Te·λmax(DM⁻¹Dᵀ) = {r:.3g} >= 2: the sampled joint PD is unstable"] \
+            if p.torque_mode == "pd" and r >= 2.0 else []
 
     def __init__(self, ctx: ControlContext, params: GaitControllerParams | None = None) -> None:
         super().__init__(ctx, params)
@@ -82,7 +98,7 @@ class GaitController(Controller):
         self.model: PlanarModel | None = None
         if p.torque_mode == "computed":
             self.model = PlanarModel(ctx.robot, GroundFriction(ct=p.nominal_ct, cn=p.nominal_cn))
-        lam_max = self.fastest_joint_rate(ctx)
+        lam_max = self._lam_max = self.fastest_joint_rate(ctx)
         if p.torque_mode == "pd" and p.kd_t * ctx.control_dt * lam_max >= 2.0:
             warn(f"controller.kd_t = {p.kd_t} N m s/rad: kd_t·Te·λmax(DM⁻¹Dᵀ) = "
                  f"{p.kd_t * ctx.control_dt * lam_max:.2f} >= 2, the sampled joint PD is unstable "

@@ -21,6 +21,7 @@ import numpy as np
 from controllers.base import Compensator, require
 from snake_mj.analytic.constraint import ConstraintTerms, body_shape_torque
 from snake_mj.analytic.operators import Operators
+from snake_mj.search_space import Bound, sampled_data_bound
 
 
 @dataclass(frozen=True)
@@ -70,4 +71,14 @@ def body_shape_law(g: BodyShapeGains, terms: ConstraintTerms, ops: Operators, co
     return torque(terms, ops, comp.lam_dot, u_lam, u_phi0, g.KP, g.KD)
 
 
-__all__ = ["BodyShapeGains", "HeadingGains", "VelocityGains", "body_shape_law", "head_angle_law", "velocity_law"]
+def loop_bounds(control_dt: float, *keys: str) -> dict[str, Bound]:
+    """The sampled-data bound K·Te < 2 on the damping or first-order gains of loops that a law
+    closes on its nominal model with the input held over Te: the body shape's K_D (1.31 inverts
+    the nominal inertia, so ḧ + K_D ḣ + K_P h = 0 and Jury's test of its held-input
+    discretization needs K_D Te < 2), the velocity loop's K_z (1.45: first order in λ̇ + K_λ ṽ_t),
+    and the same roles in the other laws (TDC's K, the flat outputs' K_a1, K_n1, K_{n+1})."""
+    return sampled_data_bound(control_dt, *keys, what=" (held input over Te)")
+
+
+__all__ = ["BodyShapeGains", "HeadingGains", "VelocityGains", "body_shape_law", "head_angle_law", "loop_bounds",
+           "velocity_law"]

@@ -29,12 +29,13 @@ import numpy as np
 
 from controllers.base import COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, require
 from controllers.baseline import f2_of
-from controllers.laws import BodyShapeGains, body_shape_law
+from controllers.laws import BodyShapeGains, body_shape_law, loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.search_space import gains
 
 
 @dataclass(frozen=True)
@@ -146,6 +147,11 @@ class SMCController(Controller):
     kernel_family = "c1_kernel"  # controllers/c1_kernel.py
     Params = SMCParams
     signals = SMC_SIGNALS
+    tunable = gains("KP", "KD", "Kn", "Kv", "eta")
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:
+        return loop_bounds(ctx.control_dt, "KD")
 
     def __init__(self, ctx: ControlContext, params: SMCParams | None = None) -> None:
         p = params or self.Params()
@@ -201,6 +207,7 @@ class ASMCController(SMCController):
 
     kind = "asmc"
     Params = ASMCParams
+    tunable = gains("KP", "KD", "Kn", "Kv", "eta0", "mu", "eta_bar")
 
     def reset(self) -> None:
         super().reset()

@@ -50,11 +50,13 @@ from numba.extending import overload, register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, ReferenceVector, require,
                               warn)
+from controllers.laws import loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import constraint_kernel, prepare
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.search_space import Bound, gains
 
 BOOK_G1 = ((0.0, 0.6), (-0.6, 0.2))
 """ḡ1 of book eq. 3.29 (neck offset)."""
@@ -563,6 +565,13 @@ def _as_matrix(v: Any, size: int, key: str) -> np.ndarray:
     return a
 
 
+def inverse_inertia(robot) -> np.ndarray:
+    """M_h⁻¹ = D M⁻¹ Dᵀ of ``robot`` at the straight posture (θ = 0)."""
+    model = PlanarModel(robot, GroundFriction())
+    D = model.ops.D
+    return D @ np.linalg.solve(model.mass_matrix(np.zeros(robot.n)), D.T)
+
+
 class TDCController(Controller):
     """C4 (see the module docstring)."""
 
@@ -571,6 +580,28 @@ class TDCController(Controller):
     Params = TDCParams
     signals = TDC_SIGNALS
     robust = False
+    tunable = gains("KP", "KD", "Kn", "Kv", "K", "Mbar")
+    stability_metrics = ("min_tde_margin_h", "min_tde_margin_sigma")
+
+    @classmethod
+    def stability_bounds(cls, ctx: ControlContext, values: dict[str, Any]) -> dict[str, Bound]:
+        """K·Te < 2 (the inner loop ε_σ = σ̇ + K σ, held over Te) and, for a scalar M̄_h = m̄ I,
+        condition (3.9) at the straight posture: ‖I − m̄ M_h⁻¹‖ < 1 ⇔ m̄ < 2/λmax(M_h⁻¹)."""
+        hi = 2.0 / float(np.linalg.eigvalsh(inverse_inertia(ctx.robot)).max())
+        return {**loop_bounds(ctx.control_dt, "K"),
+                "Mbar": Bound(hi=hi, why=f"eq. 3.9 at the straight posture: Mbar < 2/λmax(M_h⁻¹) = {hi:.4g}")}
+
+    def stability_violations(self) -> list[str]:
+        """Conditions (3.9) and (3.22) at the initial (straight) posture."""
+        out = []
+        nj = self.ctx.robot.n - 1
+        m_h = 1.0 - float(np.linalg.norm(np.eye(nj) - inverse_inertia(self.ctx.robot) @ self.Mbar, 2))
+        if m_h <= 0:
+            out.append(f"eq. 3.9 broken at the straight posture: 1 − ‖I − M_h⁻¹M̄_h‖ = {m_h:.3g}")
+        m_s = tde_margin(self._g_straight, self.g1)
+        if m_s <= 0:
+            out.append(f"eq. 3.22 broken at the straight posture: 1 − ‖I − g_σḡ1‖ = {m_s:.3g}")
+        return out
 
     def __init__(self, ctx: ControlContext, params: TDCParams | None = None) -> None:
         p = params or self.Params()
@@ -586,6 +617,7 @@ class TDCController(Controller):
         self._margin_mode = 1 if np.array_equal(self.Mbar, self.Mbar[0, 0] * np.eye(n - 1)) else 2
         g_straight = self.k.constraint_terms(self.model, self.gait, np.zeros(n), np.zeros(n), np.zeros(2), 0.0, 0.0,
                                              0.0, 0.0, loads=self._zero_loads).g_sigma
+        self._g_straight = g_straight
         if p.g1 == "auto":
             self.g1 = np.array(BOOK_G1) if ctx.robot.offset == "neck" else p.g1_scale * np.linalg.inv(g_straight)
         else:
@@ -675,7 +707,22 @@ class ARTDCController(TDCController):
     Params = ARTDCParams
     signals = ARTDC_SIGNALS
     robust = True
+    tunable = gains("KP", "KD", "Kn", "Kv", "K", "Mbar", "delta_h", "eta_h0", "eta_h1", "eta_h2", "delta_sigma",
+                    "eta_sigma0", "eta_sigma1", "eta_sigma2")
+
+    @classmethod
+    def derived_gains(cls, values: dict[str, Any], tuned: dict[str, Any]) -> dict[str, Any]:
+        """Γ for the tuned K_P, K_D: the solution of K̄ᵀΓ + ΓK̄ = −Λ (eq. 4.9) with the Λ of the
+        scenario's own K_P, K_D and Γ (the book's: Λ = diag(5, 4.6)), so that Λ > 0 holds."""
+        if "KP" not in tuned and "KD" not in tuned:
+            return {}
+        d = {**cls.param_defaults(), **values}
+        lam = lyapunov_residual(d["KP"], d["KD"], d["Gamma11"], d["Gamma12"], d["Gamma22"])
+        kp, kd = float(tuned.get("KP", d["KP"])), float(tuned.get("KD", d["KD"]))
+        g12 = lam[0, 0] / (2 * kp)  # the blocks of −Λ = K̄ᵀΓ + ΓK̄, solved in turn
+        g22 = (lam[1, 1] / 2 + g12) / kd
+        return {"Gamma11": float(kp * g22 + kd * g12 - lam[0, 1]), "Gamma12": float(g12), "Gamma22": float(g22)}
 
 
 __all__ = ["ARTDCController", "ARTDCParams", "BOOK_G1", "TDCController", "TDCParams", "dual_rate",
-           "lyapunov_residual", "norm2x2", "sat", "tde_margin", "tdc_kernel"]
+           "inverse_inertia", "lyapunov_residual", "norm2x2", "sat", "tde_margin", "tdc_kernel"]

@@ -8,6 +8,7 @@ PY=${PYTHON:-python3}
 rm -rf .venv-latest
 "$PY" -m venv .venv-latest
 .venv-latest/bin/python -m pip install -q --upgrade pip
-.venv-latest/bin/python -m pip install -q --upgrade -e '.[test,ray,gym]'
-.venv-latest/bin/python -m pip list --format=freeze | grep -iE '^(numpy|scipy|mujoco|dm.control|numba|rerun-sdk|ray|gymnasium)=' >&2
+.venv-latest/bin/python -m pip install -q --upgrade -e '.[test,ray,gym,tune]'
+.venv-latest/bin/python -m pip list --format=freeze | grep -iE \
+  '^(numpy|scipy|mujoco|dm.control|numba|rerun-sdk|ray|gymnasium|optuna)=' >&2
 exec .venv-latest/bin/python -m pytest "$@"

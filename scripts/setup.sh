@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One-shot set-up on a fresh Debian/Ubuntu machine: Mesa's EGL (off-screen rendering) when it is
-# missing, then a virtual environment in .venv with snake_mj and its test, ray and gym extras, at the
-# pinned versions of scripts/constraints.txt (the ones the tests passed with; a fresh machine gets
-# the same numpy, scipy, mujoco and dm-control as CI). scripts/check_latest.sh tests the newest.
+# missing, then a virtual environment in .venv with snake_mj and its test, ray, gym and tune
+# extras, at the pinned versions of scripts/constraints.txt (the ones the tests passed with; a fresh
+# machine gets the same numpy, scipy, mujoco and dm-control as CI). scripts/check_latest.sh tests
+# the newest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,7 +21,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q -c scripts/constraints.txt --upgrade pip
-.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym]'
+.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym,tune]'
 # numba compiles each kernel on its first call; compile those of the whole catalogue now, one kernel
 # family per process (snake_mj/precompile.py: about 21 s on 2 cores against 37 s in one process), so
 # that the first run starts from a filled cache (about 1 s to the first control step)

@@ -42,8 +42,9 @@ def simulate(sc: Scenario, engine: str, duration_s: float | None = None,
 
 
 def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = False,
-              scenario: Scenario | None = None) -> RunOutput:
-    """Write every output of a run; ``video`` renders ``video.mp4`` first (needs ``scenario``)."""
+              scenario: Scenario | None = None, figures: bool = True) -> RunOutput:
+    """Write every output of a run; ``video`` renders ``video.mp4`` first (needs ``scenario``);
+    ``figures`` False skips ``figures/*.png`` (bulk runs; ``snake-mj figures`` renders them later)."""
     vid = None
     if video:
         from snake_mj import render
@@ -54,5 +55,5 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
                                        label=f"{scenario.name} ({res.engine})")
     from snake_mj import runfolder
 
-    m = runfolder.write_run(res, out_dir, rrd=rrd, video=vid)
+    m = runfolder.write_run(res, out_dir, rrd=rrd, video=vid, figures=figures)
     return RunOutput(out_dir, m, res)

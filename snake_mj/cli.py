@@ -96,6 +96,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         overrides.append(f"seed={args.seed}")
     if _duration(args) is not None:
         overrides.append(f"duration_s={args.duration!r}")
+    if args.gains != "book" or args.task:
+        from snake_mj.gains import choice
+
+        if args.task and args.gains != "tuned":
+            raise InputError(f"--task {args.task}: only with --gains tuned (it names whose tuned gains to use)")
+        # the gains before the --set items, so that an explicit --set still wins
+        overrides = choice(args.gains, args.task, load(args.scenario, overrides).controller_kind, args.engine)[1] \
+            + overrides
     sc = load(args.scenario, overrides)
     if args.video:  # fail before simulating, not after
         from snake_mj.render import check_backend
@@ -149,7 +157,8 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     duration = _duration(args) or (10.0 if args.quick else 60.0)
     engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
-                          workers=args.workers, executor=args.executor, address=args.address)
+                          workers=args.workers, executor=args.executor, address=args.address, gains=args.gains,
+                          seed_start=args.seed_start, figures=args.figures)
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
@@ -169,6 +178,11 @@ def _add_executor(p: argparse.ArgumentParser, jobs_alias: bool = False) -> None:
                    "(default: start a local one with --workers CPUs)")
 
 
+def _add_figures_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--figures", action="store_true", help="also write every run's figures (off: most of a short "
+                   "run's cost; `snake-mj figures RUN_DIR` renders them later)")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from snake_mj import sweep
 
@@ -178,7 +192,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     t = sweep.run(args.scenario, sweep.parse_grid(args.grid or []), sweep.parse_random(args.random or []),
                   args.samples, args.seeds, engines, args.duration, Path(args.out) if args.out else None,
-                  args.workers, args.executor, args.address)
+                  args.workers, args.executor, args.address, figures=args.figures)
     bad = [r for r in t["rows"] if r["status"] == "failed"]
     print(f"{len(t['rows'])} runs: {t['ran']} run now, {t['skipped']} skipped (already complete), "
           f"{t['retried']} retried once, {len(bad)} failed; table sweep.csv / sweep.json")
@@ -211,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd")
     p.add_argument("--video", action="store_true", help="also render video.mp4 off-screen (EGL), at most 60 s long")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.add_argument("--gains", default="book", metavar="book|tuned|FILE",
+                   help="the book's gains (default), the shipped tuned ones of --task, or a TOML overrides file")
+    p.add_argument("--task", help="with --gains tuned: the task whose tuned gains to use (a scenario is not a task)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("compare", help="overlay two or more runs: figures and a metrics table")
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
@@ -235,6 +252,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
     p.add_argument("--quick", action="store_true", help="2 seeds of 10 s")
+    p.add_argument("--seed-start", type=int, default=0, metavar="K", help="evaluate on seeds K..K+S-1 (default 0)")
+    p.add_argument("--gains", default="book", metavar="book|tuned|both|FILE",
+                   help="the book's gains (default), the shipped tuned ones, both side by side, or a TOML file")
+    _add_figures_flag(p)
     _add_executor(p, jobs_alias=True)
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
     p.set_defaults(func=cmd_leaderboard)
@@ -247,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per point (default 1)")
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="mujoco")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default: the scenario's)")
+    _add_figures_flag(p)
     _add_executor(p)
     p.add_argument("--out", help="output folder (default runs/sweep-<scenario>/; rerun to resume)")
     p.set_defaults(func=cmd_sweep)
@@ -388,7 +410,30 @@ def _add_compile(sub) -> None:
     p.set_defaults(func=cmd_compile)
 
 
-_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench, _add_compile]
+def cmd_figures(args: argparse.Namespace) -> int:
+    from snake_mj.runfolder import write_views
+
+    for d in args.run_dirs:
+        made = write_views(Path(d), rrd=args.rrd)
+        print(f"{d}: {len(made)} files written")
+    return EXIT_OK
+
+
+def _add_figures(sub) -> None:
+    p = sub.add_parser("figures", help="render the figures (and the rrd) of run folders written without them "
+                       "(sweeps, boards and tuning runs skip them)")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    p.add_argument("--rrd", action="store_true", help="also write run.rrd")
+    p.set_defaults(func=cmd_figures)
+
+
+def _add_tune(sub) -> None:
+    from snake_mj.tune_output import add_parser
+
+    add_parser(sub, _add_executor)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench, _add_compile, _add_figures, _add_tune]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

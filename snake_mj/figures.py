@@ -245,6 +245,35 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
+def tune_figures(plots: dict[str, Any], out: Path) -> dict[str, dict[str, Any]]:
+    """Save the figures of a tuning study: ``{name: function returning matplotlib Axes}`` (Optuna's
+    matplotlib visualizations, called here) → ``out/<name>.png``. Returns ``{name: {"file": path or
+    None, "note": the plot's warnings, or why it was skipped}}`` (a study too small or too uniform
+    for a figure, e.g. importances when every trial scored the same)."""
+    import warnings
+
+    made: dict[str, dict[str, Any]] = {}
+    out.mkdir(parents=True, exist_ok=True)
+    for name, plot in plots.items():
+        with plt.rc_context(_STYLE), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                ax = plot()
+            except Exception as e:  # Optuna raises for studies it cannot plot (too few trials, one value)
+                made[name] = {"file": None, "note": f"skipped: {type(e).__name__}: {e}"}
+                plt.close("all")
+                continue
+            if hasattr(ax, "flat"):  # a grid of Axes, laid out by Optuna
+                fig = ax.flat[0].figure
+            else:
+                fig = ax.figure
+                fig.tight_layout()
+            fig.savefig(out / f"{name}.png")
+            plt.close(fig)
+        made[name] = {"file": str(out / f"{name}.png"), "note": "; ".join(sorted({str(w.message) for w in caught}))}
+    return made
+
+
 def sweep_figures(rows: list[dict[str, Any]], keys: list[str], metrics: tuple[str, ...], out: Path) -> list[Path]:
     """One figure per swept key: each metric against the key's values (every run a dot, one
     colour per engine), the completed runs only."""

@@ -5,8 +5,12 @@ A task (``snake_mj/scenarios/tasks/<name>.toml``) is a base scenario, the overri
 (:mod:`snake_mj.score`). A released task never changes: a change is a new version (``-v2``).
 A controller enters by its kind with its own defaults (the book's chapter gains: Tables 2.3, 2.4,
 3.2, 4.2, 5.2, 5.3-5.4, 6.2, 6.4), or as a user's ``module:Class`` / ``file.py:Class``. Each
-(task, controller, engine, seed) is one ordinary run folder under ``OUT/runs/``; the board is
+(task, controller, engine, seed) is one ordinary run folder under ``OUT/runs/`` (without per-run
+figures unless asked: ``snake-mj figures RUN_DIR`` renders them later); the board is
 ``leaderboard.md``, ``leaderboard.json`` and ``leaderboard.png``. The same seeds give the same board.
+The gains are the book's by default; ``gains`` takes the tuned ones, both side by side, or a file's
+(:mod:`snake_mj.gains`), and ``seed_start`` moves the seeds (``snake-mj tune`` tunes on seeds from
+1000 on, disjoint from the board's 0…S−1).
 """
 
 from __future__ import annotations
@@ -16,14 +20,14 @@ import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import check_settings, make_executor
 from snake_mj.scenarios import catalog_dir
 from snake_mj.score import mean_ci95, score, success
 
-BOARD_VERSION = 1
+BOARD_VERSION = 2
 """Version of the leaderboard's format and scoring (bumped with any change to either)."""
 
 BOOK_CONTROLLERS: dict[str, tuple[tuple[str, str], ...]] = {
@@ -83,18 +87,34 @@ def load_task(name: str) -> BenchTask:
                      dict(d["success"]), dict(d["score"]))
 
 
-def _one(job: tuple[BenchTask, str, str, str, int, float, str], folder: Path) -> dict[str, Any]:
+class BoardJob(NamedTuple):
+    """One (task, controller, engine, seed) run of a board or of a tuning trial (:mod:`snake_mj.tune`)."""
+
+    task: BenchTask
+    label: str
+    kind: str
+    engine: str
+    seed: int
+    duration_s: float
+    out_dir: str
+    gains: tuple[str, ...] = ()
+    """``controller.KEY=VALUE`` overrides applied after the task's (:mod:`snake_mj.gains`)."""
+    figures: bool = False
+    """Also write the run's figures (off in bulk runs: most of a short run's cost)."""
+
+
+def _one(job: BoardJob, folder: Path) -> dict[str, Any]:
     """One (task, controller, engine, seed) run written into ``folder`` (put in place as ``out_dir``)."""
-    task, label, kind, engine, seed, duration, out_dir = job
+    task, label, kind, engine, seed, duration, out_dir, gains, figures = job
     from snake_mj import api
     from snake_mj.scenarios import load
 
     row: dict[str, Any] = {"task": task.name, "controller": label, "kind": kind, "engine": engine, "seed": seed,
                            "dir": out_dir}
     sc = load(task.base, list(task.overrides) + [f"controller.kind={kind!r}", f"seed={seed}",
-                                                 f"duration_s={duration!r}"])
+                                                 f"duration_s={duration!r}", *gains])
     res = api.simulate(sc, engine)
-    m = api.write_run(res, folder, rrd=False).metrics
+    m = api.write_run(res, folder, rrd=False, figures=figures).metrics
     ok, why = success(m, task.success)
     s, terms = score(m, task.success, task.scales, sc["reference"]["speed_mps"])
     row.update(status=m["status"], reason=m.get("reason") or "", success=ok, why=why, score=s, terms=terms,
@@ -119,26 +139,38 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
 
 def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
         engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
-        workers: int | None = 1, executor: str = "local", address: str | None = None) -> dict[str, Any]:
+        workers: int | None = 1, executor: str = "local", address: str | None = None, gains: str = "book",
+        seed_start: int = 0, figures: bool = False) -> dict[str, Any]:
     """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json.
 
     Args:
         tasks: task names (default: all released tasks).
         controllers: controller kinds or ``module:Class`` / ``file.py:Class`` (default: the book's).
-        seeds: seeds ``0..seeds-1`` per (task, controller, engine).
+        seeds: seeds ``seed_start..seed_start+seeds-1`` per (task, controller, engine).
         engines: the engines.
         duration_s: simulated seconds per run.
         out: output folder (default ``runs/leaderboard-<UTC stamp>``).
         workers: worker processes (local) or Ray CPUs / jobs in flight (``--jobs`` / ``--workers``).
         executor: ``"local"`` or ``"ray"`` (:mod:`snake_mj.executor`).
         address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+        gains: ``"book"``, ``"tuned"``, ``"both"`` (two rows per controller, labelled) or a gains
+            file (:mod:`snake_mj.gains`; the board then enters the controller it names by default).
+        seed_start: the first seed.
+        figures: write every run's figures too.
 
     Raises:
-        ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds or executor.
+        ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds or
+            executor, a missing tuned file or a bad gains file (all before any run).
     """
+    from snake_mj.gains import CHOICES, choice, file_kind, file_stem
+
     check_settings(executor, workers, address)
     if seeds < 1:
         raise ScenarioError("--seeds", f"{seeds}: at least one seed")
+    if seed_start < 0:
+        raise ScenarioError("--seed-start", f"{seed_start}: seeds are >= 0")
+    if gains not in CHOICES and not controllers:
+        controllers = [k] if (k := file_kind(gains)) else None
     chosen = [load_task(t) for t in (tasks or task_names())]
     out = Path(out) if out else Path("runs") / f"leaderboard-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
     jobs, entered = [], set()
@@ -146,24 +178,28 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
         for label, kind in resolve_controllers(controllers, t.robot_kind):
             entered.add(kind)
             for e in engines:
-                for s in range(seeds):
-                    d = out / "runs" / t.name / f"{kind.replace(':', '_').replace('/', '_')}-{e}-seed{s}"
-                    jobs.append((t, label, kind, e, s, float(duration_s), str(d)))
+                for spec in ("book", "tuned") if gains == "both" else (gains,):
+                    tag, over = choice(spec, t.name, kind, e)
+                    tag = tag or ("book" if gains == "both" else "")
+                    name, stem = (f"{label} [{tag}]", f"{file_stem(kind)}-{tag}") if tag else (label, file_stem(kind))
+                    for s in range(seed_start, seed_start + seeds):
+                        d = out / "runs" / t.name / f"{stem}-{e}-seed{s}"
+                        jobs.append(BoardJob(t, name, kind, e, s, float(duration_s), str(d), tuple(over), figures))
     if controllers and not entered:
         raise ScenarioError("--controllers", f"{controllers} drive none of the tasks' robots")
     t0 = time.perf_counter()
     with make_executor(executor, workers, address, entered) as ex:
-        results = ex.map(_one, jobs, [j[-1] for j in jobs])
+        results = ex.map(_one, jobs, [j.out_dir for j in jobs])
     for job, r in zip(jobs, results):  # a job that raised: its row with the reason
         if "task" not in r:
-            t, label, kind, e, s, _, d = job
-            r.update(task=t.name, controller=label, kind=kind, engine=e, seed=s, dir=d, success=False, score=0.0,
-                     why=r.get("reason", ""), metrics={})
+            r.update(task=job.task.name, controller=job.label, kind=job.kind, engine=job.engine, seed=job.seed,
+                     dir=job.out_dir, success=False, score=0.0, why=r.get("reason", ""), metrics={})
     board = aggregate(results)
     from snake_mj.provenance import provenance
 
     result = {"version": BOARD_VERSION, "tasks": [t.as_dict() for t in chosen], "engines": list(engines),
-              "seeds": seeds, "duration_s": duration_s, "wall_time_s": time.perf_counter() - t0,
+              "seeds": seeds, "seed_start": seed_start, "gains": gains, "duration_s": duration_s,
+              "wall_time_s": time.perf_counter() - t0,
               "provenance": provenance(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
@@ -206,7 +242,8 @@ def _f(v: Any, fmt: str = ".3g") -> str:
 
 def markdown(result: dict[str, Any]) -> str:
     lines = [f"# snake_mj leaderboard (format v{result['version']})", "",
-             f"{result['seeds']} seed(s) × {result['duration_s']:g} s per run; engines: {', '.join(result['engines'])}; "
+             f"{result['seeds']} seed(s) (from {result.get('seed_start', 0)}) × {result['duration_s']:g} s per run; "
+             f"gains: {result.get('gains', 'book')}; engines: {', '.join(result['engines'])}; "
              f"commit {result['provenance'].get('git_commit') or result['provenance'].get('source_sha256', '?')}; "
              f"wall time {result['wall_time_s']:.0f} s. Score and success: `snake_mj/score.py`.", ""]
     for t in result["tasks"]:
@@ -228,4 +265,5 @@ def markdown(result: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BOARD_VERSION", "BOOK_CONTROLLERS", "BenchTask", "aggregate", "load_task", "markdown", "run", "task_names"]
+__all__ = ["BOARD_VERSION", "BOOK_CONTROLLERS", "BenchTask", "BoardJob", "aggregate", "load_task", "markdown", "run",
+           "task_names"]

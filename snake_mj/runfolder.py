@@ -4,7 +4,9 @@ Contents: ``metrics.json`` (metrics, the resolved scenario as ``scenario_file``,
 signal declarations, provenance), ``timeseries.npz``, ``scenario.toml`` (the fully resolved
 scenario), ``figures/*.png`` (:mod:`snake_mj.figures`), ``run.rrd`` (:mod:`snake_mj.rerun_log`,
 unless disabled) and ``video.mp4`` when a rendered video is handed in (:mod:`snake_mj.render`
-renders; it reads run folders through :func:`read_run`).
+renders; it reads run folders through :func:`read_run`). Bulk runs (sweeps, boards, tuning) write
+neither figures nor rrd; :func:`write_views` renders them from the folder later
+(``snake-mj figures RUN_DIR``).
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ def recording_id(scenario_toml: str, engine: str) -> str:
     return str(uuid.UUID(bytes=digest[:16]))
 
 
-def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None) -> dict[str, Any]:
+def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None,
+              figures: bool = True) -> dict[str, Any]:
     """Write every output of a finished, diverged or failed run; return its metrics.
 
     Args:
@@ -56,8 +59,10 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None
         out_dir: the run folder (created).
         rrd: write ``run.rrd``.
         video: a :class:`snake_mj.render.VideoResult` already rendered into ``out_dir``, or None.
+        figures: write ``figures/*.png``.
     """
-    from snake_mj import figures, metrics
+    from snake_mj import figures as figs
+    from snake_mj import metrics
 
     out_dir.mkdir(parents=True, exist_ok=True)
     m = metrics.compute(res)
@@ -67,8 +72,8 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None
     np.savez_compressed(out_dir / "timeseries.npz", **res.timeseries)
     (out_dir / "scenario.toml").write_text(m["scenario_file"])
     meta = {**m["scene"], "engine": res.engine}
-    if res.timeseries.get("t", np.zeros(0)).size:
-        figures.write_figures([("", res.timeseries)], out_dir / "figures", meta, m["signals"])
+    if figures and res.timeseries.get("t", np.zeros(0)).size:
+        figs.write_figures([("", res.timeseries)], out_dir / "figures", meta, m["signals"])
     frames = None
     if video is not None:
         m["video"] = str(video.path)
@@ -96,4 +101,28 @@ def read_run(run_dir: Path) -> RunFolder:
     return RunFolder(run_dir, m, ts, sc)
 
 
-__all__ = ["RunFolder", "read_run", "recording_id", "write_run"]
+def write_views(run_dir: Path, rrd: bool = False) -> list[Path]:
+    """Render the figures (and ``run.rrd`` when asked) of a run folder written without them, as
+    :func:`write_run` would have; return the files written.
+
+    Raises:
+        ScenarioError: not a run folder.
+    """
+    from snake_mj import figures as figs
+
+    rf = read_run(run_dir)
+    ts, m = rf.timeseries, rf.metrics
+    if not ts.get("t", np.zeros(0)).size:
+        return []
+    meta = {**rf.scene, "engine": m.get("engine", "")}
+    written = list(figs.write_figures([("", ts)], rf.path / "figures", meta, rf.signals) or [])
+    if rrd:
+        from snake_mj import rerun_log
+
+        rerun_log.write_rrd(rf.path / "run.rrd", ts, meta, recording_id(m["scenario_file"], meta["engine"]), None,
+                            rf.signals)
+        written.append(rf.path / "run.rrd")
+    return written
+
+
+__all__ = ["RunFolder", "read_run", "recording_id", "write_run", "write_views"]

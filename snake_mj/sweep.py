@@ -98,14 +98,15 @@ def points(grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]], sam
     return [{**c, **d} for c in combos for d in draws]
 
 
-def _one(job: tuple[str, str, str, dict[str, Any], str], folder: Path) -> dict[str, Any]:
+def _one(job: tuple[str, str, str, dict[str, Any], str, bool], folder: Path) -> dict[str, Any]:
     """One run of the sweep into ``folder`` (the executor puts it in place as ``runs/<id>``).
 
     The job carries the resolved scenario's TOML text (not its file: a worker on another node
     need not have it) and the driver's code revision, which the worker's must equal: a run id
-    names the code that produced it.
+    names the code that produced it. The last item asks for the run's figures (off by default:
+    ``snake-mj figures`` renders them later).
     """
-    rid, scenario_toml, engine, params, revision = job
+    rid, scenario_toml, engine, params, revision, figures = job
     from snake_mj import api
     from snake_mj.scenarios import Scenario
 
@@ -116,7 +117,7 @@ def _one(job: tuple[str, str, str, dict[str, Any], str], folder: Path) -> dict[s
                           "snake_mj (same commit) on every node"}
     sc = Scenario(tomllib.loads(scenario_toml), f"sweep:{rid}")
     res = api.simulate(sc, engine)
-    m = api.write_run(res, folder, rrd=False).metrics
+    m = api.write_run(res, folder, rrd=False, figures=figures).metrics
     return _row(rid, engine, params, m)
 
 
@@ -148,7 +149,7 @@ def _scalar(v: Any) -> bool:
 def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]] | None = None,
         samples: int = 1, seeds: int = 1, engines: tuple[str, ...] = ("mujoco",), duration_s: float | None = None,
         out: Path | None = None, workers: int | None = 1, executor: str = "local",
-        address: str | None = None) -> dict[str, Any]:
+        address: str | None = None, figures: bool = False) -> dict[str, Any]:
     """Run (or resume) a sweep; return the table as a dict (also written to ``out``).
 
     Args:
@@ -163,6 +164,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
         workers: worker processes (local) or Ray CPUs / jobs in flight (see :mod:`snake_mj.executor`).
         executor: ``"local"`` or ``"ray"``.
         address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
+        figures: write every run's figures too.
 
     Raises:
         ScenarioError: bad keys or values (before any run), a bad executor setting.
@@ -194,7 +196,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
                         skipped += 1
                         rows.append(_row(rid, e, params, m))
                         continue
-                jobs.append((rid, text, e, params, revision))
+                jobs.append((rid, text, e, params, revision, figures))
                 dests.append(final)
                 kinds.add(sc.controller_kind)
     t0 = time.perf_counter()
