@@ -270,7 +270,8 @@ def tune_figures(plots: dict[str, Any], out: Path) -> dict[str, dict[str, Any]]:
                 fig.tight_layout()
             fig.savefig(out / f"{name}.png")
             plt.close(fig)
-        made[name] = {"file": str(out / f"{name}.png"), "note": "; ".join(sorted({str(w.message) for w in caught}))}
+        notes = {str(w.message) for w in caught if w.category.__name__ != "ExperimentalWarning"}  # Optuna's API note
+        made[name] = {"file": str(out / f"{name}.png"), "note": "; ".join(sorted(notes))}
     return made
 
 

@@ -60,11 +60,17 @@ TUNE_VERSION = 1
 SEED_BASE = 1000
 """The first tuning seed (the board's seeds are 0…S−1)."""
 DEFAULT_DURATION_S = 30.0
+"""Simulated seconds of a tuning run (the board's default run is 60 s)."""
 HEARTBEAT_S = 10
+"""Seconds between two heartbeats of a trial in flight."""
 GRACE_S = 30
+"""A running trial whose last heartbeat is older than this is stale (its driver died)."""
 MAX_RETRY = 3
+"""How often a stale trial's parameters are run again."""
 PRUNE_STARTUP = 5
+"""Finished trials before any pruning."""
 PRUNE_PERCENTILE = 25.0
+"""A trial whose running mean lies below this percentile of the finished trials' is pruned."""
 OPTUNA_INSTALL = "pip install -e '.[tune]'"
 
 
@@ -225,7 +231,9 @@ def _make_pruner(optuna):
         """The lower-quartile rule, and a trial at 0 where a finished one scored above 0."""
 
         def __init__(self) -> None:
-            self.inner = optuna.pruners.PercentilePruner(PRUNE_PERCENTILE, n_startup_trials=PRUNE_STARTUP,
+            # Optuna's percentile is the share kept ("the top p %"): keeping the top 75 % prunes
+            # below the lower quartile
+            self.inner = optuna.pruners.PercentilePruner(100.0 - PRUNE_PERCENTILE, n_startup_trials=PRUNE_STARTUP,
                                                          n_warmup_steps=0)
 
         def prune(self, study, trial) -> bool:
@@ -292,12 +300,13 @@ def run(s: TuneSettings, log: Callable[[str], None] = lambda line: None) -> dict
     done = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     try:
         with make_executor(s.executor, s.workers, s.address, [prob.kind]) as ex:
+            batch_size = ex.workers
             while (n := len(study.get_trials(deepcopy=False, states=done))) < s.trials:
                 _retry_dead(optuna, study, storage, retry)
                 study.sampler = _sampler(optuna, s.seed, n)
                 batch = [study.ask() for _ in range(min(ex.workers, s.trials - n))]
                 runs += _evaluate(optuna, study, batch, prob, ex, beat, out, log)
-                write_json(study, prob, out, url, name, time.perf_counter() - t0, runs)
+                write_json(study, prob, out, url, name, time.perf_counter() - t0, runs, batch_size)
     except BaseException:  # interrupted: the trials in flight are failed now and enqueued again
         for tid in list(beat.ids):
             try:
@@ -308,7 +317,7 @@ def run(s: TuneSettings, log: Callable[[str], None] = lambda line: None) -> dict
         raise
     finally:
         beat.stop()
-    result = write_json(study, prob, out, url, name, time.perf_counter() - t0, runs)
+    result = write_json(study, prob, out, url, name, time.perf_counter() - t0, runs, batch_size)
     result["out"] = str(out)
     result["figures"] = _figures(optuna, study, out)
     best = result["best"]

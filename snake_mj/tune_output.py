@@ -1,5 +1,6 @@
 """What ``snake-mj tune`` writes and its command line: ``tune.json``, the best gains as a gains file,
-the ``tune`` subcommand (no Optuna import: :mod:`snake_mj.tune` drives the study)."""
+the ``tune`` subcommand, and a campaign's summary table (``python -m snake_mj.tune_output
+OUT/tune-*``). No Optuna import: :mod:`snake_mj.tune` drives the study."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from snake_mj.tune import (DEFAULT_DURATION_S, PRUNE_PERCENTILE, PRUNE_STARTUP, 
 
 
 def _trial_record(t) -> dict[str, Any]:
+    """One Optuna trial (a FrozenTrial) as ``tune.json`` lists it."""
     ua = t.user_attrs
     return {"number": t.number, "state": t.state.name, "value": t.value, "params": t.params,
             "derived": ua.get("derived", {}), "book": bool(ua.get("book")), "seeds": ua.get("seeds", {}),
@@ -22,13 +24,18 @@ def _trial_record(t) -> dict[str, Any]:
             "retry_of": t.system_attrs.get("failed_trial"), "wall_s": ua.get("wall_s")}
 
 
-def write_json(study, prob: Any, out: Path, url: str, name: str, wall: float, runs: int) -> dict[str, Any]:
+def write_json(study, prob: Any, out: Path, url: str, name: str, wall: float, runs: int,
+               batch: int) -> dict[str, Any]:
+    """Write ``OUT/tune.json`` from the study's trials and return it (see :mod:`snake_mj.tune`)."""
     from snake_mj.provenance import provenance
 
     trials = [_trial_record(t) for t in study.get_trials(deepcopy=False)]
     done = [t for t in trials if t["state"] == "COMPLETE" and t["value"] is not None]
     best = max(done, key=lambda t: (t["value"], -t["number"])) if done else None
     book = next((t for t in done if t["book"]), None)
+    if best is not None:  # tuned / book per key: which gains moved, and how far
+        best = {**best, "ratio_to_book": {k: v / prob.book[k] for k, v in best["params"].items()
+                                          if isinstance(prob.book.get(k), (int, float)) and prob.book[k]}}
     s = prob.s
     result = {
         "version": TUNE_VERSION, "task": prob.task.name, "controller": prob.label, "kind": prob.kind,
@@ -41,7 +48,7 @@ def write_json(study, prob: Any, out: Path, url: str, name: str, wall: float, ru
         "space": {k: d.as_dict() for k, d in prob.space.items()},
         "budget": {"trials": s.trials, "seeds": s.seeds, "duration_s": s.duration_s,
                    "simulated_s_max": s.trials * s.seeds * s.duration_s, "runs_this_call": runs,
-                   "wall_time_s_this_call": wall},
+                   "wall_time_s_this_call": wall, "batch": batch},
         "counts": {st: sum(t["state"] == st for t in trials) for st in ("COMPLETE", "PRUNED", "FAIL", "RUNNING",
                                                                            "WAITING")},
         "book_value": book["value"] if book else None, "best": best, "trials": trials, "provenance": provenance(),
@@ -116,8 +123,35 @@ def cmd_tune(args: Any) -> int:
     print(f"{res['task']} {res['controller']} {res['engine']}: {c['COMPLETE']} complete, {c['PRUNED']} pruned, "
           f"{c['FAIL']} failed (retried); best trial {best['number'] if best else '-'}: "
           f"{best['value'] if best else float('nan'):.4f}" + (f" (book gains {book:.4f})" if book is not None else ""))
+    if best:
+        print("tuned / book: " + ", ".join(f"{k} ×{x:.3g}" for k, x in best["ratio_to_book"].items()))
     print(f"output: {res['out']}; tuned gains: {res.get('tuned_file_shipped') or res.get('tuned_file')}")
     return 0
 
 
-__all__ = ["add_parser", "cmd_tune", "redact", "write_gains", "write_json"]
+def summary(dirs: list[Path]) -> str:
+    """A markdown table of studies (their ``tune.json``): book and best score on the tuning seeds,
+    trial counts, and the best gains against the book's."""
+    lines = ["| task | controller | engine | book | tuned | complete / pruned | gains moved (tuned / book) |",
+             "|---|---|---|---|---|---|---|"]
+    for d in dirs:
+        p = Path(d) / "tune.json"
+        if not p.is_file():
+            continue
+        r = json.loads(p.read_text())
+        best, c = r.get("best"), r["counts"]
+        f = (lambda v: "–" if v is None else f"{v:.3f}")  # noqa: E731
+        ratios = (best or {}).get("ratio_to_book", {})
+        moved = ", ".join(f"{k} ×{x:.3g}" for k, x in ratios.items() if abs(x - 1) > 0.05)  # moved by over 5 %
+        lines.append(f"| {r['task']} | {r['controller']} | {r['engine']} | {f(r.get('book_value'))} | "
+                     f"{f(best['value'] if best else None)} | {c['COMPLETE']} / {c['PRUNED']} | {moved or '–'} |")
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["add_parser", "cmd_tune", "redact", "summary", "write_gains", "write_json"]
+
+
+if __name__ == "__main__":
+    import sys
+
+    print(summary([Path(a) for a in sys.argv[1:]]), end="")

@@ -64,6 +64,27 @@ def test_a_trial_that_breaks_a_stability_condition_is_a_recorded_failure(tmp_pat
     assert res["space"]["Mbar"]["source"] == "--space"
 
 
+def test_the_pruner_stops_a_trial_clearly_worse_after_its_first_seed() -> None:
+    from snake_mj.tune import _make_pruner
+
+    study = optuna.create_study(direction="maximize", pruner=_make_pruner(optuna))
+    dist = {"x": optuna.distributions.FloatDistribution(0.0, 1.0)}
+    for v in (0.5, 0.6, 0.7, 0.8, 0.9):  # five finished trials, their first seed's running mean at step 0
+        study.add_trial(optuna.trial.create_trial(params={"x": v}, distributions=dist, value=v,
+                                                  intermediate_values={0: v, 1: v}))
+
+    def first_seed(v: float) -> bool:
+        t = study.ask()
+        t.report(v, 0)
+        pruned = t.should_prune()
+        study.tell(t, state=optuna.trial.TrialState.PRUNED if pruned else optuna.trial.TrialState.FAIL)
+        return pruned
+
+    assert first_seed(0.55)  # below the lower quartile (0.6) of the finished trials at that seed
+    assert first_seed(0.0)  # its first seed failed where the finished ones scored
+    assert not first_seed(0.65) and not first_seed(0.95)
+
+
 def _study(out: Path):
     return optuna.load_study(study_name="planar-track-v1-baseline-analytic", storage=f"sqlite:///{out / 'study.db'}")
 
@@ -164,6 +185,10 @@ def test_gains_both_gives_two_labelled_rows_and_seed_start_moves_the_seeds(tmp_p
     assert load(str(Path(tuned["dir"]) / "scenario.toml"))["controller"]["KP"] == 50.0
     book = next(r for r in res["runs"] if r["controller"] == "C1 [book]" and r["seed"] == tuned["seed"])
     assert load(str(Path(book["dir"]) / "scenario.toml"))["controller"]["KP"] == 10.0
+    one = tmp_path / "one"  # a scenario takes a task's tuned gains when the task is named
+    assert cli.main(["run", "ch5-baseline", "--engine", "analytic", "--duration", "0.1", "--gains", "tuned", "--task",
+                     "planar-track-v1", "--out", str(one), "--quiet", "--no-rrd"]) == 0
+    assert load(str(one / "scenario.toml"))["controller"]["KD"] == 5.0
     assert not (Path(book["dir"]) / "figures").exists()  # bulk runs skip the per-run figures ...
     assert cli.main(["figures", book["dir"]]) == 0  # ... and render them on demand
     assert (Path(book["dir"]) / "figures" / "cm_path.png").is_file()
