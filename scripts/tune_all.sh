@@ -8,7 +8,8 @@
 #   BOARD=0 scripts/tune_all.sh        # the studies only
 #
 # Budget (environment, defaults): TRIALS=40 trials x SEEDS=2 seeds x DURATION=30 s per study,
-# WORKERS=2 runs in parallel; the board: BOARD_SEEDS=5 seeds x BOARD_DURATION=60 s, both engines.
+# WORKERS=2 runs in parallel, each gain searched within its book value x/÷ FACTOR=10 (the same rule
+# for every law; stability bounds still cap it); the board: BOARD_SEEDS=5 seeds x BOARD_DURATION=60 s.
 # Each study resumes from OUT/tune-<task>-<controller>-<engine>/study.db: finished trials stay.
 # Commit before running: each tuned file names the commit that made it ("with local changes" if dirty).
 set -euo pipefail
@@ -17,6 +18,7 @@ SNAKE=${SNAKE:-.venv/bin/snake-mj}
 TRIALS=${TRIALS:-40}
 SEEDS=${SEEDS:-2}
 DURATION=${DURATION:-30}
+FACTOR=${FACTOR:-10}
 WORKERS=${WORKERS:-2}
 BOARD_SEEDS=${BOARD_SEEDS:-5}
 BOARD_DURATION=${BOARD_DURATION:-60}
@@ -35,12 +37,13 @@ if ! git diff --quiet HEAD -- snake_mj controllers 2>/dev/null; then
 fi
 mkdir -p "$OUT"
 log="$OUT/campaign.log"
-echo "campaign $(date -u +%FT%TZ): $TRIALS trials x $SEEDS seeds x $DURATION s, $WORKERS workers" | tee -a "$log"
+echo "campaign $(date -u +%FT%TZ): $TRIALS trials x $SEEDS seeds x $DURATION s, x/÷ $FACTOR, $WORKERS workers" \
+  | tee -a "$log"
 
 study() {  # task controller engine
   local t0=$SECONDS
   "$SNAKE" tune "$1" --controller "$2" --engine "$3" --trials "$TRIALS" --seeds "$SEEDS" --duration "$DURATION" \
-    --workers "$WORKERS" --out "$OUT/tune-$1-$2-$3" --write-tuned --quiet | tee -a "$log"
+    --factor "$FACTOR" --workers "$WORKERS" --out "$OUT/tune-$1-$2-$3" --write-tuned --quiet | tee -a "$log"
   echo "  $1 $2 $3: $((SECONDS - t0)) s" | tee -a "$log"
 }
 

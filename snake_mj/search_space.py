@@ -4,8 +4,8 @@ A controller class lists the keys a tuner may change in ``tunable`` (``{key: Tun
 see :class:`controllers.base.Controller`). :func:`resolve` turns that declaration into bounds for
 one scenario:
 
-1. a positive gain's default bounds are its value in the scenario (the book's) ×/÷ 10, on a log
-   scale; a :class:`Tunable` may give its own ``lo``/``hi``/scale instead;
+1. a positive gain's default bounds are its value in the scenario (the book's) ×/÷ 10 (``--factor``),
+   on a log scale; a :class:`Tunable` may give its own ``lo``/``hi``/scale instead;
 2. a bound from the law's stability conditions (``Controller.stability_bounds``: TDC's condition
    (3.9) on M̄_h, the sampled-data bound K_D·Te < 2 of a computed-torque loop, kd_t·Te·λmax < 2 of
    the joint PD) tightens the default bounds: it takes precedence;
@@ -133,8 +133,8 @@ def _check(key: str, where: str, lo: float, hi: float, log: bool) -> None:
         raise ScenarioError(f"{where} {key}", f"a log scale must stay above 0 (lo = {lo:g})")
 
 
-def resolve(cls: type, ctx: Any, values: dict[str, Any],
-            user: dict[str, Tunable] | None = None) -> dict[str, Dimension]:
+def resolve(cls: type, ctx: Any, values: dict[str, Any], user: dict[str, Tunable] | None = None,
+            factor: float = DEFAULT_FACTOR) -> dict[str, Dimension]:
     """The search space of controller class ``cls`` for one scenario (see the module docstring).
 
     Args:
@@ -142,11 +142,14 @@ def resolve(cls: type, ctx: Any, values: dict[str, Any],
         ctx: the :class:`controllers.base.ControlContext` the scenario builds.
         values: the scenario's ``[controller]`` values (the book's gains), without ``kind``.
         user: ``--space`` entries (:func:`parse`).
+        factor: the default bounds are the value ×/÷ this (> 1).
 
     Raises:
         ScenarioError: a bad space, naming the key.
     """
     user = user or {}
+    if not (factor > 1 and math.isfinite(factor)):
+        raise ScenarioError(f"--factor {factor}", "must be a finite number > 1 (bounds: value ×/÷ factor)")
     names = {f.name for f in fields(cls.Params)}
     declared: dict[str, Tunable] = dict(getattr(cls, "tunable", {}) or {})
     for k in list(declared) + list(user):
@@ -170,10 +173,10 @@ def resolve(cls: type, ctx: Any, values: dict[str, Any],
         t = declared[k]
         if (t.lo is None or t.hi is None) and not (_number(book) and book > 0):
             raise ScenarioError(f"controller.{k}", f"value {book!r} is not a positive number: its default bounds "
-                                "(value ×/÷ 10) do not exist; give them with --space KEY=LO:HI")
-        lo = t.lo if t.lo is not None else book / DEFAULT_FACTOR
-        hi = t.hi if t.hi is not None else book * DEFAULT_FACTOR
-        source = "declared" if t.lo is not None and t.hi is not None else f"value ×/÷ {DEFAULT_FACTOR:g}"
+                                f"(value ×/÷ {factor:g}) do not exist; give them with --space KEY=LO:HI")
+        lo = t.lo if t.lo is not None else book / factor
+        hi = t.hi if t.hi is not None else book * factor
+        source = "declared" if t.lo is not None and t.hi is not None else f"value ×/÷ {factor:g}"
         b = stab.get(k)
         if b is not None:
             if b.hi is not None and b.hi < hi:

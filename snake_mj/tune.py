@@ -3,7 +3,8 @@
 One study per (task, controller, engine):
 
 - **Space**: the controller's own declaration (:mod:`snake_mj.search_space`: the book's gains
-  ×/÷ 10 on a log scale, tightened by the law's stability bounds; ``--space`` replaces a key's).
+  ×/÷ 10 (``--factor``) on a log scale, tightened by the law's stability bounds; ``--space``
+  replaces a key's).
   Keys that follow from the tuned ones (C5's Γ) are derived per trial (``derived_gains``).
 - **Objective**: the task's score (:mod:`snake_mj.score`), the mean over the tuning seeds
   1000…1000+S−1 (:data:`SEED_BASE`; the board evaluates on 0…S−1, so the two never share a seed),
@@ -53,7 +54,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from snake_mj.errors import ScenarioError
-from snake_mj.search_space import Dimension, Tunable
+from snake_mj.search_space import DEFAULT_FACTOR, Dimension, Tunable
 
 TUNE_VERSION = 1
 """Version of ``tune.json``."""
@@ -88,6 +89,7 @@ class TuneSettings:
     storage: str | None = None
     study: str | None = None
     space: dict[str, Tunable] = field(default_factory=dict)
+    factor: float = DEFAULT_FACTOR
     executor: str = "local"
     workers: int | None = 1
     address: str | None = None
@@ -136,7 +138,7 @@ class _Problem:
         self.cls = build.controller_class(self.kind)
         self.book = {k: v for k, v in sc["controller"].items() if k != "kind"}
         self.space: dict[str, Dimension] = resolve(self.cls, build.CONTEXT_BUILDERS[sc.robot_kind](sc), self.book,
-                                                   s.space)
+                                                   s.space, s.factor)
 
     def scenario(self, seed: int, gains: list[str]):
         from snake_mj.scenarios import load

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from snake_mj.errors import ScenarioError
+from snake_mj.search_space import DEFAULT_FACTOR
 from snake_mj.tune import (DEFAULT_DURATION_S, PRUNE_PERCENTILE, PRUNE_STARTUP, SEED_BASE, TUNE_VERSION, TuneSettings,
                            run)
 
@@ -99,6 +100,8 @@ def add_parser(sub: Any, add_executor: Callable[[Any], None]) -> None:
     p.add_argument("--study", help="study name (default TASK-CONTROLLER-ENGINE)")
     p.add_argument("--space", action="append", metavar="KEY=LO:HI[:log|:linear]",
                    help="replace or add a key's bounds (repeatable)")
+    p.add_argument("--factor", type=float, default=DEFAULT_FACTOR,
+                   help=f"default bounds: the book's value ×/÷ this (default {DEFAULT_FACTOR:g})")
     add_executor(p)
     p.add_argument("--out", help="output folder (default runs/tune-TASK-CONTROLLER-ENGINE/; rerun to resume)")
     p.add_argument("--write-tuned", action="store_true",
@@ -114,9 +117,11 @@ def cmd_tune(args: Any) -> int:
 
     if not (args.duration > 0 and math.isfinite(args.duration)):
         raise ScenarioError(f"--duration {args.duration}", "must be a positive number of seconds")
-    s = TuneSettings(args.task, args.controller, args.engine, args.trials, args.seeds, float(args.duration), args.seed,
-                     args.storage, args.study, parse(args.space or []), args.executor, args.workers, args.address,
-                     Path(args.out) if args.out else None, args.write_tuned, args.figures, args.quiet)
+    s = TuneSettings(args.task, args.controller, args.engine, trials=args.trials, seeds=args.seeds,
+                     duration_s=float(args.duration), seed=args.seed, storage=args.storage, study=args.study,
+                     space=parse(args.space or []), factor=args.factor, executor=args.executor, workers=args.workers,
+                     address=args.address, out=Path(args.out) if args.out else None, write_tuned=args.write_tuned,
+                     figures=args.figures, quiet=args.quiet)
     res = run(s, (lambda line: None) if args.quiet else print)
     best, book = res["best"], res["book_value"]
     c = res["counts"]

@@ -23,11 +23,11 @@ ROOT = Path(__file__).resolve().parent.parent
 TUNE = ["tune", "planar-track-v1", "--controller", "baseline", "--engine", "analytic"]
 
 
-def _space(scenario: str, kind: str, user: dict | None = None):
+def _space(scenario: str, kind: str, user: dict | None = None, factor: float = 10.0):
     sc = load(scenario, [f"controller.kind={kind!r}"])
     cls = build.controller_class(kind)
     values = {k: v for k, v in sc["controller"].items() if k != "kind"}
-    return resolve(cls, build.CONTEXT_BUILDERS[sc.robot_kind](sc), values, user)
+    return resolve(cls, build.CONTEXT_BUILDERS[sc.robot_kind](sc), values, user, factor)
 
 
 def test_default_space_is_the_book_gain_times_or_over_ten_and_stability_bounds_win() -> None:
@@ -41,6 +41,10 @@ def test_default_space_is_the_book_gain_times_or_over_ten_and_stability_bounds_w
     assert gait["kd_t"].hi == pytest.approx(0.8526, rel=1e-3) and "sampled-data" in gait["kd_t"].source
     user = _space("ch3-tdc", "tdc", {"Mbar": Tunable(1e-4, 1e-2, True)})  # the user's bounds are taken as given
     assert (user["Mbar"].hi, user["Mbar"].source) == (1e-2, "--space")
+    wide = _space("ch3-tdc", "tdc", factor=100.0)  # --factor widens the default box, the stability bound stays
+    assert wide["KP"].hi == pytest.approx(1000.0) and wide["Mbar"].hi == tdc["Mbar"].hi
+    with pytest.raises(ScenarioError, match="--factor"):
+        _space("ch3-tdc", "tdc", factor=1.0)
 
 
 @pytest.mark.parametrize("item,words", [("NOPE=1:2", ["--space NOPE", "not a key"]),
