@@ -18,7 +18,11 @@ from snake_mj.errors import ScenarioError
 from snake_mj.scenarios import load
 from snake_mj.search_space import Tunable, resolve
 
-optuna = pytest.importorskip("optuna")
+try:
+    import optuna
+except ImportError:  # the tune extra (pip install -e '.[tune]'; scripts/setup.sh installs it)
+    optuna = None
+needs_optuna = pytest.mark.skipif(optuna is None, reason="Optuna (the tune extra) is not installed")
 ROOT = Path(__file__).resolve().parent.parent
 TUNE = ["tune", "planar-track-v1", "--controller", "baseline", "--engine", "analytic"]
 
@@ -57,6 +61,7 @@ def test_a_bad_space_is_exit_2_naming_the_key(item: str, words: list[str], tmp_p
     assert not (tmp_path / "study.db").exists()  # refused before the study is made
 
 
+@needs_optuna
 def test_a_trial_that_breaks_a_stability_condition_is_a_recorded_failure(tmp_path) -> None:
     out = tmp_path / "t"
     args = ["tune", "planar-track-v1", "--controller", "tdc", "--engine", "analytic", "--trials", "2", "--seeds", "1",
@@ -68,6 +73,7 @@ def test_a_trial_that_breaks_a_stability_condition_is_a_recorded_failure(tmp_pat
     assert res["space"]["Mbar"]["source"] == "--space"
 
 
+@needs_optuna
 def test_the_pruner_stops_a_trial_clearly_worse_after_its_first_seed() -> None:
     from snake_mj.tune import _make_pruner
 
@@ -121,6 +127,7 @@ def _kill_mid_trial(out: Path) -> None:
     assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()[-2000:]
 
 
+@needs_optuna
 def test_a_study_resumes_after_a_kill_and_repeats_with_its_seed(tmp_path) -> None:
     for attempt in range(3):  # the kill races the trial's end: try again in the rare case it lost
         a = tmp_path / f"a{attempt}"
