@@ -1,11 +1,34 @@
 """snake_mj: a MuJoCo benchmark for the control of planar snake robots.
 
-Importing this package does not import MuJoCo; it only chooses MuJoCo's OpenGL backend
-(``MUJOCO_GL=egl`` unless the user set it, see :mod:`snake_mj._gl`) so that any later import of
-MuJoCo renders off-screen.
+The stable Python API (documented in the site's "Python API" page):
+
+- :func:`snake_mj.run` runs a scenario and returns a :class:`snake_mj.Run` (its folder, metrics
+  and time series), as ``snake-mj run`` does;
+- the entry points of the studies that compose runs: :func:`snake_mj.compare.compare`,
+  :func:`snake_mj.crosscheck.run`, :func:`snake_mj.leaderboard.run`, :func:`snake_mj.sweep.run`,
+  :func:`snake_mj.study.run_study`, :func:`snake_mj.envs.load`, and the results pages of
+  :func:`snake_mj.report.build`.
+
+Importing this package does not import MuJoCo (``run`` and ``Run`` are loaded on first use); it
+only chooses MuJoCo's OpenGL backend (``MUJOCO_GL=egl`` unless the user set it, see
+:mod:`snake_mj._gl`) so that any later import of MuJoCo renders off-screen.
 """
+
+from typing import Any
 
 from snake_mj._gl import configure_gl as _configure_gl
 
 __version__ = "0.1.0"
 GL_BACKEND = _configure_gl()
+
+_LAZY = {"run": "snake_mj.api", "Run": "snake_mj.api"}
+__all__ = ["GL_BACKEND", "Run", "__version__", "run"]
+
+
+def __getattr__(name: str) -> Any:
+    """``snake_mj.run`` and ``snake_mj.Run``, imported on first use (they pull in numpy and the builders)."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'snake_mj' has no attribute {name!r}")

@@ -2,15 +2,19 @@
 
 scenario → :mod:`snake_mj.build` (task, plant, controller, config) → :func:`snake_mj.runner.run_loop`
 → :mod:`snake_mj.runfolder` (metrics, time series, figures, rrd) and, on request, the video
-(:mod:`snake_mj.render`).
+(:mod:`snake_mj.render`). :func:`run` is the stable entry point (``snake_mj.run``); the others
+are the steps it composes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
+
+import numpy as np
 
 from snake_mj import build
 from snake_mj.runner import RunResult, run_loop
@@ -56,3 +60,90 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
 
     m = runfolder.write_run(res, out_dir, rrd=rrd, video=vid)
     return RunOutput(out_dir, m, res)
+
+
+@dataclass(frozen=True)
+class Run:
+    """A finished run, as :func:`run` returns it.
+
+    Attributes:
+        folder: the run folder it was written to (``metrics.json``, ``timeseries.npz``, figures,
+            ``run.rrd``, ``video.mp4``); read it back with :func:`snake_mj.runfolder.read_run`.
+        metrics: the run's ``metrics.json`` as a dict (``status``, ``reason``, the task's metrics,
+            ``provenance``, ...; ``None`` for values that are not finite or do not apply).
+        timeseries: the logged series, every 10 ms (``t``, ``theta``, ``p``, ``tau``, the task's
+            and the controller's signals), as in ``timeseries.npz``.
+        scenario: the scenario's name.
+        engine: ``"mujoco"`` or ``"analytic"``.
+    """
+
+    folder: Path
+    metrics: dict[str, Any]
+    timeseries: dict[str, np.ndarray]
+    scenario: str
+    engine: str
+
+    @property
+    def status(self) -> str:
+        """``"completed"``, ``"diverged"`` or ``"failed"``."""
+        return self.metrics["status"]
+
+    @property
+    def reason(self) -> str:
+        """Why the run diverged or failed (``""`` when it completed)."""
+        return self.metrics.get("reason") or ""
+
+
+def _override_items(overrides: Mapping[str, Any] | Sequence[str]) -> list[str]:
+    """``--set`` items from ``{"controller.KP": 20}`` (Python values) or ``["controller.KP=20"]`` (TOML)."""
+    if isinstance(overrides, Mapping):
+        import tomli_w
+
+        return [f"{k}={tomli_w.dumps({'v': v}).partition('=')[2].strip()}" for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        return [overrides]
+    return list(overrides)
+
+
+def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None = None,
+        overrides: Mapping[str, Any] | Sequence[str] = (), seed: int | None = None,
+        out: str | Path | None = None, rrd: bool = True, video: bool = False) -> Run:
+    """Run a scenario and write its run folder: ``snake-mj run`` as a function.
+
+    Args:
+        scenario: a catalogue name (``snake-mj list``) or the path of a scenario TOML file.
+        engine: ``"mujoco"`` or ``"analytic"``.
+        duration_s: simulated seconds (default: the scenario's ``duration_s``).
+        overrides: scenario keys to override, as ``{"controller.KP": 20.0}`` (Python values) or
+            as ``--set`` items (``["controller.KP=20.0"]``, TOML values); unknown keys and wrong
+            types are errors naming the key.
+        seed: the scenario's ``seed`` (random friction schedules, perturbations).
+        out: the run folder (default ``runs/<scenario>-<engine>-<UTC stamp>/``).
+        rrd: write ``run.rrd`` (the rerun recording).
+        video: also render ``video.mp4`` off-screen (needs EGL; see :mod:`snake_mj.render`).
+
+    Returns:
+        The run: its folder, metrics and time series. A run that diverged or whose controller
+        failed is returned too, with ``status`` and ``reason`` saying so and its partial outputs
+        written.
+
+    Raises:
+        ScenarioError: an unknown scenario, key, value or engine (before anything runs).
+        RenderUnavailable: ``video=True`` without an off-screen OpenGL backend.
+    """
+    from snake_mj.scenarios import load
+
+    items = _override_items(overrides)
+    if seed is not None:
+        items.append(f"seed={int(seed)}")
+    if duration_s is not None:
+        items.append(f"duration_s={float(duration_s)!r}")
+    sc = load(str(scenario), items)
+    if video:  # fail before simulating, not after
+        from snake_mj.render import check_backend
+
+        check_backend()
+    folder = Path(out) if out is not None else default_out_dir(sc, engine)
+    res = simulate(sc, engine)
+    written = write_run(res, folder, rrd=rrd, video=video, scenario=sc)
+    return Run(folder, written.metrics, res.timeseries, sc.name, engine)

@@ -238,6 +238,10 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> d
         out.mkdir(parents=True, exist_ok=True)
         (out / "bench.json").write_text(json.dumps(rows, indent=2))
         (out / "startup.json").write_text(json.dumps(startup, indent=2))
+        from snake_mj.provenance import record
+
+        # bench.json is a list of rows; its commit, date, CPU and command go beside it
+        (out / "provenance.json").write_text(json.dumps(record(), indent=2))
         from snake_mj.figures import scaling_figure
 
         scaling_figure([r for r in rows if r["group"] == "scaling" and r.get("per_step_us")], out / "scaling.png")

@@ -388,7 +388,31 @@ def _add_compile(sub) -> None:
     p.set_defaults(func=cmd_compile)
 
 
-_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench, _add_compile]
+def cmd_report(args: argparse.Namespace) -> int:
+    from snake_mj import report
+
+    if args.max_rrd_mb < 0:
+        raise InputError(f"--max-rrd-mb {args.max_rrd_mb}: must be >= 0")
+    pages = report.build([Path(d) for d in args.dirs], Path(args.out), Path(args.main) if args.main else None,
+                         args.note or "", args.max_rrd_mb)
+    for p in pages:
+        print(f"{p['file']:<40} {p['title']}  (commit {p['commit']})")
+    print(f"{len(pages)} pages and index.md in {args.out}")
+    return EXIT_OK
+
+
+def _add_report(sub) -> None:
+    p = sub.add_parser("report", help="the site's results pages from result folders (claims.json, leaderboard.json, "
+                       "crosscheck.json, bench.json, tune.json, sweep.json, run folders)")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="result folders, or folders holding them (searched)")
+    p.add_argument("--out", default="docs/results", help="the pages' folder, emptied first (default docs/results)")
+    p.add_argument("--main", metavar="RUN_DIR", help="the main job's run folder (default: the first run with a video)")
+    p.add_argument("--note", help="a sentence shown at the top of every page (e.g. that the runs were shortened)")
+    p.add_argument("--max-rrd-mb", type=float, default=50.0, help="copy a run's run.rrd up to this size (default 50)")
+    p.set_defaults(func=cmd_report)
+
+
+_EXTRA_COMMANDS: list = [_add_crosscheck, _add_render, _add_bench, _add_compile, _add_report]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -401,6 +425,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.command == "compare" and len(args.run_dirs) < 2:
         return _fail("compare needs at least two run folders", EXIT_INPUT)
+    from snake_mj.provenance import set_command
+
+    set_command(sys.argv[1:] if argv is None else list(argv))  # the results' provenance names it
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)
@@ -411,6 +438,8 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(f"{e.filename}: no such file or folder", EXIT_INPUT)
     except KeyboardInterrupt:
         return _fail("interrupted", 130)
+    finally:
+        set_command(None)
 
 
 if __name__ == "__main__":

@@ -20,9 +20,19 @@ def _fmt(v) -> str:
 
 
 def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) -> Path:
-    """Write ``figures/`` (overlaid), ``compare.md`` and ``compare.json`` into ``out``.
+    """Overlay run folders: write ``figures/`` (overlaid), ``compare.md`` and ``compare.json`` into ``out``.
 
-    ``labels`` name the runs in legends and tables (default: "scenario (engine)")."""
+    Args:
+        run_dirs: two or more run folders (``snake-mj run``, :func:`snake_mj.run`).
+        out: output folder (created).
+        labels: the runs' names in legends and tables (default: "scenario (engine)").
+
+    Returns:
+        The path of ``compare.md`` (the metrics table; ``compare.json`` holds the same rows).
+
+    Raises:
+        ScenarioError: a folder that is not a run folder.
+    """
     from snake_mj import figures
 
     runs, table = [], []

@@ -101,7 +101,21 @@ class CrosscheckResult:
 
 def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None, out: Path | None = None,
         workers: int | None = None) -> CrosscheckResult:
-    """Run every case on both engines (in parallel processes) and write the outputs to ``out``."""
+    """Run every case on both engines (in parallel processes) and write the outputs to ``out``.
+
+    Args:
+        cases: the cases (default: :data:`DEFAULT_CASES`; one scenario: :func:`cases_for`).
+        duration_s: simulated seconds per case (default: each scenario's).
+        out: folder for ``crosscheck.json`` and ``figures/`` (None: nothing written).
+        workers: parallel processes (default: the CPU count, at most the number of runs).
+
+    Returns:
+        The gaps per case (:func:`gaps`, with each case's thresholds and verdict), the worst
+        max CM gap over the distance, the wall time and whether every threshold held.
+
+    Raises:
+        RuntimeError: a case that did not complete on one engine.
+    """
     t0 = time.perf_counter()
     jobs = [(c.scenario, c.overrides, e, duration_s) for c in cases for e in ("mujoco", "analytic")]
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
@@ -134,9 +148,11 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
     res.wall_time_s = time.perf_counter() - t0
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
+        from snake_mj.provenance import record
+
         doc = {"cases": res.cases, "worst_max_cm_gap_ratio": res.worst_max_cm_gap_ratio,
                "passed": res.passed, "wall_time_s": res.wall_time_s,
-               "duration_s": duration_s}
+               "duration_s": duration_s, "provenance": record()}
         (out / "crosscheck.json").write_text(json.dumps(doc, indent=2))
     return res
 

@@ -160,11 +160,11 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
             r.update(task=t.name, controller=label, kind=kind, engine=e, seed=s, dir=d, success=False, score=0.0,
                      why=r.get("reason", ""), metrics={})
     board = aggregate(results)
-    from snake_mj.provenance import provenance
+    from snake_mj.provenance import record
 
     result = {"version": BOARD_VERSION, "tasks": [t.as_dict() for t in chosen], "engines": list(engines),
               "seeds": seeds, "duration_s": duration_s, "wall_time_s": time.perf_counter() - t0,
-              "provenance": provenance(), "out": str(out), "rows": board, "runs": results}
+              "provenance": record(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
     (out / "leaderboard.md").write_text(markdown(result))

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import platform
+import shlex
 import subprocess
+import sys
+from datetime import datetime, timezone
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -88,4 +91,28 @@ def provenance() -> dict[str, Any]:
     }
 
 
-__all__ = ["METRICS_SCHEMA_VERSION", "provenance", "source_hash", "source_revision"]
+_COMMAND: list[str] = []
+
+
+def set_command(argv: list[str] | None) -> None:
+    """Record the ``snake-mj`` command line being run (:func:`snake_mj.cli.main` sets it for the
+    command's duration; None clears it)."""
+    _COMMAND[:] = [] if argv is None else ["snake-mj", *argv]
+
+
+def command_line() -> str:
+    """The command that is producing outputs: the ``snake-mj`` command line while the CLI runs one,
+    else the process's own ``sys.argv`` (a script, ``python -c``, a test run)."""
+    return shlex.join(_COMMAND or [Path(sys.executable).name, *sys.argv])
+
+
+def record() -> dict[str, Any]:
+    """:func:`provenance` with the date (UTC) and the command: what a study, board, sweep,
+    cross-check or bench writes beside its results (``provenance`` in its json), so that a results
+    page can name the commit, date, CPU and command of its numbers (:mod:`snake_mj.report`)."""
+    return {**provenance(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "command": command_line()}
+
+
+__all__ = ["METRICS_SCHEMA_VERSION", "command_line", "provenance", "record", "set_command", "source_hash",
+           "source_revision"]

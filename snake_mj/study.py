@@ -133,7 +133,20 @@ def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str,
 
 def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: float | None = None,
               out: Path | None = None, jobs: int = 1, rrd: bool = True) -> dict[str, Any]:
-    """Run every (run, engine) of ``study``, draw the overlays, decide the claims; return claims.json's dict."""
+    """Run every (run, engine) of ``study``, draw the overlays, decide the claims.
+
+    Args:
+        study: the study (:func:`load_study`: ``ch2`` ... ``ch6``, ``kappa`` or a study file).
+        engines: the engines (default: the study's).
+        duration_s: simulated seconds per run (default: each scenario's, 300 s).
+        out: output folder (default ``runs/study-<name>-<UTC stamp>``).
+        jobs: runs in parallel processes.
+        rrd: write each run's ``run.rrd``.
+
+    Returns:
+        The dict written as ``claims.json``: the runs with their metrics, each claim with its
+        measured values and verdict per engine, the rules and the provenance.
+    """
     engines = tuple(e for e in (engines or study.engines) if e in study.engines) or study.engines
     out = Path(out) if out else Path("runs") / f"study-{study.name}-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
     out.mkdir(parents=True, exist_ok=True)
@@ -170,8 +183,10 @@ def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, An
     runs = [{k: r[k] for k in ("label", "scenario", "set", "engine", "dir", "status", "reason")}
             | {"metrics": {k: r["metrics"].get(k) for k, _ in TABLE_KEYS} | _extra_metrics(r["metrics"])}
             for r in rows]
+    from snake_mj.provenance import record
+
     return {"chapter": study.name, "title": study.title, "book": study.book, "engines": list(engines),
-            "duration_s": duration_s, "wall_time_s": wall,
+            "duration_s": duration_s, "wall_time_s": wall, "provenance": record(),
             "rules": {"direction_margin": DIRECTION_MARGIN, "size_band": list(SIZE_BAND)},
             "runs": runs, "claims": claims}
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import check_settings, make_executor
+from snake_mj.provenance import record
 from snake_mj.scenarios import load, parse_override
 
 FIGURE_METRICS = ("distance_m", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
@@ -216,7 +217,7 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
     table = {"scenario": scenario, "revision": revision, "grid": grid, "random": {k: list(v) for k, v in rand.items()},
              "samples": samples, "seeds": seeds, "engines": list(engines), "executor": executor, "skipped": skipped,
              "ran": len(jobs), "retried": len(retry), "wall_time_s": time.perf_counter() - t0,
-             "executor_start_s": start_s, "rows": rows}
+             "executor_start_s": start_s, "provenance": record(), "rows": rows}
     _write_table(table, out)
     return table
 

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Regenerates every results page of the documentation site (docs/results/) from fresh runs, in one go:
+# the chapter studies ch2-ch6 and kappa on both engines, the leaderboard, the cross-check, the bench,
+# the main job with its video, the side examples, the executor throughput, any tuning results
+# (runs/tune*/ or TUNE_DIRS), then `snake-mj report`. The run folders stay under $RESULTS_RUNS
+# (default runs/results/), out of the repository; docs/results/ is what gets committed, with the
+# commit that made it.
+#
+#   scripts/make_results.sh                              the real thing: long (see the docs' "Results"
+#                                                        page for its measured wall time)
+#   SNAKE_MJ_RESULTS_QUICK=1 scripts/make_results.sh     every run shortened to seconds: checks the
+#                                                        pipeline; each page says so
+#
+# Settings (environment): SNAKE_MJ (the command, default .venv/bin/snake-mj), RESULTS_RUNS, JOBS
+# (parallel runs, default 2), RESULTS_OUT (default docs/results), TUNE_DIRS (tuning output folders),
+# EXECUTORS=0 (skip the executor throughput measurement).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+read -r -a SNAKE <<< "${SNAKE_MJ:-.venv/bin/snake-mj}"
+RUNS=${RESULTS_RUNS:-runs/results}
+OUT=${RESULTS_OUT:-docs/results}
+JOBS=${JOBS:-2}
+PY=${PYTHON:-.venv/bin/python}
+if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
+  STUDY=(--duration 2); BOARD=(--seeds 1 --duration 2); CROSS=(--duration 2); BENCH=(--quick)
+  MAIN=(--duration 4); SIDE=(--duration 2); EXECUTORS=${EXECUTORS:-0}
+  NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
+else
+  STUDY=(); BOARD=(); CROSS=(); BENCH=(--memory); MAIN=(--duration 60); SIDE=(); EXECUTORS=${EXECUTORS:-1}
+  NOTE=""
+fi
+
+# exit 3 (a run diverged or failed: its outputs are kept and the study records it) and the
+# cross-check's 1 (a gap above its threshold) are results; anything else stops the script
+allow() {
+  local ok=$1; shift
+  echo "+ $*" >&2
+  local rc=0
+  "$@" > /dev/null || rc=$?
+  if [ "$rc" != 0 ] && [ "$rc" != "$ok" ]; then echo "make_results: '$*' exited $rc" >&2; exit "$rc"; fi
+}
+
+start=$SECONDS
+rm -rf "$RUNS"
+mkdir -p "$RUNS"
+for s in ch2 ch3 ch4 ch5 ch6 kappa; do
+  allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${STUDY[@]}"
+done
+allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
+allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
+allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
+allow 3 "${SNAKE[@]}" run ch6-channel --engine mujoco --video --quiet --out "$RUNS/main/ch6-channel-mujoco" "${MAIN[@]}"
+for s in ex-double-pendulum ex-wmr-circle ex-wmr-cubic; do
+  for e in analytic mujoco; do
+    allow 3 "${SNAKE[@]}" run "$s" --engine "$e" --quiet --no-rrd --out "$RUNS/side/$s-$e" "${SIDE[@]}"
+  done
+done
+if [ "$EXECUTORS" = "1" ]; then
+  allow 0 "$PY" scripts/bench_executors.py --out "$RUNS/executors"
+fi
+tune=()
+if [ -n "${TUNE_DIRS:-}" ]; then read -r -a tune <<< "$TUNE_DIRS"; else
+  for d in runs/tune*/; do [ -d "$d" ] && tune+=("$d"); done
+fi
+"${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" ${NOTE:+--note "$NOTE"}
+echo "make_results: $((SECONDS - start)) s of wall time; pages in $OUT" >&2

@@ -1,0 +1,151 @@
+"""The Markdown pieces of the results pages (:mod:`snake_mj.report`): numbers, tables, verdict
+badges, provenance, figures and videos copied beside the page.
+
+The pages are MkDocs (Material) Markdown: tables, admonitions (``!!! info``) and raw HTML for the
+badges and the ``<video>``; the badges' colours are the site's CSS (``docs/stylesheets/extra.css``),
+so that a page renders offline.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable": "na", "ok": "confirmed",
+                 "miss": "refuted", "reported": "na", "completed": "confirmed", "diverged": "refuted",
+                 "failed": "refuted", "unavailable": "na", "COMPLETE": "confirmed", "PRUNED": "na", "FAIL": "refuted",
+                 "RUNNING": "na", "WAITING": "na"}
+"""CSS class (``sm-<class>``) of each verdict or status word."""
+
+
+def fmt(v: Any, digits: int = 3) -> str:
+    """A number with ``digits`` significant digits, a list as ``(a, b)``, None as "–"."""
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (list, tuple)):
+        return "(" + ", ".join(fmt(x, digits) for x in v) + ")"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.{digits}g}" if v == 0 or 1e-3 <= abs(v) < 1e5 else f"{v:.{max(digits - 1, 1)}e}"
+    return str(v)
+
+
+def cell(text: Any) -> str:
+    """A table cell: pipes escaped, newlines folded."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def table(header: list[str], rows: list[list[Any]]) -> list[str]:
+    """A Markdown table (cells already formatted; ``|`` escaped here)."""
+    out = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
+    return out + [""]
+
+
+def badge(word: str, value: str = "", prefix: str = "") -> str:
+    """An inline verdict badge: ``prefix`` (an engine), the verdict word coloured, its measured value."""
+    cls = BADGE_CLASSES.get(word, "na")
+    inner = (f"<b>{html.escape(prefix)}</b> " if prefix else "") + html.escape(word)
+    if value:
+        inner += f" · {html.escape(value)}"
+    return f'<span class="sm-badge sm-{cls}">{inner}</span>'
+
+
+def short_commit(prov: dict[str, Any] | None) -> str:
+    """The commit (12 hex digits, ``+local changes`` when dirty) or the source hash, or "not recorded"."""
+    if not prov:
+        return "not recorded"
+    c = prov.get("git_commit")
+    if c:
+        return f"{c[:12]}" + (" + local changes" if prov.get("git_dirty") else "")
+    s = prov.get("source_sha256")
+    return f"source sha256 {s[:12]}" if s else "not recorded"
+
+
+def provenance_lines(prov: dict[str, Any] | None, date: str | None = None, command: str | None = None,
+                     note: str = "") -> list[str]:
+    """An admonition with the commit, date, CPU and command of a result (``not recorded`` when a
+    writer predates the field); ``date``/``command`` fill in what ``prov`` lacks."""
+    prov = prov or {}
+    date = prov.get("date") or date
+    command = prov.get("command") or command
+    pk = prov.get("packages") or {}
+    versions = ", ".join(f"{k} {v}" for k, v in (("snake_mj", prov.get("snake_mj")), ("Python", prov.get("python")),
+                                                   *pk.items()) if v)
+    lines = ['!!! info "Provenance"', "",
+             f"    - **commit**: `{short_commit(prov)}`",
+             f"    - **date**: {date or 'not recorded'}",
+             f"    - **CPU**: {prov.get('cpu') or 'not recorded'}",
+             f"    - **command**: `{command}`" if command else "    - **command**: not recorded"]
+    if versions:
+        lines.append(f"    - **versions**: {versions}")
+    if note:
+        lines.append(f"    - {note}")
+    return lines + [""]
+
+
+def caption(path: Path) -> str:
+    """A figure's caption from its file name (``cm_path.png`` → "cm path")."""
+    return path.stem.replace("_", " ")
+
+
+@dataclass
+class Page:
+    """One results page being written: its Markdown lines and its assets folder ``<slug>/``."""
+
+    root: Path
+    slug: str
+    title: str
+    kind: str
+    source: str
+    lines: list[str] = field(default_factory=list)
+    commit: str = "not recorded"
+    date: str = ""
+
+    def add(self, *lines: str) -> None:
+        self.lines.extend(lines)
+
+    def copy(self, src: Path, sub: str = "") -> str:
+        """Copy ``src`` into the page's assets; return its path relative to the page."""
+        dest = self.root / self.slug / sub / src.name
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dest)
+        return dest.relative_to(self.root).as_posix()
+
+    def figures(self, paths: list[Path], sub: str = "", heading: str = "") -> None:
+        """The figures (copied), two a row on a wide screen, each captioned by its file name."""
+        if not paths:
+            return
+        if heading:
+            self.add(heading, "")
+        self.add('<div class="sm-figures" markdown>', "")
+        for p in sorted(paths):
+            self.add(f"![{caption(p)}]({self.copy(p, sub)})", "")
+        self.add("</div>", "")
+
+    def video(self, src: Path, poster: str | None = None) -> None:
+        """The video (copied) in an HTML5 ``<video>`` element, its poster frame if given."""
+        rel = self.copy(src)
+        extra = f' poster="{poster}"' if poster else ""
+        self.add(f'<video class="sm-video" controls preload="metadata" src="{rel}"{extra}></video>', "",
+                 f"[{src.name}]({rel}) (H.264)", "")
+
+    def write(self) -> Path:
+        path = self.root / f"{self.slug}.md"
+        path.write_text("\n".join([f"# {self.title}", "", *self.lines]).rstrip() + "\n")
+        return path
+
+    def entry(self) -> dict[str, str]:
+        """The page's line in the manifest (``pages.json``)."""
+        return {"file": f"{self.slug}.md", "title": self.title, "kind": self.kind, "source": self.source,
+                "commit": self.commit, "date": self.date}
+
+
+__all__ = ["BADGE_CLASSES", "Page", "badge", "caption", "cell", "fmt", "provenance_lines", "short_commit", "table"]

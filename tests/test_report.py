@@ -1,0 +1,218 @@
+"""``snake-mj report``: the results pages from the writers' own files (issue 25).
+
+Short real runs of the study, leaderboard, cross-check, sweep and run writers; a bench row from
+``run_case``; a synthetic ``tune.json`` (the tuning command is another issue's: its reader is
+defensive, tested with a full and a sparse file).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_mj import report
+from snake_mj.cli import main
+
+STUDY = """
+title = "A two-run study"
+book = "Figs. 2.4-2.11"
+
+[[runs]]
+label = "C1"
+scenario = "ch2-baseline"
+
+[[runs]]
+label = "SMC"
+scenario = "ch2-smc"
+
+[[claims]]
+id = "smc-torque-higher"
+text = "SMC's torque norm is higher than C1's"
+book = "§2.5.4"
+rule = "direction"
+metric = "mean_torque_norm_nm"
+a = "SMC"
+b = "C1"
+direction = "higher"
+
+[[claims]]
+id = "c1-path-x"
+text = "C1 ends near x = 3-3.5 m"
+book = "Fig. 2.4"
+rule = "range"
+metric = "final_cm.0"
+a = "C1"
+range = [3.0, 3.5]
+"""
+
+
+def _links(page: Path) -> list[str]:
+    """The relative targets of a page's Markdown images and links and of its HTML src attributes."""
+    text = page.read_text()
+    found = re.findall(r"\]\(([^)]+)\)", text) + re.findall(r'src="([^"]+)"', text)
+    return [t for t in found if "://" not in t]
+
+
+def _check_links(out: Path) -> None:
+    for page in out.glob("*.md"):
+        for target in _links(page):
+            assert (out / target).is_file(), f"{page.name}: {target} missing"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One folder of real, short results of every writer the report reads."""
+    root = tmp_path_factory.mktemp("results")
+    (root / "study.toml").write_text(STUDY)
+    assert main(["study", str(root / "study.toml"), "--engine", "analytic", "--duration", "0.3", "--no-rrd",
+                 "--out", str(root / "study")]) == 0
+    assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
+                 "--engine", "analytic", "--duration", "0.3", "--out", str(root / "board")]) == 0
+    from snake_mj import crosscheck, sweep
+
+    crosscheck.run((crosscheck.Case("gait-short", "gait", threshold=0.5),), 0.3, root / "crosscheck", workers=1)
+    sweep.run("gait", {"controller.kp_t": [5.0, 10.0]}, engines=("analytic",), duration_s=0.3, out=root / "sweep")
+    assert main(["run", "ch2-baseline", "--engine", "analytic", "--duration", "0.3", "--quiet",
+                 "--set", "controller.KP=20.0", "--out", str(root / "runs" / "c1")]) == 0
+    from snake_mj.bench import Case, run_case
+
+    (root / "bench").mkdir()
+    row = run_case(Case("ch2-baseline-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05))
+    (root / "bench" / "bench.json").write_text(json.dumps([row]))
+    from snake_mj.provenance import record
+
+    (root / "bench" / "provenance.json").write_text(json.dumps(record()))
+    return root
+
+
+def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
+    out = tmp_path / "pages"
+    assert main(["report", str(results), "--out", str(out), "--note", "Short runs."]) == 0
+    manifest = json.loads((out / "pages.json").read_text())
+    assert {p["kind"] for p in manifest} == {"study", "leaderboard", "crosscheck", "sweep", "run", "bench"}
+    files = {p["file"] for p in manifest}
+    assert {"study.md", "leaderboard.md", "crosscheck.md", "sweep-gait.md", "run-c1.md", "bench.md"} == files
+    assert all(p["commit"] != "not recorded" and p["date"] for p in manifest)
+    _check_links(out)  # every figure, video and recording a page names was copied beside it
+    index = (out / "index.md").read_text()
+    assert all(f"]({f})" in index for f in files) and "Short runs." in index
+
+    study = (out / "study.md").read_text()
+    assert "Short runs." in study.split("## Claims")[0]
+    assert "snake-mj study " in study and "--duration 0.3" in study  # the command of the provenance
+    # a badge per engine with its measured value, as the rule reads it
+    torque = next(line for line in study.splitlines() if "smc-torque-higher" in line and "sm-badge" in line)
+    assert re.search(r'class="sm-badge sm-(confirmed|refuted)"><b>analytic</b> (confirmed|refuted) · [+-]\d+%', torque)
+    path_x = next(line for line in study.splitlines() if "c1-path-x" in line and "sm-badge" in line)
+    assert "sm-refuted" in path_x  # 0.3 s: the CM is nowhere near x = 3 m
+    assert study.count("](study/analytic/") >= 5 and "## Runs on analytic" in study
+
+    board = (out / "leaderboard.md").read_text()
+    assert "| C1 | " in board and re.search(r"\((0|100)%\)", board)
+    assert "snake-mj leaderboard --tasks planar-track-v1" in board and "![leaderboard](leaderboard/leaderboard.png)" in board
+
+    cc = (out / "crosscheck.md").read_text()
+    assert "`gait-short`" in cc and ("sm-confirmed" in cc or "sm-refuted" in cc) and "](crosscheck/figures/" in cc
+
+    sw = (out / "sweep-gait.md").read_text()
+    assert sw.count("| `") >= 2 and "`controller.kp_t`" in sw and "](sweep-gait/figures/" in sw
+
+    run = (out / "run-c1.md").read_text()
+    assert "snake-mj run ch2-baseline --engine analytic --duration 0.3 --set controller.KP=20.0" in run
+    assert "[run.rrd](run-c1/run.rrd)" in run and "`distance_m`" in run
+
+    bench = (out / "bench.md").read_text()
+    assert "`ch2-baseline-analytic`" in bench and "× faster than numpy" in bench
+    assert "- **commit**: `not recorded`" not in bench  # from provenance.json beside bench.json
+
+
+def test_main_job_page_with_video_and_frame(results: Path, tmp_path: Path) -> None:
+    """The main job: the video copied and embedded, a frame of it as a PNG, the figures."""
+    import imageio_ffmpeg
+
+    run = results / "runs" / "c1"
+    frames = np.zeros((12, 64, 96, 3), np.uint8)
+    frames[:, :, :48, 0] = 255  # a red left half: the extracted frame must show it
+    writer = imageio_ffmpeg.write_frames(str(tmp_path / "video.mp4"), (96, 64), fps=12, macro_block_size=16)
+    writer.send(None)
+    for f in frames:
+        writer.send(f)
+    writer.close()
+    main_dir = tmp_path / "main-job"
+    import shutil
+
+    shutil.copytree(run, main_dir)
+    shutil.copy(tmp_path / "video.mp4", main_dir / "video.mp4")
+    out = tmp_path / "pages"
+    manifest = report.build([main_dir], out)  # the first run with a video is the main job
+    assert [p["file"] for p in manifest] == ["main.md"]
+    page = (out / "main.md").read_text()
+    assert '<video class="sm-video" controls preload="metadata" src="main/video.mp4" poster="main/frame.png">' in page
+    assert "![cm path](main/figures/cm_path.png)" in page
+    from PIL import Image
+
+    frame = np.asarray(Image.open(out / "main" / "frame.png"))
+    assert frame.shape[:2] == (64, 96) and frame[:, :40, 0].mean() > 200 and frame[:, 56:, 0].mean() < 50
+    _check_links(out)
+
+
+def test_tune_json_read_defensively(tmp_path: Path) -> None:
+    full = {"task": "planar-track-v1", "controller": "baseline", "engine": "mujoco",
+            "budget": {"trials": 3, "seeds": 2, "duration_s": 30.0, "tuning_seeds": [100, 101]},
+            "trials": [{"number": 0, "state": "COMPLETE", "value": 0.41, "params": {"KP": 12.5, "KD": 3.0}},
+                       {"number": 1, "state": "PRUNED", "value": None, "params": {"KP": 800.0, "KD": 1.0}},
+                       {"number": 2, "state": "FAIL", "params": {"KP": 0.5}, "reason": "diverged"}],
+            "best": {"number": 0, "value": 0.41, "params": {"KP": 12.5, "KD": 3.0}},
+            "provenance": {"git_commit": "0123456789abcdef", "date": "2026-12-20T10:00:00+00:00", "cpu": "a CPU",
+                           "command": "snake-mj tune planar-track-v1 --controller baseline --engine mujoco"}}
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "tune.json").write_text(json.dumps(full))
+    (tmp_path / "a" / "figures").mkdir()
+    from PIL import Image
+
+    Image.new("RGB", (40, 30), "white").save(tmp_path / "a" / "figures" / "optimization_history.png")
+    sparse = {"trials": [{"number": 0, "state": "COMPLETE", "values": [0.2], "params": {"eta": 4.0}},
+                         {"number": 1, "state": "COMPLETE", "value": 0.3, "params": {"eta": 8.0}}]}
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "tune.json").write_text(json.dumps(sparse))
+    out = tmp_path / "pages"
+    manifest = report.build([tmp_path / "a", tmp_path / "b"], out)
+    assert {p["file"] for p in manifest} == {"tune-planar-track-v1-baseline-mujoco.md", "tune-b.md"}
+    page = (out / "tune-planar-track-v1-baseline-mujoco.md").read_text()
+    assert "## Trials (3: 1 COMPLETE, 1 FAIL, 1 PRUNED)" in page and "Trial 0, value 0.41." in page
+    assert "| `KP` | 12.5 |" in page and "| tuning_seeds | (100, 101) |" in page
+    assert "`0123456789ab`" in page and "snake-mj tune planar-track-v1" in page
+    assert "](tune-planar-track-v1-baseline-mujoco/figures/optimization_history.png)" in page
+    sparse_page = (out / "tune-b.md").read_text()
+    assert "not recorded in tune.json" in sparse_page and "the highest value of the completed trials" in sparse_page
+    assert "Trial 1, value 0.3." in sparse_page and "| 0 | <span" in sparse_page and "| 0.2 |" in sparse_page
+    assert "- **commit**: `not recorded`" in sparse_page
+    _check_links(out)
+
+
+def test_bad_input_is_an_error_naming_it(tmp_path: Path, capsys) -> None:
+    assert main(["report", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]) == 2
+    assert "nope" in capsys.readouterr().err
+    keep = tmp_path / "mine"
+    keep.mkdir()
+    (keep / "notes.txt").write_text("not the report's")
+    (tmp_path / "r").mkdir()
+    assert main(["report", str(tmp_path / "r"), "--out", str(keep)]) == 2
+    assert "--out" in capsys.readouterr().err and (keep / "notes.txt").exists()  # never emptied
+    (tmp_path / "r" / "claims.json").write_text("{not json")
+    assert main(["report", str(tmp_path / "r"), "--out", str(tmp_path / "o")]) == 2
+    assert "claims.json" in capsys.readouterr().err
+
+
+def test_provenance_records_the_command_and_date(results: Path) -> None:
+    for name in ("study/claims.json", "board/leaderboard.json", "crosscheck/crosscheck.json", "sweep/sweep.json",
+                 "bench/provenance.json"):
+        d = json.loads((results / name).read_text())
+        prov = d.get("provenance", d)
+        assert prov["date"] and prov["cpu"] and (prov["git_commit"] or prov["source_sha256"]), name
+    cmd = json.loads((results / "board" / "leaderboard.json").read_text())["provenance"]["command"]
+    assert cmd.startswith("snake-mj leaderboard --tasks planar-track-v1 --controllers baseline")
