@@ -127,6 +127,9 @@ def main() -> int:
         summary[f"{kind}{w}"] = {"runs_per_min_best": max(xs), "runs_per_min_median": statistics.median(xs),
                                  "all": xs, "executor_start_s_median": statistics.median(st)}
     result["summary"] = summary
+    from snake_mj.provenance import record
+
+    result["provenance"] = record()
     (out / "bench.json").write_text(json.dumps(result, indent=2))
     print(json.dumps({k: v for k, v in result.items() if k != "sweeps"}, indent=2))
     return 0

@@ -8,6 +8,6 @@ PY=${PYTHON:-python3}
 rm -rf .venv-latest
 "$PY" -m venv .venv-latest
 .venv-latest/bin/python -m pip install -q --upgrade pip
-.venv-latest/bin/python -m pip install -q --upgrade -e '.[test,ray,gym]'
+.venv-latest/bin/python -m pip install -q --upgrade -e '.[test,ray,gym,docs]'
 .venv-latest/bin/python -m pip list --format=freeze | grep -iE '^(numpy|scipy|mujoco|dm.control|numba|rerun-sdk|ray|gymnasium)=' >&2
 exec .venv-latest/bin/python -m pytest "$@"

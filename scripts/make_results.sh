@@ -24,10 +24,10 @@ JOBS=${JOBS:-2}
 PY=${PYTHON:-.venv/bin/python}
 if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
   STUDY=(--duration 2); BOARD=(--seeds 1 --duration 2); CROSS=(--duration 2); BENCH=(--quick)
-  MAIN=(--duration 4); SIDE=(--duration 2); EXECUTORS=${EXECUTORS:-0}
+  MAIN=(--duration 4); SIDE=(--duration 2); EXEC=(--runs 4 --rounds 1)
   NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
 else
-  STUDY=(); BOARD=(); CROSS=(); BENCH=(--memory); MAIN=(--duration 60); SIDE=(); EXECUTORS=${EXECUTORS:-1}
+  STUDY=(); BOARD=(); CROSS=(); BENCH=(--memory); MAIN=(--duration 60); SIDE=(); EXEC=()
   NOTE=""
 fi
 
@@ -56,12 +56,16 @@ for s in ex-double-pendulum ex-wmr-circle ex-wmr-cubic; do
     allow 3 "${SNAKE[@]}" run "$s" --engine "$e" --quiet --no-rrd --out "$RUNS/side/$s-$e" "${SIDE[@]}"
   done
 done
-if [ "$EXECUTORS" = "1" ]; then
-  allow 0 "$PY" scripts/bench_executors.py --out "$RUNS/executors"
+if [ "${EXECUTORS:-1}" = "1" ]; then
+  allow 0 "$PY" scripts/bench_executors.py --out "$RUNS/executors" "${EXEC[@]}"
 fi
 tune=()
 if [ -n "${TUNE_DIRS:-}" ]; then read -r -a tune <<< "$TUNE_DIRS"; else
   for d in runs/tune*/; do [ -d "$d" ] && tune+=("$d"); done
 fi
-"${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" ${NOTE:+--note "$NOTE"}
-echo "make_results: $((SECONDS - start)) s of wall time; pages in $OUT" >&2
+took=$((SECONDS - start))
+cpus=$(nproc 2>/dev/null || echo "?")
+SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
+"${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" --summary "$SUMMARY" \
+  ${NOTE:+--note "$NOTE"}
+echo "make_results: $SUMMARY Pages in $OUT" >&2

@@ -391,10 +391,11 @@ def _add_compile(sub) -> None:
 def cmd_report(args: argparse.Namespace) -> int:
     from snake_mj import report
 
-    if args.max_rrd_mb < 0:
+    limit = report.MAX_RRD_MB if args.max_rrd_mb is None else args.max_rrd_mb
+    if not limit >= 0:
         raise InputError(f"--max-rrd-mb {args.max_rrd_mb}: must be >= 0")
     pages = report.build([Path(d) for d in args.dirs], Path(args.out), Path(args.main) if args.main else None,
-                         args.note or "", args.max_rrd_mb)
+                         args.note or "", limit, args.summary or "")
     for p in pages:
         print(f"{p['file']:<40} {p['title']}  (commit {p['commit']})")
     print(f"{len(pages)} pages and index.md in {args.out}")
@@ -408,7 +409,8 @@ def _add_report(sub) -> None:
     p.add_argument("--out", default="docs/results", help="the pages' folder, emptied first (default docs/results)")
     p.add_argument("--main", metavar="RUN_DIR", help="the main job's run folder (default: the first run with a video)")
     p.add_argument("--note", help="a sentence shown at the top of every page (e.g. that the runs were shortened)")
-    p.add_argument("--max-rrd-mb", type=float, default=50.0, help="copy a run's run.rrd up to this size (default 50)")
+    p.add_argument("--summary", help="a sentence for the index page only (scripts/make_results.sh: its wall time)")
+    p.add_argument("--max-rrd-mb", type=float, help="copy a run's run.rrd up to this size in MB (default 50)")
     p.set_defaults(func=cmd_report)
 
 

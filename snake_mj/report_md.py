@@ -127,7 +127,9 @@ class Page:
             self.add(heading, "")
         self.add('<div class="sm-figures" markdown>', "")
         for p in sorted(paths):
-            self.add(f"![{caption(p)}]({self.copy(p, sub)})", "")
+            text = caption(p) + (f" ({sub})" if sub and sub != "figures" else "")
+            self.add('<figure markdown="span">', f"![{text}]({self.copy(p, sub)})", f"<figcaption>{text}</figcaption>",
+                     "</figure>", "")
         self.add("</div>", "")
 
     def video(self, src: Path, poster: str | None = None) -> None:

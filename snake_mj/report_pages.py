@@ -85,6 +85,7 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
              f"v{d.get('version', '?')}. Score and success: `snake_mj/score.py` (see the benchmark page).", "")
     page.add(*provenance_lines(prov))
     rows_in = d.get("rows", [])
+    engines = list(d.get("engines", []))
     cols = [(t["name"], e) for t in d.get("tasks", []) for e in d.get("engines", [])
             if any(r["task"] == t["name"] and r["engine"] == e for r in rows_in)]
     ctrls = list(dict.fromkeys(r["controller"] for r in sorted(rows_in, key=lambda r: r["controller"])))
@@ -99,13 +100,15 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
                 continue
             ci = f" ± {r['score_ci95']:.3f}" if r.get("score_ci95") is not None else ""
             line.append(f"{fmt(r.get('score_mean'))}{ci} ({r.get('success_rate', 0):.0%})")
-        us = [fmt((cells[(c, t, e)].get("metrics") or {}).get("controller_us_per_step"), 2)
-              for t, e in cols if (c, t, e) in cells]
-        line.append(" / ".join(dict.fromkeys(us)) if us else "–")
+        for e in engines:  # the controller's own compute, mean over the tasks it entered
+            us = [(cells[(c, t, e2)].get("metrics") or {}).get("controller_us_per_step") for t, e2 in cols
+                  if e2 == e and (c, t, e2) in cells]
+            us = [u for u in us if u is not None]
+            line.append(f"{sum(us) / len(us):.0f}" if us else "–")
         out.append(line)
     page.add("## The board", "", "Each cell: mean score ± the 95 % half-width over the seeds (success rate); last "
-             "column: the controller's own compute per control step [µs] on each task and engine.", "")
-    page.add(*table(["controller", *(f"{t} {e}" for t, e in cols), "µs/step"], out))
+             "columns: the controller's own compute per control step, mean over its tasks.", "")
+    page.add(*table(["controller", *(f"{t} {e}" for t, e in cols), *(f"µs/step {e}" for e in engines)], out))
     if (src / "leaderboard.png").exists():
         page.add(f"![leaderboard]({page.copy(src / 'leaderboard.png')})", "")
     for t in d.get("tasks", []):
@@ -139,7 +142,7 @@ def crosscheck(src: Path, d: dict[str, Any], page: Page) -> None:
     rows = []
     for name, g in (d.get("cases") or {}).items():
         word = "reported" if g.get("threshold") is None else ("ok" if g.get("passed") else "miss")
-        limit = "" if g.get("threshold") is None else f"≤ {fmt(g['threshold'])}"
+        limit = "" if g.get("threshold") is None else f"{fmt(g.get('max_cm_gap_ratio'))} vs ≤ {fmt(g['threshold'])}"
         rows.append([f"`{name}`", " ".join(g.get("overrides") or []) or "–",
                      f"{fmt(g.get('distance_mujoco_m'))} / {fmt(g.get('distance_analytic_m'))}",
                      fmt(g.get("max_cm_gap_ratio")), fmt(g.get("rms_head_angle_gap_rad")),

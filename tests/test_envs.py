@@ -80,16 +80,16 @@ def test_specs_and_bad_task() -> None:
     assert set(envs.TASKS) == {"planar-track-v1", "planar-uncertain-v1", "channel-v1"}
 
 
-def test_readme_random_policy_runs(monkeypatch, capsys) -> None:
-    """The README's random-policy loop, as printed (its episode shortened to 0.5 s)."""
+def test_docs_random_policy_runs(monkeypatch, capsys) -> None:
+    """The docs' random-policy loop (docs/environments.md), as printed (its episode shortened to 0.5 s)."""
     import re
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    text = (Path(__file__).resolve().parent.parent / "docs" / "environments.md").read_text()
     section = text[text.index("## A dm_env environment for learning agents"):]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     real = envs.load
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.5}))
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
     assert 0.0 < ret <= 50.0  # 50 steps of 10 ms, each reward in [0, 1]

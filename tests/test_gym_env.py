@@ -1,4 +1,4 @@
-"""The Gymnasium adapter (snake_mj.gym_env): Gymnasium's own checker, seeding, episode ends, the README."""
+"""The Gymnasium adapter (snake_mj.gym_env): Gymnasium's own checker, seeding, episode ends, the docs' example."""
 
 from __future__ import annotations
 
@@ -85,14 +85,14 @@ def test_truncated_on_time_out_terminated_on_divergence(monkeypatch) -> None:
         SnakeGymEnv(render_mode="human")
 
 
-def test_readme_learning_library_example_runs(monkeypatch, capsys) -> None:
-    """The README's Gymnasium example, as printed (its episode shortened to 0.3 s)."""
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    section = text[text.index("## A dm_env environment for learning agents"):text.index("## Writing your own")]
+def test_docs_gymnasium_example_runs(monkeypatch, capsys) -> None:
+    """The docs' Gymnasium example (docs/environments.md), as printed (its episode shortened to 0.3 s)."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "environments.md").read_text()
+    section = text[text.index("## Gymnasium"):]
     blocks = re.findall(r"```python\n(.*?)```", section, re.S)
     code = next(b for b in blocks if "gymnasium" in b)
     real = envs.load
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.3}))
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
     assert 0.0 < ret <= 30.0  # 30 steps of 10 ms, each reward in [0, 1]

@@ -1,4 +1,5 @@
-"""The README's "Writing your own controller" file runs as printed, on both engines (issue 9)."""
+"""The "Writing your own controller" page's file (docs/own-controller.md) runs as printed, on both
+engines (issue 9)."""
 
 from __future__ import annotations
 
@@ -10,18 +11,18 @@ import pytest
 
 from snake_mj.cli import main
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+PAGE = Path(__file__).resolve().parent.parent / "docs" / "own-controller.md"
 
 
-def _readme_controller() -> str:
-    text = README.read_text()
-    section = text[text.index("## Writing your own controller"):]
+def _page_controller() -> str:
+    text = PAGE.read_text()
+    section = text[text.index("# Writing your own controller"):]
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
 @pytest.mark.parametrize("engine", ["analytic", "mujoco"])
-def test_readme_controller_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, engine: str) -> None:
-    (tmp_path / "my_controller.py").write_text(_readme_controller())
+def test_page_controller_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, engine: str) -> None:
+    (tmp_path / "my_controller.py").write_text(_page_controller())
     monkeypatch.chdir(tmp_path)
     out = tmp_path / engine
     rc = main(["run", "gait", "--engine", engine, "--duration", "1", "--quiet", "--out", str(out),

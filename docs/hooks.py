@@ -1,0 +1,112 @@
+"""MkDocs hooks of the site (``hooks:`` in mkdocs.yml).
+
+- ``on_config``: the generated results pages (``docs/results/pages.json``, written by
+  ``snake-mj report``) go into the navigation under "Results", grouped by what they are, so that
+  regenerating them needs no edit of mkdocs.yml.
+- ``on_post_build``: rerun's web viewer, as the rerun-sdk package serves it (``rerun --serve-web``:
+  the viewer's wasm and JavaScript are built into its binary, nothing is downloaded), is saved
+  into the site as ``rerun-viewer/``; the recordings page embeds it. Its links to web fonts are
+  removed, so that it makes no request to the network. Without the rerun
+  binary the site is built without the viewer and the page says how to open a recording instead.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+log = logging.getLogger("mkdocs.hooks.snake_mj")
+
+VIEWER_FILES = ("index.html", "re_viewer.js", "re_viewer_bg.wasm", "favicon.ico", "sw.js")
+VIEWER_DIR = "rerun-viewer"
+
+
+def on_config(config, **kwargs):
+    manifest = Path(config["docs_dir"]) / "results" / "pages.json"
+    pages = json.loads(manifest.read_text()) if manifest.exists() else []
+    sections: dict[str, list] = {}
+    for p in pages:
+        sections.setdefault(p.get("section") or p["kind"], []).append({p.get("nav") or p["title"]: f"results/{p['file']}"})
+    results = [{"Overview": "results/index.md"}] + [{k: v} for k, v in sections.items()]
+    nav = config["nav"] or []
+    for i, item in enumerate(nav):
+        if isinstance(item, dict) and "Results" in item:
+            nav[i] = {"Results": results}
+    return config
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _rerun_binary() -> str | None:
+    here = Path(sys.executable).parent / "rerun"
+    return str(here) if here.exists() else shutil.which("rerun")
+
+
+def _get(url: str, timeout: float = 10.0) -> bytes:
+    with urllib.request.urlopen(url, timeout=timeout) as r:  # noqa: S310 (localhost only)
+        return r.read()
+
+
+def offline_index(html: str) -> str:
+    """The viewer's index.html without its requests for web fonts (its analytics script loads only
+    on app.rerun.io, so nothing else goes to the network)."""
+    return re.sub(r"<link\b[^>]*fonts\.(?:googleapis|gstatic)\.com[^>]*>\s*", "", html, flags=re.S)
+
+
+def save_viewer(dest: Path) -> bool:
+    """Save the rerun-sdk's bundled web viewer into ``dest`` (True on success)."""
+    exe = _rerun_binary()
+    if exe is None:
+        log.info("rerun not found: the site is built without the embedded viewer")
+        return False
+    web, grpc = _free_port(), _free_port()
+    env = {**os.environ, "RERUN_ANALYTICS": "0"}
+    proc = subprocess.Popen([exe, "--serve-web", "--web-viewer-port", str(web), "--port", str(grpc)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    try:
+        deadline = time.monotonic() + 20.0
+        while True:
+            try:
+                index = _get(f"http://127.0.0.1:{web}/").decode()
+                break
+            except OSError:
+                if time.monotonic() > deadline or proc.poll() is not None:
+                    log.info("rerun's web viewer did not start: the site is built without it")
+                    return False
+                time.sleep(0.2)
+        dest.mkdir(parents=True, exist_ok=True)
+        (dest / "index.html").write_text(offline_index(index))
+        for name in VIEWER_FILES[1:]:
+            try:
+                (dest / name).write_bytes(_get(f"http://127.0.0.1:{web}/{name}", 60.0))
+            except OSError:
+                if name in ("re_viewer.js", "re_viewer_bg.wasm"):
+                    log.info("rerun's web viewer: %s missing; the site is built without it", name)
+                    shutil.rmtree(dest, ignore_errors=True)
+                    return False
+        return True
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def on_post_build(config, **kwargs):
+    if os.environ.get("SNAKE_MJ_DOCS_NO_VIEWER") == "1":
+        return
+    save_viewer(Path(config["site_dir"]) / VIEWER_DIR)
