@@ -45,7 +45,7 @@ plugins:
             show_signature_annotations: true
             separate_signature: false
             members_order: source
-            heading_level: 2
+            heading_level: 3
 validation:
   omitted_files: warn
   absolute_links: warn

@@ -64,11 +64,11 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
 
 @dataclass(frozen=True)
 class Run:
-    """A finished run, as :func:`run` returns it.
+    """A finished run, as ``snake_mj.run`` returns it.
 
     Attributes:
         folder: the run folder it was written to (``metrics.json``, ``timeseries.npz``, figures,
-            ``run.rrd``, ``video.mp4``); read it back with :func:`snake_mj.runfolder.read_run`.
+            ``run.rrd``, ``video.mp4``); read it back with ``snake_mj.runfolder.read_run``.
         metrics: the run's ``metrics.json`` as a dict (``status``, ``reason``, the task's metrics,
             ``provenance``, ...; ``None`` for values that are not finite or do not apply).
         timeseries: the logged series, every 10 ms (``t``, ``theta``, ``p``, ``tau``, the task's
@@ -120,12 +120,12 @@ def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None =
         seed: the scenario's ``seed`` (random friction schedules, perturbations).
         out: the run folder (default ``runs/<scenario>-<engine>-<UTC stamp>/``).
         rrd: write ``run.rrd`` (the rerun recording).
-        video: also render ``video.mp4`` off-screen (needs EGL; see :mod:`snake_mj.render`).
+        video: also render ``video.mp4`` off-screen (needs EGL, see ``snake_mj.render``).
 
     Returns:
-        The run: its folder, metrics and time series. A run that diverged or whose controller
-        failed is returned too, with ``status`` and ``reason`` saying so and its partial outputs
-        written.
+        The run, with its folder, metrics and time series. A run that diverged or whose
+            controller failed is returned too, with ``status`` and ``reason`` saying so and its
+            partial outputs written.
 
     Raises:
         ScenarioError: an unknown scenario, key, value or engine (before anything runs).

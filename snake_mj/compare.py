@@ -23,7 +23,7 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
     """Overlay run folders: write ``figures/`` (overlaid), ``compare.md`` and ``compare.json`` into ``out``.
 
     Args:
-        run_dirs: two or more run folders (``snake-mj run``, :func:`snake_mj.run`).
+        run_dirs: two or more run folders (``snake-mj run``, ``snake_mj.run``).
         out: output folder (created).
         labels: the runs' names in legends and tables (default: "scenario (engine)").
 

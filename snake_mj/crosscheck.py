@@ -104,14 +104,14 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
     """Run every case on both engines (in parallel processes) and write the outputs to ``out``.
 
     Args:
-        cases: the cases (default: :data:`DEFAULT_CASES`; one scenario: :func:`cases_for`).
+        cases: the cases (default: ``DEFAULT_CASES``; one scenario: ``cases_for``).
         duration_s: simulated seconds per case (default: each scenario's).
         out: folder for ``crosscheck.json`` and ``figures/`` (None: nothing written).
         workers: parallel processes (default: the CPU count, at most the number of runs).
 
     Returns:
-        The gaps per case (:func:`gaps`, with each case's thresholds and verdict), the worst
-        max CM gap over the distance, the wall time and whether every threshold held.
+        The gaps per case (``gaps``, with each case's thresholds and verdict), the worst max CM
+            gap over the distance, the wall time and whether every threshold held.
 
     Raises:
         RuntimeError: a case that did not complete on one engine.

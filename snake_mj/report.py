@@ -103,8 +103,9 @@ def build(dirs: list[Path], out: Path, main: Path | None = None, note: str = "",
         summary: a sentence for the index page only (``scripts/make_results.sh``: its wall time).
 
     Returns:
-        The manifest: one ``{"file", "title", "kind", "section", "nav", "source", "commit", "date"}``
-        per page (``section`` and ``nav``: its group and its name in the site's navigation).
+        The manifest, one ``{"file", "title", "kind", "section", "nav", "source", "commit",
+            "date"}`` per page (``section`` and ``nav``: its group and its name in the site's
+            navigation).
 
     Raises:
         ScenarioError: a folder that does not exist, an ``out`` that is not the report's, a
@@ -284,9 +285,7 @@ def run_page(d: Path, m: dict[str, Any], page: Page, max_rrd_mb: float = MAX_RRD
         frame = video_frame(d / "video.mp4", page.root / page.slug / "frame.png")
         poster = frame.relative_to(page.root).as_posix() if frame else None
         page.add("## Video", "")
-        page.video(d / "video.mp4", poster)
-        if poster:
-            page.add(f"![a frame of the video]({poster})", "")
+        page.video(d / "video.mp4", poster)  # the frame is its poster (and the home page's picture)
     page.figures(sorted((d / "figures").glob("*.png")), "figures", "## Figures")
     rrd = d / "run.rrd"
     if rrd.exists():

@@ -136,7 +136,7 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
     """Run every (run, engine) of ``study``, draw the overlays, decide the claims.
 
     Args:
-        study: the study (:func:`load_study`: ``ch2`` ... ``ch6``, ``kappa`` or a study file).
+        study: the study (``load_study``: ``ch2`` ... ``ch6``, ``kappa`` or a study file).
         engines: the engines (default: the study's).
         duration_s: simulated seconds per run (default: each scenario's, 300 s).
         out: output folder (default ``runs/study-<name>-<UTC stamp>``).
@@ -144,8 +144,8 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
         rrd: write each run's ``run.rrd``.
 
     Returns:
-        The dict written as ``claims.json``: the runs with their metrics, each claim with its
-        measured values and verdict per engine, the rules and the provenance.
+        The dict written as ``claims.json``, with the runs and their metrics, each claim with its
+            measured values and verdict per engine, the rules and the provenance.
     """
     engines = tuple(e for e in (engines or study.engines) if e in study.engines) or study.engines
     out = Path(out) if out else Path("runs") / f"study-{study.name}-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
