@@ -20,6 +20,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -35,7 +36,8 @@ def on_config(config, **kwargs):
     pages = json.loads(manifest.read_text()) if manifest.exists() else []
     sections: dict[str, list] = {}
     for p in pages:
-        sections.setdefault(p.get("section") or p["kind"], []).append({p.get("nav") or p["title"]: f"results/{p['file']}"})
+        entry = {p.get("nav") or p["title"]: f"results/{p['file']}"}
+        sections.setdefault(p.get("section") or p["kind"], []).append(entry)
     results = [{"Overview": "results/index.md"}] + [{k: v} for k, v in sections.items()]
     nav = config["nav"] or []
     for i, item in enumerate(nav):
@@ -70,12 +72,11 @@ def save_viewer(dest: Path) -> bool:
     """Save the rerun-sdk's bundled web viewer into ``dest`` (True on success)."""
     exe = _rerun_binary()
     if exe is None:
-        log.info("rerun not found: the site is built without the embedded viewer")
         return False
     web, grpc = _free_port(), _free_port()
     env = {**os.environ, "RERUN_ANALYTICS": "0"}
-    proc = subprocess.Popen([exe, "--serve-web", "--web-viewer-port", str(web), "--port", str(grpc)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    cmd = [exe, "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(web), "--port", str(grpc)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     try:
         deadline = time.monotonic() + 20.0
         while True:
@@ -109,4 +110,24 @@ def save_viewer(dest: Path) -> bool:
 def on_post_build(config, **kwargs):
     if os.environ.get("SNAKE_MJ_DOCS_NO_VIEWER") == "1":
         return
-    save_viewer(Path(config["site_dir"]) / VIEWER_DIR)
+    exe = _rerun_binary()
+    if exe is None:
+        log.info("rerun not found: the site is built without the embedded viewer")
+        return
+    # saved once per rerun-sdk version (mkdocs serve rebuilds on every edit), then copied into the site
+    try:
+        from importlib.metadata import version
+
+        key = version("rerun-sdk")
+    except Exception:  # noqa: BLE001 (a rerun on PATH without the package's metadata)
+        key = f"{Path(exe).stat().st_size}-{int(Path(exe).stat().st_mtime)}"
+    cache = Path(tempfile.gettempdir()) / f"snake_mj-rerun-viewer-{key}"
+    if not cache.exists():
+        tmp = cache.with_name(f"{cache.name}.tmp{os.getpid()}")
+        if not save_viewer(tmp):
+            return
+        try:
+            tmp.rename(cache)  # whole or not at all: another build may be reading it
+        except OSError:  # another build saved it first
+            shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(cache, Path(config["site_dir"]) / VIEWER_DIR, dirs_exist_ok=True)
