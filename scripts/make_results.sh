@@ -24,10 +24,12 @@ JOBS=${JOBS:-2}
 PY=${PYTHON:-.venv/bin/python}
 if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
   STUDY=(--duration 2); BOARD=(--seeds 1 --duration 2); CROSS=(--duration 2); BENCH=(--quick)
-  MAIN=(--duration 4); SIDE=(--duration 2); EXEC=(--runs 4 --rounds 1)
+  MAIN=(--duration 4); SIDE=(--duration 2); EXEC=(--runs 4 --rounds 1); SEEDS=(--seeds 2 --duration 2)
+  SPEED=(--duration 2)
   NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
 else
   STUDY=(); BOARD=(); CROSS=(); BENCH=(--memory); MAIN=(--duration 60); SIDE=(); EXEC=()
+  SEEDS=(--seeds 10 --duration 60); SPEED=()
   NOTE=""
 fi
 
@@ -44,9 +46,13 @@ allow() {
 start=$SECONDS
 rm -rf "$RUNS"
 mkdir -p "$RUNS"
-for s in ch2 ch3 ch4 ch5 ch6 kappa; do
+for s in ch2 ch3 ch4 ch5 ch6 ch6-native kappa; do
   allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${STUDY[@]}"
 done
+# C8 on MuJoCo from channel-v2's initial heading, ten seeds at both physics steps (the plant's fidelity
+# under feedback: chapter 6)
+allow 0 "${SNAKE[@]}" sweep ch6-channel --grid perturb.initial_heading_sd_rad=0.02 --grid physics_dt_s=0.001,0.00025 \
+  --engine mujoco --workers "$JOBS" --quiet --out "$RUNS/sweep-ch6-seeds" "${SEEDS[@]}"
 allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
 allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
 allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
@@ -68,4 +74,6 @@ cpus=$(nproc 2>/dev/null || echo "?")
 SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
 "${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" --summary "$SUMMARY" \
   ${NOTE:+--note "$NOTE"}
+# after the report (it empties $OUT): C8's speed map and the equilibria of its speed loop (chapter 6)
+allow 0 "$PY" scripts/channel_speed_map.py --out "$OUT/ch6-speed-map" "${SPEED[@]}"
 echo "make_results: $SUMMARY Pages in $OUT" >&2

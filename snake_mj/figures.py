@@ -223,6 +223,28 @@ def scaling_figure(rows: list[dict[str, Any]], path: Path) -> Path:
         return _finish(fig, ax, path, "links n", "cost per control step [µs]", "Scaling with the number of links")
 
 
+def speed_map_figure(doc: dict[str, Any], path: Path) -> Path:
+    """C8's speed map v(ω) (λ̇ held) per engine, the loop's equilibrium line v_ref − ω/k_λ and the
+    closed-loop end states from λ̇(0) (``scripts/channel_speed_map.py``)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context(_STYLE):
+        fig, ax = plt.subplots()
+        rows = doc["rows"]
+        for e, mark in (("analytic", "o-"), ("mujoco", "s--")):
+            pts = sorted((r["omega0_radps"], r["mean_vt_mps"]) for r in rows if r["engine"] == e and r["held"])
+            if pts:
+                w, v = np.array(pts).T
+                ax.plot(w, v, mark, ms=4, lw=1.0, label=f"v(ω), λ̇ held ({e})")
+            end = [(r["mean_lam_dot_radps"], r["mean_vt_mps"]) for r in rows if r["engine"] == e and not r["held"]]
+            if end:
+                lw, lv = np.array(end).T
+                ax.plot(lw, lv, "x" if e == "analytic" else "+", ms=9, label=f"closed loop's end state ({e})")
+        w = np.linspace(min(r["omega0_radps"] for r in rows), max(r["omega0_radps"] for r in rows), 50)
+        ax.plot(w, doc["v_ref_mps"] - w / doc["k_lam"], "k:", lw=1.0, label="equilibria: v = v_ref − ω/k_λ")
+        return _finish(fig, ax, path, "gait frequency ω = λ̇ [rad/s]", "mean v_t [m/s]",
+                       "C8 in the channel: speed against gait frequency")
+
+
 def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
     """Mean score with its 95 % interval per controller, one panel per (task, engine)."""
     path.parent.mkdir(parents=True, exist_ok=True)
