@@ -89,7 +89,7 @@ def clip(a: np.ndarray, limit: float) -> np.ndarray:
 def chain_read(qpos: np.ndarray, qvel: np.ndarray, idx: np.ndarray, lNt: np.ndarray) -> np.ndarray:
     """The flat book state x = (θ, p, θ̇, ṗ) of a MuJoCo snake: θ_i = θ_n + Σ_{j ≥ i} φ_j (hinges),
     the CM from the head link's (book eq. 1.3 inverted). ``idx`` = [qpos addresses of φ_1..φ_{n−1};
-    qvel addresses of φ̇; qpos of x, y, yaw; qvel of x, y, yaw] (3n + 3 entries); ``lNt``: l times
+    qvel addresses of φ̇; qpos of x, y, yaw; qvel of x, y, yaw] (2n + 4 entries); ``lNt``: l times
     the head's row of Nᵀ."""
     n = lNt.shape[0]
     x = np.empty(2 * n + 4)

@@ -594,12 +594,10 @@ class MujocoChannelPlant(SnakeMujocoPlant):
                 link_damping=self._link_damping, applied=self._applied, schedule=self.opts.hertz_schedule,
                 slip_mu=self._slip_mu, schedule_floor=contact_fit.SCHEDULE_FLOOR_M,
                 schedule_impedance=contact_fit.SCHEDULE_IMPEDANCE)
-            self._Nt_c = np.ascontiguousarray(self._Nt, dtype=np.float64)
-            self._body_c = np.ascontiguousarray(self.body, dtype=np.int64)
-            self._pairs_c = np.ascontiguousarray(self._pairs, dtype=np.int64)
-            self._neg_inv_c = np.ascontiguousarray(self._neg_inv, dtype=np.float64)
-            self._g2l = np.ascontiguousarray(self.geom_to_link, dtype=np.int64)
-            self._gside = np.ascontiguousarray(self._geom_side, dtype=np.int64)
+            from snake_mj._channel_kernel import pack
+
+            self._wall_cst, self._wall_idx = pack(self._wall_prm, self.pose._lNt, self._neg_inv, self.pose._read_adr,
+                                                  self.geom_to_link, self._geom_side, self.body, self._pairs)
             self._update_walls = self._compiled_walls()
         if not self._acts_per_physics_step:
             self._update_walls = lambda: None
@@ -693,19 +691,19 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         from snake_mj._channel_kernel import update_walls
 
         d = self.data
-        args = (self._qpos, self._qvel, self.pose._read_adr, self.pose._lNt, self._Nt_c, self._wall_prm)
-        rest = (self._g2l, self._gside, self._body_c, self._pairs_c, self._neg_inv_c, self._xfrc,
-                self._pair_solref, self._pair_friction)
+        qpos, qvel, xfrc, solref, friction = self._qpos, self._qvel, self._xfrc, self._pair_solref, self._pair_friction
+        cst, idx = self._wall_cst, self._wall_idx
         no_geom, no_adr, no_force = np.zeros((0, 2), dtype=np.int32), np.zeros(0, dtype=np.int32), np.zeros(0)
 
-        def walls() -> None:
-            # the contacts and constraint forces are views of MuJoCo's arena for this step: looked up
-            # every call, and only for the applied law (the others need no normal force)
-            if self._applied:
+        if self._applied:
+            def walls() -> None:
+                # the contacts and constraint forces are views of MuJoCo's arena for this step:
+                # looked up every call (only the applied law needs the normal forces)
                 con = d.contact
-                update_walls(*args, con.geom, con.efc_address, d.efc_force, *rest)
-            else:
-                update_walls(*args, no_geom, no_adr, no_force, *rest)
+                update_walls(qpos, qvel, con.geom, con.efc_address, d.efc_force, xfrc, solref, friction, cst, idx)
+        else:
+            def walls() -> None:
+                update_walls(qpos, qvel, no_geom, no_adr, no_force, xfrc, solref, friction, cst, idx)
 
         return walls
 
