@@ -1,7 +1,10 @@
 """Book-style figures of one run or of several runs overlaid (the only matplotlib import).
 
 Each figure is one quantity against time (or the CM path in the plane), SI units on the axes,
-one line per run: the book's "proposed vs existing" plots when several runs are given.
+one line per run: the book's "proposed vs existing" plots when several runs are given. A run
+longer than :data:`snake_mj.series.PLOT_MAX_SAMPLES` samples is drawn decimated: a time plot by
+its min/max envelope (:func:`snake_mj.series.envelope_index`), the paths and the robot kinds' own
+figures by a stride (:func:`snake_mj.series.stride_index`); shorter runs are drawn whole.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from snake_mj.series import envelope_index, row_norm, stride_index  # noqa: E402
 
 GAIT_FREQUENCY_LIMIT = 2.0  # rad/s, book §2.5.4
 
@@ -43,7 +48,8 @@ def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=No
     fig, ax = plt.subplots()
     for lab, ts in have:
         y = ts[key] if transform is None else transform(ts[key])
-        ax.plot(ts["t"], y, lw=1.0, label=lab)
+        idx = envelope_index(y)
+        ax.plot(ts["t"][idx], y[idx], lw=1.0, label=lab)
     for y, lab in hlines:
         ax.axhline(y, color="k", ls="--", lw=0.8, label=lab)
     if logy and any(np.any(np.asarray(line.get_ydata()) > 0) for line in ax.get_lines()):
@@ -179,6 +185,15 @@ HLINES: dict[str, tuple[tuple[float, str], ...]] = {
 """Reference lines by figure name."""
 
 
+def _thinned(runs: list[tuple[str, dict[str, np.ndarray]]]) -> list[tuple[str, dict[str, np.ndarray]]]:
+    """The runs with every series of a long run at a stride (the paths and the kinds' figures)."""
+    out = []
+    for lab, ts in runs:
+        idx = stride_index(len(ts["t"])) if "t" in ts else slice(None)
+        out.append((lab, ts if isinstance(idx, slice) else {k: np.asarray(v[idx]) for k, v in ts.items()}))
+    return out
+
+
 def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any],
                   signals: dict[str, dict[str, Any]]) -> list[Path]:
     """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths.
@@ -189,9 +204,9 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
     """
     out.mkdir(parents=True, exist_ok=True)
     made: list[Path] = []
-    norm = lambda a: np.linalg.norm(a, axis=1) if a.ndim == 2 else np.abs(a)  # noqa: E731
+    norm = lambda a: row_norm(a) if a.ndim == 2 else np.abs(a)  # noqa: E731
     with plt.rc_context(_STYLE):
-        made += SCENE_FIGURES[meta.get("kind", "planar")](runs, meta, out)
+        made += SCENE_FIGURES[meta.get("kind", "planar")](_thinned(runs), meta, out)
         for key, s in signals.items():
             if not s.get("plot"):
                 continue

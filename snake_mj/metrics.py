@@ -19,6 +19,7 @@ import numpy as np
 
 from snake_mj.provenance import METRICS_SCHEMA_VERSION, provenance
 from snake_mj.runner import RunResult
+from snake_mj.series import row_norm, rows_finite
 from snake_mj.task import finite_maxabs, finite_mean, finite_rms  # one definition of the finite-sample statistics
 
 
@@ -63,7 +64,7 @@ def signal_summaries(res: RunResult) -> dict[str, Any]:
             continue
         y = ts[name]
         if y.ndim == 2:
-            y = np.linalg.norm(y, axis=1)
+            y = row_norm(y)
         y = y[np.isfinite(y)] if y.ndim == 1 else y
         for kind in s.summary:
             key = f"{kind}_{name}"
@@ -91,10 +92,10 @@ def compute(res: RunResult) -> dict[str, Any]:
     n_in = int(tot["n_inputs"])
     win = settling_window(t, res.config.t_settle_s)
     tau = ts.get("tau", np.full((len(t), n_in), np.nan))
-    valid_tau = np.all(np.isfinite(tau), axis=1)
-    tau_norm = np.linalg.norm(np.nan_to_num(tau), axis=1)
+    valid_tau = rows_finite(tau)  # by row blocks: a spilled series is a memory map, never copied whole
+    tau_norm = row_norm(tau, nan_to_zero=True)
     h = ts.get("h")
-    h_norm = np.linalg.norm(h, axis=1) if h is not None and h.ndim == 2 else np.full(len(t), np.nan)
+    h_norm = row_norm(h) if h is not None and h.ndim == 2 else np.full(len(t), np.nan)
     finite_h = h_norm[np.isfinite(h_norm)]
     lam_dot = ts.get("lam_dot", np.full(len(t), np.nan))
     steps = max(res.steps, 1)

@@ -14,6 +14,10 @@ Entities (timeline ``sim_time``, a duration in seconds):
 | ``plots/<signal>`` | scalar time series (``send_columns``) |
 
 The default blueprint opens on the 3-D scene beside the head-angle, velocity, VHC and torque plots.
+A run longer than :data:`snake_mj.series.PLOT_MAX_SAMPLES` samples is recorded decimated (its
+full series stay in ``timeseries.npz``): the scene from every k-th sample
+(:func:`snake_mj.series.stride_index`), each plot by its min/max envelope
+(:func:`snake_mj.series.envelope_index`).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+
+from snake_mj.series import envelope_index, row_norm, stride_index
 
 POSE_DT_S = 0.05
 """Sampling period of the link poses in the recording (s)."""
@@ -189,8 +195,9 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     """
     rec = rr.RecordingStream("snake_mj", recording_id=recording_id, send_properties=False)
     rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
-    WORLDS[meta["kind"]](rec, ts, meta)
     t = ts["t"]
+    idx = stride_index(len(t))
+    WORLDS[meta["kind"]](rec, ts if isinstance(idx, slice) else {k: np.asarray(v[idx]) for k, v in ts.items()}, meta)
     plots: list[tuple[str, str]] = []
     for key, sdecl in (signals or {}).items():
         y = ts.get(key)
@@ -198,11 +205,13 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
             continue
         name = key if y.ndim == 1 else (sdecl.get("figure") or key)
         if y.ndim == 2:
-            y = np.linalg.norm(y, axis=1)
+            y = row_norm(y)
+        keep = envelope_index(y)
+        ty, y = t[keep], y[keep]
         ok = np.isfinite(y)
         if not ok.any():
             continue
-        rec.send_columns(f"plots/{name}", indexes=[rr.TimeColumn("sim_time", duration=t[ok])],
+        rec.send_columns(f"plots/{name}", indexes=[rr.TimeColumn("sim_time", duration=ty[ok])],
                          columns=rr.Scalars.columns(scalars=y[ok]))
         if sdecl.get("plot"):
             plots.append((name, sdecl.get("label", name)))

@@ -195,17 +195,27 @@ class ChannelSnakeTask(SnakeTask):
             return out
         width = self.geometry.channel.width
         out["rms_centre_offset_m"] = float(np.sqrt(np.mean((x - width / 2) ** 2))) if x.size else None
-        th, p = ts["theta"], ts["p"]
-        ok = np.all(np.isfinite(th), axis=1) & np.all(np.isfinite(p), axis=1)
-        if not ok.any():
+        from snake_mj.series import row_blocks
+
+        Nt, l = self.geometry.ops.Nt, self.geometry.l
+        depth, inside, any_ok = 0.0, True, False
+        for s in row_blocks(len(ts["t"])):  # one block unless the run is long (a spilled series)
+            th, p = np.asarray(ts["theta"][s]), np.asarray(ts["p"][s])
+            ok = np.all(np.isfinite(th), axis=1) & np.all(np.isfinite(p), axis=1)
+            if not ok.any():
+                inside = False
+                continue
+            any_ok = True
+            X = -l * (np.cos(th[ok]) @ Nt.T) + p[ok, :1]
+            Y = -l * (np.sin(th[ok]) @ Nt.T) + p[ok, 1:2]
+            x_min, _, x_max, _ = self.geometry.extreme_points(th[ok], X, Y)
+            depth = max(depth, float(np.max(-x_min)), float(np.max(x_max - width)))
+            inside = inside and bool(np.all((X > 0) & (X < width)) and ok.all())
+        if not any_ok:
             out["max_wall_penetration_m"] = out["all_links_inside"] = None
             return out
-        Nt, l = self.geometry.ops.Nt, self.geometry.l
-        X = -l * (np.cos(th[ok]) @ Nt.T) + p[ok, :1]
-        Y = -l * (np.sin(th[ok]) @ Nt.T) + p[ok, 1:2]
-        x_min, _, x_max, _ = self.geometry.extreme_points(th[ok], X, Y)
-        out["max_wall_penetration_m"] = float(max(0.0, float(np.max(-x_min)), float(np.max(x_max - width))))
-        out["all_links_inside"] = bool(np.all((X > 0) & (X < width)) and ok.all())
+        out["max_wall_penetration_m"] = float(depth)
+        out["all_links_inside"] = inside
         return out
 
 
