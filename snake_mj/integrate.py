@@ -18,6 +18,11 @@ Rhs = Callable[[np.ndarray], np.ndarray]
 
 RK4_REAL_AXIS_LIMIT = 2.785
 """Stability limit of classical RK4 on the negative real axis (h·|λ| ≤ 2.785)."""
+SUBSTEPS_MAX = 1000
+"""Most RK4 substeps per control period, given or picked for stability: 1 µs steps at the 1 ms
+control period (the catalog needs at most about 20, the Coulomb law at ε_v = 1e-4 m/s). A model
+stiffer than that (friction or wall stiffness many orders above the book's, a tiny ε_v or mass)
+would make a 0.1 s run take minutes; it is refused instead."""
 
 
 def rk4_hold(f: Rhs, x: np.ndarray, dt: float, substeps: int = 1) -> np.ndarray:

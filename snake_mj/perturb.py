@@ -48,6 +48,11 @@ def stream(seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(STREAMS[name],)))
 
 
+SCALE_MAX = 1000.0
+"""The nominal model's scales lie in [1/SCALE_MAX, SCALE_MAX]: a model off by more than a factor
+1000 describes another robot (and at 1e300 its products m l², J, ... overflow float64)."""
+
+
 @dataclass(frozen=True)
 class PerturbParams:
     """The ``[perturb]`` keys (see the module docstring's table for units)."""
@@ -72,8 +77,8 @@ class PerturbParams:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ScenarioError(key, f"bad value {v!r}: must be a finite number")
             if f.name.endswith("_scale"):
-                if not v > 0:
-                    raise ScenarioError(key, f"bad value {v!r}: a scale must be > 0")
+                if not 1 / SCALE_MAX <= v <= SCALE_MAX:
+                    raise ScenarioError(key, f"bad value {v!r}: a scale must lie in [{1 / SCALE_MAX:g}, {SCALE_MAX:g}]")
             elif v < 0:
                 raise ScenarioError(key, f"bad value {v!r}: must be >= 0")
         if not isinstance(self.delay_steps, int):

@@ -35,7 +35,7 @@ from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
 from snake_mj._jit import advance_checked, clip, state_status
 from snake_mj.errors import ParameterError, SimulationDiverged
-from snake_mj.integrate import rk4_hold, stable_substeps
+from snake_mj.integrate import SUBSTEPS_MAX, rk4_hold, stable_substeps
 from snake_mj.state import BookState
 
 MAX_RATE = 1e3
@@ -231,8 +231,14 @@ class AnalyticPlant(Plant):
 
     def _pick_substeps(self) -> int:
         if self._substeps_opt != "auto":
-            return int(self._substeps_opt)
-        return self._auto_substeps()
+            k = int(self._substeps_opt)
+        else:
+            k = self._auto_substeps()
+        if k > SUBSTEPS_MAX:
+            raise ParameterError("analytic.substeps", k if k < 10**12 else float(k), f"more than SUBSTEPS_MAX = {SUBSTEPS_MAX} RK4 steps per "
+                                 "control period (the model's stiffness: lower the friction or wall coefficients, raise "
+                                 "analytic.eps_v or robot.mass_kg, or shorten control_dt_s)")
+        return k
 
     @property
     def substeps(self) -> int:

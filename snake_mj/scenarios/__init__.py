@@ -19,8 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
+from snake_mj.scenarios.validation import (ENGINES, ITERATIONS_MAX, MUJOCO_SOLVERS, N_LINKS_MAX, PHYSICS_STEPS_MAX,
+                                           POSITION_MAX_M, SEED_MAX, SUBSTEPS_MAX, _validate)
 
-ENGINES = ("analytic", "mujoco")
 
 _COMMON: dict[str, Any] = {
     "name": "",
@@ -132,7 +133,9 @@ def _type_ok(default: Any, value: Any) -> bool:
     if isinstance(default, str):
         return isinstance(value, str) or (default == "auto" and isinstance(value, (int, float)))
     if isinstance(default, list):
-        return isinstance(value, list) and (not default or len(value) == len(default) or isinstance(default[0], str))
+        if not isinstance(value, list) or not (not default or len(value) == len(default) or isinstance(default[0], str)):
+            return False
+        return not default or all(_type_ok(default[0], x) for x in value)  # the elements' type too
     return type(default) is type(value)
 
 
@@ -286,7 +289,7 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
         _merge(tree, raw, "", open_keys=False)
     if not tree["name"]:
         tree["name"] = path.stem if source != f"catalog:{name_or_path}" else name_or_path
-    _validate(tree)
+    _validate(tree, side_example=str(robot_kind) in _SIDE_EXAMPLES)
     return Scenario(tree, source)
 
 
@@ -298,68 +301,6 @@ def _merge_planned(tree: dict[str, Any], raw: dict[str, Any]) -> None:
     tree["controller"].update(ctrl)
 
 
-def _validate(t: dict[str, Any]) -> None:
-    """Value checks the type check cannot make (ranges, enumerations, divisibility)."""
-    def positive(key: str, v: float) -> None:
-        if not (v > 0) or not math.isfinite(v):
-            raise ScenarioError(key, f"bad value {v!r}: must be a positive finite number")
-
-    for key in ("duration_s", "control_dt_s", "physics_dt_s", "log_dt_s"):
-        positive(key, t[key])
-    if not (t["t_settle_s"] >= 0):
-        raise ScenarioError("t_settle_s", f"bad value {t['t_settle_s']!r}: must be >= 0")
-    from snake_mj.analytic.kernels import KERNELS
-
-    if t["kernels"] not in KERNELS:
-        raise ScenarioError("kernels", f"bad value {t['kernels']!r}: must be one of {KERNELS}")
-    for e in t["engines"]:
-        if e not in ENGINES:
-            raise ScenarioError("engines", f"bad value {e!r}: must be in {ENGINES}")
-    k = t["control_dt_s"] / t["physics_dt_s"]
-    if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
-        raise ScenarioError("control_dt_s", f"bad value {t['control_dt_s']!r}: not a whole multiple of "
-                            f"physics_dt_s = {t['physics_dt_s']!r}")
-    ratio = t["log_dt_s"] / t["control_dt_s"]
-    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-        raise ScenarioError("log_dt_s", f"bad value {t['log_dt_s']!r}: must be a whole multiple of "
-                            f"control_dt_s = {t['control_dt_s']!r}")
-    if t["robot"]["kind"] in _SIDE_EXAMPLES:
-        _validate_side_example(t)
-        return
-    r = t["robot"]
-    if r["n"] < 2:
-        raise ScenarioError("robot.n", f"bad value {r['n']!r}: a snake needs n >= 2 links")
-    from snake_mj.mjcf_builder import CONTACT_OPTIONS
-    from snake_mj.params import OFFSETS, WALL_LAWS
-    from snake_mj.schedules import SCHEDULES
-
-    if r["offset"] not in OFFSETS:
-        raise ScenarioError("robot.offset", f"bad value {r['offset']!r}: must be one of {OFFSETS}")
-    if r["contact"] not in CONTACT_OPTIONS:
-        raise ScenarioError("robot.contact", f"bad value {r['contact']!r}: must be one of {CONTACT_OPTIONS}")
-    f = t["friction"]
-    if f["schedule"] not in SCHEDULES:
-        raise ScenarioError("friction.schedule", f"bad value {f['schedule']!r}: must be one of {SCHEDULES}")
-    if f["wall"] not in WALL_LAWS:
-        raise ScenarioError("friction.wall", f"bad value {f['wall']!r}: must be one of {WALL_LAWS}")
-    a = t["analytic"]
-    if a["friction_law"] not in ("viscous", "coulomb"):
-        raise ScenarioError("analytic.friction_law", f"bad value {a['friction_law']!r}: 'viscous' or 'coulomb'")
-    if a["substeps"] != "auto" and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
-        raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: 'auto' or an integer >= 1")
-
-
-def _validate_side_example(t: dict[str, Any]) -> None:
-    """The side examples' arrays hold finite numbers; the rest is checked by their parameter
-    dataclasses when the scenario is built."""
-    for key, v in t["initial"].items():
-        if isinstance(v, list) and not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                           and math.isfinite(x) for x in v):
-            raise ScenarioError(f"initial.{key}", f"bad value {v!r}: must be finite numbers")
-    a = t.get("analytic", {})
-    if "substeps" in a and not (isinstance(a["substeps"], int) and a["substeps"] >= 1):
-        raise ScenarioError("analytic.substeps", f"bad value {a['substeps']!r}: an integer >= 1")
-
-
-__all__ = ["ENGINES", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults", "load",
+__all__ = ["ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX", "POSITION_MAX_M",
+           "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults", "load",
            "parse_override"]
