@@ -270,9 +270,18 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
         verdict = "ok" if g["passed"] else "MISS"
         if g["threshold"] is None:
             verdict = "reported"
+        if name in res.diverged:
+            verdict = "; ".join(f"{e}: {g[f'status_{e}']}" for e in ("mujoco", "analytic")
+                                if g[f"status_{e}"] != "completed")
         print(f"{name:<{width}}  " + "  ".join(f"{g[c]:>22.4g}" if g[c] is not None else f"{'null':>22}"
                                                for c in cols) + f"  {verdict}")
-    print(f"worst max_cm_gap_ratio {res.worst_max_cm_gap_ratio:.4g}; {res.wall_time_s:.0f} s; output: {out}")
+    worst = res.worst_max_cm_gap_ratio
+    print(f"worst max_cm_gap_ratio {'null' if worst is None else f'{worst:.4g}'}; {res.wall_time_s:.0f} s; "
+          f"output: {out}")
+    if res.diverged:  # as `run`: exit 3 with the reasons
+        return _fail("; ".join(f"{name} on {e}: {res.cases[name][f'status_{e}']}: {res.cases[name][f'reason_{e}']}"
+                               for name in res.diverged for e in ("mujoco", "analytic")
+                               if res.cases[name][f"status_{e}"] != "completed"), EXIT_DIVERGED)
     return EXIT_OK if res.passed else 1
 
 

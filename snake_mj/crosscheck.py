@@ -7,6 +7,10 @@ contact points match the MJCF contact geometry (the link CM for ``contact="point
 ``contact="capsule"``, whose two plane contacts sit at the segment ends); in the channel both
 engines have the same joint damping and the analytic wall law is ``"ratchet"`` (Coulomb with the
 book's slip-direction coefficient), which is what MuJoCo implements.
+
+A case whose run diverges or fails on either engine is a row of its own: ``status_mujoco`` /
+``status_analytic`` with their ``reason_*``, the gap numbers null, not passed; the command exits 3
+(as ``run`` does for a diverged run).
 """
 
 from __future__ import annotations
@@ -48,16 +52,21 @@ DEFAULT_CASES: tuple[Case, ...] = (
 )
 
 
-def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, np.ndarray]:
+def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, Any]:
+    """One engine's run of a case: its time series, wall time, status and reason."""
     from snake_mj.api import simulate
     from snake_mj.build import matched_assumptions
 
     scenario, overrides, engine, duration = args
     sc = matched_assumptions(load(scenario, overrides))
     res = simulate(sc, engine, duration)
-    if res.status != "completed":
-        raise RuntimeError(f"{scenario} {overrides} on {engine}: {res.reason}")
-    return {**res.timeseries, "_wall": np.array(res.wall_time_s)}
+    return {**res.timeseries, "_wall": np.array(res.wall_time_s), "_status": res.status, "_reason": res.reason}
+
+
+NULL_GAPS = ("distance_mujoco_m", "distance_analytic_m", "max_cm_gap_m", "final_cm_gap_m", "max_cm_gap_ratio",
+             "rms_head_angle_gap_rad", "rms_joint_angle_gap_rad", "mean_forward_speed_mujoco_mps",
+             "mean_forward_speed_analytic_mps", "forward_speed_ratio", "max_angle_gap_rad")
+"""The keys of :func:`gaps` (null in the row of a case that did not complete on both engines)."""
 
 
 def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, float]:
@@ -94,9 +103,11 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
 @dataclass
 class CrosscheckResult:
     cases: dict[str, dict[str, Any]] = field(default_factory=dict)
-    worst_max_cm_gap_ratio: float = 0.0
+    worst_max_cm_gap_ratio: float | None = 0.0
     wall_time_s: float = 0.0
     passed: bool = True
+    diverged: list[str] = field(default_factory=list)
+    """Cases that diverged or failed on an engine (their rows say which and why)."""
 
 
 def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None, out: Path | None = None,
@@ -116,27 +127,32 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
     res = CrosscheckResult()
     for i, c in enumerate(cases):
         ts_m, ts_a = series[2 * i], series[2 * i + 1]
-        g = gaps(ts_m, ts_a)
+        completed = ts_m["_status"] == ts_a["_status"] == "completed"
+        g: dict[str, Any] = gaps(ts_m, ts_a) if completed else dict.fromkeys(NULL_GAPS)
         g.update(scenario=c.scenario, overrides=list(c.overrides), threshold=c.threshold,
                  head_threshold=c.head_threshold, wall_time_mujoco_s=float(ts_m["_wall"]),
-                 wall_time_analytic_s=float(ts_a["_wall"]))
-        ok = (c.threshold is None or g["max_cm_gap_ratio"] <= c.threshold) and (
+                 wall_time_analytic_s=float(ts_a["_wall"]), status_mujoco=ts_m["_status"],
+                 reason_mujoco=ts_m["_reason"], status_analytic=ts_a["_status"], reason_analytic=ts_a["_reason"])
+        ok = completed and (c.threshold is None or g["max_cm_gap_ratio"] <= c.threshold) and (
             c.head_threshold is None or g["rms_head_angle_gap_rad"] <= c.head_threshold)
         g["passed"] = bool(ok)
         res.passed &= ok
         res.cases[c.name] = g
-        if out is not None:
+        if not completed:
+            res.diverged.append(c.name)
+        elif out is not None:
             from snake_mj.build import scene
             from snake_mj.figures import crosscheck_figures
 
             crosscheck_figures(c.name, ts_m, ts_a, out / "figures", scene(load(c.scenario, c.overrides)))
-    res.worst_max_cm_gap_ratio = max(c["max_cm_gap_ratio"] for c in res.cases.values())
+    ratios = [c["max_cm_gap_ratio"] for c in res.cases.values() if c["max_cm_gap_ratio"] is not None]
+    res.worst_max_cm_gap_ratio = max(ratios) if ratios else None
     res.wall_time_s = time.perf_counter() - t0
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         doc = {"cases": res.cases, "worst_max_cm_gap_ratio": res.worst_max_cm_gap_ratio,
                "passed": res.passed, "wall_time_s": res.wall_time_s,
-               "duration_s": duration_s}
+               "duration_s": duration_s, "diverged": res.diverged}
         (out / "crosscheck.json").write_text(json.dumps(doc, indent=2))
     return res
 

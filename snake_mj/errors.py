@@ -21,7 +21,11 @@ class ParameterError(ValueError):
     def __init__(self, field: str, value: object, reason: str) -> None:
         self.field = field
         self.value = value
+        self._args = (field, value, reason)
         super().__init__(f"{field} = {value!r}: {reason}")
+
+    def __reduce__(self):  # picklable (a process pool re-raises it in the parent)
+        return type(self), self._args
 
 
 class ScenarioError(ValueError):
@@ -29,7 +33,11 @@ class ScenarioError(ValueError):
 
     def __init__(self, key: str, message: str) -> None:
         self.key = key
+        self._args: tuple = (key, message)
         super().__init__(f"{key}: {message}")
+
+    def __reduce__(self):  # picklable (a process pool re-raises it in the parent)
+        return type(self), self._args
 
 
 class ControlPeriodError(ValueError):
@@ -38,11 +46,15 @@ class ControlPeriodError(ValueError):
     def __init__(self, control_dt: float, physics_dt: float) -> None:
         self.control_dt = control_dt
         self.physics_dt = physics_dt
+        self._args = (control_dt, physics_dt)
         ratio = control_dt / physics_dt if physics_dt > 0 else math.nan
         super().__init__(
             f"control_dt_s = {control_dt!r} is not a whole multiple of physics_dt_s = "
             f"{physics_dt!r} (ratio {ratio:.6g})"
         )
+
+    def __reduce__(self):  # picklable (a process pool re-raises it in the parent)
+        return type(self), self._args
 
 
 class SimulationDiverged(RuntimeError):
@@ -58,7 +70,11 @@ class SimulationDiverged(RuntimeError):
         self.time = time
         self.quantity = quantity
         self.value = value
+        self._args = (time, quantity, value)
         super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} = {value}")
+
+    def __reduce__(self):  # picklable (a process pool re-raises it in the parent)
+        return type(self), self._args
 
 
 class RenderUnavailable(RuntimeError):

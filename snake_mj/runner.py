@@ -52,7 +52,11 @@ class ControllerFailed(RuntimeError):
 
     def __init__(self, time: float, controller: str, reason: str) -> None:
         self.time = time
+        self._args = (time, controller, reason)
         super().__init__(f"controller {controller!r} failed at t = {time:.4f} s: {reason}")
+
+    def __reduce__(self):  # picklable (a process pool re-raises it in the parent)
+        return type(self), self._args
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,7 @@ class SeriesTooLarge(ScenarioError):
             f"{row_bytes} B), more than the {format_bytes(free_bytes)} free on {where} where long runs spill "
             f"({SPILL_DIR_ENV}); raise log_dt_s or shorten duration_s / --duration{context}")
         self.bytes = need
+        self._args = (samples, row_bytes, free_bytes, where, context)
 
 
 def format_bytes(n: float) -> str:

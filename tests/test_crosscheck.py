@@ -73,3 +73,21 @@ def test_gaps_of_a_robot_without_joints_or_forward_speed() -> None:
     assert g["max_cm_gap_m"] == pytest.approx(0.01)
     assert g["rms_head_angle_gap_rad"] == pytest.approx(0.1) and g["max_angle_gap_rad"] == pytest.approx(0.1)
     assert g["forward_speed_ratio"] is None and g["rms_joint_angle_gap_rad"] is None
+
+
+def test_a_case_that_diverges_on_one_engine_is_a_row_and_exits_3(tmp_path: Path, capsys) -> None:
+    """Through the process pool: the analytic run of a nearly inertia-free snake diverges in
+    2 ms (its RK4 substeps follow the friction, not the joint PD), MuJoCo's completes."""
+    from snake_mj.scenarios import load
+
+    path = tmp_path / "stiff.toml"
+    path.write_text(load("gait", ["robot.inertia_kgm2=1e-6", "duration_s=0.3"]).to_toml())
+    rc = main(["crosscheck", str(path), "--workers", "2", "--out", str(tmp_path / "out")])
+    out, err = capsys.readouterr()
+    assert rc == 3 and "Traceback" not in err
+    assert "stiff on analytic: diverged: simulation diverged at t = 0.0020 s" in err
+    assert "analytic: diverged" in out
+    row = json.loads((tmp_path / "out" / "crosscheck.json").read_text())["cases"]["stiff"]
+    assert row["status_mujoco"] == "completed" and row["reason_mujoco"] == ""
+    assert row["status_analytic"] == "diverged" and "state[0] = nan" in row["reason_analytic"]
+    assert row["passed"] is False and row["max_cm_gap_ratio"] is None
