@@ -205,6 +205,17 @@ def require(name: str, ok: bool, value: Any, rule: str) -> None:
         raise ValueError(f"controller.{name} = {value!r}: {rule}")
 
 
+def require_signs(params: Any, positive: tuple[str, ...] = (), nonnegative: tuple[str, ...] = ()) -> None:
+    """:func:`require` each named field of ``params`` > 0 (``positive``: gains the error dynamics
+    need positive, a Hurwitz polynomial) or >= 0 (``nonnegative``: rates, nominal coefficients)."""
+    for name in positive:
+        v = getattr(params, name)
+        require(name, v > 0, v, "must be > 0")
+    for name in nonnegative:
+        v = getattr(params, name)
+        require(name, v >= 0, v, "must be >= 0")
+
+
 F2_FORMS = ("manifold", "state")
 """How f2 = v̇_t (book eq. 1.37) is evaluated: on the VHC manifold or from the state."""
 

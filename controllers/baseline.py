@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, require)
+                              Measurement, ReferenceVector, require, require_signs)
 from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
                               velocity_law)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
@@ -61,6 +61,9 @@ class BaselineParams:
         if self.nominal_law not in ("viscous", "coulomb"):
             raise ValueError(f"controller.nominal_law = {self.nominal_law!r}: must be 'viscous' or 'coulomb'")
         HeadingGains(self.eps, self.kn, self.k1, self.k2)  # validates ε > 0
+        # Hurwitz error dynamics (eqs. 1.31, 1.40, 1.45) and a nominal friction of the right sign
+        require_signs(self, positive=("KP", "KD", "kn", "k1", "k2", "Kz", "Klam"),
+                      nonnegative=("nominal_ct", "nominal_cn"))
 
     @property
     def heading(self) -> HeadingGains:

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller, Measurement,
-                              require)
+                              require, require_signs)
 from controllers.baseline import FusedC1, c1_step
 from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains
 from snake_mj.analytic import ChannelModel, Serpenoid
@@ -62,6 +62,7 @@ class ChannelBaselineParams:
 
     def __post_init__(self) -> None:
         HeadingGains(self.eps, self.kN, self.k1, self.k2)  # validates ε > 0
+        require_signs(self, positive=("KP", "KD", "kN", "k1", "k2", "kz", "klam"))  # Hurwitz error dynamics
         for k in NOMINAL_KEYS:
             v = getattr(self, k)
             require(k, v == "auto" or (isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0), v,

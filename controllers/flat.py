@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, Signal, require)
+                              Measurement, ReferenceVector, Signal, require, require_signs)
 from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
@@ -88,6 +88,10 @@ class FlatParams(_FlatGains):
 
     nominal_ct: float = 0.5
     nominal_cn: float = 3.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require_signs(self, nonnegative=("nominal_ct", "nominal_cn"))
 
 
 def _check_arc(p) -> None:

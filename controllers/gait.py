@@ -17,11 +17,13 @@ warns when the bound is broken.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, ControlOutput, Controller, Measurement, Signal, warn
+from controllers.base import (ControlContext, ControlOutput, Controller, Measurement, Signal, require, require_signs,
+                              warn)
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.params import GroundFriction
@@ -58,6 +60,9 @@ class GaitControllerParams:
             raise ValueError(f"controller.torque_mode = {self.torque_mode!r}: must be 'pd' or 'computed'")
         if self.ramp_s < 0:
             raise ValueError(f"controller.ramp_s = {self.ramp_s!r}: must be >= 0")
+        require_signs(self, positive=("kp_t", "kp", "kd"), nonnegative=("kd_t", "nominal_ct", "nominal_cn"))
+        require("offset_rad", abs(self.offset_rad) <= math.pi / 2, self.offset_rad,
+                "must lie in [-π/2, π/2] (a joint angle; beyond it neighbouring links fold)")
 
 
 class GaitController(Controller):

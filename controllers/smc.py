@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, Signal, require)
+                              Measurement, Signal, require, require_signs)
 from controllers.baseline import f2_of
 from controllers.laws import BodyShapeGains, body_shape_law
 from snake_mj.analytic import PlanarModel, Serpenoid
@@ -62,6 +62,7 @@ class _SlidingParams:
 
     def __post_init__(self) -> None:
         require("boundary_layer", self.boundary_layer >= 0, self.boundary_layer, "must be >= 0 (0: sign)")
+        require_signs(self, positive=("KP", "KD", "Kn", "Kv"), nonnegative=("nominal_ct", "nominal_cn"))
         require("f2_form", self.f2_form in F2_FORMS, self.f2_form, "must be 'manifold' or 'state'")
 
 

@@ -49,7 +49,7 @@ import numpy as np
 from numba.extending import overload, register_jitable
 
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, ControlOutput, Controller,
-                              Measurement, ReferenceVector, Signal, require, warn)
+                              Measurement, ReferenceVector, Signal, require, require_signs, warn)
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import constraint_kernel, prepare
 from snake_mj.analytic.kernels import kernels
@@ -100,6 +100,7 @@ class TDCParams:
         require("KP", self.KP > 0, self.KP, "must be > 0")
         require("KD", self.KD > 0, self.KD, "must be > 0")
         require("K", self.K > 0, self.K, "must be > 0 (ε_σ = σ̇ + K σ)")
+        require_signs(self, positive=("Kn", "Kv"))  # the surface slopes
         require("Mbar", _matrix_ok(self.Mbar), self.Mbar, "must be a number, a list or a matrix of finite numbers")
         if isinstance(self.Mbar, (int, float)):
             require("Mbar", self.Mbar > 0, self.Mbar, "M̄_h must be positive definite")
