@@ -259,6 +259,8 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     from snake_mj import crosscheck
 
     _duration(args)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be >= 1")
     out = Path(args.out or "runs/crosscheck")
     cases = crosscheck.cases_for(args.scenario)
     res = crosscheck.run(cases, args.duration, out, workers=args.workers)
@@ -307,13 +309,17 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     render.check_backend()
     size = _parse_size(args.size)
+    try:  # the flags checked before a scenario is simulated
+        render.check_options(args.fps, args.speed)
+    except ValueError as e:
+        raise InputError(str(e)) from None
     target = Path(args.target)
     if (target / "metrics.json").exists():
         run_dir = target
     else:  # a scenario: run it first
         from snake_mj.scenarios import load
 
-        overrides = [f"duration_s={args.duration!r}"] if args.duration else []
+        overrides = [f"duration_s={args.duration!r}"] if _duration(args) is not None else []
         sc = load(args.target, overrides)
         run_dir = api.default_out_dir(sc, args.engine)
         res = api.simulate(sc, args.engine)

@@ -33,6 +33,19 @@ MAX_AUTO_VIDEO_S = 60.0
 """With ``speed=None`` a run plays back in real time unless it would last longer than this."""
 
 
+MAX_FPS = 240.0
+"""Highest frame rate of a video (frames per second of playback)."""
+
+
+def check_options(fps: float, speed: float | None) -> None:
+    """``--fps`` in (0, :data:`MAX_FPS`] and ``--speed`` (None: automatic) a positive finite number;
+    ValueError naming the flag otherwise."""
+    if not (0 < fps <= MAX_FPS):
+        raise ValueError(f"--fps {fps!r}: must lie in (0, {MAX_FPS:g}] frames per second")
+    if speed is not None and not (0 < speed < math.inf):
+        raise ValueError(f"--speed {speed!r}: must be a positive finite speed-up")
+
+
 def auto_speed(duration_s: float) -> float:
     """Playback speed-up so that a video lasts at most ``MAX_AUTO_VIDEO_S`` (≥ 1: real time)."""
     return max(1.0, duration_s / MAX_AUTO_VIDEO_S)
@@ -172,9 +185,8 @@ def render_timeseries(sc: Scenario, ts: dict[str, np.ndarray], out: Path, fps: f
     """Render the logged run ``ts`` (and a ghost run) to an H.264 MP4 at ``out``."""
     import imageio_ffmpeg
 
+    check_options(fps, speed)
     speed = auto_speed(float(ts["t"][-1])) if speed is None else speed
-    if not (fps > 0) or not (speed > 0):
-        raise ValueError(f"fps = {fps!r}, speed = {speed!r}: both must be positive")
     rend = SceneRenderer(sc, size, camera, ghost=ghost is not None)
     t = ts["t"]
     T = float(t[-1])
