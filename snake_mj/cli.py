@@ -307,12 +307,12 @@ def _parse_size(text: str) -> tuple[int, int]:
 def cmd_render(args: argparse.Namespace) -> int:
     from snake_mj import api, render
 
-    render.check_backend()
     size = _parse_size(args.size)
-    try:  # the flags checked before a scenario is simulated
-        render.check_options(args.fps, args.speed)
+    try:  # the flags checked before the backend and before a scenario is simulated
+        render.check_options(args.fps, args.speed, size)
     except ValueError as e:
         raise InputError(str(e)) from None
+    render.check_backend()
     target = Path(args.target)
     if (target / "metrics.json").exists():
         run_dir = target

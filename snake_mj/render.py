@@ -37,9 +37,17 @@ MAX_FPS = 240.0
 """Highest frame rate of a video (frames per second of playback)."""
 
 
-def check_options(fps: float, speed: float | None) -> None:
-    """``--fps`` in (0, :data:`MAX_FPS`] and ``--speed`` (None: automatic) a positive finite number;
-    ValueError naming the flag otherwise."""
+def check_size(size: tuple[int, int]) -> None:
+    """``--size``: even width and height, 16-1920 by 16-1080 (ValueError naming the flag)."""
+    w, h = size
+    if w % 2 or h % 2 or w < 16 or h < 16 or w > 1920 or h > 1080:
+        raise ValueError(f"--size {w}x{h}: width and height must be even, 16-1920 by 16-1080")
+
+
+def check_options(fps: float, speed: float | None, size: tuple[int, int] = (640, 480)) -> None:
+    """``--fps`` in (0, :data:`MAX_FPS`], ``--speed`` (None: automatic) a positive finite number
+    and ``--size`` (:func:`check_size`); ValueError naming the flag otherwise."""
+    check_size(size)
     if not (0 < fps <= MAX_FPS):
         raise ValueError(f"--fps {fps!r}: must lie in (0, {MAX_FPS:g}] frames per second")
     if speed is not None and not (0 < speed < math.inf):
@@ -125,9 +133,8 @@ class SceneRenderer:
         if camera not in names:
             raise RenderUnavailable(f"camera {camera!r} not in the model (cameras: {names})")
         self.camera = camera
+        check_size(size)
         w, h = size
-        if w % 2 or h % 2 or w < 16 or h < 16 or w > 1920 or h > 1080:
-            raise ValueError(f"--size {w}x{h}: width and height must be even, 16-1920 by 16-1080")
         try:
             self.renderer = mujoco.Renderer(self.model, height=h, width=w)
         except Exception as e:  # no usable GL context
