@@ -22,6 +22,7 @@ import numpy as np
 from snake_mj.errors import ScenarioError
 from snake_mj.runner import RunResult
 from snake_mj.scenarios import Scenario
+from snake_mj.series import save_npz
 
 
 @dataclass
@@ -64,7 +65,7 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None
     info = res.info
     m["scenario_file"] = info.get("scenario_file", "")
     m["scene"] = info.get("scene", {})
-    np.savez_compressed(out_dir / "timeseries.npz", **res.timeseries)
+    save_npz(out_dir / "timeseries.npz", res.timeseries)  # a spilled run's a block at a time
     (out_dir / "scenario.toml").write_text(m["scenario_file"])
     meta = {**m["scene"], "engine": res.engine}
     if res.timeseries.get("t", np.zeros(0)).size:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -81,7 +82,8 @@ class RunResult:
     """Everything a run produced (before it is written to disk).
 
     Attributes:
-        timeseries: arrays sampled every ``log_dt_s`` (see :class:`Recorder`).
+        timeseries: arrays sampled every ``log_dt_s`` by name (see :class:`Recorder`; a long run's
+            are a :class:`snake_mj.series.SpilledSeries`).
         totals: control-rate accumulators (energy, saturation, max torque, health extremes).
         status: ``"completed"``, ``"diverged"`` or ``"failed"``.
         reason: one-line reason ("" when completed).
@@ -94,7 +96,7 @@ class RunResult:
         info: labels of the run from the builder (scenario name, engine, controller, seed, ...).
     """
 
-    timeseries: dict[str, np.ndarray]
+    timeseries: Mapping[str, np.ndarray]
     totals: dict[str, float]
     status: str
     reason: str
@@ -137,7 +139,7 @@ class Recorder:
         self._rows = self._cap  # rows of the block in RAM (the whole run unless it spills)
         self._base = 0  # index of the block's first row
         self._spill: series.SpillFiles | None = None
-        self._done: dict[str, np.ndarray] | None = None
+        self._done: series.SpilledSeries | None = None
 
     @property
     def spilled(self) -> bool:
@@ -187,14 +189,15 @@ class Recorder:
             col[i] = v
         self._count += 1
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def arrays(self) -> Mapping[str, np.ndarray]:
+        """The recorded series: arrays in RAM, or a :class:`snake_mj.series.SpilledSeries`."""
         if self._spill is None:
             return {k: a[: self._count] for k, a in self._cols.items()}
-        if self._done is None:  # the last block to disk, then the whole series mapped
+        if self._done is None:  # the last block to disk; the RAM block goes
             for k, a in self._cols.items():
                 self._spill.write(k, self._base, a[: self._count - self._base])
             self._cols = {}
-            self._done = self._spill.arrays(self._count)
+            self._done = self._spill.series(self._count)
         return self._done
 
 

@@ -4,27 +4,31 @@ the decimation of long series for figures and recordings.
 A run's logged series are held in RAM while they fit :data:`RAM_BYTES`; a longer run keeps one
 block of that size in RAM and writes each full block to one ``.npy`` file per signal
 (:class:`SpillFiles`, in :func:`spill_dir`), so that its memory stays bounded whatever the
-duration. The finished series of a spilled run are read-only memory maps of those files; the
-files are unlinked as soon as they are mapped (the data lives until the last map is closed, and
-nothing is left on disk after the process ends). Before the first sample is stored the whole
-series' size is known (the first row's widths times the planned sample count): a run whose
-series would not fit in RAM nor on the spill disk is refused with the number of bytes
-(:class:`SeriesTooLarge`, exit 2).
+duration. The finished series of a spilled run are a :class:`SpilledSeries`: a mapping whose
+every access maps the signal's file afresh (a read-only memory map), so that the pages a reader
+touched leave the process with the array it drops; the files are deleted when the mapping is
+freed. Before the first sample is stored the whole series' size is known (the first row's widths
+times the planned sample count): a run whose series would fit neither in RAM nor on the spill
+disk is refused with the number of bytes (:class:`SeriesTooLarge`, exit 2).
 
-Code that reads a whole series works on row blocks of :data:`CHUNK_ROWS` (:func:`row_norm`), so a
-memory-mapped series is never copied whole; a series of at most that many rows is processed in
-one block, exactly as before blocks existed. Figures and recordings draw at most
-:data:`PLOT_MAX_SAMPLES` samples of a series (:func:`envelope_index`, :func:`stride_index`).
+Code that reads a whole vector series works on row blocks of :data:`CHUNK_ROWS`
+(:func:`row_norm`, :func:`save_npz`) and lets each block's pages go (:func:`drop_pages`); a series
+of at most that many rows is processed in one block, exactly as before blocks existed. Figures and
+recordings draw at most :data:`PLOT_MAX_SAMPLES` samples of a series (:func:`envelope_index`,
+:func:`stride_index`).
 """
 
 from __future__ import annotations
 
 import math
+import mmap
 import os
 import shutil
 import tempfile
+import weakref
+import zipfile
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -130,12 +134,57 @@ class SpillFiles:
             f.seek(offset + start * row)
             f.write(memoryview(np.ascontiguousarray(rows, dtype=np.float64)).cast("B"))
 
-    def arrays(self, count: int) -> dict[str, np.ndarray]:
-        """The first ``count`` rows of every signal as read-only memory maps; the files are
-        unlinked (their data stays mapped until the arrays are freed)."""
-        out = {name: np.load(path, mmap_mode="r")[:count] for name, (path, _, _) in self._files.items()}
-        shutil.rmtree(self.folder, ignore_errors=True)
-        return out
+    def series(self, count: int) -> SpilledSeries:
+        """The first ``count`` rows of every signal (the files now belong to the result)."""
+        return SpilledSeries({name: path for name, (path, _, _) in self._files.items()}, count, self.folder)
+
+
+class SpilledSeries(Mapping):
+    """The time series of a spilled run, by signal name: each access is a read-only memory map of
+    the first ``count`` rows of the signal's file, mapped afresh (the pages read leave the
+    process with the array). The folder is deleted when this mapping is freed; a copy pickles as
+    a plain dict of arrays (a process pool sends the data itself)."""
+
+    def __init__(self, files: dict[str, Path], count: int, folder: Path) -> None:
+        self._files, self._count = files, count
+        self._cleanup = weakref.finalize(self, shutil.rmtree, folder, True)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return np.load(self._files[name], mmap_mode="r")[: self._count]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._files)
+
+    def __len__(self) -> int:
+        return len(self._files)
+
+    def __reduce__(self):
+        return dict, ({k: np.array(v) for k, v in self.items()},)
+
+
+def drop_pages(a: np.ndarray) -> None:
+    """Let the resident pages of a memory-mapped array go (they stay in the page cache); a no-op
+    for an array in RAM. Reading a whole spilled series otherwise keeps all of it in the process."""
+    mm = getattr(a, "_mmap", None)  # numpy's memmap keeps its mmap here
+    if isinstance(mm, mmap.mmap) and hasattr(mmap, "MADV_DONTNEED"):
+        mm.madvise(mmap.MADV_DONTNEED)
+
+
+def save_npz(path: Path, ts: Mapping) -> None:
+    """``np.savez_compressed(path, **ts)``; a :class:`SpilledSeries` is written a block of rows at
+    a time (the same arrays in the file, never all of a signal in memory)."""
+    if not isinstance(ts, SpilledSeries):
+        np.savez_compressed(path, **ts)
+        return
+    fmt = np.lib.format
+    with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+        for name in ts:
+            a = ts[name]
+            with zf.open(name + ".npy", "w", force_zip64=True) as f:
+                fmt.write_array_header_1_0(f, fmt.header_data_from_array_1_0(a))
+                for s in row_blocks(len(a)):
+                    f.write(memoryview(np.ascontiguousarray(a[s])).cast("B"))
+                    drop_pages(a)
 
 
 def row_blocks(rows: int) -> Iterator[slice]:
@@ -148,21 +197,27 @@ def row_norm(a: np.ndarray, nan_to_zero: bool = False) -> np.ndarray:
     """‖a[i]‖ of each row of a 2-D series, a block of rows at a time (``nan_to_zero``: NaN entries
     count as 0, as ``np.nan_to_num`` does)."""
     if len(a) <= CHUNK_ROWS:
-        return np.linalg.norm(np.nan_to_num(a) if nan_to_zero else a, axis=1)
+        out = np.linalg.norm(np.nan_to_num(a) if nan_to_zero else a, axis=1)
+        drop_pages(a)
+        return out
     out = np.empty(len(a))
     for s in row_blocks(len(a)):
         block = np.asarray(a[s])
         out[s] = np.linalg.norm(np.nan_to_num(block) if nan_to_zero else block, axis=1)
+        drop_pages(a)
     return out
 
 
 def rows_finite(a: np.ndarray) -> np.ndarray:
     """Whether every entry of each row is finite, a block of rows at a time."""
     if len(a) <= CHUNK_ROWS:
-        return np.all(np.isfinite(a), axis=1)
+        out = np.all(np.isfinite(a), axis=1)
+        drop_pages(a)
+        return out
     out = np.empty(len(a), bool)
     for s in row_blocks(len(a)):
         out[s] = np.all(np.isfinite(a[s]), axis=1)
+        drop_pages(a)
     return out
 
 
@@ -198,5 +253,5 @@ def envelope_index(y: np.ndarray, max_samples: int = PLOT_MAX_SAMPLES) -> np.nda
 
 
 __all__ = ["CHUNK_ROWS", "PLOT_MAX_SAMPLES", "RAM_BYTES", "SPILL_DIR_ENV", "SeriesTooLarge", "SpillFiles",
-           "envelope_index", "format_bytes", "ram_budget", "row_blocks", "row_norm", "rows_finite", "spill_dir",
-           "stride_index"]
+           "SpilledSeries", "drop_pages", "envelope_index", "format_bytes", "ram_budget", "row_blocks", "row_norm",
+           "rows_finite", "save_npz", "spill_dir", "stride_index"]

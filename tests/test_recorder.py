@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import gc
 import json
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -41,13 +43,19 @@ def test_spilled_series_equal_the_ram_ones(tmp_path: Path, monkeypatch, rng) -> 
     spill = _record(rows, 45, ram_bytes=3 * 48)  # blocks of 3 rows of 6 floats
     assert not ram.spilled and spill.spilled
     a, b = ram.arrays(), spill.arrays()
-    assert isinstance(b["t"], np.memmap) and not isinstance(a["t"], np.memmap)
-    assert a.keys() == b.keys()
+    assert isinstance(b, series.SpilledSeries) and isinstance(b["t"], np.memmap)
+    assert list(a) == list(b)
     for k in a:
         assert a[k].shape == b[k].shape and np.array_equal(a[k], b[k], equal_nan=True), k
     assert np.isnan(b["late"][:7]).all() and np.isnan(b["p"][3]).all()
-    assert list(tmp_path.iterdir()) == []  # the files are unlinked once mapped
     assert spill.arrays() is b
+    copy = pickle.loads(pickle.dumps(b))  # through a process pool: the data itself
+    assert type(copy) is dict and all(np.array_equal(copy[k], a[k], equal_nan=True) for k in a)
+    kept = b["theta"]
+    del b, spill
+    gc.collect()
+    assert list(tmp_path.iterdir()) == []  # the files go with the series
+    assert np.array_equal(kept, a["theta"])  # an array still mapped stays readable
 
 
 def test_a_series_larger_than_the_disk_is_refused_before_storing(monkeypatch, tmp_path: Path) -> None:
@@ -64,8 +72,9 @@ def test_a_spilled_run_equals_the_unspilled_run_and_writes_the_same_files(tmp_pa
     ref = api.write_run(api.simulate(sc, "analytic"), tmp_path / "ram", rrd=False)
     monkeypatch.setenv("SNAKE_MJ_RECORDER_RAM_BYTES", "20000")  # about 35 rows a block: the run spills 4 times
     monkeypatch.setenv(series.SPILL_DIR_ENV, str(tmp_path / "spill"))
+    monkeypatch.setattr(series, "CHUNK_ROWS", 16)  # the row-block readers and the npz writer in blocks too
     res = api.simulate(sc, "analytic")
-    assert isinstance(res.timeseries["theta"], np.memmap)
+    assert isinstance(res.timeseries, series.SpilledSeries)
     out = api.write_run(res, tmp_path / "disk", rrd=False)
     for k, v in ref.result.timeseries.items():
         assert np.array_equal(v, res.timeseries[k], equal_nan=True), k
