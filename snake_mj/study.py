@@ -73,7 +73,7 @@ def load_study(name_or_path: str) -> Study:
             raise ScenarioError("study", f"{name_or_path!r}: no such study (studies: {study_names()})")
     try:
         d = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise ScenarioError(str(path), str(e)) from None
     for k in d:
         if k not in _STUDY_KEYS:

@@ -257,7 +257,10 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
     """
     path = Path(name_or_path)
     if path.suffix == ".toml" and path.exists():
-        text, source = path.read_text(), str(path)
+        try:
+            text, source = path.read_text(), str(path)
+        except (OSError, UnicodeDecodeError) as e:  # a folder, an unreadable or a binary file
+            raise ScenarioError(str(path), f"cannot be read as a scenario file: {e}") from None
     elif (catalog_dir() / f"{name_or_path}.toml").exists():
         text, source = (catalog_dir() / f"{name_or_path}.toml").read_text(), f"catalog:{name_or_path}"
     else:
