@@ -254,8 +254,10 @@ FLOAT_FLAGS = [(["run", "gait", "--engine", "analytic"], "--duration"),
                (["render", "gait"], "--fps"), (["render", "gait"], "--speed")]
 INT_FLAGS = [(["run", "gait", "--engine", "analytic", "--duration", "0.1"], "--seed"),
              (["study", "ch2", "--engine", "analytic"], "--jobs"),
-             (["leaderboard", "--engine", "analytic"], "--seeds"), (["leaderboard", "--engine", "analytic"], "--workers"),
-             (["sweep", "gait", "--engine", "analytic"], "--seeds"), (["sweep", "gait", "--engine", "analytic"], "--workers"),
+             (["leaderboard", "--engine", "analytic"], "--seeds"),
+             (["leaderboard", "--engine", "analytic"], "--workers"),
+             (["sweep", "gait", "--engine", "analytic"], "--seeds"),
+             (["sweep", "gait", "--engine", "analytic"], "--workers"),
              (["sweep", "gait", "--engine", "analytic", "--random", "friction.ct=0:1"], "--samples"),
              (["crosscheck", "gait"], "--workers"), (["compile", "gait"], "--workers")]
 

@@ -23,9 +23,10 @@ N_LINKS_MAX = 200
 """Largest ``robot.n`` (one range for both engines, so that a scenario runs on either). MuJoCo:
 dm_control's MJCF writer recurses once per nested link body and passes Python's recursion limit
 at n ≈ 490; well before that the model is slow to make and to step (measured on a shared 2-core
-machine: MJCF text and compile 1.4 s at n = 200, 4.6 s at 400; a control step of C1 about 9 ms
-at n = 100 and 39 ms at n = 200, so a 300 s run takes 3 h at n = 200). The analytic model keeps
-n × n constraint matrices (0.65 ms a step at n = 200; n = 10⁵ would need 75 GiB)."""
+machine: building, writing and compiling the MJCF 1.5 s at n = 200, 5 s at 400; a control step of
+C1 about 9 ms at n = 100 and 39 ms at n = 200, so a 300 s run takes 3 h at n = 200). The analytic
+model keeps n × n constraint matrices (C1 0.65 ms a step at n = 200; n = 10⁵ would need 75 GiB
+for one of them)."""
 PHYSICS_STEPS_MAX = 1000
 """Most physics steps per control period (control_dt_s / physics_dt_s): 1 µs MuJoCo steps at the
 1 ms control period; finer steps only make a run slower (the catalog uses 1)."""
@@ -148,13 +149,14 @@ def _validate(t: dict[str, Any], side_example: bool = False) -> None:
         _validate_side_example(t)
         return
     r = t["robot"]
-    _integer("robot.n", r["n"], 2, N_LINKS_MAX, "a snake needs 2 links; N_LINKS_MAX in snake_mj/scenarios says "
-             "why no more")
+    _integer("robot.n", r["n"], 2, N_LINKS_MAX, "a snake has at least 2 links; N_LINKS_MAX in "
+             "snake_mj/scenarios/validation.py gives the reason for the most")
     if r["radius_m"] >= r["link_length_m"] / 2:
         raise ScenarioError("robot.radius_m", f"bad value {r['radius_m']!r}: must be smaller than half the link "
                             f"length {r['link_length_m'] / 2:g} m (the capsule's end caps)")
+    where = _Range(-POSITION_MAX_M, POSITION_MAX_M, why="POSITION_MAX_M in snake_mj/scenarios/validation.py")
     for i, x in enumerate(t["initial"]["p_m"]):
-        _Range(-POSITION_MAX_M, POSITION_MAX_M, why="POSITION_MAX_M in snake_mj/scenarios").check(f"initial.p_m[{i}]", x)
+        where.check(f"initial.p_m[{i}]", x)
     from snake_mj.mjcf_builder import CONTACT_OPTIONS
     from snake_mj.params import OFFSETS, WALL_LAWS
     from snake_mj.schedules import SCHEDULES
