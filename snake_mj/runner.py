@@ -116,9 +116,9 @@ class RunResult:
 class Recorder:
     """Logged samples in arrays preallocated for the whole run while they fit the RAM budget
     (:func:`snake_mj.series.ram_budget`); a longer run holds one block of rows in RAM and spills
-    each full block to disk (:class:`snake_mj.series.SpillFiles`), and :meth:`arrays` returns
-    read-only memory maps. The size is decided at the first row (its widths times ``capacity``):
-    a series that fits neither in RAM nor on the spill disk raises
+    each full block to disk (:class:`snake_mj.series.SpillFiles`), and :meth:`arrays` returns a
+    :class:`snake_mj.series.SpilledSeries`. The size is decided at the first row (its widths
+    times ``capacity``): a series that fits neither in RAM nor on the spill disk raises
     :class:`snake_mj.series.SeriesTooLarge` before anything is stored.
 
     A signal first seen late is NaN before; a signal missing from a row is NaN there.

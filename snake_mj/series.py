@@ -112,6 +112,7 @@ class SpillFiles:
             raise SeriesTooLarge(capacity, row_bytes, free, root, context)
         self.capacity = capacity
         self.folder = Path(tempfile.mkdtemp(prefix="snake_mj-series-", dir=root))
+        self._cleanup = weakref.finalize(self, shutil.rmtree, self.folder, True)  # a run that raised
         self._files: dict[str, tuple[Path, int, int]] = {}  # name → (path, data offset, bytes per row)
 
     def add(self, name: str, shape: tuple[int, ...], rows_before: int) -> None:
@@ -136,7 +137,9 @@ class SpillFiles:
 
     def series(self, count: int) -> SpilledSeries:
         """The first ``count`` rows of every signal (the files now belong to the result)."""
-        return SpilledSeries({name: path for name, (path, _, _) in self._files.items()}, count, self.folder)
+        out = SpilledSeries({name: path for name, (path, _, _) in self._files.items()}, count, self.folder)
+        self._cleanup.detach()
+        return out
 
 
 class SpilledSeries(Mapping):

@@ -117,3 +117,13 @@ def test_decimation_keeps_the_extremes_and_bounds_the_points(rng) -> None:
     assert series.envelope_index(y[:1000], max_samples=1000) == slice(None)
     s = series.stride_index(100_001, 1000)
     assert len(s) <= 1002 and s[-1] == 100_000 and series.stride_index(999, 1000) == slice(None)
+
+
+def test_the_spill_folder_goes_with_a_run_that_raised(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv(series.SPILL_DIR_ENV, str(tmp_path))
+    rec = Recorder(100, ram_bytes=64)
+    rec.add({"t": 0.0, "x": np.zeros(3)})
+    assert rec.spilled and len(list(tmp_path.iterdir())) == 1
+    del rec
+    gc.collect()
+    assert list(tmp_path.iterdir()) == []
