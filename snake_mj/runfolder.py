@@ -13,6 +13,7 @@ import hashlib
 import json
 import tomllib
 import uuid
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -90,10 +91,13 @@ def read_run(run_dir: Path) -> RunFolder:
     mpath, tpath = run_dir / "metrics.json", run_dir / "timeseries.npz"
     if not mpath.exists() or not tpath.exists():
         raise ScenarioError(str(run_dir), "not a run folder (metrics.json and timeseries.npz expected)")
-    with np.load(tpath) as z:
-        ts = {k: z[k] for k in z.files}
-    m = json.loads(mpath.read_text())
-    sc = Scenario(tomllib.loads(m["scenario_file"]), str(run_dir))
+    try:  # a folder of another program, a truncated or hand-edited file
+        with np.load(tpath) as z:
+            ts = {k: z[k] for k in z.files}
+        m = json.loads(mpath.read_text())
+        sc = Scenario(tomllib.loads(m["scenario_file"]), str(run_dir))
+    except (OSError, ValueError, EOFError, KeyError, TypeError, zipfile.BadZipFile) as e:
+        raise ScenarioError(str(run_dir), f"not a readable run folder ({type(e).__name__}: {e})") from None
     return RunFolder(run_dir, m, ts, sc)
 
 

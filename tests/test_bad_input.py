@@ -332,3 +332,19 @@ def test_a_scenario_path_that_cannot_be_read_exits_2(kind, tmp_path: Path) -> No
         path.write_text("= 1")
     rc, err = cli(["run", str(path), "--engine", "analytic", "--duration", "0.1", "--out", str(tmp_path / "r")])
     assert_refused(rc, err, path.name, kind)
+
+
+@pytest.mark.parametrize("metrics,npz", [("{}", None), ("not json", None), ('{"scenario_file": "= ["}', None),
+                                         ('{"scenario_file": ""}', b"not a zip")])
+def test_an_unreadable_run_folder_exits_2(metrics, npz, tmp_path: Path) -> None:
+    import numpy as np
+
+    for d in ("a", "b"):
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "metrics.json").write_text(metrics)
+        if npz is None:
+            np.savez(tmp_path / d / "timeseries.npz", t=np.zeros(3))
+        else:
+            (tmp_path / d / "timeseries.npz").write_bytes(npz)
+    rc, err = cli(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "c")])
+    assert_refused(rc, err, "not a readable run folder", metrics)
