@@ -67,6 +67,7 @@ class _Range:
             raise ScenarioError(key, f"bad value {v!r}: {rule}" + (f" ({self.why})" if self.why else ""))
 
 
+_BODY = "a link's size: beyond it MuJoCo refuses the body or the model's products overflow"
 _POSITIVE = _Range(0.0, lo_open=True)
 _NONNEGATIVE = _Range(0.0)
 _RANGES: dict[str, _Range] = {
@@ -82,7 +83,8 @@ _RANGES: dict[str, _Range] = {
     "friction.resample_s": _POSITIVE,
     "analytic.eps_v": _Range(0.0, 1.0, lo_open=True, why="the slip speed below which the Coulomb law is "
                              "linear; above the snake's speeds the law is no longer Coulomb"),
-    "robot.mass_kg": _POSITIVE, "robot.link_length_m": _POSITIVE, "robot.inertia_kgm2": _POSITIVE,
+    "robot.mass_kg": _Range(1e-4, 1e4, why=_BODY), "robot.link_length_m": _Range(1e-3, 1e2, why=_BODY),
+    "robot.inertia_kgm2": _Range(1e-10, 1e4, why=_BODY),
     "robot.torque_limit_nm": _Range(0.0, lo_open=True, inf_ok=True, why="inf: no limit"),
     "robot.radius_m": _POSITIVE,
 }
