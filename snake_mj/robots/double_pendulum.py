@@ -43,7 +43,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from controllers.base import Signal
-from snake_mj.errors import ParameterError
+from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold
 from snake_mj.params import _positive
 from snake_mj.plant_base import Plant
@@ -165,8 +165,12 @@ class AnalyticDoublePendulumPlant(Plant):
     def step(self, tau: np.ndarray) -> np.ndarray:
         tau = self.saturate(tau)
         u = float(tau[0])
-        with np.errstate(all="ignore"):
-            x = rk4_hold(lambda y: self.model.rhs(y, u), self._x, self.control_dt, self._substeps)
+        try:
+            with np.errstate(all="ignore"):
+                x = rk4_hold(lambda y: self.model.rhs(y, u), self._x, self.control_dt, self._substeps)
+        except (ValueError, OverflowError, np.linalg.LinAlgError) as e:  # math.cos(inf) inside an RK4 stage
+            raise SimulationDiverged(self.time + self.control_dt, "pendulum state within the RK4 step",
+                                     f"non-finite ({e})") from None
         self.time += self.control_dt
         self._check(self.model.state(x[:2], x[2:]).to_vector())
         self._x = x
