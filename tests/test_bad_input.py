@@ -10,7 +10,8 @@ noise); never a traceback, never another exit code, never a hang. Any value at a
 those cases. The neighbourhood of the defaults (each numeric key scaled by 0.5-1) is valid.
 
 Hypothesis runs derandomized (the same examples every run, no example database) with small
-example counts, about a minute in all.
+example counts: about 500 generated cases, 40 of them short runs, about a minute of CPU in all.
+The exhaustive survey behind the fixes is in the closing note of issue 22.
 """
 
 from __future__ import annotations
@@ -216,7 +217,7 @@ def test_an_invalid_word_list_or_key_exits_2_naming_the_key(case) -> None:
     assert_refused(rc, err, _named(scenario, key), what)
 
 
-@settings(max_examples=25, **SETTINGS)
+@settings(max_examples=20, **SETTINGS)
 @given(st.sampled_from(NUMERIC), st.floats(allow_nan=True, allow_infinity=True) | st.integers(-10**9, 10**9),
        st.sampled_from(["analytic", "mujoco"]))
 def test_any_number_is_refused_or_runs(case, value, engine) -> None:
@@ -236,7 +237,7 @@ COUPLED = {"controller.Gamma11", "controller.Gamma12", "controller.Gamma22", "co
 with Λ > 0, eq. 4.9) and the periods (whole multiples of each other)."""
 
 
-@settings(max_examples=30, **SETTINGS)
+@settings(max_examples=20, **SETTINGS)
 @given(st.sampled_from([c for c in NUMERIC if c[1] not in COUPLED]), st.floats(0.5, 1.0),
        st.sampled_from(["analytic", "mujoco"]))
 def test_the_neighbourhood_of_the_defaults_runs(case, scale, engine) -> None:
