@@ -11,7 +11,6 @@ those cases. The neighbourhood of the defaults (each numeric key scaled by 0.5-1
 
 Hypothesis runs derandomized (the same examples every run, no example database) with small
 example counts: about 500 generated cases, 40 of them short runs, about a minute of CPU in all.
-The exhaustive survey behind the fixes is in the closing note of issue 22.
 """
 
 from __future__ import annotations
