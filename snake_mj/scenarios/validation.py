@@ -87,6 +87,7 @@ _RANGES: dict[str, _Range] = {
     "robot.inertia_kgm2": _Range(1e-10, 1e4, why=_BODY),
     "robot.torque_limit_nm": _Range(0.0, lo_open=True, inf_ok=True, why="inf: no limit"),
     "robot.radius_m": _POSITIVE,
+    "robot.wheel_radius_m": _Range(1e-3, 10.0, why=_BODY), "robot.track_m": _Range(1e-3, 100.0, why=_BODY),
 }
 """Ranges of the numeric keys (checked where the key exists in the robot kind's tree); the parameter
 dataclasses (:mod:`snake_mj.params`, :mod:`snake_mj.perturb`, the controllers' ``Params``) check
