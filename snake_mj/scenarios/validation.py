@@ -67,7 +67,7 @@ class _Range:
             raise ScenarioError(key, f"bad value {v!r}: {rule}" + (f" ({self.why})" if self.why else ""))
 
 
-_BODY = "a link's size: beyond it MuJoCo refuses the body or the model's products overflow"
+_BODY = "a body's size: beyond it MuJoCo refuses the body or the model's products overflow"
 _POSITIVE = _Range(0.0, lo_open=True)
 _NONNEGATIVE = _Range(0.0)
 _RANGES: dict[str, _Range] = {
