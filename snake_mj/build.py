@@ -287,7 +287,27 @@ def make_plant(sc: Scenario, engine: str) -> Plant:
     except ControlPeriodError as e:
         raise ScenarioError("control_dt_s", str(e)) from None
     except ParameterError as e:
-        raise ScenarioError(e.field, str(e)) from None
+        keys = STIFFNESS_KEYS.get(sc.robot_kind, ()) if e.field == "analytic.substeps" else ()
+        inputs = ", ".join(f"{k} = {_value(sc, k)!r}" for k in keys)
+        raise ScenarioError(e.field, str(e) + (f"; the keys that set it: {inputs}" if inputs else "")) from None
+
+
+STIFFNESS_KEYS: dict[str, tuple[str, ...]] = {
+    "planar": ("friction.ct", "friction.cn", "friction.kappa", "analytic.eps_v", "robot.mass_kg",
+               "robot.inertia_kgm2", "analytic.contact_s", "control_dt_s"),
+    "channel": ("channel.modulus_pa", "channel.poisson", "channel.a_m", "channel.mu_fric", "channel.k_fric",
+                "robot.mass_kg", "robot.inertia_kgm2", "robot.link_length_m", "control_dt_s"),
+}
+"""Robot kind → the keys its analytic plant's automatic substep count depends on (the stiffness
+rates of :meth:`snake_mj.analytic.PlanarModel.stiffness_rate` and of the channel model), named
+when the count is refused."""
+
+
+def _value(sc: Scenario, dotted: str) -> Any:
+    node: Any = sc.data
+    for part in dotted.split("."):
+        node = node[part]
+    return node
 
 
 # ----------------------------------------------------------------------------- controllers

@@ -16,11 +16,13 @@ class ParameterError(ValueError):
     Attributes:
         field: dotted name of the offending field (for example ``"robot.n"``).
         value: the rejected value.
+        reason: why.
     """
 
     def __init__(self, field: str, value: object, reason: str) -> None:
         self.field = field
         self.value = value
+        self.reason = reason
         self._args = (field, value, reason)
         super().__init__(f"{field} = {value!r}: {reason}")
 

@@ -349,7 +349,12 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
                 c = max(coef)  # = stiffness_rate's c_max
                 lo, hi = self._same_substeps
                 if not lo <= c <= hi:  # (NaN too: the pick raises as before)
-                    self._substeps = self._pick_substeps()
+                    try:
+                        self._substeps = self._pick_substeps()
+                    except ParameterError as e:  # name what set the stiffness: the task's ground friction
+                        raise ParameterError(e.field, e.value, f"{e.reason}; at the true ground "
+                                             f"friction (c_t, c_n) = ({ct:g}, {cn:g}) N s/m of friction.ct, "
+                                             "friction.cn or friction.schedule") from None
                     self._same_substeps = self._substeps_interval(c, self._substeps)
 
     def _substeps_interval(self, c: float, k: int) -> tuple[float, float]:
