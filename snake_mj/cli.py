@@ -287,6 +287,8 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     from snake_mj import crosscheck
 
     _duration(args)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be >= 1")
     out = Path(args.out or "runs/crosscheck")
     cases = crosscheck.cases_for(args.scenario)
     res = crosscheck.run(cases, args.duration, out, workers=args.workers, quiet=args.quiet)
@@ -298,9 +300,18 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
         verdict = "ok" if g["passed"] else "MISS"
         if g["threshold"] is None:
             verdict = "reported"
+        if name in res.diverged:
+            verdict = "; ".join(f"{e}: {g[f'status_{e}']}" for e in ("mujoco", "analytic")
+                                if g[f"status_{e}"] != "completed")
         print(f"{name:<{width}}  " + "  ".join(f"{g[c]:>22.4g}" if g[c] is not None else f"{'null':>22}"
                                                for c in cols) + f"  {verdict}")
-    print(f"worst max_cm_gap_ratio {res.worst_max_cm_gap_ratio:.4g}; {res.wall_time_s:.0f} s; output: {out}")
+    worst = res.worst_max_cm_gap_ratio
+    print(f"worst max_cm_gap_ratio {'null' if worst is None else f'{worst:.4g}'}; {res.wall_time_s:.0f} s; "
+          f"output: {out}")
+    if res.diverged:  # as `run`: exit 3 with the reasons
+        return _fail("; ".join(f"{name} on {e}: {res.cases[name][f'status_{e}']}: {res.cases[name][f'reason_{e}']}"
+                               for name in res.diverged for e in ("mujoco", "analytic")
+                               if res.cases[name][f"status_{e}"] != "completed"), EXIT_DIVERGED)
     return EXIT_OK if res.passed else 1
 
 
@@ -325,15 +336,19 @@ def _parse_size(text: str) -> tuple[int, int]:
 def cmd_render(args: argparse.Namespace) -> int:
     from snake_mj import api, render
 
-    render.check_backend()
     size = _parse_size(args.size)
+    try:  # the flags checked before the backend and before a scenario is simulated
+        render.check_options(args.fps, args.speed, size)
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    render.check_backend()
     target = Path(args.target)
     if (target / "metrics.json").exists():
         run_dir = target
     else:  # a scenario: run it first
         from snake_mj.scenarios import load
 
-        overrides = [f"duration_s={args.duration!r}"] if args.duration else []
+        overrides = [f"duration_s={args.duration!r}"] if _duration(args) is not None else []
         sc = load(args.target, overrides)
         run_dir = api.default_out_dir(sc, args.engine)
         res = api.simulate(sc, args.engine)
