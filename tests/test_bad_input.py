@@ -234,10 +234,14 @@ COUPLED = {"controller.Gamma11", "controller.Gamma12", "controller.Gamma22", "co
            "log_dt_s"}
 """Keys checked together, so that one scaled alone may leave the valid set: C5's Γ blocks (Γ > 0
 with Λ > 0, eq. 4.9) and the periods (whole multiples of each other)."""
+CHANNEL_COUPLED = {"channel.width_m", "initial.heading_rad"}
+"""In the channel the straight initial body must lie between the walls (its width and heading)."""
 
 
 @settings(max_examples=20, **SETTINGS)
-@given(st.sampled_from([c for c in NUMERIC if c[1] not in COUPLED]), st.floats(0.5, 1.0),
+@given(st.sampled_from([c for c in NUMERIC if c[1] not in COUPLED
+                         and not (load(c[0]).robot_kind == "channel" and c[1] in CHANNEL_COUPLED)]),
+       st.floats(0.5, 1.0),
        st.sampled_from(["analytic", "mujoco"]))
 def test_the_neighbourhood_of_the_defaults_runs(case, scale, engine) -> None:
     scenario, key, default = case

@@ -193,6 +193,22 @@ def _validate(t: dict[str, Any], side_example: bool = False) -> None:
     if mj["solver"] not in MUJOCO_SOLVERS:
         raise ScenarioError("mujoco.solver", f"bad value {mj['solver']!r}: must be one of {MUJOCO_SOLVERS}")
     _integer("mujoco.iterations", mj["iterations"], 0, ITERATIONS_MAX, "0: the model's own")
+    if r["kind"] == "channel":
+        _inside_channel(t)
+
+
+def _inside_channel(t: dict[str, Any]) -> None:
+    """The straight initial body (link ellipses of semi-axes l along, a across) lies between the
+    walls x = 0 and x = width: a body started in a wall meets Hertz forces of kN and diverges."""
+    n, l = t["robot"]["n"], t["robot"]["link_length_m"] / 2
+    a, width = t["channel"]["a_m"], t["channel"]["width_m"]
+    h, x = t["initial"]["heading_rad"], t["initial"]["p_m"][0]
+    c, s = math.cos(h), math.sin(h)
+    half = (n - 1) * l * abs(c) + math.hypot(l * c, a * s)  # the extreme link CM plus its ellipse's reach
+    if not (x - half > 0 and x + half < width):
+        raise ScenarioError("initial.p_m", f"bad value {t['initial']['p_m']!r}: the straight body at "
+                            f"initial.heading_rad = {h:g} reaches x = {x - half:.4g} .. {x + half:.4g} m, outside the "
+                            f"channel 0 .. {width:g} m (channel.width_m)")
 
 
 def _validate_side_example(t: dict[str, Any]) -> None:
