@@ -74,6 +74,7 @@ nav:
   - Recordings (rerun): recordings.md
   - Model fidelity: fidelity.md
   - Performance: performance.md
+  - Compiled kernels: kernels.md
   - Modelling decisions: decisions.md
   - Units and conventions: units.md
   - Code layout: layout.md

@@ -113,7 +113,7 @@ _EMPTY = np.empty(0)
 
 
 class FusedC1:
-    """A VHC controller's step through :func:`controllers.c1_kernel.c1_kernel` (``kernels =
+    """A VHC controller's step through :func:`controllers._c1_kernel.c1_kernel` (``kernels =
     "numba"``): C1 (ground friction of the nominal model), C8 (the channel's nominal loads passed
     in) and, with ``mode = 1``, the sliding-mode law of C2/C3 (its switching gain η set by
     :meth:`set_eta`)."""
@@ -121,7 +121,7 @@ class FusedC1:
     mode = 0
 
     def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
-        from controllers.c1_kernel import GAINS, c1_kernel, c1_params
+        from controllers._c1_kernel import GAINS, c1_kernel, c1_params
         from snake_mj.analytic import fast
 
         self.kernel = c1_kernel
@@ -168,7 +168,7 @@ class BaselineController(Controller):
     """C1 (see the module docstring)."""
 
     kind = "baseline"
-    kernel_family = "c1_kernel"  # controllers/c1_kernel.py
+    kernel_family = "c1_kernel"  # controllers/_c1_kernel.py
     Params = BaselineParams
     signals = COMPENSATOR_SIGNALS
     tunable = gains("KP", "KD", "eps", "kn", "k1", "k2", "Kz", "Klam")

@@ -86,7 +86,7 @@ class ChannelBaselineController(Controller):
     """C8 (see the module docstring)."""
 
     kind = "channel-baseline"
-    kernel_family = "c1_kernel"  # controllers/c1_kernel.py
+    kernel_family = "c1_kernel"  # controllers/_c1_kernel.py
     Params = ChannelBaselineParams
     signals = COMPENSATOR_SIGNALS
     robot_kinds = ("channel",)

@@ -233,7 +233,7 @@ class FlatController(Controller):
     """C6 (see the module docstring)."""
 
     kind = "flat"
-    kernel_family = "flat_kernel"  # controllers/flat_kernel.py
+    kernel_family = "flat_kernel"  # controllers/_flat_kernel.py
     Params = FlatParams
     signals = FLAT_SIGNALS
     robust = False
@@ -249,8 +249,8 @@ class FlatController(Controller):
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.k = kernels(ctx.kernels)
         self._fused = None
-        if self.k.name == "numba":  # the whole step in one compiled call (controllers/flat_kernel.py)
-            from controllers.flat_kernel import flat_kernel, flat_params
+        if self.k.name == "numba":  # the whole step in one compiled call (controllers/_flat_kernel.py)
+            from controllers._flat_kernel import flat_kernel, flat_params
             from snake_mj.analytic import fast
 
             prep = fast.prepare(self.model)

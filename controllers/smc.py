@@ -146,7 +146,7 @@ class SMCController(Controller):
     """C2 (see the module docstring)."""
 
     kind = "smc"
-    kernel_family = "c1_kernel"  # controllers/c1_kernel.py
+    kernel_family = "c1_kernel"  # controllers/_c1_kernel.py
     Params = SMCParams
     signals = SMC_SIGNALS
     tunable = gains("KP", "KD", "Kn", "Kv", "eta")

@@ -44,15 +44,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
-from numba.extending import overload, register_jitable
 
+from controllers import _tdc_kernel as tk
+from controllers._tdc_kernel import dual_rate, margin_sigma, sat
 from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, ReferenceVector, require,
                               require_signs, warn)
 from controllers.laws import loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
-from snake_mj.analytic.fast import constraint_kernel, prepare
+from snake_mj.analytic.fast import prepare
 from snake_mj.analytic.kernels import kernels
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
@@ -158,382 +158,9 @@ def lyapunov_residual(KP: float, KD: float, g11: float, g12: float, g22: float) 
     return -(Kbar.T @ G + G @ Kbar)
 
 
-@register_jitable
-def sat(x: np.ndarray, delta: float) -> np.ndarray:
-    """sat(x) = x/‖x‖ if ‖x‖ > δ, x/δ otherwise (book eqs. 4.12, 4.21)."""
-    nx = np.sqrt(np.sum(x * x))
-    return x / nx if nx > delta else x / delta
-
-
-@register_jitable
-def dual_rate(eta: float, x: np.ndarray, x_dot: np.ndarray, delta: float, rate1: float, rate2: float) -> float:
-    """η̇ of the dual-rate law (book eqs. 4.13, 4.22)::
-
-        η̇ = +η_i ‖x‖  if (η > 0 and xᵀẋ > 0) or η ≤ 0;   −η_i ‖x‖  if η > 0 and xᵀẋ ≤ 0,
-        i = 1 if ‖x‖ ≤ δ, 2 otherwise.
-    """
-    nx = np.sqrt(np.sum(x * x))
-    rate = rate1 if nx <= delta else rate2
-    if eta <= 0 or np.sum(x * x_dot) > 0:
-        return rate * nx
-    return -rate * nx
-
-
-def _outer(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
-    """Outer TDC law (book eq. 3.10 / 4.12) and the margin of condition (3.9).
-
-    ``w`` = −Φ'' λ̇² − Φ' u_λ − b u_φ0, ``v`` = K_P h + K_D ḣ (+ η_h sat(s)). Returns
-    (τ, f_φ = M_h w, 1 − ‖I − M_h⁻¹ M̄_h‖₂), M_h⁻¹ = D M⁻¹ Dᵀ. ``margin``: 0 skips it (nan),
-    1 for M̄_h = m̄ I (I − m̄ M_h⁻¹ is symmetric: its spectral norm is its largest |eigenvalue|),
-    2 for any M̄_h (largest singular value).
-
-    This is the reference (numpy's LAPACK solves and eigenvalues); compiled code that calls it
-    (:func:`_tdc_core` inside :func:`tdc_kernel`) gets :func:`_outer_fast` instead.
-    """
-    n = M.shape[0]
-    Dt = np.zeros((n, n - 1))
-    for i in range(n - 1):
-        Dt[i, i] = 1.0
-        Dt[i + 1, i] = -1.0
-    X = np.linalg.solve(M, Dt)
-    A = X[: n - 1, :] - X[1:, :]  # D M⁻¹ Dᵀ = M_h⁻¹
-    fphi = np.linalg.solve(A, w)
-    tau = tau_prev + fphi_prev - Mbar @ hdd_prev - fphi - Mbar @ v
-    m = np.nan
-    if margin == 1:
-        ev = np.linalg.eigvalsh(np.eye(n - 1) - Mbar[0, 0] * A)
-        m = 1.0 - max(abs(ev[0]), abs(ev[-1]))
-    elif margin == 2:
-        m = 1.0 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2)
-    return tau, fphi, m
-
-
-# ------------------------------------------------------------- the compiled outer law's linear algebra
-# numba's LAPACK calls copy, query workspaces and check their inputs: for these 9×9 and 10×10
-# matrices that overhead is most of their cost (measured: two solves and the eigenvalues 15 µs a
-# step, the hand-written Cholesky factorizations and Sturm bisection below about 3 µs).
-@register_jitable
-def _cholesky(A):
-    """Lower L with L Lᵀ = A (A symmetric positive definite; NaN where it is not)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        d = A[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        d = np.sqrt(d)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            acc = A[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / d
-    return L
-
-
-@register_jitable
-def _chol_solve(L, b):
-    """x with L Lᵀ x = b."""
-    n = L.shape[0]
-    y = np.empty(n)
-    for i in range(n):
-        acc = b[i]
-        for k in range(i):
-            acc -= L[i, k] * y[k]
-        y[i] = acc / L[i, i]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        acc = y[i]
-        for k in range(i + 1, n):
-            acc -= L[k, i] * x[k]
-        x[i] = acc / L[i, i]
-    return x
-
-
-@register_jitable
-def _extreme_eigenvalues(S):
-    """(smallest, largest) eigenvalue of the symmetric matrix S: Householder reduction to a
-    tridiagonal T (the same eigenvalues), then bisection on Sturm counts (the number of negative
-    pivots of T − x I = the number of eigenvalues below x) down to adjacent floating-point numbers."""
-    n = S.shape[0]
-    A = S.copy()
-    v = np.empty(n)
-    p = np.empty(n)
-    for k in range(n - 2):  # zero column k below the subdiagonal: A ← H A H, H = I − 2 v vᵀ / vᵀv
-        sq = 0.0
-        for i in range(k + 1, n):
-            sq += A[i, k] * A[i, k]
-        if sq == 0.0:
-            continue
-        alpha = -np.sqrt(sq) if A[k + 1, k] >= 0.0 else np.sqrt(sq)
-        vv = 0.0
-        for i in range(k + 1, n):
-            v[i] = A[i, k]
-        v[k + 1] -= alpha
-        for i in range(k + 1, n):
-            vv += v[i] * v[i]
-        if vv == 0.0:
-            continue
-        beta = 2.0 / vv
-        for i in range(k + 1, n):  # p = β A v, then q = p − (β vᵀp / 2) v, A ← A − v qᵀ − q vᵀ
-            acc = 0.0
-            for j in range(k + 1, n):
-                acc += A[i, j] * v[j]
-            p[i] = beta * acc
-        K = 0.0
-        for i in range(k + 1, n):
-            K += v[i] * p[i]
-        K *= 0.5 * beta
-        for i in range(k + 1, n):
-            p[i] -= K * v[i]
-        for i in range(k + 1, n):
-            for j in range(k + 1, n):
-                A[i, j] -= v[i] * p[j] + p[i] * v[j]
-        A[k + 1, k] = alpha
-        A[k, k + 1] = alpha
-    d = np.empty(n)
-    e2 = np.zeros(n)
-    lo = np.inf
-    hi = -np.inf
-    for i in range(n):  # Gershgorin bounds of T
-        d[i] = A[i, i]
-        r = 0.0
-        if i > 0:
-            r += abs(A[i, i - 1])
-            e2[i] = A[i, i - 1] * A[i, i - 1]
-        if i < n - 1:
-            r += abs(A[i + 1, i])
-        lo = min(lo, d[i] - r)
-        hi = max(hi, d[i] + r)
-    pivmin = 1e-300 * max(1.0, np.max(e2))
-    # bisect both ends at once: λ_1 = the smallest x with count(x) ≥ 1, λ_n with count(x) ≥ n
-    a1, b1, a2, b2 = lo, hi, lo, hi
-    for _ in range(200):
-        m1 = 0.5 * (a1 + b1)
-        m2 = 0.5 * (a2 + b2)
-        done1 = m1 <= a1 or m1 >= b1
-        done2 = m2 <= a2 or m2 >= b2
-        if done1 and done2:
-            break
-        c1 = 0
-        c2 = 0
-        q1 = d[0] - m1
-        q2 = d[0] - m2
-        for i in range(n):
-            if i > 0:
-                q1 = d[i] - m1 - e2[i] / q1
-                q2 = d[i] - m2 - e2[i] / q2
-            if abs(q1) < pivmin:
-                q1 = -pivmin
-            if abs(q2) < pivmin:
-                q2 = -pivmin
-            if q1 < 0.0:
-                c1 += 1
-            if q2 < 0.0:
-                c2 += 1
-        if not done1:
-            if c1 >= 1:
-                b1 = m1
-            else:
-                a1 = m1
-        if not done2:
-            if c2 >= n:
-                b2 = m2
-            else:
-                a2 = m2
-    return 0.5 * (a1 + b1), 0.5 * (a2 + b2)
-
-
-def _outer_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
-    """:func:`_outer` with Cholesky solves and the extreme eigenvalues by bisection (compiled only).
-
-    M = L Lᵀ, Y = L⁻¹ Dᵀ, M_h⁻¹ = D M⁻¹ Dᵀ = Yᵀ Y (symmetric by construction), f_φ from the
-    Cholesky factor of Yᵀ Y; margin 1: the eigenvalues of I − m̄ M_h⁻¹ are 1 − m̄ λ(M_h⁻¹);
-    margin 2: ‖B‖₂ = √λ_max(BᵀB), B = I − M_h⁻¹ M̄_h. Agrees with :func:`_outer` to rounding."""
-    n = M.shape[0]
-    nj = n - 1
-    L = _cholesky(M)
-    Y = np.zeros((n, nj))  # column c of Dᵀ is e_c − e_{c+1}: the forward solve starts at row c
-    for c in range(nj):
-        for i in range(c, n):
-            acc = 1.0 if i == c else (-1.0 if i == c + 1 else 0.0)
-            for k in range(c, i):
-                acc -= L[i, k] * Y[k, c]
-            Y[i, c] = acc / L[i, i]
-    A = np.empty((nj, nj))
-    for i in range(nj):
-        for j in range(i, nj):
-            acc = 0.0
-            for k in range(n):
-                acc += Y[k, i] * Y[k, j]
-            A[i, j] = acc
-            A[j, i] = acc
-    fphi = _chol_solve(_cholesky(A), w)
-    tau = np.empty(nj)
-    for i in range(nj):
-        mh = 0.0
-        mv = 0.0
-        for j in range(nj):
-            mh += Mbar[i, j] * hdd_prev[j]
-            mv += Mbar[i, j] * v[j]
-        tau[i] = tau_prev[i] + fphi_prev[i] - mh - fphi[i] - mv
-    m = np.nan
-    if margin == 1:
-        lo, hi = _extreme_eigenvalues(A)
-        mb = Mbar[0, 0]
-        m = 1.0 - max(abs(1.0 - mb * lo), abs(1.0 - mb * hi))
-    elif margin == 2:
-        B = np.empty((nj, nj))  # I − M_h⁻¹ M̄_h
-        for i in range(nj):
-            for j in range(nj):
-                acc = 0.0
-                for k in range(nj):
-                    acc += A[i, k] * Mbar[k, j]
-                B[i, j] = (1.0 if i == j else 0.0) - acc
-        BtB = np.empty((nj, nj))
-        for i in range(nj):
-            for j in range(nj):
-                acc = 0.0
-                for k in range(nj):
-                    acc += B[k, i] * B[k, j]
-                BtB[i, j] = acc
-        lo, hi = _extreme_eigenvalues(BtB)
-        m = 1.0 - np.sqrt(max(hi, 0.0))
-    return tau, fphi, m
-
-
-@overload(_outer, jit_options={"error_model": "numpy"})
-def _outer_jit(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
-    return _outer_fast
-
-
-
-@register_jitable
-def norm2x2(a: float, b: float, c: float, d: float) -> float:
-    """Spectral norm of [[a, b], [c, d]] (largest singular value, closed form)."""
-    t = a * a + b * b + c * c + d * d
-    det = a * d - b * c
-    return np.sqrt(0.5 * (t + np.sqrt(max(t * t - 4.0 * det * det, 0.0))))
-
-
-@register_jitable
-def _margin_sigma(psi2: float, psi3: float, g1: np.ndarray) -> float:
-    """1 − ‖I − g_σ ḡ1‖₂ with g_σ = [[ψ2, ψ3], [1, 0]] (condition 3.22)."""
-    return 1.0 - norm2x2(1.0 - (psi2 * g1[0, 0] + psi3 * g1[1, 0]), -(psi2 * g1[0, 1] + psi3 * g1[1, 1]),
-                         -g1[0, 0], 1.0 - g1[0, 1])
-
-
 def tde_margin(g_sigma: np.ndarray, g1: np.ndarray) -> float:
     """1 − ‖I − g_σ ḡ1‖₂, the margin of condition (3.22) (negative = violated)."""
-    return float(_margin_sigma(float(g_sigma[0, 0]), float(g_sigma[0, 1]), np.asarray(g1, dtype=float)))
-
-
-def _put(dst: np.ndarray, start: int, src: np.ndarray) -> None:
-    """dst[start : start + len(src)] = src (numpy; compiled code gets :func:`_put_jit`'s loop)."""
-    dst[start: start + src.shape[0]] = src
-
-
-@overload(_put, jit_options={"error_model": "numpy"})
-def _put_jit(dst, start, src):
-    # numba compiles an array slice assignment with its shape-mismatch error message, i.e. its
-    # string formatting: the seven of _tdc_core cost about 3 s of the first compilation (measured
-    # with cProfile, numba 0.68); the loop writes the same values
-    def impl(dst, start, src):
-        for i in range(src.shape[0]):
-            dst[start + i] = src[i]
-
-    return impl
-
-
-# the history vector of one controller: [u_σ(t−γ) (2), σ(t−γ) (2), desired −σ̇ of the last period (2),
-# η_h, η_σ, f_φ(t−γ), ḣ(t−γ), desired −ḧ of the last period, s(t−γ) (n−1 each)]
-_U, _SIG, _R, _ETA_H, _ETA_S, _VEC = 0, 2, 4, 6, 7, 8
-
-
-@register_jitable
-def _tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
-              tau_applied, first, robust, margin, dt):
-    """One step of C4 (``robust`` False) or C5 after the nominal terms (eqs. 3.10, 3.20, 4.12, 4.21,
-    4.13, 4.22). ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``prm`` = (K_P, K_D, K_n, K_v, K,
-    δ_h, η_h1, η_h2, δ_σ, η_σ1, η_σ2, Γ12, Γ22); ``st`` the history vector, advanced in place.
-    Returns (τ, u_λ, u_φ0, σ, margin 3.9, margin 3.22, ξ, ε_σ, s, η_h, η_σ) (ξ, ε_σ of the last
-    period; η of this one). Runs as numpy and, inside :func:`tdc_kernel`, compiled.
-    """
-    nj = h.shape[0]
-    KP, KD, Kn, Kv, K = prm[0], prm[1], prm[2], prm[3], prm[4]
-    fphi_prev = st[_VEC: _VEC + nj]
-    hdot_prev = st[_VEC + nj: _VEC + 2 * nj]
-    v_prev = st[_VEC + 2 * nj: _VEC + 3 * nj]
-    s_prev = st[_VEC + 3 * nj: _VEC + 4 * nj]
-    sigma = np.empty(2)
-    sigma[0] = (thn_dot - ref[1]) + Kn * (thn - ref[0])
-    sigma[1] = lam_dot + Kv * (vt - ref[2])
-    if first:  # no history: delayed values zero (spec 30), the robot at rest
-        hdd_p, sdot_p, tau_p = np.zeros(nj), np.zeros(2), np.zeros(nj)
-    else:  # backward differences over the last period, paired with its applied torque
-        hdd_p = (h_dot - hdot_prev) / dt
-        sdot_p = (sigma - st[_SIG: _SIG + 2]) / dt
-        tau_p = tau_applied
-    xi = hdd_p + v_prev  # TDE errors of the last period (Fig. 3.9): achieved minus desired
-    eps = sdot_p + st[_R: _R + 2]
-    eta_h, eta_s = st[_ETA_H], st[_ETA_S]
-    s = np.zeros(nj)
-    rh = np.zeros(nj)
-    rs = np.zeros(2)
-    if robust:
-        s = prm[11] * h + prm[12] * h_dot  # Bᵀ Γ h̄ (eq. 4.12)
-        rh = eta_h * sat(s, prm[5])
-        rs = eta_s * sat(sigma, prm[8])
-    r = K * sigma + rs
-    u = st[_U: _U + 2] - g1 @ (r + sdot_p)  # eq. 3.20 / 4.21
-    w = -(ddPhi * lam_dot * lam_dot + dPhi * u[0] + b * u[1])
-    v = KP * h + KD * h_dot + rh
-    tau, fphi, m_h = _outer(M, w, h_dot, hdd_p, tau_p, fphi_prev, Mbar, v, margin)  # eq. 3.10 / 4.12
-    m_s = _margin_sigma(psi2, psi3, g1)
-    if robust:  # dual-rate gains (4.13, 4.22), explicit Euler over the period
-        s_dot = np.zeros(nj) if first else (s - s_prev) / dt
-        st[_ETA_H] = eta_h + dual_rate(eta_h, s, s_dot, prm[5], prm[6], prm[7]) * dt
-        st[_ETA_S] = eta_s + dual_rate(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10]) * dt
-        _put(st, _VEC + 3 * nj, s)
-    _put(st, _U, u)
-    _put(st, _SIG, sigma)
-    _put(st, _R, r)
-    _put(st, _VEC, fphi)
-    _put(st, _VEC + nj, h_dot)
-    _put(st, _VEC + 2 * nj, v)
-    return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
-
-
-@numba.njit(cache=True)
-def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
-               out):
-    """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic.fast.constraint_kernel`,
-    inertia only: ``loads`` zero) and :func:`_tdc_core`. ``prm`` = [_tdc_core's prm (13); α, δ,
-    Te; b (n − 1)]. Writes [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns
-    (u_λ, u_φ0, margin 3.9, margin 3.22, ψ3, η_h, η_σ): returned arrays would cost about 1 µs each
-    to box (measured), a buffer the caller allocates 0.2 µs."""
-    n = theta.shape[0]
-    nj = n - 1
-    alpha, delta, dt = prm[13], prm[14], prm[15]
-    b = prm[16: 16 + nj]
-    M, W, vec = constraint_kernel(theta, theta_dot, p_dot, cst, 0.0, 0.0, alpha, delta, comp[0], comp[1], comp[2],
-                                  comp[3], loads, False)
-    o = 23 + n
-    h, h_dot = vec[o: o + nj].copy(), vec[o + nj: o + 2 * nj].copy()
-    dPhi, ddPhi = vec[o + 3 * nj: o + 4 * nj], vec[o + 4 * nj: o + 5 * nj]
-    psi2, psi3, vt = vec[n + 3], vec[n + 4], vec[n + 5]
-    tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
-        M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm[:13], Mbar, g1,
-        st, tau_applied, first, robust, margin, dt)
-    for i in range(nj):
-        out[i] = tau[i]
-        out[nj + i] = h[i]
-        out[2 * nj + i] = xi[i]
-        out[3 * nj + i] = s[i]
-    for i in range(2):
-        out[4 * nj + i] = sigma[i]
-        out[4 * nj + 2 + i] = eps[i]
-    return u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
+    return float(margin_sigma(float(g_sigma[0, 0]), float(g_sigma[0, 1]), np.asarray(g1, dtype=float)))
 
 
 TDC_SIGNALS = COMPENSATOR_SIGNALS + (
@@ -577,7 +204,7 @@ class TDCController(Controller):
     """C4 (see the module docstring)."""
 
     kind = "tdc"
-    kernel_family = "tdc_kernel"  # controllers/tdc.py
+    kernel_family = "tdc_kernel"  # controllers/_tdc_kernel.py
     Params = TDCParams
     signals = TDC_SIGNALS
     robust = False
@@ -637,36 +264,33 @@ class TDCController(Controller):
         if self.k.name == "numba":
             self._cst = prepare(self.model).cst
             self._loads_vec = np.zeros(3 * n)
-            self._kprm = np.concatenate((self._prm, [self.gait.alpha, self.gait.delta, ctx.control_dt], self._b))
+            self._kprm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, ctx.control_dt, self._b)
         super().__init__(ctx, p)
 
     def reset(self) -> None:
         n = self.ctx.robot.n
         self.comp = Compensator()
         self.first = True
-        self.st = np.zeros(_VEC + 4 * (n - 1))
-        self.st[_ETA_H] = float(getattr(self.params, "eta_h0", 0.0))
-        self.st[_ETA_S] = float(getattr(self.params, "eta_sigma0", 0.0))
+        self.st = np.zeros(tk.history_size(n - 1))
+        self.st[tk.ETA_H] = float(getattr(self.params, "eta_h0", 0.0))
+        self.st[tk.ETA_S] = float(getattr(self.params, "eta_sigma0", 0.0))
 
     def history(self, **values: Any) -> None:
         """Set entries of the one-period history (for tests): u_prev, sigma_prev, r_prev, eta_h,
         eta_sigma, fphi_prev, hdot_prev, v_prev, s_prev; also marks the history as present."""
         nj = self.ctx.robot.n - 1
-        where = dict(u_prev=slice(_U, _U + 2), sigma_prev=slice(_SIG, _SIG + 2), r_prev=slice(_R, _R + 2),
-                     eta_h=slice(_ETA_H, _ETA_H + 1), eta_sigma=slice(_ETA_S, _ETA_S + 1),
-                     fphi_prev=slice(_VEC, _VEC + nj), hdot_prev=slice(_VEC + nj, _VEC + 2 * nj),
-                     v_prev=slice(_VEC + 2 * nj, _VEC + 3 * nj), s_prev=slice(_VEC + 3 * nj, _VEC + 4 * nj))
+        where = tk.history_slices(nj)
         for k, v in values.items():
             self.st[where[k]] = v
         self.first = False
 
     @property
     def eta_h(self) -> float:
-        return float(self.st[_ETA_H])
+        return float(self.st[tk.ETA_H])
 
     @property
     def eta_sigma(self) -> float:
-        return float(self.st[_ETA_S])
+        return float(self.st[tk.ETA_S])
 
     def step(self, meas: Measurement) -> ControlOutput:
         c = self.comp
@@ -678,7 +302,7 @@ class TDCController(Controller):
             comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
             nj = self._zero_tau.shape[0]
             buf = np.empty(4 * nj + 4)
-            u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tdc_kernel(
+            u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tk.tdc_kernel(
                 meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
                 tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
             tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
@@ -687,7 +311,7 @@ class TDCController(Controller):
             t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
                                         phi0, phi0_dot, loads=self._zero_loads)
             h, psi3 = np.array(t.h), t.psi3
-            tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = _tdc_core(
+            tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tk.tdc_core(
                 t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
                 float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
                 self.first, self.robust, self._margin_mode, self.ctx.control_dt)
@@ -726,4 +350,4 @@ class ARTDCController(TDCController):
 
 
 __all__ = ["ARTDCController", "ARTDCParams", "BOOK_G1", "TDCController", "TDCParams", "dual_rate",
-           "inverse_inertia", "lyapunov_residual", "norm2x2", "sat", "tde_margin", "tdc_kernel"]
+           "inverse_inertia", "lyapunov_residual", "sat", "tde_margin"]

@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from snake_mj._jit import chain_read
-from snake_mj.analytic.fast import _nt_apply
+from snake_mj.analytic._chain_kernels import nt_apply
 
 # wall prm layout (one array, built once per plant by wall_parameters)
 (_W_L, _W_AA, _W_BB, _W_WIDTH, _W_RRUB, _W_KCON, _W_HERTZ, _W_MU, _W_KFRIC, _W_EPS, _W_MUTAU, _W_LAW, _W_LINK_DAMP,
@@ -123,8 +123,8 @@ def update_walls(qpos: np.ndarray, qvel: np.ndarray, con_geom: np.ndarray, con_a
     for j in range(n):
         cw[j] = math.cos(x[j])
         tmp[j] = cw[j] * x[n + 2 + j]
-    _nt_apply(cw, X)
-    _nt_apply(tmp, Yd)
+    nt_apply(cw, X)
+    nt_apply(tmp, Yd)
     r, k_con, hz = prm[_W_RRUB], prm[_W_KCON], prm[_W_HERTZ]
     for i in range(n):
         c, s = cw[i], math.sin(x[i])

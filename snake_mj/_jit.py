@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import rk4_hold_inline
+from snake_mj.analytic._rk4_kernel import rk4_hold_inline
 
 
 @numba.njit(cache=True)
@@ -253,7 +253,7 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
                     substeps: int, max_rate: float, max_speed: float, x_out: np.ndarray,
                     tau_out: np.ndarray) -> tuple[int, float]:
     """One analytic-plant period in one call: saturate τ (into ``tau_out``), the compiled RK4 of
-    :func:`snake_mj.analytic.fast.rk4_hold_chain` (x(t + dt) into ``x_out``), then
+    :func:`snake_mj.analytic._rk4_kernel.rk4_hold_chain` (x(t + dt) into ``x_out``), then
     :func:`state_status`. Returns (status code, value). The results go into arrays the caller
     allocates: a compiled call that returns an array pays about 1 µs to box it, more than the
     allocation in Python."""

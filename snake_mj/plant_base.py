@@ -176,7 +176,7 @@ class AnalyticPlant(Plant):
         substeps: RK4 steps per period, or ``"auto"`` (see the subclasses).
         torque_limit: actuator limit (N m); the robot's own when None.
         kernels: ``"numpy"`` (the reference: :func:`snake_mj.integrate.rk4_hold` over the
-            model's ``rhs``) or ``"numba"`` (the compiled RK4 of :mod:`snake_mj.analytic.fast`,
+            model's ``rhs``) or ``"numba"`` (the compiled RK4 of :mod:`snake_mj.analytic._rk4_kernel`,
             the same arithmetic per step; agreement within 1e-9 per period).
     """
 
@@ -219,7 +219,7 @@ class AnalyticPlant(Plant):
 
     @abstractmethod
     def _kernel_inputs(self) -> tuple[np.ndarray, float, float]:
-        """(prm, c1, c2) of :func:`snake_mj.analytic.fast.rk4_hold_chain` for this plant now."""
+        """(prm, c1, c2) of :func:`snake_mj.analytic._rk4_kernel.rk4_hold_chain` for this plant now."""
 
     def _advance_numpy(self, tau: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
@@ -428,7 +428,7 @@ class AnalyticChannelPlant(AnalyticPlant):
 
     def _substeps_at(self, x: np.ndarray) -> int:
         if self.kernels == "numba":  # the same bound, compiled (agreement to rounding)
-            from snake_mj.analytic.fast import channel_rate_kernel
+            from snake_mj.analytic._channel_kernels import channel_rate_kernel
 
             rate = channel_rate_kernel(x, self._prm, self._floor_force)
         else:

@@ -17,6 +17,7 @@ import pytest
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
 from snake_mj.analytic import constraint as ref
 from snake_mj.analytic import fast
+from snake_mj.analytic._rk4_kernel import rk4_hold_planar
 from snake_mj.integrate import rk4_hold
 from snake_mj.params import ChannelParams, GroundFriction, RobotParams, channel_robot
 
@@ -83,7 +84,7 @@ def test_rk4_period_matches_rk4_hold(rng, n, law, contact, substeps):
     want = rk4_hold(lambda y: m.rhs(y, tau, coef), x, 1e-3, substeps)
     assert_close(fast.rk4_planar(m, x, tau, coef, 1e-3, substeps), want)
     p = fast.prepare(m)
-    assert_close(fast.rk4_hold_planar(x, tau, p.prm, coef[0], coef[1], 1e-3, substeps), want, what="raw kernel")
+    assert_close(rk4_hold_planar(x, tau, p.prm, coef[0], coef[1], 1e-3, substeps), want, what="raw kernel")
 
 
 def test_rk4_rejects_bad_substeps():
@@ -234,7 +235,7 @@ def test_prepare_is_cached_per_model():
 def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
     """C1 (book eqs. 1.31, 1.40, 1.45), C8 (eqs. 6.27, 6.29, 6.33), C2/C3 (eqs. 2.10-2.15, 2.34):
     the compiled one-call step
-    (controllers/c1_kernel.py) gives the numpy path's torque and signals within 1e-9, for
+    (controllers/_c1_kernel.py) gives the numpy path's torque and signals within 1e-9, for
     random states and compensator states, over several steps (the compensator advances alike)."""
     from controllers import Measurement, Reference
     from snake_mj import build
@@ -263,7 +264,7 @@ def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
 def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
     """C6 (book eq. 5.38), C7 (eqs. 5.45-5.54, η0 by 5.54), C9 (C7 on the nominal channel loads,
     eqs. 6.2-6.22), C4 (eqs. 3.10, 3.20) and C5 (eqs. 4.12, 4.13, 4.21, 4.22): the compiled one-call
-    steps (controllers/flat_kernel.py, controllers/tdc.py: tdc_kernel) give the numpy path's torque,
+    steps (controllers/_flat_kernel.py, controllers/_tdc_kernel.py) give the numpy path's torque,
     signals and adaptive states within 1e-9 over several steps from random states, with the
     history (F_prev, the TDE delays) and the compensator advancing alike."""
     from controllers import Measurement, Reference

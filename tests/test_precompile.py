@@ -27,7 +27,7 @@ def test_plan_has_one_job_per_kernel_set_and_groups_shared_kernels() -> None:
     loops = [j.scenario for j in jobs if j.part == "loop"]
     assert sorted(loops) == sorted(["ch2-baseline", "ch2-smc", "ch6-channel", "ch3-tdc", "ch4-artdc", "gait"])
     as_sets = [{(j.scenario, j.part) for j in f} for f in fams]
-    # C1, C2 and C8 call controllers/c1_kernel.py, C4 and C5 controllers/tdc.py: one process each,
+    # C1, C2 and C8 call controllers/_c1_kernel.py, C4 and C5 controllers/_tdc_kernel.py: one process each,
     # the compiled controllers first
     assert as_sets[0] == {("ch2-baseline", "loop"), ("ch2-smc", "loop"), ("ch6-channel", "loop")}
     assert as_sets[1] == {("ch3-tdc", "loop"), ("ch4-artdc", "loop")}

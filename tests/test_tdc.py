@@ -17,8 +17,9 @@ import pytest
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator, ControllerWarning
-from controllers.tdc import (BOOK_G1, _extreme_eigenvalues, _outer, dual_rate, lyapunov_residual, norm2x2, sat,
-                             tde_margin)
+from controllers._linalg import extreme_eigenvalues, norm2x2
+from controllers._tdc_kernel import outer_law
+from controllers.tdc import BOOK_G1, dual_rate, lyapunov_residual, sat, tde_margin
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import constraint_terms, manifold_state
@@ -138,7 +139,7 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
     M = X @ X.T + n * np.eye(n)
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
     args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-    a, b = _outer(*args), numba.njit(_outer)(*args)
+    a, b = outer_law(*args), numba.njit(outer_law)(*args)
     for x, y in zip(a, b):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
@@ -149,23 +150,23 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
 @pytest.mark.parametrize("margin", [0, 1, 2])
 def test_compiled_outer_law_matches_numpy(margin: int, rng) -> None:
     """Book eq. 3.10 and condition (3.9) as tdc_kernel runs them (Cholesky solves, extreme
-    eigenvalues by Sturm bisection: _outer_fast, what compiled callers of _outer get) against the
+    eigenvalues by Sturm bisection: _outer_law_fast, what compiled callers of outer_law get) against the
     numpy reference (LAPACK solves and eigenvalues): 1e-9 relative, on random M and states."""
-    call = numba.njit(lambda *a: _outer(*a))  # a compiled caller: resolves to the compiled outer law
+    call = numba.njit(lambda *a: outer_law(*a))  # a compiled caller: resolves to the compiled outer law
     for _ in range(20):
         n = 10
         X = rng.normal(size=(n, n))
         M = X @ X.T + n * np.eye(n)
         Mbar = 5e-4 * np.eye(n - 1) if margin < 2 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
         args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-        for want, got in zip(_outer(*args), call(*args)):
+        for want, got in zip(outer_law(*args), call(*args)):
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True)
 
 
 def test_extreme_eigenvalues_by_bisection(rng) -> None:
     """The smallest and largest eigenvalue of symmetric matrices (indefinite, positive definite,
     clustered, diagonal, 1×1) within 1e-12 of numpy's eigvalsh, relative to the largest |λ|."""
-    ext = numba.njit(_extreme_eigenvalues)
+    ext = numba.njit(extreme_eigenvalues)
     for trial in range(200):
         n = int(rng.integers(1, 25))
         X = rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-3, 3)
@@ -193,7 +194,7 @@ def test_book_tde_margins_over_a_gait_cycle() -> None:
         th, thd = manifold_state(ctrl.model, ctrl.gait, -0.7, 0.0, lam, 0.5, 0.0, 0.0)
         t = constraint_terms(ctrl.model, ctrl.gait, th, thd, np.zeros(2), lam, 0.5, 0.0, 0.0,
                              loads=(np.zeros(n), np.zeros(n), np.zeros(n)))
-        mh.append(_outer(t.M, np.zeros(n - 1), t.h_dot, t.h, t.h, t.h, ctrl.Mbar, t.h, 2)[2])
+        mh.append(outer_law(t.M, np.zeros(n - 1), t.h_dot, t.h, t.h, t.h, ctrl.Mbar, t.h, 2)[2])
         ms.append(tde_margin(t.g_sigma, ctrl.g1))
     assert 0 < min(mh) < 0.002
     assert min(ms) == pytest.approx(0.29, abs=0.01)

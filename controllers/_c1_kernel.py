@@ -5,8 +5,8 @@ body-shape torque (1.31) in one call, so that a control step crosses from Python
 once instead of four or more times (measured: 32 µs → about 8 µs per step at n = 10).
 
 The arithmetic of the laws is that of :mod:`controllers.laws`; the constraint terms and the
-torque are :func:`snake_mj.analytic.fast.constraint_kernel` and
-:func:`snake_mj.analytic.fast.torque_kernel`. ``tests/test_fast_kernels.py`` checks the kernel
+torque are :func:`snake_mj.analytic._constraint_kernels.constraint_kernel` and
+:func:`snake_mj.analytic._constraint_kernels.torque_kernel`. ``tests/test_fast_kernels.py`` checks the kernel
 against the numpy path of C1 and C8 (1e-9).
 """
 
@@ -17,7 +17,8 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import constraint_inline, torque_inline
+from snake_mj.analytic._constraint_kernels import constraint_inline, torque_inline
+from snake_mj.analytic._layout import F2, H, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE, VN, VT
 
 
 # error_model numpy: the inlined kernels' (a division by ψ3 = 0 gives inf, then the loop's non-finite
@@ -43,13 +44,13 @@ def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, l
     KP, KD = gains[6], gains[7]
     M, W, v = constraint_inline(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
-    psi3, vt, vn, f2 = v[n + 4], v[n + 5], v[n + 6], v[n + 7]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
+    psi3, vt, vn, f2 = v[n + PSI3], v[n + VT], v[n + VN], v[n + F2]  # scal = (ψ1, ψ2, ψ3, v_t, v_n, f2, f3)
     thn, thn_dot = theta[n - 1], theta_dot[n - 1]
     if want_psi and manifold_f2:  # eq. 1.37 on the manifold: p̈ = Ψ4 ṗ + ψ5 θ̇_n + ψ6 λ̇ + ψ7 φ̇0
-        px = v[n + 13] * p_dot[0] + v[n + 14] * p_dot[1] + v[n + 17] * thn_dot + v[n + 19] * lam_dot \
-            + v[n + 21] * phi0_dot
-        py = v[n + 15] * p_dot[0] + v[n + 16] * p_dot[1] + v[n + 18] * thn_dot + v[n + 20] * lam_dot \
-            + v[n + 22] * phi0_dot
+        px = (v[n + PSI4] * p_dot[0] + v[n + PSI4 + 1] * p_dot[1] + v[n + PSI5] * thn_dot
+              + v[n + PSI6] * lam_dot + v[n + PSI7] * phi0_dot)
+        py = (v[n + PSI4 + 2] * p_dot[0] + v[n + PSI4 + 3] * p_dot[1] + v[n + PSI5 + 1] * thn_dot
+              + v[n + PSI6 + 1] * lam_dot + v[n + PSI7 + 1] * phi0_dot)
         f2 = thn_dot * vn + math.cos(thn) * px + math.sin(thn) * py
     th_err = thn - ref[0]
     th_err_dot = thn_dot - ref[1]
@@ -61,7 +62,7 @@ def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, l
         u_lam = -Kz * (lam_dot + Klam * vt_err) - Klam * (f2 - ref[3])
     else:  # sliding mode (2.10-2.15): u = −g_σ⁻¹ (f_σ + η sw(σ)), g_σ = [[ψ2, ψ3], [1, 0]]
         Kn, Kv, eta, phi_b = gains[0], gains[1], gains[2], gains[3]
-        psi1, psi2 = v[n + 2], v[n + 3]
+        psi1, psi2 = v[n + PSI1], v[n + PSI2]
         s1 = th_err_dot + Kn * th_err
         s2 = lam_dot + Kv * vt_err
         r0 = psi1 - ref[4] + Kn * th_err_dot
@@ -78,7 +79,7 @@ def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, l
         u_phi0 = -(r0 - psi2 * r1) / psi3
     no_matrix = np.empty((0, 0))  # scalar K_P, K_D (a local: a global array costs an unpickle per call)
     tau = torque_inline(M, v, b, lam_dot, u_lam, u_phi0, KP, KD, no_matrix, no_matrix, False)
-    o = 23 + n
+    o = n + SHAPE + H * (n - 1)
     for i in range(n - 1):
         tau_out[i] = tau[i]
         h_out[i] = v[o + i]

@@ -1,12 +1,12 @@
 """The flatness controllers' control step as one compiled kernel (``kernels = "numba"``): C6
 (book eq. 5.38), C7 (eqs. 5.45-5.54) and C9 (C7 with the nominal channel loads, ch. 6).
 
-One call evaluates the constraint terms (book eqs. 1.29-1.38, :func:`snake_mj.analytic.fast.constraint_kernel`;
+One call evaluates the constraint terms (book eqs. 1.29-1.38, :func:`snake_mj.analytic._constraint_kernels.constraint_kernel`;
 C9: with the nominal wall loads and joint damping of eqs. 6.2-6.22 passed in, computed by numpy
 as before, as C8 does: a compiled wall-load kernel agrees only to rounding, and C9's runs on
 MuJoCo are chaotic enough to move its divergence time, 2.42 → 1.95 s, measured), f2 (eq. 1.37, state or manifold form), the flat outputs (5.33-5.37), the
 linear (5.38) or robust (5.52) law with the η0 adaptation (5.54), the two scalar rows of g_F and
-the joint-acceleration torque τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] (:func:`snake_mj.analytic.fast.torque_kernel`),
+the joint-acceleration torque τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] (:func:`snake_mj.analytic._constraint_kernels.torque_kernel`),
 so that a control step crosses from Python to compiled code once instead of three times with
 the Python laws in between (measured: C7 113 → about 20 µs per controller step at n = 10).
 
@@ -23,7 +23,9 @@ import math
 import numba
 import numpy as np
 
-from snake_mj.analytic.fast import constraint_kernel, torque_kernel
+from snake_mj.analytic._constraint_kernels import constraint_kernel, torque_kernel
+from snake_mj.analytic._layout import (DDPHI, DPHI, F2, H, H_DOT, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE,
+                                       VN, VT)
 
 # prm layout: [Ka1, Ka2, Kn1, Kn2, Kn+1, Kv, eps_F, delta, eta_bar1, eta_bar2, Te, c_t, c_n, α, δ, robust,
 # manifold f2, want Ψ, (unused); b (n − 1); cst]
@@ -60,19 +62,19 @@ def flat_kernel(theta, theta_dot, p_dot, prm, comp, ref, eta0, F_prev, has_prev,
     lam, lam_dot, phi0, phi0_dot = comp[0], comp[1], comp[2], comp[3]
     M, W, v = constraint_kernel(theta, theta_dot, p_dot, cst, ct, cn, alpha, delta, lam, lam_dot, phi0, phi0_dot,
                                 loads, want_psi)
-    psi1, psi2, psi3, vt, vn, f2 = v[n + 2], v[n + 3], v[n + 4], v[n + 5], v[n + 6], v[n + 7]
+    psi1, psi2, psi3, vt, vn, f2 = v[n + PSI1], v[n + PSI2], v[n + PSI3], v[n + VT], v[n + VN], v[n + F2]
     thn, thn_dot = theta[nj], theta_dot[nj]
     if want_psi and manifold:  # eq. 1.37 on the manifold (as controllers.baseline.f2_of)
-        px = v[n + 13] * p_dot[0] + v[n + 14] * p_dot[1] + v[n + 17] * thn_dot + v[n + 19] * lam_dot \
-            + v[n + 21] * phi0_dot
-        py = v[n + 15] * p_dot[0] + v[n + 16] * p_dot[1] + v[n + 18] * thn_dot + v[n + 20] * lam_dot \
-            + v[n + 22] * phi0_dot
+        px = (v[n + PSI4] * p_dot[0] + v[n + PSI4 + 1] * p_dot[1] + v[n + PSI5] * thn_dot
+              + v[n + PSI6] * lam_dot + v[n + PSI7] * phi0_dot)
+        py = (v[n + PSI4 + 2] * p_dot[0] + v[n + PSI4 + 3] * p_dot[1] + v[n + PSI5 + 1] * thn_dot
+              + v[n + PSI6 + 1] * lam_dot + v[n + PSI7 + 1] * phi0_dot)
         f2 = thn_dot * vn + (math.cos(thn) * px + math.sin(thn) * py)
-    oh = 23 + n
-    h = v[oh: oh + nj]
-    hd = v[oh + nj: oh + 2 * nj]
-    dPhi = v[oh + 3 * nj: oh + 4 * nj]
-    ddPhi = v[oh + 4 * nj: oh + 5 * nj]
+    oh = n + SHAPE
+    h = v[oh + H * nj: oh + (H + 1) * nj]
+    hd = v[oh + H_DOT * nj: oh + (H_DOT + 1) * nj]
+    dPhi = v[oh + DPHI * nj: oh + (DPHI + 1) * nj]
+    ddPhi = v[oh + DDPHI * nj: oh + (DDPHI + 1) * nj]
     # flat outputs (5.33-5.37)
     Fn = thn - ref[0]
     dFn = thn_dot - ref[1]
