@@ -33,10 +33,6 @@ REGISTRY: dict[str, type[Controller]] = {
 }
 """Implemented controllers by scenario ``controller.kind``."""
 
-PLANNED: dict[str, str] = {}
-"""Controller kinds the catalog names but this version does not implement yet (none now)."""
-
-
 class ControllerNotFound(LookupError):
     """``controller.kind`` names no registered controller and no importable ``module:Class``."""
 
@@ -92,7 +88,7 @@ def resolve(kind: str) -> type[Controller]:
     if kind in REGISTRY:
         return REGISTRY[kind]
     if not is_import_path(kind):
-        raise ControllerNotFound(f"unknown controller {kind!r}; known: {sorted(REGISTRY) + sorted(PLANNED)} "
+        raise ControllerNotFound(f"unknown controller {kind!r}; known: {sorted(REGISTRY)} "
                                  "or 'package.module:ClassName' / 'path/to/file.py:ClassName'")
     target, _, cls_name = kind.rpartition(":")
     if not target or not cls_name:
@@ -121,5 +117,5 @@ def resolve(kind: str) -> type[Controller]:
     return cls
 
 
-__all__ = ["PLANNED", "REGISTRY", "ControlContext", "ControlOutput", "Controller", "ControllerNotFound",
+__all__ = ["REGISTRY", "ControlContext", "ControlOutput", "Controller", "ControllerNotFound",
            "ControllerWarning", "Measurement", "Reference", "Signal", "is_import_path", "register_file", "resolve"]

@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
+from controllers import ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
 from snake_mj.perturb import PerturbParams, Perturbation, initial_offsets
@@ -315,8 +315,6 @@ def _value(sc: Scenario, dotted: str) -> Any:
 # ----------------------------------------------------------------------------- controllers
 def controller_class(kind: str) -> type[Controller]:
     """The controller class of a ``controller.kind`` (error naming the key)."""
-    if kind in PLANNED:
-        raise ScenarioError("controller.kind", f"{kind!r} ({PLANNED[kind]}) is not implemented yet")
     try:
         return resolve(kind)
     except ControllerNotFound as e:

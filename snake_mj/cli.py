@@ -28,7 +28,6 @@ def _fail(msg: str, code: int) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from controllers import PLANNED
     from snake_mj.scenarios import catalog_names, load
 
     if getattr(args, "tasks", False):
@@ -45,8 +44,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     for name in catalog_names():
         sc = load(name)
         kind = sc.controller_kind
-        avail = "unavailable (not implemented yet)" if kind in PLANNED else "available"
-        print(f"{name:<{width}}  engines={','.join(sc.engines):<16} controller={kind:<18} {avail}  "
+        print(f"{name:<{width}}  engines={','.join(sc.engines):<16} controller={kind:<18} available  "
               f"{sc.description}")
     return EXIT_OK
 

@@ -1,4 +1,4 @@
-"""The MuJoCo plants, and the registry of every plant class by robot kind and engine.
+"""The MuJoCo plants: a robot-independent base, the snake on flat ground and in the channel.
 
 Shape (see :mod:`snake_mj.plant_base` for the interface and the analytic plants):
 
@@ -21,8 +21,6 @@ Shape (see :mod:`snake_mj.plant_base` for the interface and the analytic plants)
   link-wall pair's coefficient follows the slip direction of its contact point (wall laws
   ``book`` and ``ratchet`` of :meth:`ChannelModel.wall_friction`) and, with ``hertz_schedule``,
   its stiffness the Hertz law at its penetration.
-
-``PLANTS[(robot_kind, engine)]`` is the class to build for a scenario.
 
 The per-step Python around ``mj_step`` is kept lean. Measured (CPU time per control step of a
 PD gait at n = 10, set_ground_friction + observe + step, against a bare replay of the same
@@ -718,14 +716,5 @@ def book_state_error(a: BookState, b: BookState) -> float:
     return float(np.max(np.abs(a.to_vector() - b.to_vector())))
 
 
-PLANTS: dict[tuple[str, str], type[Plant]] = {
-    ("planar", "analytic"): AnalyticPlanarPlant,
-    ("channel", "analytic"): AnalyticChannelPlant,
-    ("planar", "mujoco"): MujocoPlanarPlant,
-    ("channel", "mujoco"): MujocoChannelPlant,
-}
-"""Plant class by (robot kind, engine)."""
-
-
-__all__ = ["PLANTS", "ChainPose", "MujocoChannelPlant", "MujocoPlanarPlant", "MujocoPlant", "SnakeMujocoPlant",
+__all__ = ["ChainPose", "MujocoChannelPlant", "MujocoPlanarPlant", "MujocoPlant", "SnakeMujocoPlant",
            "book_state_error", "whole_multiple"]

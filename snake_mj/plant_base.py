@@ -19,7 +19,7 @@ Shape (one class per robot and engine, no branching on the robot inside a plant)
   stepping, state I/O, health); :class:`AnalyticPlanarPlant` (:class:`PlanarModel`, viscous or
   Coulomb ground friction) and :class:`AnalyticChannelPlant` (:class:`ChannelModel`).
 
-The MuJoCo plants are in :mod:`snake_mj.plant`, with the registry ``PLANTS`` of all four.
+The MuJoCo plants are in :mod:`snake_mj.plant`; :data:`snake_mj.build.PLANT_BUILDERS` builds each.
 """
 
 from __future__ import annotations

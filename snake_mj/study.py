@@ -5,8 +5,8 @@ A study is data (``snake_mj/scenarios/studies/<name>.toml``): a title, the runs 
 ``--set`` overrides), optionally the engines it is about, and the claims (see
 :mod:`snake_mj.claims`). The study only composes runs: each run is an ordinary run folder under
 ``OUT/runs/<label>-<engine>/``; ``OUT/<engine>/`` holds the overlaid figures and the compare
-table; ``OUT/claims.json`` and ``OUT/claims.md`` the verdicts. A run whose controller is not
-implemented yet is recorded as ``unavailable``; a run that diverges or fails keeps its outputs and
+table; ``OUT/claims.json`` and ``OUT/claims.md`` the verdicts. A run on an engine that its
+scenario does not support is recorded as ``unavailable``; a run that diverges or fails keeps its outputs and
 never stops the others.
 """
 
@@ -133,15 +133,10 @@ def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str,
     row: dict[str, Any] = {"label": spec.label, "scenario": spec.scenario, "set": list(spec.overrides),
                            "engine": engine, "dir": out_dir, "status": "failed", "reason": "", "metrics": {}}
     try:
-        from controllers import PLANNED
         from snake_mj import api
         from snake_mj.scenarios import load
 
         sc = load(spec.scenario, list(spec.overrides) + list(extra))
-        if sc.controller_kind in PLANNED:
-            row.update(status="unavailable", reason=f"controller {sc.controller_kind!r} "
-                       f"({PLANNED[sc.controller_kind]}) is not implemented yet")
-            return row
         if engine not in sc.engines:
             row.update(status="unavailable", reason=f"scenario {sc.name!r} has no {engine!r} engine")
             return row

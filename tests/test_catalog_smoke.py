@@ -7,7 +7,6 @@ import math
 
 import pytest
 
-from controllers import PLANNED
 from snake_mj.api import simulate
 from snake_mj.metrics import compute
 from snake_mj.scenarios import catalog_names, load
@@ -16,10 +15,7 @@ from snake_mj.scenarios import catalog_names, load
 def _cases() -> list[tuple[str, str]]:
     out = []
     for name in catalog_names():
-        sc = load(name)
-        if sc.controller_kind in PLANNED:
-            continue
-        out += [(name, e) for e in sc.engines]
+        out += [(name, e) for e in load(name).engines]
     return out
 
 

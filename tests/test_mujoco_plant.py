@@ -15,7 +15,7 @@ from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
-from snake_mj.plant import PLANTS, MujocoChannelPlant, MujocoPlanarPlant, MujocoPlant, book_state_error
+from snake_mj.plant import MujocoChannelPlant, MujocoPlanarPlant, MujocoPlant, book_state_error
 from snake_mj.plant_base import GroundFrictionPlant, Plant
 from snake_mj.state import BookState
 
@@ -449,10 +449,21 @@ def test_warnings_counted_since_last_health() -> None:
 
 
 def test_registry_by_robot_kind_and_engine() -> None:
-    """PLANTS names one class per (kind, engine); only the planar ones take ground friction."""
-    assert set(PLANTS) == {(k, e) for k in ("planar", "channel") for e in ("analytic", "mujoco")}
-    for (kind, engine), cls in PLANTS.items():
-        assert issubclass(cls, Plant) and cls.kind == kind and cls.engine == engine
-        assert issubclass(cls, GroundFrictionPlant) == (kind == "planar")
-        assert hasattr(cls, "set_ground_friction") == (kind == "planar")
+    """build.PLANT_BUILDERS builds, for every robot kind of the catalogue and each of its engines, a
+    plant of that kind and engine; only the snakes on flat ground take ground friction."""
+    from snake_mj import build
+    from snake_mj.scenarios import catalog_names, load
+
+    built = set()
+    for name in catalog_names():
+        sc = load(name)
+        for engine in sc.engines:
+            if (sc.robot_kind, engine) in built:
+                continue
+            plant = build.make_plant(sc, engine)
+            built.add((sc.robot_kind, engine))
+            assert isinstance(plant, Plant) and plant.kind == sc.robot_kind and plant.engine == engine
+            assert isinstance(plant, GroundFrictionPlant) == (sc.robot_kind == "planar")
+            assert hasattr(plant, "set_ground_friction") == (sc.robot_kind == "planar")
+    assert built == set(build.PLANT_BUILDERS)
     assert MujocoPlanarPlant.coulomb

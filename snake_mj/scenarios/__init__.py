@@ -120,11 +120,9 @@ def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> 
 
 
 def controller_defaults(kind: str) -> dict[str, Any]:
-    """Default keys of a controller (registry name or ``module:Class``); {} for a planned one."""
-    from controllers import PLANNED, ControllerNotFound, resolve
+    """Default keys of a controller (registry name or ``module:Class``)."""
+    from controllers import ControllerNotFound, resolve
 
-    if kind in PLANNED:
-        return {}
     try:
         return resolve(kind).param_defaults()
     except ControllerNotFound as e:
@@ -292,24 +290,11 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
     if not isinstance(ctrl_kind, str):
         raise ScenarioError("controller.kind", f"bad value {ctrl_kind!r}: expected a string")
     tree = defaults(str(robot_kind), ctrl_kind)
-    from controllers import PLANNED
-
-    if ctrl_kind in PLANNED:
-        _merge_planned(tree, raw)
-    else:
-        _merge(tree, raw, "", open_keys=False)
+    _merge(tree, raw, "", open_keys=False)
     if not tree["name"]:
         tree["name"] = path.stem if source != f"catalog:{name_or_path}" else name_or_path
     _validate(tree, side_example=str(robot_kind) in _SIDE_EXAMPLES)
     return Scenario(tree, source)
-
-
-def _merge_planned(tree: dict[str, Any], raw: dict[str, Any]) -> None:
-    """Planned controllers: their gains are kept as written (validated once implemented)."""
-    raw = copy.deepcopy(raw)
-    ctrl = raw.pop("controller", {})
-    _merge(tree, raw, "", open_keys=False)
-    tree["controller"].update(ctrl)
 
 
 __all__ = ["ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX", "POSITION_MAX_M",
