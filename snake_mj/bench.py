@@ -93,7 +93,7 @@ class _Recording:
     wrapper and one compiled copy per physics step."""
 
     def __init__(self, plant: Any, steps: int) -> None:
-        from snake_mj._jit import record_step
+        from snake_mj.plant._kernels import record_step
 
         m, d = plant.model, plant.data
         physics = steps * plant.n_sub
@@ -204,7 +204,7 @@ def _warm(case: Case) -> dict[str, Any]:
     case's own closed loop, recorded as the timed one is (its duration, at most
     :data:`REHEARSAL_MAX_S`). Two control steps do not reach every kernel: the floor's recorder
     is called by the bench alone, and a kernel called only from a state reached later (the MuJoCo
-    channel's wall contact forces, :func:`snake_mj._jit.link_normals`, compile on the first wall
+    channel's wall contact forces, :func:`snake_mj.plant._kernels.link_normals`, compile on the first wall
     contact, of each array layout) is compiled by the rehearsal, which takes the timed run's path
     (the same deterministic run). Returns the row's ``compile_s`` and ``compiled_kernels`` (the
     jobs'), ``rehearsal_s`` and ``rehearsal_compiled`` (the kernels the jobs did not reach).

@@ -19,7 +19,7 @@ from controllers import ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
 from snake_mj.perturb import PerturbParams, Perturbation, initial_offsets
-from snake_mj.plant_base import Plant
+from snake_mj.plant.base import Plant
 from snake_mj.runner import RunConfig
 from snake_mj.scenarios import Scenario
 from snake_mj.schedules import FrictionSchedule
@@ -168,7 +168,7 @@ def make_task(sc: Scenario) -> Task:
 # ----------------------------------------------------------------------------- plants
 def _analytic_planar(sc: Scenario) -> Plant:
     from snake_mj.analytic import PlanarModel
-    from snake_mj.plant_base import AnalyticPlanarPlant
+    from snake_mj.plant.analytic import AnalyticPlanarPlant
 
     robot = plant_robot(sc)
     a = sc["analytic"]
@@ -183,7 +183,7 @@ def _analytic_planar(sc: Scenario) -> Plant:
 
 def _analytic_channel(sc: Scenario) -> Plant:
     from snake_mj.analytic import ChannelModel
-    from snake_mj.plant_base import AnalyticChannelPlant
+    from snake_mj.plant.analytic import AnalyticChannelPlant
 
     return AnalyticChannelPlant(ChannelModel(plant_robot(sc), channel_params(sc)), sc["control_dt_s"],
                                 substeps=sc["analytic"]["substeps"], kernels=sc["kernels"])
@@ -204,7 +204,7 @@ def planar_mjcf(sc: Scenario, with_solver: bool = True):
 
 
 def _mujoco_planar(sc: Scenario) -> Plant:
-    from snake_mj.plant import MujocoPlanarPlant
+    from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
 
     return MujocoPlanarPlant(plant_robot(sc), sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"],
                              kernels=sc["kernels"])
@@ -212,7 +212,7 @@ def _mujoco_planar(sc: Scenario) -> Plant:
 
 def _mujoco_channel(sc: Scenario) -> Plant:
     from snake_mj.mjcf_builder import ChannelMJCF
-    from snake_mj.plant import MujocoChannelPlant
+    from snake_mj.plant.mujoco_channel import MujocoChannelPlant
 
     opts = ChannelMJCF(timestep=sc["physics_dt_s"], wall_friction=sc["mujoco"]["wall_friction"],
                        **_solver_overrides(sc))
@@ -426,7 +426,7 @@ def matched_assumptions(sc: Scenario) -> Scenario:
 
 def _planar_root(sc: Scenario):
     from snake_mj.mjcf_builder import build_planar
-    from snake_mj.plant import ChainPose
+    from snake_mj.plant.mujoco import ChainPose
 
     robot, opts = robot_params(sc), planar_mjcf(sc, with_solver=False)
     return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_planar(robot, opts)
@@ -434,7 +434,7 @@ def _planar_root(sc: Scenario):
 
 def _channel_root(sc: Scenario):
     from snake_mj.mjcf_builder import build_channel
-    from snake_mj.plant import ChainPose
+    from snake_mj.plant.mujoco import ChainPose
 
     robot, ch = robot_params(sc), channel_params(sc)
     return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_channel(robot, ch)

@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 from snake_mj import series
-from snake_mj._jit import first_nonfinite, step_totals, step_totals_mapped
+from snake_mj._loop_kernels import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
-from snake_mj.plant_base import GroundFrictionPlant, Plant
+from snake_mj.plant.base import GroundFrictionPlant, Plant
 from snake_mj.protocol import Measurement, Signal
 from snake_mj.task import Task
 

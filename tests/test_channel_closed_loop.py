@@ -13,7 +13,7 @@ import pytest
 
 from snake_mj import build, metrics
 from snake_mj.params import ChannelParams
-from snake_mj.plant_base import AnalyticChannelPlant
+from snake_mj.plant.analytic import AnalyticChannelPlant
 from snake_mj.runner import run_loop
 from snake_mj.scenarios import load
 from snake_mj.state import BookState

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_mj import executor, sweep
+from snake_mj import _executor_ray, executor, sweep
 from snake_mj.errors import ScenarioError
 
 try:
@@ -65,13 +65,13 @@ def local_ray() -> str:
 def driver_writes(monkeypatch) -> list[Path]:
     """Every run folder the driver writes from a worker's returned files."""
     seen: list[Path] = []
-    real = executor.write_folder
+    real = _executor_ray.write_folder
 
     def spy(dest: Path, files: dict[str, bytes]) -> None:
         seen.append(Path(dest))
         real(dest, files)
 
-    monkeypatch.setattr(executor, "write_folder", spy)
+    monkeypatch.setattr(_executor_ray, "write_folder", spy)
     return seen
 
 
@@ -161,7 +161,7 @@ def test_a_killed_worker_is_a_failed_row_retried_once(tmp_path, local_ray) -> No
 @needs_ray
 def test_ctrl_c_keeps_completed_runs_and_the_rerun_skips_them(tmp_path, local_ray, monkeypatch) -> None:
     written: list[Path] = []
-    real = executor.write_folder
+    real = _executor_ray.write_folder
 
     def interrupt_on_second(dest: Path, files: dict[str, bytes]) -> None:
         if written:
@@ -169,7 +169,7 @@ def test_ctrl_c_keeps_completed_runs_and_the_rerun_skips_them(tmp_path, local_ra
         real(dest, files)
         written.append(Path(dest))
 
-    monkeypatch.setattr(executor, "write_folder", interrupt_on_second)
+    monkeypatch.setattr(_executor_ray, "write_folder", interrupt_on_second)
     grid = {"controller.omega_radps": [1.0, 1.5, 2.0]}
     with pytest.raises(KeyboardInterrupt):
         sweep.run("gait", grid, out=tmp_path, address=local_ray, **SHORT)

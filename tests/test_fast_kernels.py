@@ -297,11 +297,12 @@ def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
 
 
 def test_compiled_loop_helpers_match_numpy(rng) -> None:
-    """The compiled helpers of the loop and the MuJoCo plant (snake_mj/_jit.py) against numpy:
+    """The compiled helpers of the loop and the MuJoCo plant (snake_mj/_loop_kernels.py, snake_mj/plant/_kernels.py) against numpy:
     the state read (θ_i = θ_n + Σ φ_j, the CM from the head link, book eq. 1.3 inverted), the
     per-step bookkeeping (|τ·Dθ̇|, saturation counts, ‖τ‖) and the clip."""
-    from snake_mj import _jit
-    from snake_mj.plant import MujocoPlanarPlant
+    from snake_mj import _loop_kernels
+    from snake_mj.plant import _kernels
+    from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
     from snake_mj.state import BookState
 
     plant = MujocoPlanarPlant()
@@ -313,10 +314,10 @@ def test_compiled_loop_helpers_match_numpy(rng) -> None:
                                np.concatenate(plant.pose.read(d.qpos, d.qvel)), rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(plant.pose.read_compiled(d.qpos, d.qvel), s.to_vector(), rtol=1e-9, atol=1e-9)
     tau, cmd = rng.normal(size=9), rng.normal(scale=5, size=9)
-    power, any_over, count, norm = _jit.step_totals(tau, cmd, s.theta_dot, 3.0)
+    power, any_over, count, norm = _loop_kernels.step_totals(tau, cmd, s.theta_dot, 3.0)
     over = np.abs(cmd) > 3.0
     assert power == pytest.approx(abs(tau @ -np.diff(s.theta_dot)), rel=1e-12)
     assert (any_over, count) == (int(over.any()), int(over.sum())) and norm == pytest.approx(np.linalg.norm(tau))
     x = np.array([-9.0, -1.0, 0.5, 7.0, 12.0, np.nan])
-    np.testing.assert_array_equal(_jit.clip(x, 7.0), np.clip(x, -7.0, 7.0))
-    assert _jit.first_nonfinite(x) == 5 and _jit.first_nonfinite(x[:5]) == -1
+    np.testing.assert_array_equal(_kernels.clip(x, 7.0), np.clip(x, -7.0, 7.0))
+    assert _loop_kernels.first_nonfinite(x) == 5 and _loop_kernels.first_nonfinite(x[:5]) == -1

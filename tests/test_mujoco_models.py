@@ -15,7 +15,7 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ParameterError
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
-from snake_mj.plant import MujocoPlanarPlant
+from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
 from snake_mj.state import BookState
 
 ROOT = Path(__file__).resolve().parent.parent

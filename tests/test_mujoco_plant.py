@@ -15,8 +15,10 @@ from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
-from snake_mj.plant import MujocoChannelPlant, MujocoPlanarPlant, MujocoPlant, book_state_error
-from snake_mj.plant_base import GroundFrictionPlant, Plant
+from snake_mj.plant.base import GroundFrictionPlant, Plant
+from snake_mj.plant.mujoco import MujocoPlant, book_state_error
+from snake_mj.plant.mujoco_channel import MujocoChannelPlant
+from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
 from snake_mj.state import BookState
 
 G = 9.81
@@ -367,7 +369,7 @@ def test_channel_damping_power_balance(damping: str) -> None:
     dT/dt = −μ_τ θ̇·θ̇ (the book's link form, eq. 6.22, an applied body torque) or −μ_τ φ̇·φ̇
     (the joint form, MuJoCo's joint damping), on MuJoCo (0.25 ms) as on the analytic model;
     a rigid rotation decays only with the link form."""
-    from snake_mj.plant_base import AnalyticChannelPlant
+    from snake_mj.plant.analytic import AnalyticChannelPlant
 
     ch = ChannelParams(damping=damping)
     robot = channel_robot()

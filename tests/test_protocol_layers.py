@@ -18,7 +18,7 @@ WITHOUT_CONTROLLERS = ("snake_mj.protocol", "snake_mj.task", "snake_mj.perturb",
                        "snake_mj.robots.double_pendulum.task", "snake_mj.robots.wmr.model",
                        "snake_mj.robots.wmr.plant", "snake_mj.robots.wmr.task")
 """Modules that must import nothing of :mod:`controllers` (nor MuJoCo: only a robot's ``mujoco``
-module and :mod:`snake_mj.plant` load it)."""
+module and :mod:`snake_mj.plant.mujoco` load it)."""
 
 
 def _loaded_after(code: str) -> set[str]:

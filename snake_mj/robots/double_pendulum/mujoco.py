@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from snake_mj.mjcf_builder import _fmt_root, compile_model
-from snake_mj.plant import MujocoPlant
+from snake_mj.plant.mujoco import MujocoPlant
 from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams
 from snake_mj.state import BookState
 

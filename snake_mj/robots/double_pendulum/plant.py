@@ -12,7 +12,7 @@ import numpy as np
 
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import rk4_hold
-from snake_mj.plant_base import Plant
+from snake_mj.plant.base import Plant
 from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams
 from snake_mj.state import BookState
 

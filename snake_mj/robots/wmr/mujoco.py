@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from snake_mj.mjcf_builder import _fmt_root, compile_model
-from snake_mj.plant import MujocoPlant
+from snake_mj.plant.mujoco import MujocoPlant
 from snake_mj.robots.wmr.model import CHASSIS_HALF_M, WMRParams, wheel_speeds
 from snake_mj.robots.wmr.plant import WMRPlant
 from snake_mj.state import BookState

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from snake_mj.errors import ParameterError
-from snake_mj.plant_base import Plant
+from snake_mj.plant.base import Plant
 from snake_mj.robots.wmr.model import WMRParams, saturate_inputs, unicycle_step
 from snake_mj.state import BookState
 

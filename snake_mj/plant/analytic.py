@@ -1,167 +1,27 @@
-"""The interface every plant implements, the ground-friction mixin, and the analytic plants.
+"""The analytic plants: the book's models integrated with fixed-step RK4, torque held per period.
 
-A plant is driven by the one control loop (:mod:`snake_mj.runner`) in the book's coordinates:
-``reset(state)`` → repeatedly ``step(tau)``, ``observe()`` and, at the logging stride,
-``health()``. Torques are in book order (τ_i acts on link i from link i+1, i = 1..n−1, N m) and
-are saturated at the actuator limit by the plant. ``step`` advances exactly one control period
-with the torque held, and raises :class:`SimulationDiverged` on NaN or an exploding state at
-every step (``health`` is a report, not the divergence check).
-
-Shape (one class per robot and engine, no branching on the robot inside a plant):
-
-- :class:`Plant`: the robot-independent interface (``kind``, ``engine``, ``n``, ``control_dt``,
-  ``torque_limit``, ``time``; ``reset``, ``step``, ``observe``, ``health``, ``physics_dt``,
-  ``saturate``, ``_check``).
-- :class:`GroundFrictionPlant`: mixin of the plants on a floor whose friction the schedule sets
-  every control step (``set_ground_friction``, ``coulomb``, ``kappa``). Channel plants are not
-  ground-friction plants: a control loop calls ``set_ground_friction`` only on instances of it.
-- :class:`AnalyticPlant`: the book's analytic model integrated with fixed-step RK4 (shared
-  stepping, state I/O, health); :class:`AnalyticPlanarPlant` (:class:`PlanarModel`, viscous or
-  Coulomb ground friction) and :class:`AnalyticChannelPlant` (:class:`ChannelModel`).
-
-The MuJoCo plants are in :mod:`snake_mj.plant`; :data:`snake_mj.build.PLANT_BUILDERS` builds each.
+:class:`AnalyticPlant` holds the shared stepping, state I/O and health;
+:class:`AnalyticPlanarPlant` (:class:`~snake_mj.analytic.PlanarModel`, viscous or Coulomb ground
+friction) and :class:`AnalyticChannelPlant` (:class:`~snake_mj.analytic.ChannelModel`) give the
+right-hand side and the automatic substep count. No branching on the robot inside a plant: one
+class per robot and engine.
 """
 
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import advance_checked, clip, state_status
-from snake_mj.errors import ParameterError, SimulationDiverged
+from snake_mj.errors import ParameterError
 from snake_mj.integrate import SUBSTEPS_MAX, rk4_hold, stable_substeps
+from snake_mj.plant._kernels import advance_checked
+from snake_mj.plant.base import MAX_RATE, MAX_SPEED, GroundFrictionPlant, Health, Plant
 from snake_mj.state import BookState
-
-MAX_RATE = 1e3
-"""|θ̇| (rad/s) above which a run is declared diverged."""
-MAX_SPEED = 1e2
-"""|ṗ| (m/s) above which a run is declared diverged."""
-
-
-@dataclass
-class Health:
-    """Health report of a plant (NaN where a quantity does not apply).
-
-    Attributes:
-        normal_force_ratio: Σ ground normal force / (n m g) at the last step (MuJoCo planar).
-        links_without_contact: links with no active ground contact at the last step (MuJoCo planar).
-        max_lift_m: highest link above its resting height at the last step (m).
-        warnings: number of new MuJoCo warnings since the previous ``health()`` call (or the
-            reset): the last step's when it is called every step, none lost when it is called
-            only at the logging stride.
-        nan: a NaN/Inf appeared in the state.
-        extra: engine-specific signals (wall forces, pair coefficients, ...).
-    """
-
-    normal_force_ratio: float = math.nan
-    links_without_contact: int = 0
-    max_lift_m: float = math.nan
-    warnings: int = 0
-    nan: bool = False
-    extra: dict[str, float] = field(default_factory=dict)
-
-
-class Plant(ABC):
-    """One plant in book coordinates (see the module docstring); robot-independent.
-
-    Attributes:
-        kind: the robot kind the plant simulates (``"planar"``, ``"channel"``, ``"double-pendulum"``,
-            ``"wmr"``).
-        engine: ``"analytic"`` or ``"mujoco"``.
-        n: number of links.
-        control_dt: control period (s).
-        torque_limit: actuator limit (N m).
-        time: simulated time since the last reset (s).
-    """
-
-    kind: str
-    engine: str
-    n: int
-    control_dt: float
-    torque_limit: float
-    time: float
-    input_unit: str = "N m"
-    """Unit of the input vector (the logged ``tau_cmd``/``tau``)."""
-    input_label: str = "τ"
-    """Symbol of the input vector."""
-    power_map: np.ndarray | None = None
-    """A (n_inputs × n) map from θ̇ to the rates the inputs work on (power τ · A θ̇); None: the
-    snake's joint rates φ̇_i = θ̇_i − θ̇_{i+1} (the loop's compiled fast path)."""
-
-    @property
-    def n_inputs(self) -> int:
-        """Length of the input vector (the snake: n − 1 joint torques)."""
-        return self.n - 1
-
-    @abstractmethod
-    def reset(self, state: BookState) -> None:
-        """Put the plant exactly in ``state`` at t = 0 (MuJoCo: resting on the floor)."""
-
-    @abstractmethod
-    def step(self, tau: np.ndarray) -> np.ndarray:
-        """Hold ``tau`` (saturated) for one control period; return the applied torque.
-
-        Raises:
-            SimulationDiverged: NaN/Inf or an exploding state after the step (checked every step).
-        """
-
-    @abstractmethod
-    def observe(self) -> BookState:
-        """The current state θ, p, θ̇, ṗ (copies)."""
-
-    def health(self) -> Health:
-        """Health of the last step (see :class:`Health`)."""
-        return Health()
-
-    def physics_dt(self) -> float:
-        """The internal integration step (s)."""
-        return self.control_dt
-
-    def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """Clip to ±torque_limit; reject a wrong shape (a robot with other actuators overrides it)."""
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.n_inputs,):
-            raise ValueError(f"tau must have shape ({self.n_inputs},), got {tau.shape}")
-        # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), compiled: one call
-        # instead of two ufuncs (measured 6.6 µs → about 1 µs a step at n = 10)
-        return clip(tau, self.torque_limit)
-
-    def _check(self, x: np.ndarray) -> None:
-        """Raise :class:`SimulationDiverged` on NaN/Inf or an exploding flat book state ``x``
-        (layout of :mod:`snake_mj.state`; a robot with another state overrides this)."""
-        code, v = state_status(x, self.n, MAX_RATE, MAX_SPEED)
-        if code == 1:
-            bad = int(v)
-            raise SimulationDiverged(self.time, f"state[{bad}]", x[bad])
-        if code == 2:
-            raise SimulationDiverged(self.time, "max |theta_dot| (rad/s)", v)
-        if code == 3:
-            raise SimulationDiverged(self.time, "|p_dot| (m/s)", v)
-
-class GroundFrictionPlant(ABC):
-    """Mixin of the plants whose ground friction the schedule sets every control step.
-
-    Attributes:
-        coulomb: the plant's ground friction is Coulomb (μ = κ c: every MuJoCo planar plant, the
-            analytic planar plant with law ``"coulomb"``); False for the viscous law.
-        kappa: Coulomb coefficient per unit viscous coefficient (s/m), μ = κ c.
-    """
-
-    coulomb: bool
-    kappa: float
-
-    @abstractmethod
-    def set_ground_friction(self, ct: float, cn: float) -> None:
-        """Set the true ground friction from the book's viscous coefficients (N s/m).
-
-        Coulomb plants use μ = κ c (κ: ``friction.kappa`` of the scenario), viscous ones c.
-        """
 
 
 class AnalyticPlant(Plant):
@@ -459,5 +319,4 @@ MIN_CHANNEL_SUBSTEPS = 4
 gives the same run with 4 and with 64 (10 s of C8: CM within 1e-10 m)."""
 
 
-__all__ = ["MAX_RATE", "MAX_SPEED", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant",
-           "GroundFrictionPlant", "Health", "Plant"]
+__all__ = ["MIN_CHANNEL_SUBSTEPS", "AnalyticChannelPlant", "AnalyticPlanarPlant", "AnalyticPlant"]

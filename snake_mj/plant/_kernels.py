@@ -1,7 +1,9 @@
-"""Small compiled helpers of the control loop and the analytic plants (numba, on-disk cache).
+"""Small compiled helpers of the plants (numba, on-disk cache): saturation, the state check, the
+MuJoCo snake's book-state read and contact sums, and the analytic plant's whole period.
 
 They replace a handful of numpy calls on 10-element arrays per control step, whose cost is call
-overhead (measured: the loop's per-step bookkeeping took 35 µs in numpy, the state check 20 µs).
+overhead, not arithmetic. Results go into arrays the caller allocates: a compiled call that
+returns an array pays for boxing it, more than the allocation in Python.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import math
 import numba
 import numpy as np
 
+from snake_mj._loop_kernels import first_nonfinite
 from snake_mj.analytic._rk4_kernel import rk4_hold_inline
 
 
@@ -30,51 +33,6 @@ def state_status(x: np.ndarray, n: int, max_rate: float, max_speed: float) -> tu
     if speed > max_speed:
         return 3, speed
     return 0, 0.0
-
-
-@numba.njit(cache=True)
-def step_totals(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
-                limit: float) -> tuple[float, int, int, float]:
-    """Per-step bookkeeping of the loop: (|τ·φ̇| with φ̇ = D θ̇, any joint over the limit, how
-    many, ‖τ_applied‖)."""
-    power = 0.0
-    norm2 = 0.0
-    over = 0
-    for i in range(applied.shape[0]):
-        power += applied[i] * (theta_dot[i] - theta_dot[i + 1])
-        norm2 += applied[i] * applied[i]
-        if abs(tau_cmd[i]) > limit:
-            over += 1
-    return abs(power), int(over > 0), over, math.sqrt(norm2)
-
-
-@numba.njit(cache=True)
-def step_totals_mapped(applied: np.ndarray, tau_cmd: np.ndarray, theta_dot: np.ndarray,
-                       rate_map: np.ndarray) -> tuple[float, int, int, float]:
-    """:func:`step_totals` for a robot whose inputs work on ``rate_map @ θ̇`` (a plant's
-    ``power_map``; NaN entries make the power NaN); an input is saturated when the plant
-    changed it."""
-    power = 0.0
-    norm2 = 0.0
-    over = 0
-    for i in range(applied.shape[0]):
-        rate = 0.0
-        for j in range(theta_dot.shape[0]):
-            rate += rate_map[i, j] * theta_dot[j]
-        power += applied[i] * rate
-        norm2 += applied[i] * applied[i]
-        if applied[i] != tau_cmd[i]:
-            over += 1
-    return abs(power), int(over > 0), over, math.sqrt(norm2)
-
-
-@numba.njit(cache=True)
-def first_nonfinite(a: np.ndarray) -> int:
-    """Index of the first non-finite entry of a 1-d array, −1 when all are finite."""
-    for i in range(a.shape[0]):
-        if not math.isfinite(a[i]):
-            return i
-    return -1
 
 
 @numba.njit(cache=True)
@@ -254,14 +212,9 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
                     tau_out: np.ndarray) -> tuple[int, float]:
     """One analytic-plant period in one call: saturate τ (into ``tau_out``), the compiled RK4 of
     :func:`snake_mj.analytic._rk4_kernel.rk4_hold_chain` (x(t + dt) into ``x_out``), then
-    :func:`state_status`. Returns (status code, value). The results go into arrays the caller
-    allocates: a compiled call that returns an array pays about 1 µs to box it, more than the
-    allocation in Python."""
+    :func:`state_status`. Returns (status code, value)."""
     clip_into(tau, limit, tau_out)
     xn = rk4_hold_inline(x, tau_out, prm, c1, c2, dt, substeps)
     for i in range(xn.shape[0]):
         x_out[i] = xn[i]
     return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)
-
-
-__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "planar_health", "record_step", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals", "step_totals_mapped"]

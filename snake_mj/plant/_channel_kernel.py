@@ -1,6 +1,6 @@
 """The MuJoCo channel plant's work between two physics steps, as one compiled call (numba).
 
-:meth:`snake_mj.plant.MujocoChannelPlant._update_walls` is the numpy reference; this kernel does
+:meth:`snake_mj.plant.mujoco_channel.MujocoChannelPlant._update_walls` is the numpy reference; this kernel does
 the same before every physics step with ``kernels = "numba"`` (agreement to rounding; a test
 compares both): read the book state from qpos/qvel, find each link's extreme points (book eqs.
 6.2-6.3), reschedule each wall pair's stiffness to the Hertz law at its penetration
@@ -17,8 +17,8 @@ import math
 import numba
 import numpy as np
 
-from snake_mj._jit import chain_read
 from snake_mj.analytic._chain_kernels import nt_apply
+from snake_mj.plant._kernels import chain_read
 
 # wall prm layout (one array, built once per plant by wall_parameters)
 (_W_L, _W_AA, _W_BB, _W_WIDTH, _W_RRUB, _W_KCON, _W_HERTZ, _W_MU, _W_KFRIC, _W_EPS, _W_MUTAU, _W_LAW, _W_LINK_DAMP,
