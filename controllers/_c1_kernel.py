@@ -2,12 +2,12 @@
 terms (book eqs. 1.29-1.38), f2 (eq. 1.37), the head-angle and velocity inputs, either C1's laws
 (1.40, 1.45; ``mode`` 0) or the sliding-mode law of C2/C3 (2.10-2.15; ``mode`` 1), and the
 body-shape torque (1.31) in one call, so that a control step crosses from Python to compiled code
-once instead of four or more times (measured: 32 µs → about 8 µs per step at n = 10).
+once instead of four or more times (the crossings, not the arithmetic, were most of its cost).
 
 The arithmetic of the laws is that of :mod:`controllers.laws`; the constraint terms and the
 torque are :func:`snake_mj.analytic._constraint_kernels.constraint_kernel` and
-:func:`snake_mj.analytic._constraint_kernels.torque_kernel`. ``tests/test_fast_kernels.py`` checks the kernel
-against the numpy path of C1 and C8 (1e-9).
+:func:`snake_mj.analytic._constraint_kernels.torque_kernel`. ``tests/test_fast_kernels.py``
+checks the kernel against the numpy path of C1 and C8 (1e-9).
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ def c1_kernel(theta, theta_dot, p_dot, prm, lam, lam_dot, phi0, phi0_dot, ref, l
     (u_λ, u_φ0, ψ3, σ_1, σ_2, λ, λ̇, φ0, φ̇0 advanced over the period) (σ = 0 in mode 0; the
     advance is :meth:`controllers.base.Compensator.advance`, operation for operation). The
     constants travel in one array, the arrays out through buffers the caller allocates: every
-    argument of a compiled call costs its unboxing (~0.07 µs) and every returned array its boxing
-    (~1 µs, measured; an allocation in Python is 0.2 µs)."""
+    argument of a compiled call costs its unboxing, and boxing a returned array costs more than
+    allocating it in Python."""
     n = theta.shape[0]
     ct, cn, alpha, delta, dt = prm[0], prm[1], prm[2], prm[3], prm[4]
     gains = prm[5:13]

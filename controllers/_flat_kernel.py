@@ -1,14 +1,16 @@
 """The flatness controllers' control step as one compiled kernel (``kernels = "numba"``): C6
 (book eq. 5.38), C7 (eqs. 5.45-5.54) and C9 (C7 with the nominal channel loads, ch. 6).
 
-One call evaluates the constraint terms (book eqs. 1.29-1.38, :func:`snake_mj.analytic._constraint_kernels.constraint_kernel`;
-C9: with the nominal wall loads and joint damping of eqs. 6.2-6.22 passed in, computed by numpy
-as before, as C8 does: a compiled wall-load kernel agrees only to rounding, and C9's runs on
-MuJoCo are chaotic enough to move its divergence time, 2.42 → 1.95 s, measured), f2 (eq. 1.37, state or manifold form), the flat outputs (5.33-5.37), the
-linear (5.38) or robust (5.52) law with the η0 adaptation (5.54), the two scalar rows of g_F and
-the joint-acceleration torque τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] (:func:`snake_mj.analytic._constraint_kernels.torque_kernel`),
-so that a control step crosses from Python to compiled code once instead of three times with
-the Python laws in between (measured: C7 113 → about 20 µs per controller step at n = 10).
+One call evaluates the constraint terms (book eqs. 1.29-1.38,
+:func:`snake_mj.analytic._constraint_kernels.constraint_kernel`; C9: with the nominal wall loads
+and joint damping of eqs. 6.2-6.22 passed in, computed by numpy as C8 does, because a compiled
+wall-load kernel agrees only to rounding and C9's runs on MuJoCo are chaotic enough for that to
+move its divergence time), f2 (eq. 1.37, state or manifold form), the flat outputs (5.33-5.37),
+the linear (5.38) or robust (5.52) law with the η0 adaptation (5.54), the two scalar rows of g_F
+and the joint-acceleration torque τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias]
+(:func:`snake_mj.analytic._constraint_kernels.torque_kernel`), so that a control step crosses
+from Python to compiled code once instead of three times with the Python laws in between (the
+crossings, not the arithmetic, were most of the step's cost).
 
 The arithmetic is that of :class:`controllers.flat.FlatController` line by line (the same
 operations in the same order, bit for bit in the runs measured), except ‖F‖ and FᵀḞ, summed in

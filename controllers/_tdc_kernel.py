@@ -224,9 +224,10 @@ def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot,
 def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
                out):
     """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic._constraint_kernels.constraint_kernel`,
-    inertia only: ``loads`` zero) and :func:`tdc_core`. ``prm``: :func:`kernel_params`. Writes [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns
-    (u_λ, u_φ0, margin 3.9, margin 3.22, ψ3, η_h, η_σ): returned arrays would cost about 1 µs each
-    to box (measured), a buffer the caller allocates 0.2 µs."""
+    inertia only: ``loads`` zero) and :func:`tdc_core`. ``prm``: :func:`kernel_params`. Writes
+    [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns (u_λ, u_φ0, margin 3.9,
+    margin 3.22, ψ3, η_h, η_σ): boxing a returned array costs more than the caller allocating the
+    buffer."""
     n = theta.shape[0]
     nj = n - 1
     alpha, delta, dt = prm[N_CORE], prm[N_CORE + 1], prm[N_CORE + 2]

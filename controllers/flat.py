@@ -28,7 +28,7 @@ C7 (eqs. 5.45-5.54) uses the filtered outputs ``F = [Ḟ_t + K_t F_t; Ḟ_n + K_
 
 (i = 1 if ‖F‖ ≤ δ, else 2; Ḟ a backward difference over the last period, zero on the first step;
 η0 advanced by explicit Euler). The book's extracted eq. 5.52 drops where ĝ_F⁻¹ applies; this is
-its stable reading (spec 30).
+its stable reading (ĝ_F⁻¹ applied to the whole bracket, as written above).
 
 Gains: Table 5.2 (C6): K_a1 = K_a2 = K_n1 = K_n2 = 10, K_{n+1} = 30, K_v = 14, nominal ĉ = 0.5 / 3
 (ch. 5.4's known system). Tables 5.3-5.4 (C7): 20, 20, 20, 20, 50, K_v = 20, ε_F = δ = 0.01,

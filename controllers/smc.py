@@ -221,7 +221,7 @@ class ASMCController(SMCController):
     def after_step(self, sigma: np.ndarray) -> None:
         p = self.params
         s1, s2 = sigma.tolist()
-        norm = math.sqrt(s1 * s1 + s2 * s2)  # = np.linalg.norm(σ) (sqrt of σ·σ), 3 µs less
+        norm = math.sqrt(s1 * s1 + s2 * s2)  # = np.linalg.norm(σ) (sqrt of σ·σ) without its call overhead
         self.eta += asmc_rate(self.eta, norm, p.mu, p.eta_bar, self.ctx.control_dt) * self.ctx.control_dt
 
 

@@ -20,7 +20,7 @@ there is ``1 − (1 − u)^p/(1 − mid)^(p−1)``). A fit of all five solimp nu
 valley: measured, two CPUs whose numpy differs in the last bits landed 10 % apart in d0 and d_max
 with force curves equal to 1e-5. So d_max, the midpoint and the power are fixed
 (:data:`WALL_D_MAX`, :data:`WALL_MIDPOINT`, :data:`WALL_POWER`; d_max equals the scheduled
-impedance, the power is the largest the old free fit ran into) and only (k, d0/d_max, width) are
+impedance, the power is the largest a fit with it free ran into) and only (k, d0/d_max, width) are
 fitted: the problem then has a unique minimum (inputs perturbed at 1e-12 move the fit by ≤ 2e-9
 relative; ``tests/test_contact_fit.py``). Because P scales with c, the fit is made per unit c and
 depends only on (r_rub, k_con); the result for Table 6.1 is kept as constants

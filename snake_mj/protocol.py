@@ -45,7 +45,7 @@ class Reference:
 
 class Measurement(NamedTuple):
     """What a controller may see at time t (s), book order (immutable; a NamedTuple because it is
-    built every control step: 0.5 µs instead of a frozen dataclass's 2.2 µs).
+    built every control step, and a frozen dataclass's constructor costs several times more).
 
     Attributes:
         t: time (s).

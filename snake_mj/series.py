@@ -13,7 +13,7 @@ disk is refused with the number of bytes (:class:`SeriesTooLarge`, exit 2).
 
 Code that reads a whole vector series works on row blocks of :data:`CHUNK_ROWS`
 (:func:`row_norm`, :func:`save_npz`) and lets each block's pages go (:func:`drop_pages`); a series
-of at most that many rows is processed in one block, exactly as before blocks existed. Figures and
+of at most that many rows is processed in one block, with the arithmetic of a whole-array pass. Figures and
 recordings draw at most :data:`PLOT_MAX_SAMPLES` samples of a series (:func:`envelope_index`,
 :func:`stride_index`).
 """

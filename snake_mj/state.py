@@ -55,9 +55,9 @@ class BookState:
     @classmethod
     def trusted(cls, theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> "BookState":
         """Around arrays of the right shapes that nobody modifies afterwards (no copies, no checks:
-        the plants' hot path, where the constructor's copies cost several µs a step)."""
+        the plants' hot path, where the constructor's copies would be paid every step)."""
         s = object.__new__(cls)
-        # the instance dict directly (what four object.__setattr__ calls would fill; 0.7 µs less)
+        # the instance dict directly: what four object.__setattr__ calls would fill, in one call
         s.__dict__.update(theta=theta, p=p, theta_dot=theta_dot, p_dot=p_dot)
         return s
 

@@ -185,7 +185,7 @@ def test_closed_form_2x2_norm(rng) -> None:
 
 
 def test_book_tde_margins_over_a_gait_cycle() -> None:
-    """Spec 30 (independent implementation): with the neck offset the norms of (3.9) and (3.22)
+    """An implementation independent of the controller's: with the neck offset the norms of (3.9) and (3.22)
     reach about 0.999 and 0.71 over a gait cycle on the VHC manifold, i.e. margins 0.001 and 0.29."""
     ctrl = build.make_controller(load("ch3-tdc"))
     n = ctrl.model.n
@@ -201,7 +201,7 @@ def test_book_tde_margins_over_a_gait_cycle() -> None:
 
 
 def test_offset_all_gets_a_scaled_inverse_and_book_g1_warns() -> None:
-    """Spec 30: with offset = "all" the book's ḡ1 violates (3.22); the automatic ḡ1 = κ g_σ⁻¹ at the
+    """With offset = "all" the book's ḡ1 violates (3.22); the automatic ḡ1 = κ g_σ⁻¹ at the
     straight posture has margin κ there (I − g_σ κ g_σ⁻¹ = (1 − κ) I)."""
     ctrl = build.make_controller(load("ch3-tdc", ["robot.offset='all'", "controller.g1_scale=0.5"]))
     n = ctrl.model.n

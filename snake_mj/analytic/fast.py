@@ -250,7 +250,7 @@ def constraint_terms(
     }
     if _FAST_TERMS:
         # the frozen dataclass's __init__ sets the 21 fields one by one through
-        # object.__setattr__ (several µs); installing the field dict gives the identical object
+        # object.__setattr__, every control step; installing the field dict gives the identical object
         t = _new(ConstraintTerms)
         fields["_fast_vec"] = v  # not a field: lets body_shape_torque pass one array
         _setattr(t, "__dict__", fields)

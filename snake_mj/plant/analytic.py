@@ -178,7 +178,7 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
         self._kernel_coef = (0.0, 0.0)
         # the interval of larger coefficients c_max that give the current substep count (see
         # _substeps_interval): a c(t) that changes every step (the ch2 profile) re-picks the count
-        # only when c_max leaves it (measured 4.7 µs a step less)
+        # only when c_max leaves it, not every step
         self._same_substeps = (math.inf, -math.inf)
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
         if kernels == "numba":
@@ -208,7 +208,7 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
             if self._substeps_opt == "auto":
                 c = max(coef)  # = stiffness_rate's c_max
                 lo, hi = self._same_substeps
-                if not lo <= c <= hi:  # (NaN too: the pick raises as before)
+                if not lo <= c <= hi:  # (NaN too: then the pick raises)
                     try:
                         self._substeps = self._pick_substeps()
                     except ParameterError as e:  # name what set the stiffness: the task's ground friction

@@ -119,7 +119,7 @@ class Plant(ABC):
         if tau.shape != (self.n_inputs,):
             raise ValueError(f"tau must have shape ({self.n_inputs},), got {tau.shape}")
         # = np.clip(tau, -lim, lim) value for value (NaN kept; the limit is > 0), compiled: one call
-        # instead of two ufuncs (measured 6.6 µs → about 1 µs a step at n = 10)
+        # instead of two ufuncs, whose overhead dominates on n − 1 values
         return clip(tau, self.torque_limit)
 
     def _check(self, x: np.ndarray) -> None:

@@ -204,7 +204,7 @@ class MujocoPlant(Plant):
 
     # ----------------------------------------------------------------- health
     def _warning_count(self) -> int:
-        # the live view of the warning counters, summed as Python ints (exact; 4.7 → 0.6 µs)
+        # the live view of the warning counters, summed as Python ints (exact, and cheaper than a numpy sum)
         return sum(self._warn_number.tolist())
 
     def _new_warnings(self) -> int:
@@ -223,7 +223,7 @@ class MujocoPlant(Plant):
         if d.ncon == 0:
             return np.zeros(self.n)
         con = d.contact
-        if getattr(self, "kernels", "numpy") == "numba":  # the same sums, one compiled call (10 µs less)
+        if getattr(self, "kernels", "numpy") == "numba":  # the same sums, one compiled call
             return link_normals(con.geom1, con.geom2, con.efc_address, d.efc_force, self.geom_to_link, self.n)
         l1 = self.geom_to_link[con.geom1]
         link = np.where(l1 >= 0, l1, self.geom_to_link[con.geom2])
@@ -291,7 +291,7 @@ class SnakeMujocoPlant(MujocoPlant):
         one compiled call, and the divergence check after the physics steps reads the book state
         exactly (:func:`snake_mj.plant._kernels.chain_read_checked`, the test of :meth:`_check` on every step
         instead of the qpos/qvel bound) and keeps it for :meth:`observe`: two compiled calls around
-        ``mj_step`` instead of five Python-level ones (measured 12 µs less per control step)."""
+        ``mj_step`` instead of five Python-level ones."""
         if self.kernels != "numba":
             return super().step(tau)
         tau = np.asarray(tau, dtype=float)
@@ -305,7 +305,7 @@ class SnakeMujocoPlant(MujocoPlant):
         self._advance_physics()
         self.time += self.control_dt
         pose = self.pose
-        x = np.empty(self._nx)  # compiled calls write into arrays allocated here (boxing one costs ~1 µs)
+        x = np.empty(self._nx)  # compiled calls write into arrays allocated here (boxing a returned one costs more)
         code, _ = chain_read_checked(self._qpos, self._qvel, pose._read_adr, pose._lNt, MAX_RATE, MAX_SPEED, x)
         x.setflags(write=False)  # handed out as views
         self._x_obs = x
@@ -319,7 +319,7 @@ class SnakeMujocoPlant(MujocoPlant):
     def _state_bounded(self) -> bool:
         """Both divergence bounds under half their limit and Σ|qpos| finite (so are θ and p): then
         :meth:`_check` cannot raise and the book state is not built. Otherwise (about 2 % of the
-        steps of a PD gait from rest, measured) the full check runs and raises exactly as before."""
+        steps of a PD gait from rest, measured) the full check runs and raises as :meth:`_full_check` does."""
         d = self.data
         return weighted_bound(d.qpos, d.qvel, self._bound_w)  # compiled: one call instead of four
 

@@ -61,7 +61,7 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         self._pair_rows = index_or_slice(np.sort(self.pairs))
         self._pair_friction = m.pair_friction
         # the (μ_t, μ_n) columns of the pair block as views when the pairs are one block (they are in
-        # the built models): two fills instead of a tuple assignment (2.1 → 0.6 µs per change)
+        # the built models): two fills instead of a tuple assignment, which builds a temporary array
         rows = self._pair_rows
         self._mu_cols = (m.pair_friction[rows, 0], m.pair_friction[rows, 1]) if isinstance(rows, slice) else None
         self._last_fric: tuple[float, float] | None = None
@@ -132,7 +132,7 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
     def health(self) -> Health:
         w = self.robot.mass * GRAVITY
         d = self.data
-        if self.kernels == "numba" and d.ncon:  # normals, lift and NaN test in one compiled call (86 → 12 µs a call)
+        if self.kernels == "numba" and d.ncon:  # normals, lift and NaN test in one compiled call
             normals = np.empty(self.n)
             con = d.contact
             without, lift, nan = planar_health(con.geom, con.efc_address, d.efc_force, self.geom_to_link, self._qpos,
