@@ -14,10 +14,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, ReferenceVector,
-                              require, require_signs)
-from controllers.laws import (BodyShapeGains, HeadingGains, VelocityGains, body_shape_law, head_angle_law,
-                              loop_bounds, velocity_law)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    F2_FORMS,
+    Compensator,
+    ControlContext,
+    Controller,
+    ReferenceVector,
+    require,
+    require_signs,
+)
+from controllers.laws import (
+    BodyShapeGains,
+    HeadingGains,
+    VelocityGains,
+    body_shape_law,
+    head_angle_law,
+    loop_bounds,
+    velocity_law,
+)
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
@@ -142,7 +157,7 @@ class FusedC1:
 
     @classmethod
     def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
-           dt: float) -> "FusedC1":
+           dt: float) -> FusedC1:
         return cls(model, gait, [heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
                                  body.KP, body.KD], dt)
 

@@ -43,8 +43,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, ReferenceVector,
-                              require, require_signs)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    F2_FORMS,
+    Compensator,
+    ControlContext,
+    Controller,
+    ReferenceVector,
+    require,
+    require_signs,
+)
 from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
 from controllers.laws import loop_bounds

@@ -3,17 +3,18 @@
 
 One call evaluates the constraint terms (book eqs. 1.29-1.38, :func:`snake_mj.analytic.fast.constraint_kernel`;
 C9: with the nominal wall loads and joint damping of eqs. 6.2-6.22 passed in, computed by numpy
-as before, as C8 does: a compiled wall-load kernel agrees only to rounding, and C9's runs on
-MuJoCo are chaotic enough to move its divergence time, 2.42 → 1.95 s, measured), f2 (eq. 1.37, state or manifold form), the flat outputs (5.33-5.37), the
-linear (5.38) or robust (5.52) law with the η0 adaptation (5.54), the two scalar rows of g_F and
-the joint-acceleration torque τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] (:func:`snake_mj.analytic.fast.torque_kernel`),
-so that a control step crosses from Python to compiled code once instead of three times with
-the Python laws in between (measured: C7 113 → about 20 µs per controller step at n = 10).
+as C8 does: a compiled wall-load kernel agrees only to rounding, and C9's runs on MuJoCo are
+chaotic enough for rounding to move its divergence time), f2 (eq. 1.37, state or manifold
+form), the flat outputs (5.33-5.37), the linear (5.38) or robust (5.52) law with the η0
+adaptation (5.54), the two scalar rows of g_F and the joint-acceleration torque
+τ = (D M⁻¹ Dᵀ)⁻¹ [φ̈ − D M⁻¹ bias] (:func:`snake_mj.analytic.fast.torque_kernel`), so that a
+control step crosses from Python to compiled code once, not three times with the Python laws in
+between (the crossings dominate a step at n = 10).
 
 The arithmetic is that of :class:`controllers.flat.FlatController` line by line (the same
 operations in the same order, bit for bit in the runs measured), except ‖F‖ and FᵀḞ, summed in
-index order here (numpy's BLAS may block them): agreement to rounding. ``tests/test_flat.py`` checks the kernel against the numpy
-path (1e-9).
+index order here (numpy's BLAS may block them): agreement to rounding. ``tests/test_flat.py``
+checks the kernel against the numpy path (1e-9).
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ def flat_params(gains, dt: float, coef, alpha: float, delta: float, robust: bool
 @numba.njit(cache=True)
 def flat_kernel(theta, theta_dot, p_dot, prm, comp, ref, eta0, F_prev, has_prev, loads, out):
     """One step. ``comp`` = (λ, λ̇, φ0, φ̇0, λ̇²) (λ̇² from the caller: Python's ``**`` calls the C
-    library's pow, which is not always the rounded product that compiled code uses); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
+    library's pow, which is not always the rounded product that compiled code uses);
+    ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
     ``eta0`` and ``F_prev`` (n + 1; ``has_prev`` False on the first step: Ḟ = 0) the C7/C9
     adaptation state; ``loads`` empty (the planar model's ground friction) or C9's nominal
     [F_x; F_y; τ_e] (3n). Writes [τ (n − 1), h (n − 1), F (n + 1)] into ``out`` and returns

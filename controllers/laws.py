@@ -13,8 +13,8 @@ with θ̃_n = θ_n − θ_ref, θ̃̇_n = θ̇_n − θ̇_ref, ṽ_t = v_t − v
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -27,8 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, require,
-                              require_signs)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    F2_FORMS,
+    Compensator,
+    ControlContext,
+    Controller,
+    require,
+    require_signs,
+)
 from controllers.baseline import f2_of
 from controllers.laws import BodyShapeGains, body_shape_law, loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid

@@ -48,8 +48,16 @@ import numba
 import numpy as np
 from numba.extending import overload, register_jitable
 
-from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, ReferenceVector, require,
-                              require_signs, warn)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    Compensator,
+    ControlContext,
+    Controller,
+    ReferenceVector,
+    require,
+    require_signs,
+    warn,
+)
 from controllers.laws import loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import constraint_kernel, prepare
@@ -146,7 +154,7 @@ class ARTDCParams(TDCParams):
             require(k, getattr(self, k) >= 0, getattr(self, k), "must be >= 0")
         lam = lyapunov_residual(self.KP, self.KD, self.Gamma11, self.Gamma12, self.Gamma22)
         ev = np.linalg.eigvalsh(lam)
-        require("Gamma11", bool(ev[0] > 0) and self.Gamma11 * self.Gamma22 > self.Gamma12**2, 
+        require("Gamma11", bool(ev[0] > 0) and self.Gamma11 * self.Gamma22 > self.Gamma12**2,
                 (self.Gamma11, self.Gamma12, self.Gamma22),
                 f"Γ must be positive definite with Λ = −(K̄ᵀΓ + ΓK̄) > 0 (eq. 4.9); eigenvalues of Λ: {ev}")
 

@@ -12,7 +12,9 @@ import ctypes
 import ctypes.util
 import os
 
-EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)"
+EGL_PACKAGES = (
+    "libegl1 libegl-mesa0 libgl1-mesa-dri (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)"
+)
 
 
 def egl_library_available() -> bool:

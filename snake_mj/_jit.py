@@ -264,4 +264,8 @@ def advance_checked(x: np.ndarray, tau: np.ndarray, limit: float, prm: np.ndarra
     return state_status(x_out, tau.shape[0] + 1, max_rate, max_speed)
 
 
-__all__ = ["advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan", "link_normals", "planar_health", "record_step", "weighted_bound", "clip", "first_nonfinite", "state_status", "step_totals", "step_totals_mapped"]
+__all__ = [
+    "advance_checked", "chain_read", "chain_read_checked", "clip_into", "clip_write", "lift_and_nan",
+    "link_normals", "planar_health", "record_step", "weighted_bound", "clip", "first_nonfinite", "state_status",
+    "step_totals", "step_totals_mapped",
+]

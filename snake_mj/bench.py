@@ -372,8 +372,19 @@ def scaling_ratios(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
 def table(result: dict[str, Any]) -> str:
     rows = result["rows"]
     width = max(len(r["name"]) for r in rows)
-    cols = ("per_step_us", "floor_per_step_us", "ratio_to_floor", "solver_iterations", "ratio_to_numpy",
-            "ratio_to_baseline", "excess_ratio_to_baseline", "controller_us_per_step", "real_time_factor", "peak_rss_mb", "compile_s")
+    cols = (
+        "per_step_us",
+        "floor_per_step_us",
+        "ratio_to_floor",
+        "solver_iterations",
+        "ratio_to_numpy",
+        "ratio_to_baseline",
+        "excess_ratio_to_baseline",
+        "controller_us_per_step",
+        "real_time_factor",
+        "peak_rss_mb",
+        "compile_s",
+    )
     fmt = lambda v: f"{v:>12.4g}" if isinstance(v, (int, float)) else f"{'–':>12}"  # noqa: E731
     lines = [f"{'case':<{width}}  " + "  ".join(f"{c[:12]:>12}" for c in cols) + "  status"]
     for r in rows:
@@ -384,9 +395,9 @@ def table(result: dict[str, Any]) -> str:
     for k, d in scaling_ratios(rows).items():
         lines.append(f"scaling {k}: cost(n)/cost(10) = " + ", ".join(f"n={n}: {v:.3g}" for n, v in d.items()))
     s = result["startup"]
-    lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, {s['cached_start_s']:.2f} s cached, "
-                 f"{s['parallel_compile_s']:.1f} s with an empty cache compiled in two processes "
-                 "(snake-mj compile)")
+    lines.append(f"numba start-up: {s['cold_compile_s']:.1f} s with an empty cache, "
+                 f"{s['cached_start_s']:.2f} s cached, {s['parallel_compile_s']:.1f} s with an empty cache "
+                 "compiled in two processes (snake-mj compile)")
     return "\n".join(lines)
 
 

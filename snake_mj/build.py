@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import fields, replace
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from controllers import PLANNED, ControlContext, Controller, ControllerNotFound, resolve
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.params import ChannelParams, GaitParams, GroundFriction, RobotParams
-from snake_mj.perturb import PerturbParams, Perturbation, initial_offsets
+from snake_mj.perturb import Perturbation, PerturbParams, initial_offsets
 from snake_mj.plant_base import Plant
 from snake_mj.runner import RunConfig
 from snake_mj.scenarios import Scenario
@@ -470,7 +471,10 @@ def render_models(sc: Scenario) -> tuple[Callable[..., Any], Callable[[], Any]]:
     return MODEL_BUILDERS[sc.robot_kind](sc)
 
 
-__all__ = ["CONTEXT_BUILDERS", "SCENE_BUILDERS", "MODEL_BUILDERS", "pendulum_params", "wmr_params", "NOMINAL_FRICTION_KEYS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class",
-           "gait_params", "initial_state", "make_perturbation", "nominal_robot", "perturb_params", "plant_robot",
-           "make_controller", "make_plant", "make_task", "matched_assumptions", "render_models", "robot_params",
-           "run_config", "run_info", "scene", "schedule"]
+__all__ = [
+    "CONTEXT_BUILDERS", "SCENE_BUILDERS", "MODEL_BUILDERS", "pendulum_params", "wmr_params",
+    "NOMINAL_FRICTION_KEYS", "PLANT_BUILDERS", "TASK_BUILDERS", "channel_params", "controller_class",
+    "gait_params", "initial_state", "make_perturbation", "nominal_robot", "perturb_params", "plant_robot",
+    "make_controller", "make_plant", "make_task", "matched_assumptions", "render_models", "robot_params",
+    "run_config", "run_info", "scene", "schedule",
+]

@@ -38,7 +38,7 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
     runs, table = [], []
     given, labels = labels, []
     folders = [read_run(d) for d in run_dirs]
-    for i, (d, f) in enumerate(zip(run_dirs, folders)):
+    for i, (d, f) in enumerate(zip(run_dirs, folders, strict=True)):
         m, ts = f.metrics, f.timeseries
         label = given[i] if given else f"{m['scenario']} ({m['engine']})"
         if label in labels:

@@ -215,8 +215,13 @@ SCHEDULE_FLOOR_M = 2e-4
 """Penetration below which the scheduled stiffness uses the secant at this penetration (m)."""
 
 
-def secant_solref(model: ChannelModel, gap: np.ndarray, inv_weight: np.ndarray, damping_ratio: float = WALL_DAMPING_RATIO,
-                  d: float = SCHEDULE_IMPEDANCE) -> np.ndarray:
+def secant_solref(
+    model: ChannelModel,
+    gap: np.ndarray,
+    inv_weight: np.ndarray,
+    damping_ratio: float = WALL_DAMPING_RATIO,
+    d: float = SCHEDULE_IMPEDANCE,
+) -> np.ndarray:
     """Direct ``solref`` rows (−k, −b) giving the force P(δ(g)) at the current gap g (N) for a
     contact with constant impedance d (solimp = (d, d, ·, ·, ·)).
 

@@ -145,7 +145,7 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
             # the slow analytic jobs first, so that the pool stays busy
             order = sorted(range(len(jobs)), key=lambda i: jobs[i][2] != "analytic")
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                done = dict(zip(order, map(tick, pool.map(_simulate, [jobs[i] for i in order]))))
+                done = dict(zip(order, map(tick, pool.map(_simulate, [jobs[i] for i in order])), strict=True))
             series = [done[i] for i in range(len(jobs))]
     res = CrosscheckResult()
     for i, c in enumerate(cases):

@@ -39,10 +39,11 @@ import socket
 import sys
 import tempfile
 import traceback
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 from snake_mj.errors import ScenarioError
 
@@ -164,7 +165,7 @@ class LocalExecutor:
         ds = [str(d) for d in dests] if dests is not None else [None] * len(items)
         if len(ds) != len(items):
             raise ValueError(f"{len(ds)} destinations for {len(items)} jobs")
-        jobs = [(fn, it, d) for it, d in zip(items, ds)]
+        jobs = [(fn, it, d) for it, d in zip(items, ds, strict=True)]
         report = on_result or (lambda row: None)
         if self.workers <= 1:  # in this process (a job that kills it ends the batch; finished folders stay)
             rows = []
@@ -483,5 +484,7 @@ def run_all(fn: Callable[[Any], dict[str, Any]], items: Iterable[Any], workers: 
     return LocalExecutor(max(1, workers)).map(fn, items, on_result=on_result)
 
 
-__all__ = ["EXECUTORS", "RAY_INSTALL", "Executor", "LocalExecutor", "RayExecutor", "check_settings", "make_executor", "run_all",
-           "ship_controllers", "write_folder"]
+__all__ = [
+    "EXECUTORS", "RAY_INSTALL", "Executor", "LocalExecutor", "RayExecutor", "check_settings", "make_executor",
+    "run_all", "ship_controllers", "write_folder",
+]

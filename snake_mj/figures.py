@@ -104,7 +104,7 @@ def _pendulum_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
     axes[1].axhline(math.pi, color="k", ls=":", lw=0.8, label="θ2 = π (hanging)")
     for ax, yl, title in zip(axes, ("e [rad]", "angle [rad]", "τ [N m]"),
                              (f"VHC error e = θ1 − {meta.get('vhc_amplitude_rad', 0.25):g} sin 2θ2 (Fig. 1.3)",
-                              "Joint angles from the upward vertical", "Shoulder torque (Fig. 1.4)")):
+                              "Joint angles from the upward vertical", "Shoulder torque (Fig. 1.4)"), strict=True):
         ax.set_ylabel(yl)
         ax.set_title(title)
         ax.legend(fontsize=8)
@@ -147,7 +147,7 @@ def _wmr_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
         if "tau" in ts:
             axes[0].plot(ts["t"], ts["tau"][:, 0], lw=1.0, label=f"v {lab}".strip())
             axes[1].plot(ts["t"], ts["tau"][:, 1], lw=1.0, label=f"ω {lab}".strip())
-    for ax, yl in zip(axes, ("v [m/s]", "ω [rad/s]")):
+    for ax, yl in zip(axes, ("v [m/s]", "ω [rad/s]"), strict=True):
         ax.set_ylabel(yl)
         ax.legend(fontsize=8)
     axes[0].set_title("Inputs applied (after the wheel-speed limit)")
@@ -266,7 +266,7 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
     panels = sorted({(r["task"], r["engine"]) for r in rows})
     with plt.rc_context(_STYLE):
         fig, axes = plt.subplots(len(panels), 1, figsize=(6.4, 1.0 + 0.32 * max(len(rows), 4)), squeeze=False)
-        for ax, (task, engine) in zip(axes[:, 0], panels):
+        for ax, (task, engine) in zip(axes[:, 0], panels, strict=True):
             rs = [r for r in rows if r["task"] == task and r["engine"] == engine][::-1]
             y = np.arange(len(rs))
             means = [r["score_mean"] or 0.0 for r in rs]
@@ -324,12 +324,12 @@ def sweep_figures(rows: list[dict[str, Any]], keys: list[str], metrics: tuple[st
             if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals) or not vals:
                 continue
             fig, axes = plt.subplots(len(metrics), 1, figsize=(6.4, 1.9 * len(metrics)), sharex=True, squeeze=False)
-            for ax, mk in zip(axes[:, 0], metrics):
+            for ax, mk in zip(axes[:, 0], metrics, strict=True):
                 for eng in sorted({r["engine"] for r in done}):
                     pts = [(r["params"][key], r["metrics"].get(mk)) for r in done if r["engine"] == eng]
                     pts = [(x, y) for x, y in pts if isinstance(y, (int, float))]
                     if pts:
-                        x, y = zip(*pts)
+                        x, y = zip(*pts, strict=True)
                         ax.plot(x, y, "o", ms=4, alpha=0.7, label=eng)
                 ax.set_ylabel(mk, fontsize=8)
             axes[0, 0].legend(fontsize=8)

@@ -224,7 +224,7 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     t0 = time.perf_counter()
     with make_executor(executor, workers, address, entered) as ex, Progress(len(jobs), "leaderboard", quiet) as tick:
         results = ex.map(_one, jobs, [j.out_dir for j in jobs], on_result=tick)
-    for job, r in zip(jobs, results):  # a job that raised: its row with the reason
+    for job, r in zip(jobs, results, strict=True):  # a job that raised: its row with the reason
         if "task" not in r:
             r.update(task=job.task.name, controller=job.label, kind=job.kind, engine=job.engine, seed=job.seed,
                      dir=job.out_dir, success=False, score=0.0, why=r.get("reason", ""),
@@ -297,15 +297,21 @@ def markdown(result: dict[str, Any]) -> str:
             rows = [r for r in result["rows"] if r["task"] == t["name"] and r["engine"] == e]
             if not rows:
                 continue
-            lines += [f"### {e}", "", "| rank | controller | success | score (95 % CI) | RMS θ̃_n [rad] | mean v_t [m/s] | "
-                      "mean ‖τ‖ [N m] | controller µs/step | why not |", "|---|---|---|---|---|---|---|---|---|"]
+            lines += [
+                f"### {e}",
+                "",
+                "| rank | controller | success | score (95 % CI) | RMS θ̃_n [rad] | mean v_t [m/s] | "
+                "mean ‖τ‖ [N m] | controller µs/step | why not |",
+                "|---|---|---|---|---|---|---|---|---|",
+            ]
             for i, r in enumerate(rows, 1):
                 m = r["metrics"]
                 ci = f" ± {r['score_ci95']:.3f}" if r["score_ci95"] is not None else ""
                 why = "; ".join(r["failures"]).replace("|", "\\|")[:120]
-                lines.append(f"| {i} | {r['controller']} | {r['success_rate']:.0%} | {_f(r['score_mean'], '.3f')}{ci} | "
-                             f"{_f(m.get('rms_head_angle_error_rad'))} | {_f(m.get('mean_vt_mps'))} | "
-                             f"{_f(m.get('mean_torque_norm_nm'))} | {_f(m.get('controller_us_per_step'), '.0f')} | {why} |")
+                lines.append(f"| {i} | {r['controller']} | {r['success_rate']:.0%} | "
+                             f"{_f(r['score_mean'], '.3f')}{ci} | {_f(m.get('rms_head_angle_error_rad'))} | "
+                             f"{_f(m.get('mean_vt_mps'))} | {_f(m.get('mean_torque_norm_nm'))} | "
+                             f"{_f(m.get('controller_us_per_step'), '.0f')} | {why} |")
             lines.append("")
     return "\n".join(lines) + "\n"
 

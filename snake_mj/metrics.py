@@ -49,9 +49,12 @@ def _health(res: RunResult) -> dict[str, Any]:
                         max_link_lift_m=0.0)
         return dict(min_total_normal_force_ratio=None, max_total_normal_force_ratio=None, contact_loss_fraction=None,
                     max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
-    return dict(min_total_normal_force_ratio=float(tot["ratio_min"]), max_total_normal_force_ratio=float(tot["ratio_max"]),
-                contact_loss_fraction=tot["contact_loss_samples"] / max(tot["contact_samples"], 1),
-                max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
+    return dict(
+        min_total_normal_force_ratio=float(tot["ratio_min"]),
+        max_total_normal_force_ratio=float(tot["ratio_max"]),
+        contact_loss_fraction=tot["contact_loss_samples"] / max(tot["contact_samples"], 1),
+        max_link_lift_m=_finite_or_none(float(tot["max_lift"])),
+    )
 
 
 def signal_summaries(res: RunResult) -> dict[str, Any]:

@@ -31,7 +31,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-
 from snake_mj.errors import ParameterError
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot
 

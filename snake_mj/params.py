@@ -112,7 +112,8 @@ def channel_robot(n: int = 10, **kw: object) -> RobotParams:
 
 @dataclass(frozen=True)
 class GroundFriction:
-    """Anisotropic ground friction of the planar model (book eqs. 1.6-1.7; the Coulomb ellipse is the project's MuJoCo-matched law).
+    """Anisotropic ground friction of the planar model (book eqs. 1.6-1.7; the Coulomb ellipse is
+    the project's MuJoCo-matched law).
 
     ``law="viscous"`` uses (ct, cn) in N s/m (book eqs. 1.6-1.7); ``law="coulomb"`` uses the
     friction ellipse with (mu_t, mu_n), normal load m g per link and regularization eps_v.

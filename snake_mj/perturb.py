@@ -11,8 +11,8 @@ existing run is unchanged, bit for bit):
 | ``noise_p_dot_mps`` | m/s | σ on each measured CM velocity component |
 | ``delay_steps`` | control periods | the torque computed at t reaches the actuators at t + k Te (zero torque before) |
 | ``torque_limit_nm`` | N m | a tighter actuator limit than the robot's (0: the robot's own) |
-| ``nominal_mass_scale``, ``nominal_inertia_scale``, ``nominal_length_scale`` | - | the controller's nominal link mass, inertia and length are the true ones times these |
-| ``nominal_friction_scale`` | - | the controller's nominal friction coefficients (ĉ_t, ĉ_n; μ̂_fric in the channel) times this |
+| ``nominal_mass_scale``, ``_inertia_scale``, ``_length_scale`` | - | nominal m, J, l = true × these |
+| ``nominal_friction_scale`` | - | nominal friction (ĉ_t, ĉ_n; μ̂_fric in the channel) = true × this |
 | ``initial_heading_sd_rad`` | rad | σ of a Gaussian offset of the initial heading (the whole straight body turns) |
 | ``initial_posture_sd_rad`` | rad | σ of independent Gaussian offsets of each initial link angle |
 
@@ -121,7 +121,7 @@ class Perturbation:
             return meas
         fields_ = ("theta", "theta_dot", "p", "p_dot")
         new = {}
-        for name, sigma, rng in zip(fields_, self.params.noise, self.rngs):
+        for name, sigma, rng in zip(fields_, self.params.noise, self.rngs, strict=True):
             if sigma > 0:
                 x = getattr(meas, name)
                 new[name] = x + sigma * rng.standard_normal(len(x))

@@ -44,10 +44,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from snake_mj import contact_fit
+from snake_mj._jit import chain_read, chain_read_checked, clip_write, link_normals, planar_health, weighted_bound
 from snake_mj.analytic import ChannelModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import (chain_read, chain_read_checked, clip_write, link_normals, planar_health,
-                           weighted_bound)
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
 from snake_mj.params import GRAVITY, ChannelParams, RobotParams, channel_robot

@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from snake_mj._jit import advance_checked, clip, state_status
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
-from snake_mj._jit import advance_checked, clip, state_status
 from snake_mj.errors import ParameterError, SimulationDiverged
 from snake_mj.integrate import SUBSTEPS_MAX, rk4_hold, stable_substeps
 from snake_mj.state import BookState
@@ -235,9 +235,13 @@ class AnalyticPlant(Plant):
         else:
             k = self._auto_substeps()
         if k > SUBSTEPS_MAX:
-            raise ParameterError("analytic.substeps", k if k < 10**12 else float(k), f"more than SUBSTEPS_MAX = {SUBSTEPS_MAX} RK4 steps per "
-                                 "control period (the model's stiffness: lower the friction or wall coefficients, raise "
-                                 "analytic.eps_v or robot.mass_kg, or shorten control_dt_s)")
+            raise ParameterError(
+                "analytic.substeps",
+                k if k < 10**12 else float(k),
+                f"more than SUBSTEPS_MAX = {SUBSTEPS_MAX} RK4 steps per "
+                "control period (the model's stiffness: lower the friction or wall coefficients, raise "
+                "analytic.eps_v or robot.mass_kg, or shorten control_dt_s)",
+            )
         return k
 
     @property

@@ -11,7 +11,7 @@ import platform
 import shlex
 import subprocess
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -110,7 +110,7 @@ def record() -> dict[str, Any]:
     """:func:`provenance` with the date (UTC) and the command: what a study, board, sweep,
     cross-check or bench writes beside its results (``provenance`` in its json), so that a results
     page can name the commit, date, CPU and command of its numbers (:mod:`snake_mj.report`)."""
-    return {**provenance(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    return {**provenance(), "date": datetime.now(UTC).isoformat(timespec="seconds"),
             "command": command_line()}
 
 

@@ -138,7 +138,9 @@ class SceneRenderer:
         try:
             self.renderer = mujoco.Renderer(self.model, height=h, width=w)
         except Exception as e:  # no usable GL context
-            raise RenderUnavailable(f"could not create an off-screen GL context ({e}); install {EGL_PACKAGES}") from None
+            raise RenderUnavailable(
+                f"could not create an off-screen GL context ({e}); install {EGL_PACKAGES}"
+            ) from None
 
     def _place_reference(self, root) -> None:
         """Put the green reference line along θ_ref from the start (planar; the channel's is its
@@ -156,7 +158,7 @@ class SceneRenderer:
     def frame(self, states: list[BookState], caption: str) -> np.ndarray:
         import mujoco
 
-        for poser, s in zip(self.posers, states):
+        for poser, s in zip(self.posers, states, strict=True):
             poser.write(self.data.qpos, s)
         mujoco.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera)

@@ -58,10 +58,15 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
     if d.get("claims"):
         band = rules.get("size_band") or ["?", "?"]
         margin = rules.get("direction_margin") or 0.05
-        page.add("## Claims", "", "Rules, fixed before any run (`snake_mj/claims.py`): a direction is confirmed when it "
-                 f"holds by more than {margin:.0%} of the reference run's value; a stated size, value or ratio when "
-                 f"the measured one lies within {band[0]}-{band[1]} times it; a range when the value lies inside it; "
-                 "`not applicable` when a run it needs did not complete. Read each verdict with its value.", "")
+        page.add(
+            "## Claims",
+            "",
+            "Rules, fixed before any run (`snake_mj/claims.py`): a direction is confirmed when it "
+            f"holds by more than {margin:.0%} of the reference run's value; a stated size, value or ratio when "
+            f"the measured one lies within {band[0]}-{band[1]} times it; a range when the value lies inside it; "
+            "`not applicable` when a run it needs did not complete. Read each verdict with its value.",
+            "",
+        )
         rows = []
         for c in d["claims"]:
             verdicts = " ".join(badge((c.get("verdict") or {}).get(e, "?"), measured_text(c, e), e) for e in engines)
@@ -172,24 +177,26 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     page.add("## Cost per control step", "", *table(
         ["case", "per step [µs]", "MuJoCo floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",
          "solver iterations", "real time ×", "peak RSS [MB]", "status"],
-        [[f"`{r.get('name')}`", fmt(r.get("per_step_us")), fmt(r.get("floor_per_step_us")), fmt(r.get("ratio_to_floor")),
-          fmt(r.get("numpy_per_step_us")), fmt(r.get("ratio_to_numpy")), fmt(r.get("solver_iterations")),
-          fmt(r.get("real_time_factor")), fmt(r.get("peak_rss_mb")), _status(_bench_status(r))] for r in main]))
+        [[f"`{r.get('name')}`", fmt(r.get("per_step_us")), fmt(r.get("floor_per_step_us")),
+          fmt(r.get("ratio_to_floor")), fmt(r.get("numpy_per_step_us")), fmt(r.get("ratio_to_numpy")),
+          fmt(r.get("solver_iterations")), fmt(r.get("real_time_factor")),
+          fmt(r.get("peak_rss_mb")), _status(_bench_status(r))] for r in main]))
     ctrl = [r for r in rows if r.get("group") == "controllers" or r.get("baseline")]
     if ctrl:
         page.add("## Each controller against C1 (C8 in the channel), same engine, same run", "", *table(
             ["case", "controller", "per step [µs]", "× baseline", "above the floor, × baseline", "own [µs]",
              "solver iterations"],
-            [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")), fmt(r.get("ratio_to_baseline")),
-              fmt(r.get("excess_ratio_to_baseline")), fmt(r.get("controller_us_per_step")),
-              fmt(r.get("solver_iterations"))] for r in ctrl]))
+            [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")),
+              fmt(r.get("ratio_to_baseline")), fmt(r.get("excess_ratio_to_baseline")),
+              fmt(r.get("controller_us_per_step")), fmt(r.get("solver_iterations"))] for r in ctrl]))
     from snake_mj.bench import scaling_ratios
 
     scal = scaling_ratios(rows)
     if scal:
         ns = sorted({n for v in scal.values() for n in v})
         page.add("## Scaling in n (cost per step relative to n = 10)", "",
-                 *table(["case", *(f"n = {n}" for n in ns)], [[k, *(fmt(v.get(n)) for n in ns)] for k, v in scal.items()]))
+                 *table(["case", *(f"n = {n}" for n in ns)],
+                        [[k, *(fmt(v.get(n)) for n in ns)] for k, v in scal.items()]))
     if (src / "scaling.png").exists():
         page.add(f"![scaling]({page.copy(src / 'scaling.png')})", "")
     mem = [r for r in rows if r.get("group") == "memory"]
@@ -279,7 +286,8 @@ def sweep(src: Path, d: dict[str, Any], page: Page) -> None:
     prov = d.get("provenance")
     _stamp(page, prov)
     page.add(f"Scenario `{d.get('scenario')}`; grid {d.get('grid') or '{}'}; random {d.get('random') or '{}'} × "
-             f"{d.get('samples', 1)} sample(s); {d.get('seeds', 1)} seed(s); engines {', '.join(d.get('engines', []))}; "
+             f"{d.get('samples', 1)} sample(s); {d.get('seeds', 1)} seed(s); "
+             f"engines {', '.join(d.get('engines', []))}; "
              f"executor {d.get('executor', '?')}; {d.get('ran', '?')} run now, {d.get('skipped', '?')} skipped, "
              f"{d.get('retried', '?')} retried; wall time {fmt(d.get('wall_time_s'))} s.", "")
     page.add(*provenance_lines(prov, note=f"code revision of the runs: `{d.get('revision', 'not recorded')}`"))
@@ -291,11 +299,25 @@ def sweep(src: Path, d: dict[str, Any], page: Page) -> None:
     shown = rows[:SWEEP_MAX_ROWS]
     if len(rows) > len(shown):
         page.add(f"The first {len(shown)} of {len(rows)} runs; `sweep.csv` has every one.", "")
-    page.add("## Runs", "", *table(["run", "engine", *(f"`{k}`" for k in pkeys), "status", *mkeys],
-                                   [[f"`{r.get('id', '')[:10]}`", r.get("engine"),
-                                     *(fmt(r.get("params", {}).get(k), 4) for k in pkeys), _status(r),
-                                     *(fmt(r.get("metrics", {}).get(k)) for k in mkeys)] for r in shown]))
+    page.add(
+        "## Runs",
+        "",
+        *table(
+            ["run", "engine", *(f"`{k}`" for k in pkeys), "status", *mkeys],
+            [
+                [
+                    f"`{r.get('id', '')[:10]}`",
+                    r.get("engine"),
+                    *(fmt(r.get("params", {}).get(k), 4) for k in pkeys),
+                    _status(r),
+                    *(fmt(r.get("metrics", {}).get(k)) for k in mkeys),
+                ]
+                for r in shown
+            ],
+        ),
+    )
     page.figures(sorted((src / "figures").glob("*.png")), "figures", "## Figures")
 
 
-__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "leaderboard", "measured_text", "study", "sweep", "tune"]
+__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "leaderboard", "measured_text", "study", "sweep",
+           "tune"]

@@ -217,7 +217,7 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
             plots.append((name, sdecl.get("label", name)))
     if frames is not None:
         ft, imgs = frames
-        for ti, img in zip(ft, imgs):
+        for ti, img in zip(ft, imgs, strict=True):
             rec.set_time("sim_time", duration=float(ti))
             rec.log("camera/image", rr.Image(img).compress(jpeg_quality=85))
     rec.save(path, default_blueprint=blueprint(plots))

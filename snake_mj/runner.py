@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -354,8 +354,19 @@ def run_loop(
     wall = time.perf_counter() - t0
     ts = rec.arrays()
     done = k if status != "completed" else steps
-    return RunResult(ts, {**tot, "n": n, "n_inputs": n_in}, status, reason, wall, done, plant.physics_dt(), signals, config, task,
-                     dict(info or {}))
+    return RunResult(
+        ts,
+        {**tot, "n": n, "n_inputs": n_in},
+        status,
+        reason,
+        wall,
+        done,
+        plant.physics_dt(),
+        signals,
+        config,
+        task,
+        dict(info or {}),
+    )
 
 
 __all__ = ["ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS", "declared_signals",

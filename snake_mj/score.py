@@ -80,7 +80,9 @@ def success(m: dict[str, Any], rule: dict[str, Any]) -> tuple[bool, str]:
     return True, ""
 
 
-def score(m: dict[str, Any], rule: dict[str, Any], scales: dict[str, float], v_ref: float) -> tuple[float, dict[str, float]]:
+def score(
+    m: dict[str, Any], rule: dict[str, Any], scales: dict[str, float], v_ref: float
+) -> tuple[float, dict[str, float]]:
     """(score, its three terms) of one run; 0 when it does not succeed."""
     ok, _ = success(m, rule)
     if not ok:

@@ -44,7 +44,7 @@ class BookState:
         return np.concatenate([self.theta, self.p, self.theta_dot, self.p_dot])
 
     @classmethod
-    def from_vector(cls, x: np.ndarray) -> "BookState":
+    def from_vector(cls, x: np.ndarray) -> BookState:
         """Inverse of :meth:`to_vector`."""
         x = np.asarray(x, dtype=float)
         n = (x.shape[0] - 4) // 2
@@ -53,7 +53,7 @@ class BookState:
         return cls(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
 
     @classmethod
-    def trusted(cls, theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> "BookState":
+    def trusted(cls, theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> BookState:
         """Around arrays of the right shapes that nobody modifies afterwards (no copies, no checks:
         the plants' hot path, where the constructor's copies cost several µs a step)."""
         s = object.__new__(cls)
@@ -68,6 +68,6 @@ class BookState:
         return slice(0, n), slice(n, n + 2), slice(n + 2, 2 * n + 2), slice(2 * n + 2, 2 * n + 4)
 
     @classmethod
-    def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> "BookState":
+    def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> BookState:
         """All links along ``heading`` at rest with the CM at ``p``."""
         return cls(np.full(n, heading), np.array(p, float), np.zeros(n), np.zeros(2))

@@ -92,7 +92,7 @@ def points(grid: dict[str, list[Any]], rand: dict[str, tuple[float, float]], sam
     """The parameter points: the grid's product, each combined with ``samples`` random draws
     (uniform, from ``default_rng(sample_seed)``; one point with no random keys)."""
     keys = list(grid)
-    combos = [dict(zip(keys, c)) for c in itertools.product(*(grid[k] for k in keys))] or [{}]
+    combos = [dict(zip(keys, c, strict=True)) for c in itertools.product(*(grid[k] for k in keys))] or [{}]
     if not rand:
         return combos
     rng = np.random.default_rng(sample_seed)
@@ -214,9 +214,9 @@ def run(scenario: str, grid: dict[str, list[Any]], rand: dict[str, tuple[float, 
             if retry:  # the bar counts the retries as runs to come (and their first failures as failures)
                 tick.add(len(retry))
                 retried = ex.map(_one, [jobs[i] for i in retry], [dests[i] for i in retry], on_result=tick)
-    for i, r2 in zip(retry, retried):
+    for i, r2 in zip(retry, retried, strict=True):
         results[i] = r2 if r2.get("status") != "failed" else {**r2, "retried": True}
-    for j, r in zip(jobs, results):
+    for j, r in zip(jobs, results, strict=True):
         if "id" not in r:  # the job itself raised or its worker died: record it with its reason
             r = {"id": j[0], "engine": j[2], "params": j[3], "status": "failed", "reason": r.get("reason", ""),
                  "metrics": {}, **({"retried": True} if r.get("retried") else {})}

@@ -49,9 +49,10 @@ import socket
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from snake_mj.errors import ScenarioError
 from snake_mj.search_space import DEFAULT_FACTOR, Dimension, Tunable
@@ -365,7 +366,7 @@ def _evaluate(optuna, study, batch: list, prob: _Problem, ex, beat: _Heartbeat, 
         rows = ex.map(_one, jobs, [j.out_dir for j in jobs])
         runs += len(jobs)
         still = []
-        for a, job, row in zip(alive, jobs, rows):
+        for a, job, row in zip(alive, jobs, rows, strict=True):
             a["seeds"][str(seed)] = _seed_record(row, job.out_dir, prob.cls.stability_metrics)
             tr = a["trial"]
             mean = sum(r["score"] for r in a["seeds"].values()) / len(a["seeds"])

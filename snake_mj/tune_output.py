@@ -7,13 +7,21 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from snake_mj.errors import ScenarioError
 from snake_mj.search_space import DEFAULT_FACTOR
-from snake_mj.tune import (DEFAULT_DURATION_S, PRUNE_PERCENTILE, PRUNE_STARTUP, SEED_BASE, TUNE_VERSION, TuneSettings,
-                           run)
+from snake_mj.tune import (
+    DEFAULT_DURATION_S,
+    PRUNE_PERCENTILE,
+    PRUNE_STARTUP,
+    SEED_BASE,
+    TUNE_VERSION,
+    TuneSettings,
+    run,
+)
 
 
 def _trial_record(t) -> dict[str, Any]:

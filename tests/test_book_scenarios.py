@@ -32,7 +32,7 @@ def _run(args: tuple[str, float]) -> dict[str, np.ndarray]:
 def book_runs() -> dict[str, dict[str, np.ndarray]]:
     jobs = [("ch2-baseline", 300.0), ("ch6-channel", 60.0)]
     with ProcessPoolExecutor(max_workers=2) as pool:
-        return dict(zip([j[0] for j in jobs], pool.map(_run, jobs)))
+        return dict(zip([j[0] for j in jobs], pool.map(_run, jobs), strict=True))
 
 
 @pytest.mark.slow
@@ -61,7 +61,7 @@ def test_ch6_channel_advances_between_the_walls(book_runs) -> None:
     settle = t >= 20.0
     assert p[-1, 1] - p[0, 1] > 1.5  # advances along +Y
     gaps = []
-    for th, pp in zip(ts["theta"][::10], p[::10]):
+    for th, pp in zip(ts["theta"][::10], p[::10], strict=True):
         Xl, Yl = model.link_positions(th, pp)
         xl, _, xr, _ = model.extreme_points(th, Xl, Yl)
         gaps.append(min(xl.min(), d - xr.max()))

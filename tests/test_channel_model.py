@@ -15,13 +15,14 @@ def _brute_extremes(theta: float, xc: float, yc: float, a: float, b: float):
     """Points of min / max abscissa of the ellipse boundary by search + Brent refinement."""
     u = np.array([np.cos(theta), np.sin(theta)])
     v = np.array([-np.sin(theta), np.cos(theta)])
-    pt = lambda t: np.array([xc, yc]) + b * np.cos(t) * u + a * np.sin(t) * v
+    def pt(t):
+        return np.array([xc, yc]) + b * np.cos(t) * u + a * np.sin(t) * v
     ts = np.linspace(0, 2 * np.pi, 20001)
     xs = np.array([pt(t)[0] for t in ts])
     out = []
     for sign in (1.0, -1.0):  # min then max
         t0 = ts[np.argmin(sign * xs)]
-        r = minimize_scalar(lambda t: sign * pt(t)[0], bracket=(t0 - 1e-3, t0, t0 + 1e-3),
+        r = minimize_scalar(lambda t, sign=sign: sign * pt(t)[0], bracket=(t0 - 1e-3, t0, t0 + 1e-3),
                             method="brent", options={"xtol": 1e-14})
         out.append(pt(r.x))
     return out
@@ -132,7 +133,8 @@ def test_energy_never_increases_without_torque(rng, wall, mu) -> None:
     m = ChannelModel(channel=ChannelParams(wall_law=wall, mu_fric=mu))
     x = _wavy_state(m, rng, amp=0.45)
     tau = np.zeros(m.n - 1)
-    f = lambda y: m.rhs(y, tau)
+    def f(y):
+        return m.rhs(y, tau)
     E = [m.mechanical_energy(x)]
     in_contact = 0
     for k in range(300):  # 0.3 s at 1 ms, 4 substeps

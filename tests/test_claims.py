@@ -151,7 +151,10 @@ stated = 1.0
     assert set(c["vhc"]) >= {"id", "text", "book", "measured", "verdict"}
     assert c["vhc"]["verdict"]["analytic"] in ("confirmed", "refuted")
     assert set(c["vhc"]["measured"]["analytic"]) == {"ARTDC", "TDC", "relative"}
-    assert c["flat"]["verdict"]["analytic"] == "not applicable" and "no 'analytic' engine" in c["flat"]["reason"]["analytic"]
+    assert (
+        c["flat"]["verdict"]["analytic"] == "not applicable"
+        and "no 'analytic' engine" in c["flat"]["reason"]["analytic"]
+    )
     assert (tmp_path / "out" / "analytic" / "figures" / "vhc_norm.png").exists()
     assert "| `vhc`" in (tmp_path / "out" / "claims.md").read_text()
 

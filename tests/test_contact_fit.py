@@ -9,8 +9,17 @@ import numpy as np
 import pytest
 
 from snake_mj import contact_fit
-from snake_mj.contact_fit import (FIT_RANGE_M, FIT_SPAN_M, TABLE_6_1_FIT, TABLE_6_1_GATE, fit_wall_softness,
-                                  mujoco_static_force, target_force, wall_fit, wall_softness)
+from snake_mj.contact_fit import (
+    FIT_RANGE_M,
+    FIT_SPAN_M,
+    TABLE_6_1_FIT,
+    TABLE_6_1_GATE,
+    fit_wall_softness,
+    mujoco_static_force,
+    target_force,
+    wall_fit,
+    wall_softness,
+)
 from snake_mj.params import ChannelParams
 
 CONSTANT_RTOL = 1e-6
@@ -49,7 +58,9 @@ def test_fit_jacobian_has_full_rank() -> None:
         return np.log(mujoco_static_force(xs, fit.k_per_c, fit.solimp))
 
     p0 = np.array([np.log(f.k_per_c), f.d0_ratio, np.log(f.width_m)])
-    J = np.column_stack([(logf(p0 + h * e) - logf(p0 - h * e)) / (2 * h) for e, h in zip(np.eye(3), (1e-6, 1e-7, 1e-6))])
+    J = np.column_stack(
+        [(logf(p0 + h * e) - logf(p0 - h * e)) / (2 * h) for e, h in zip(np.eye(3), (1e-6, 1e-7, 1e-6), strict=True)]
+    )
     s = np.linalg.svd(J, compute_uv=False)
     assert s[-1] / s[0] > 1e-2
 

@@ -62,7 +62,9 @@ def _mkdocs_missing() -> str | None:
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     missing = _mkdocs_missing()
     if missing:
-        pytest.skip(f"{missing} is not installed: the docs extra (pip install -e '.[docs]'; scripts/setup.sh installs it)")
+        pytest.skip(
+            f"{missing} is not installed: the docs extra (pip install -e '.[docs]'; scripts/setup.sh installs it)"
+        )
     out = tmp_path_factory.mktemp("site")
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
     r = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)], cwd=ROOT,

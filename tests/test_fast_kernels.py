@@ -14,9 +14,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
+from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid, fast
 from snake_mj.analytic import constraint as ref
-from snake_mj.analytic import fast
 from snake_mj.integrate import rk4_hold
 from snake_mj.params import ChannelParams, GroundFriction, RobotParams, channel_robot
 
@@ -206,7 +205,7 @@ def test_channel_rhs_and_rk4_match_numpy(rng, n, wall_law):
         assert_close(fast.channel_rhs(cm, x, tau), cm.rhs(x, tau))
         assert_close(fast.channel_rhs(cm, x, tau, mu=0.2), cm.rhs(x, tau, mu=0.2), what="mu")
         for sub in (1, 19):
-            want = rk4_hold(lambda y: cm.rhs(y, tau), x, 1e-3, sub)
+            want = rk4_hold(lambda y, tau=tau: cm.rhs(y, tau), x, 1e-3, sub)
             assert_close(fast.rk4_channel(cm, x, tau, 1e-3, sub), want, what=f"rk4 {sub}")
         # the channel controller's path: constraint terms with the nominal wall loads
         gait = Serpenoid(0.5, 1.2, n)

@@ -163,7 +163,7 @@ def test_c9_nominal_channel_is_its_own(rng) -> None:
         assert (ch.mu_tau, ch.modulus, ch.poisson, ch.mu_fric) == (0.45, 0.04e6, 0.45, 0.3)
     x = np.concatenate([rng.normal(scale=0.3, size=10) + np.pi / 2, [0.075, 0.0], rng.normal(size=10),
                         rng.normal(scale=0.05, size=2)])
-    for la, lb in zip(a.model.loads(x), b.model.loads(x)):
+    for la, lb in zip(a.model.loads(x), b.model.loads(x), strict=True):
         np.testing.assert_array_equal(la, lb)
 
 

@@ -50,7 +50,7 @@ def _episode(env: SnakeGymEnv, seed: int | None) -> tuple[list[np.ndarray], list
 def test_same_seed_same_episode_the_dm_env_episode_of_that_seed() -> None:
     env = SnakeGymEnv("planar-uncertain-v1", "analytic", duration_s=0.1)
     a, b, c = _episode(env, 1), _episode(env, 1), _episode(env, 2)
-    assert all(np.array_equal(x, y) for x, y in zip(a[0], b[0])) and a[1] == b[1]
+    assert all(np.array_equal(x, y) for x, y in zip(a[0], b[0], strict=True)) and a[1] == b[1]
     assert not np.array_equal(a[0][0], c[0][0])  # another seed, other initial offsets
     dm = envs.load("planar-uncertain-v1", "analytic", seed=1, duration_s=0.1)  # reset(seed=1) is dm_env seed 1
     ts = dm.reset()
@@ -64,7 +64,7 @@ def test_same_seed_same_episode_the_dm_env_episode_of_that_seed() -> None:
     after_7 = [_episode(env, None)[0][0] for _ in range(2)]
     env.reset(seed=7)
     again = [_episode(env, None)[0][0] for _ in range(2)]
-    assert all(np.array_equal(x, y) for x, y in zip(after_7, again)) and not np.array_equal(*after_7)
+    assert all(np.array_equal(x, y) for x, y in zip(after_7, again, strict=True)) and not np.array_equal(*after_7)
 
 
 def test_truncated_on_time_out_terminated_on_divergence(monkeypatch) -> None:

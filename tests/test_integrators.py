@@ -41,7 +41,7 @@ def replay_dop853(model: PlanarModel, taus, coef=None) -> np.ndarray:
     x = BookState.straight(model.n).to_vector()
     n, cm = model.n, []
     for tau in taus:
-        sol = solve_ivp(lambda t, y: model.rhs(y, tau, coef), (0.0, DT), x, method="DOP853",
+        sol = solve_ivp(lambda t, y, tau=tau: model.rhs(y, tau, coef), (0.0, DT), x, method="DOP853",
                         rtol=1e-10, atol=1e-12, first_step=DT)
         x = sol.y[:, -1]
         cm.append(x[n : n + 2].copy())
@@ -93,6 +93,7 @@ def test_coulomb_auto_substeps_stable_and_accurate() -> None:
 def test_rk4_is_fourth_order() -> None:
     """Halving the step reduces the one-period error by ≈ 16 (linear test ẋ = A x)."""
     A = np.array([[0.0, 1.0], [-40.0, -0.5]])
-    exact = lambda t: solve_ivp(lambda s, y: A @ y, (0, t), [1.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-14).y[:, -1]
+    def exact(t):
+        return solve_ivp(lambda s, y: A @ y, (0, t), [1.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-14).y[:, -1]
     e = [np.linalg.norm(rk4_hold(lambda y: A @ y, np.array([1.0, 0.0]), 0.2, k) - exact(0.2)) for k in (16, 32)]
     assert 14 < e[0] / e[1] < 19

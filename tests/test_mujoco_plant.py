@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake_mj.analytic import ChannelModel
 from snake_mj import contact_fit
+from snake_mj.analytic import ChannelModel
 from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
 from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
@@ -85,7 +85,7 @@ def test_pd_serpenoid_keeps_every_link_on_the_floor() -> None:
     contact, lift < 0.5 mm, no MuJoCo warning; and the snake really travels."""
     plant = MujocoPlanarPlant()
     ratios, lost, lift, warnings = [], 0, 0.0, 0
-    for t, s, h in pd_serpenoid(plant, 20.0):
+    for t, s, h in pd_serpenoid(plant, 20.0):  # noqa: B007 (the last state s is read below)
         warnings += h.warnings
         if t > 0.1:
             ratios.append(h.normal_force_ratio)
@@ -105,7 +105,7 @@ def test_engine_defaults_chatter() -> None:
     opts = PlanarMJCF(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0), solver="Newton")
     plant = MujocoPlanarPlant(planar=opts)
     ratios, lost = [], 0
-    for t, s, h in pd_serpenoid(plant, 4.0):
+    for t, _s, h in pd_serpenoid(plant, 4.0):
         if t > 0.1:
             ratios.append(h.normal_force_ratio)
             lost = max(lost, h.links_without_contact)
@@ -121,7 +121,7 @@ def test_single_z_slide_shifts_load_between_links() -> None:
     for vertical in ("per_link", "root"):
         plant = MujocoPlanarPlant(planar=PlanarMJCF(vertical=vertical))
         dev = 0.0
-        for t, s, h in pd_serpenoid(plant, 6.0):
+        for t, s, _h in pd_serpenoid(plant, 6.0):  # noqa: B007 (the last state s is read below)
             if t > 2.0:
                 dev = max(dev, float(np.abs(plant.contact_normals() / G - 1.0).max()))
         out[vertical] = (dev, float(np.linalg.norm(s.p)))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers import ControlOutput, Controller, Measurement, Reference
+from controllers import Controller, ControlOutput, Measurement, Reference
 from snake_mj import build
 from snake_mj.api import simulate
 from snake_mj.errors import ScenarioError
@@ -67,7 +67,7 @@ def test_same_seed_same_noise_other_seed_other_noise() -> None:
     a = _probe_run(["perturb.noise_theta_rad=0.01"])[1].seen
     b = _probe_run(["perturb.noise_theta_rad=0.01"])[1].seen
     c = _probe_run(["perturb.noise_theta_rad=0.01", "seed=1"])[1].seen
-    assert all(np.array_equal(x.theta, y.theta) for x, y in zip(a, b))
+    assert all(np.array_equal(x.theta, y.theta) for x, y in zip(a, b, strict=True))
     assert not np.array_equal(a[5].theta, c[5].theta)
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import random_state
+
 from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque, constraint_terms
 from snake_mj.analytic.constraint import manifold_state
 from snake_mj.integrate import rk4_hold
@@ -62,7 +62,8 @@ def test_energy_conserved_without_friction_and_torque(rng) -> None:
     n = m.n
     T0 = m.kinetic_energy(x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
     pd0 = x[2 * n + 2 :].copy()
-    f = lambda y: m.rhs(y, np.zeros(n - 1), coef=(0.0, 0.0))
+    def f(y):
+        return m.rhs(y, np.zeros(n - 1), coef=(0.0, 0.0))
     for _ in range(10000):  # 1 s at 1e-4 s
         x = rk4_hold(f, x, 1e-4)
     T1 = m.kinetic_energy(x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
@@ -79,7 +80,7 @@ def _point_power(m: PlanarModel, x: np.ndarray, coef) -> float:
     h = 1e-6
     total = 0.0
     for s in offsets:
-        def pos(dt):
+        def pos(dt, s=s):
             X, Y = m.link_positions(theta + dt * thd, p + dt * pd)
             th = theta + dt * thd
             return X + s * np.cos(th), Y + s * np.sin(th)
@@ -100,7 +101,8 @@ def test_power_balance(rng, law, coef, contact_s) -> None:
     """dT/dt = f·v + τ·Dθ̇ (book eq. 1.8) for random states, both laws, CM and point contacts."""
     m = PlanarModel(BOOK, GroundFriction(law=law, eps_v=1e-2), contact_s=contact_s)
     n = m.n
-    T = lambda y: m.kinetic_energy(y[:n], y[n + 2 : 2 * n + 2], y[2 * n + 2 :])
+    def T(y):
+        return m.kinetic_energy(y[:n], y[n + 2 : 2 * n + 2], y[2 * n + 2 :])
     for _ in range(20):
         x = random_state(rng, n)
         tau = rng.normal(scale=3.0, size=n - 1)

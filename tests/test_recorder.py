@@ -103,7 +103,7 @@ def test_row_reductions_by_blocks_equal_the_whole_ones(monkeypatch, rng) -> None
         whole = (np.linalg.norm(a, axis=1), np.linalg.norm(np.nan_to_num(a), axis=1), np.all(np.isfinite(a), axis=1))
         monkeypatch.setattr(series, "CHUNK_ROWS", 64)
         blocks = (series.row_norm(a), series.row_norm(a, nan_to_zero=True), series.rows_finite(a))
-    for w, b in zip(whole, blocks):
+    for w, b in zip(whole, blocks, strict=True):
         assert np.array_equal(w, b, equal_nan=True)
 
 

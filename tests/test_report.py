@@ -113,7 +113,10 @@ def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
 
     board = (out / "leaderboard.md").read_text()
     assert "| C1 | " in board and re.search(r"\((0|100)%\)", board)
-    assert "snake-mj leaderboard --tasks planar-track-v1" in board and "![leaderboard](leaderboard/leaderboard.png)" in board
+    assert (
+        "snake-mj leaderboard --tasks planar-track-v1" in board
+        and "![leaderboard](leaderboard/leaderboard.png)" in board
+    )
 
     cc = (out / "crosscheck.md").read_text()
     assert "`gait-short`" in cc and ("sm-confirmed" in cc or "sm-refuted" in cc) and "](crosscheck/figures/" in cc

@@ -225,7 +225,9 @@ def test_bench_case_rows_have_their_baselines() -> None:
     a = run_case(Case("t-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05))
     for r in (m, a):
         assert r["status"] == "completed" and r["steps"] == 200 and r["per_step_us"] > 0 and r["peak_rss_mb"] > 0
-    assert m["floor_per_step_us"] > 0 and m["ratio_to_floor"] == pytest.approx(m["per_step_us"] / m["floor_per_step_us"])
+    assert m["floor_per_step_us"] > 0 and m["ratio_to_floor"] == pytest.approx(
+        m["per_step_us"] / m["floor_per_step_us"]
+    )
     assert m["ratio_to_numpy"] is None and a["ratio_to_floor"] is None
     # the replay's solver iterations: CG on 20 ground contacts iterates every step (about 2.5 for C1)
     assert 1.0 <= m["solver_iterations"] <= 100 and a["solver_iterations"] is None
@@ -239,21 +241,42 @@ def test_bench_case_rows_have_their_baselines() -> None:
 def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
     from snake_mj.bench import add_ratio_to_baseline
 
-    rows = [dict(name="ch2-baseline-mujoco", scenario="ch2-baseline", engine="mujoco", group="main", per_step_us=100.0,
-                 floor_per_step_us=40.0),
-            dict(name="ch2-baseline-analytic", scenario="ch2-baseline", engine="analytic", group="main",
-                 per_step_us=50.0),
-            dict(name="ch6-channel-analytic", scenario="ch6-channel", engine="analytic", group="main", per_step_us=200.0),
-            dict(name="ch2-baseline-analytic-coulomb", scenario="ch2-baseline", engine="analytic", group="main",
-                 per_step_us=55.0),
-            dict(name="ch3-tdc-mujoco", scenario="ch3-tdc", engine="mujoco", group="controllers", per_step_us=250.0,
-                 floor_per_step_us=100.0),
-            dict(name="ch3-tdc-analytic", scenario="ch3-tdc", engine="analytic", group="controllers",
-                 per_step_us=150.0),
-            dict(name="ch6-channel-arc-analytic", scenario="ch6-channel-arc", engine="analytic", group="controllers",
-                 per_step_us=300.0),
-            dict(name="ch4-artdc-analytic", scenario="ch4-artdc", engine="analytic", group="controllers",
-                 per_step_us=None)]
+    rows = [
+        dict(
+            name="ch2-baseline-mujoco",
+            scenario="ch2-baseline",
+            engine="mujoco",
+            group="main",
+            per_step_us=100.0,
+            floor_per_step_us=40.0,
+        ),
+        dict(name="ch2-baseline-analytic", scenario="ch2-baseline", engine="analytic", group="main", per_step_us=50.0),
+        dict(name="ch6-channel-analytic", scenario="ch6-channel", engine="analytic", group="main", per_step_us=200.0),
+        dict(
+            name="ch2-baseline-analytic-coulomb",
+            scenario="ch2-baseline",
+            engine="analytic",
+            group="main",
+            per_step_us=55.0,
+        ),
+        dict(
+            name="ch3-tdc-mujoco",
+            scenario="ch3-tdc",
+            engine="mujoco",
+            group="controllers",
+            per_step_us=250.0,
+            floor_per_step_us=100.0,
+        ),
+        dict(name="ch3-tdc-analytic", scenario="ch3-tdc", engine="analytic", group="controllers", per_step_us=150.0),
+        dict(
+            name="ch6-channel-arc-analytic",
+            scenario="ch6-channel-arc",
+            engine="analytic",
+            group="controllers",
+            per_step_us=300.0,
+        ),
+        dict(name="ch4-artdc-analytic", scenario="ch4-artdc", engine="analytic", group="controllers", per_step_us=None),
+    ]
     add_ratio_to_baseline(rows)
     assert [r.get("ratio_to_baseline") for r in rows] == [1.0, 1.0, 1.0, None, 2.5, 3.0, 1.5, None]
     assert rows[6]["baseline"] == "ch6-channel" and rows[4]["baseline"] == "ch2-baseline"

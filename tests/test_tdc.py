@@ -17,8 +17,16 @@ import pytest
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator, ControllerWarning
-from controllers.tdc import (BOOK_G1, _extreme_eigenvalues, _outer, dual_rate, lyapunov_residual, norm2x2, sat,
-                             tde_margin)
+from controllers.tdc import (
+    BOOK_G1,
+    _extreme_eigenvalues,
+    _outer,
+    dual_rate,
+    lyapunov_residual,
+    norm2x2,
+    sat,
+    tde_margin,
+)
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import constraint_terms, manifold_state
@@ -139,7 +147,7 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
     args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
     a, b = _outer(*args), numba.njit(_outer)(*args)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
     if margin:
@@ -158,7 +166,7 @@ def test_compiled_outer_law_matches_numpy(margin: int, rng) -> None:
         M = X @ X.T + n * np.eye(n)
         Mbar = 5e-4 * np.eye(n - 1) if margin < 2 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
         args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-        for want, got in zip(_outer(*args), call(*args)):
+        for want, got in zip(_outer(*args), call(*args), strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True)
 
 
@@ -170,7 +178,9 @@ def test_extreme_eigenvalues_by_bisection(rng) -> None:
         n = int(rng.integers(1, 25))
         X = rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-3, 3)
         Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-        S = [X + X.T, X @ X.T, Q @ np.diag(np.round(rng.normal(size=n), 1)) @ Q.T, np.diag(rng.normal(size=n))][trial % 4]
+        S = [X + X.T, X @ X.T, Q @ np.diag(np.round(rng.normal(size=n), 1)) @ Q.T, np.diag(rng.normal(size=n))][
+            trial % 4
+        ]
         ev = np.linalg.eigvalsh(S)
         lo, hi = ext(S)
         scale = max(float(np.max(np.abs(ev))), 1e-300)

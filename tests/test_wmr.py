@@ -15,8 +15,16 @@ from controllers.wmr import WMRFlatController, WMRFlatParams
 from snake_mj.api import simulate
 from snake_mj.errors import ScenarioError
 from snake_mj.metrics import compute
-from snake_mj.robots.wmr.model import (PoseReference, WMRParams, initial_pose, pose_reference, posture_error,
-                                       saturate_inputs, unicycle_step, wheel_speeds)
+from snake_mj.robots.wmr.model import (
+    PoseReference,
+    WMRParams,
+    initial_pose,
+    pose_reference,
+    posture_error,
+    saturate_inputs,
+    unicycle_step,
+    wheel_speeds,
+)
 from snake_mj.robots.wmr.plant import AnalyticWMRPlant
 from snake_mj.robots.wmr.task import SETTLE_BOUND_M
 from snake_mj.scenarios import load
@@ -64,8 +72,14 @@ def test_exact_unicycle_step_matches_dop853() -> None:
     """The analytic plant's period (an exact arc) against DOP853 on eq. 5.3."""
     for v, w in ((0.3, 0.0), (0.2, 1.5), (-0.1, -4.0), (0.0, 2.0)):
         x0 = np.array([0.2, -0.1, 0.7])
-        sol = solve_ivp(lambda t, x: [v * math.cos(x[2]), v * math.sin(x[2]), w], (0, 0.5), x0, method="DOP853",
-                        rtol=1e-12, atol=1e-12)
+        sol = solve_ivp(
+            lambda t, x, v=v, w=w: [v * math.cos(x[2]), v * math.sin(x[2]), w],
+            (0, 0.5),
+            x0,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-12,
+        )
         np.testing.assert_allclose(unicycle_step(x0, v, w, 0.5), sol.y[:, -1], atol=1e-10)
 
 

@@ -14,7 +14,6 @@ All functions are vectorized over links (no Python loop over links).
 from __future__ import annotations
 
 import numpy as np
-
 from scipy.linalg.lapack import dposv as _dposv
 
 from snake_mj.analytic.operators import Operators, operators

@@ -9,9 +9,9 @@ body-shape torque of eq. 1.31) with it. Both agree within 1e-9 relative on any s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Callable
 
 KERNELS = ("numba", "numpy")
 

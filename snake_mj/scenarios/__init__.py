@@ -19,9 +19,17 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
-from snake_mj.scenarios.validation import (ENGINES, ITERATIONS_MAX, MUJOCO_SOLVERS, N_LINKS_MAX, PHYSICS_STEPS_MAX,
-                                           POSITION_MAX_M, SEED_MAX, SUBSTEPS_MAX, _validate)
-
+from snake_mj.scenarios.validation import (
+    ENGINES,
+    ITERATIONS_MAX,
+    MUJOCO_SOLVERS,
+    N_LINKS_MAX,
+    PHYSICS_STEPS_MAX,
+    POSITION_MAX_M,
+    SEED_MAX,
+    SUBSTEPS_MAX,
+    _validate,
+)
 
 _COMMON: dict[str, Any] = {
     "name": "",
@@ -141,7 +149,9 @@ def _type_ok(default: Any, value: Any) -> bool:
     if isinstance(default, str):
         return isinstance(value, str) or (default == "auto" and isinstance(value, (int, float)))
     if isinstance(default, list):
-        if not isinstance(value, list) or not (not default or len(value) == len(default) or isinstance(default[0], str)):
+        if not isinstance(value, list) or not (
+            not default or len(value) == len(default) or isinstance(default[0], str)
+        ):
             return False
         return not default or all(_type_ok(default[0], x) for x in value)  # the elements' type too
     return type(default) is type(value)
@@ -313,5 +323,5 @@ def _merge_planned(tree: dict[str, Any], raw: dict[str, Any]) -> None:
 
 
 __all__ = ["ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX", "POSITION_MAX_M",
-           "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults", "load",
-           "parse_override"]
+           "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults",
+           "load", "parse_override"]

@@ -34,8 +34,9 @@ The state is carried in :class:`snake_mj.state.BookState` with ``theta = (θ,)``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, ClassVar
+from typing import ClassVar
 
 import numpy as np
 

@@ -1,10 +1,11 @@
 """The wheeled mobile robot on MuJoCo: the MJCF built in code, the plant and the pose writer.
 
-A differential-drive body on a plane: a chassis box (0.9 kg, 0.16 × 0.11 × 0.04 m) on a free joint, its CM on the wheel axle as the
-book assumes; two wheels (cylinders of radius r, 0.05 kg each, 10 mm wide) on hinges at ±B/2
-driven by velocity servos (torque k_v (ω_cmd − ω), clipped to ±``wheel_torque_limit``; wheel
-speed commands clipped to ±``max_wheel_speed`` when it is finite); two frictionless caster spheres (front and
-back, ``condim = 1`` with ``priority = 1``, so that the floor's friction does not apply to them)
+A differential-drive body on a plane: a chassis box (0.9 kg, 0.16 × 0.11 × 0.04 m) on a free joint,
+its CM on the wheel axle as the book assumes; two wheels (cylinders of radius r, 0.05 kg each, 10 mm
+wide) on hinges at ±B/2 driven by velocity servos (torque k_v (ω_cmd − ω), clipped to
+±``wheel_torque_limit``; wheel speed commands clipped to ±``max_wheel_speed`` when it is finite);
+two frictionless caster spheres (front and back, ``condim = 1`` with ``priority = 1``, so that the
+floor's friction does not apply to them)
 keep it level. Wheel-floor friction μ (``condim = 3``). What the engine adds
 to the kinematic model (5.3): the body's inertia and the servo's lag (the robot starts at rest
 and must accelerate), the motors' torque limit and wheel slip when traction runs out. The
