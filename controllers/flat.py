@@ -215,13 +215,13 @@ def eta0_rate(eta0: float, F: np.ndarray, F_dot: np.ndarray, delta: float, rate1
 
 
 FLAT_SIGNALS = COMPENSATOR_SIGNALS + (
-    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True),
+    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True, summary=("growth",)),
     Signal("F", "-", "‖F‖ = ‖[F_t; F_n; F_{n+1}]‖", plot=True, figure="flat_outputs", logy=True),
 )
 FLAT_ARC_SIGNALS = COMPENSATOR_SIGNALS + (
-    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True),
+    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True, summary=("growth",)),
     Signal("F", "-", "‖F‖, filtered flat outputs (5.52)", plot=True, figure="flat_outputs", logy=True),
-    Signal("eta0", "-", "η0 (switching gain, 5.54)", plot=True, figure="gain_eta0", summary=("final", "max")),
+    Signal("eta0", "-", "η0 (switching gain, 5.54)", plot=True, figure="gain_eta0", summary=("final", "max", "growth")),
 )
 
 

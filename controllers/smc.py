@@ -133,7 +133,7 @@ def asmc_rate(eta: float, sigma_norm: float, mu: float, eta_bar: float, dt: floa
 
 SMC_SIGNALS = COMPENSATOR_SIGNALS + (
     Signal("sigma", "-", "‖σ‖", plot=True, figure="sliding_surface", logy=True),
-    Signal("eta", "1/s²", "η (switching gain)", plot=True, figure="gain_eta", summary=("final", "max")),
+    Signal("eta", "1/s²", "η (switching gain)", plot=True, figure="gain_eta", summary=("final", "max", "mean")),
 )
 
 

@@ -540,16 +540,16 @@ TDC_SIGNALS = COMPENSATOR_SIGNALS + (
     Signal("tde_margin_h", "-", "1 − ‖I − M_h⁻¹M̄_h‖₂ (eq. 3.9)", plot=True, summary=("min",)),
     Signal("tde_margin_sigma", "-", "1 − ‖I − g_σḡ1‖₂ (eq. 3.22)", plot=True, summary=("min",)),
     Signal("xi", "rad/s²", "‖ξ‖, ξ = ḧ + K_P h + K_D ḣ", plot=True, figure="tde_error_xi", logy=True,
-           summary=("rms",)),
+           summary=("rms", "max_initial")),
     Signal("eps_sigma", "1/s", "‖ε_σ‖, ε_σ = σ̇ + K σ", plot=True, figure="tde_error_sigma", logy=True,
-           summary=("rms",)),
+           summary=("rms", "max_initial")),
 )
 """C4's signals: the compensator's, σ, the TDE margins (3.9), (3.22) and the TDE errors (Fig. 3.9)."""
 
 ARTDC_SIGNALS = TDC_SIGNALS + (
     Signal("s", "-", "‖s‖, s = Γ21 h + Γ22 ḣ", plot=True, figure="sliding_surface_s", logy=True),
-    Signal("eta_h", "1/s²", "η_h", plot=True, figure="gain_eta_h", summary=("final", "max")),
-    Signal("eta_sigma", "1/s²", "η_σ", plot=True, figure="gain_eta_sigma", summary=("final", "max")),
+    Signal("eta_h", "1/s²", "η_h", plot=True, figure="gain_eta_h", summary=("final", "max", "first", "mean")),
+    Signal("eta_sigma", "1/s²", "η_σ", plot=True, figure="gain_eta_sigma", summary=("final", "max", "first", "mean")),
 )
 """C5's signals: C4's, s and the adaptive gains η_h, η_σ (eqs. 4.13, 4.22)."""
 

@@ -3,9 +3,9 @@ distance; :meth:`snake_mj.task.Task.metrics`) and the declared signals' summarie
 
 Honest numbers: a value that is not finite, or does not apply (an empty settling window, a
 signal the controller does not have, a health quantity the engine cannot measure), is ``None``
-(``null`` in metrics.json), never 0. Settling window: t ≥ ``t_settle_s`` (the ``_all`` variants
-use the whole run); a run shorter than ``t_settle_s`` uses its second half. Units are in the key
-names. Health: the analytic planar model carries exactly m g per link (ratio 1, no contact
+(``null`` in metrics.json), never 0. Settling window (:func:`settling_window`): t ≥ ``t_settle_s``,
+or the second half of a run shorter than twice that; the ``_all`` variants use the whole run, the
+``_initial`` ones the part before the window. Units are in the key names. Health: the analytic planar model carries exactly m g per link (ratio 1, no contact
 loss, no lift), the channel has no floor contact (null). Health is sampled at the logging stride
 (the contact-loss fraction is over those samples); MuJoCo warnings are all counted.
 """
@@ -19,7 +19,8 @@ import numpy as np
 
 from snake_mj.provenance import METRICS_SCHEMA_VERSION, provenance
 from snake_mj.runner import RunResult
-from snake_mj.task import finite_maxabs, finite_mean, finite_rms  # one definition of the finite-sample statistics
+# one definition of the finite-sample statistics
+from snake_mj.task import finite_maxabs, finite_mean, finite_rms, growth_ratio
 
 
 def _finite_or_none(v: Any) -> Any:
@@ -31,10 +32,12 @@ def _finite_or_none(v: Any) -> Any:
 
 
 def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
-    """t ≥ t_settle, or the second half of a run shorter than that."""
+    """t ≥ min(t_settle, T/2) for a run of T s: t ≥ t_settle once the run is at least twice that
+    long (60 s and 300 s runs: t ≥ 20 s), else its second half, so the window never shrinks below
+    half the run (a 21 s run is judged on t ≥ 10.5 s, not on its last second)."""
     if t.size == 0:
         return np.zeros(0, bool)
-    return t >= t_settle if t[-1] > t_settle else t >= t[-1] / 2
+    return t >= min(t_settle, t[-1] / 2)
 
 
 def _health(res: RunResult) -> dict[str, Any]:
@@ -53,24 +56,45 @@ def _health(res: RunResult) -> dict[str, Any]:
                 max_link_lift_m=_finite_or_none(float(tot["max_lift"])))
 
 
+SUMMARY_KINDS = ("final", "max", "min", "min_abs", "rms", "first", "mean", "max_initial", "growth")
+"""What a :class:`~snake_mj.protocol.Signal` may ask to be summarized by (:func:`signal_summaries`)."""
+
+
 def signal_summaries(res: RunResult) -> dict[str, Any]:
-    """final_/max_/min_/min_abs_/rms_ metrics of the declared signals that ask for them (over the
-    finite samples; a vector signal is summarized by its norm)."""
+    """Metrics of the declared signals that ask for them, in the signal's unit (a vector signal is
+    summarized by its norm), over the finite samples of the whole run unless named otherwise:
+    ``final_``, ``max_``, ``min_``, ``min_abs_``, ``rms_`` (with ``rms_<name>_settled`` over the
+    settling window), ``first_`` (the first finite sample: an adaptive gain's initial value),
+    ``mean_`` (with ``mean_<name>_settled``), ``max_<name>_initial`` (the part of the run before the
+    settling window) and ``growth_`` (:func:`snake_mj.task.growth_ratio`, dimensionless)."""
     out: dict[str, Any] = {}
     ts = res.timeseries
+    t = ts.get("t", np.zeros(0))
+    win = settling_window(t, res.config.t_settle_s)
     for name, s in res.signals.items():
         if not s.summary or name not in ts:
             continue
-        y = ts[name]
-        if y.ndim == 2:
-            y = np.linalg.norm(y, axis=1)
-        y = y[np.isfinite(y)] if y.ndim == 1 else y
+        raw = ts[name]
+        if raw.ndim == 2:
+            raw = np.linalg.norm(raw, axis=1)
+        y = raw[np.isfinite(raw)] if raw.ndim == 1 else raw
+        timed = raw.ndim == 1 and raw.shape[0] == t.size  # windows need one sample per logged time
         for kind in s.summary:
             key = f"{kind}_{name}"
-            if y.size == 0 or y.ndim != 1:
+            if kind not in SUMMARY_KINDS:
+                raise ValueError(f"signal {name!r}: unknown summary {kind!r} ({', '.join(SUMMARY_KINDS)})")
+            if kind == "max_initial":
+                out[f"max_{name}_initial"] = finite_maxabs(raw[~win]) if timed else None
+            elif kind == "growth":
+                out[key] = growth_ratio(t, raw) if timed else None
+            elif y.size == 0 or y.ndim != 1:
                 out[key] = None
+                if kind in ("rms", "mean"):
+                    out[f"{key}_settled"] = None
             elif kind == "final":
                 out[key] = float(y[-1])
+            elif kind == "first":
+                out[key] = float(y[0])
             elif kind == "max":
                 out[key] = float(np.max(y))
             elif kind == "min":
@@ -79,8 +103,10 @@ def signal_summaries(res: RunResult) -> dict[str, Any]:
                 out[key] = float(np.min(np.abs(y)))
             elif kind == "rms":
                 out[key] = float(np.sqrt(np.mean(y * y)))
-            else:
-                raise ValueError(f"signal {name!r}: unknown summary {kind!r} (final, max, min, min_abs, rms)")
+                out[f"{key}_settled"] = finite_rms(raw[win]) if timed else None
+            else:  # mean
+                out[key] = float(np.mean(y))
+                out[f"{key}_settled"] = finite_mean(raw[win]) if timed else None
     return out
 
 
@@ -116,15 +142,23 @@ def compute(res: RunResult) -> dict[str, Any]:
         "provenance": provenance(),
         "rms_vhc_norm_rad": finite_rms(h_norm[win]),
         "rms_vhc_norm_rad_all": finite_rms(h_norm),
+        "max_vhc_norm_rad": finite_maxabs(h_norm[win]),
+        "max_vhc_norm_rad_all": finite_maxabs(h_norm),
+        "vhc_norm_growth": growth_ratio(t, h_norm),
         "final_vhc_norm_rad": float(finite_h[-1]) if finite_h.size else None,
         "mean_torque_norm_nm": finite_mean(tau_norm[win & valid_tau]),
         "mean_torque_norm_nm_all": finite_mean(tau_norm[valid_tau]),
         "max_torque_norm_nm": float(tot["max_tau_norm"]) if res.steps else None,
+        # over the logged samples (log_dt_s), as every windowed metric; the line above is over every step
+        "max_torque_norm_nm_initial": finite_maxabs(tau_norm[~win & valid_tau]),
+        "max_abs_joint_torque_nm": finite_maxabs(tau[valid_tau]) if tau.ndim == 2 else None,
         "torque_saturation_fraction": tot["sat_steps"] / steps,
         "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * n_in),
         "mechanical_energy_j": float(tot["energy"]),
         "max_gait_frequency_radps": finite_maxabs(lam_dot),
+        "max_gait_frequency_radps_settled": finite_maxabs(lam_dot[win]),
         "mean_gait_frequency_radps": finite_mean(lam_dot[win]),
+        "mean_gait_frequency_radps_all": finite_mean(lam_dot),
         "wall_time_s": res.wall_time_s,
         "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,

@@ -84,7 +84,8 @@ class Signal:
         plot: draw it as a time plot (vectors are drawn as their norm).
         figure: figure file stem ("" = the name).
         summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min"
-            (e.g. TDE margins), "min_abs", "rms"; a vector signal is summarized by its norm.
+            (e.g. TDE margins), "min_abs", "rms", "first", "mean", "max_initial", "growth"
+            (:func:`snake_mj.metrics.signal_summaries`); a vector signal is summarized by its norm.
         logy: logarithmic y axis.
     """
 

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable": "na", "ok": "confirmed",
+BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable": "na",
+                 "depends on reading": "depends", "ok": "confirmed",
                  "miss": "refuted", "reported": "na", "completed": "confirmed", "diverged": "refuted",
                  "failed": "refuted", "unavailable": "na", "COMPLETE": "confirmed", "PRUNED": "na", "FAIL": "refuted",
                  "RUNNING": "na", "WAITING": "na"}

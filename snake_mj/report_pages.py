@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from snake_mj.claims import OUTCOMES
 from snake_mj.report_md import Page, badge, fmt, provenance_lines, short_commit, table
 
 STUDY_COLUMNS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
@@ -45,34 +46,79 @@ def measured_text(claim: dict[str, Any], engine: str) -> str:
     return (claim.get("reason") or {}).get(engine, "")
 
 
+def _outcome(claim: dict[str, Any], engine: str) -> str:
+    """The claim's headline category on one engine; a claims.json without readings (format 1): its verdict."""
+    return (claim.get("outcome") or {}).get(engine) or (claim.get("verdict") or {}).get(engine, "not applicable")
+
+
+def headline_counts(d: dict[str, Any], engines: list[str], origin: str = "book") -> dict[str, dict[str, int]]:
+    """Claims per outcome and engine: the file's ``headline`` (``headline_project``), or counted from the
+    claims of a file that predates it (every claim is then the book's)."""
+    key = "headline" if origin == "book" else "headline_project"
+    if isinstance(d.get(key), dict):
+        return d[key]
+    claims = [c for c in d.get("claims") or [] if c.get("origin", "book") == origin]
+    if not claims:
+        return {}
+    return {e: {o: sum(1 for c in claims if _outcome(c, e) == o) for o in OUTCOMES} for e in engines}
+
+
+def _summary_text(claim: dict[str, Any], engine: str) -> str:
+    s = (claim.get("summary") or {}).get(engine)
+    return s if s else "no readings recorded"
+
+
 def study(src: Path, d: dict[str, Any], page: Page) -> None:
-    """A chapter study (``claims.json``): the verdicts with their values, the runs, the overlaid figures."""
+    """A chapter study (``claims.json``): the headline counts per engine, the verdicts with their
+    values and readings, the runs, the overlaid figures."""
     engines = d.get("engines") or sorted({r.get("engine") for r in d.get("runs", [])})
     prov = d.get("provenance")
     _stamp(page, prov)
     dur = d.get("duration_s")
     page.add(f"Book: {d.get('book') or '–'}. Engines: {', '.join(engines)}. Duration per run: "
              f"{'each scenario’s own' if dur is None else f'{dur:g} s'}. Wall time: {fmt(d.get('wall_time_s'))} s.", "")
+    claims = d.get("claims") or []
+    book, own = headline_counts(d, engines), headline_counts(d, engines, "project")
+    if book or own:
+        rows = [[f"**{e}**", *(badge(o, str(book[e].get(o, 0))) for o in OUTCOMES)] for e in engines if e in book]
+        rows += [[f"{e}, the project's own questions", *(badge(o, str(own[e].get(o, 0))) for o in OUTCOMES)]
+                 for e in engines if e in own]
+        page.add("## Headline", "", "The book's claims by outcome on each engine. A claim one of its readings flips "
+                 "counts as *depends on reading*, whatever its own verdict.", "",
+                 *table(["engine", *OUTCOMES], rows))
     page.add(*provenance_lines(prov))
     rules = d.get("rules") or {}
-    if d.get("claims"):
+    if claims:
         band = rules.get("size_band") or ["?", "?"]
         margin = rules.get("direction_margin") or 0.05
         page.add("## Claims", "", "Rules, fixed before any run (`snake_mj/claims.py`): a direction is confirmed when it "
                  f"holds by more than {margin:.0%} of the reference run's value; a stated size, value or ratio when "
                  f"the measured one lies within {band[0]}-{band[1]} times it; a range when the value lies inside it; "
-                 "`not applicable` when a run it needs did not complete. Read each verdict with its value.", "")
+                 "`not applicable` when a run it needs did not complete. Each claim is also decided under its "
+                 "alternative readings (written with it in the study file before any run): **robust** when every "
+                 "reading that could be decided agrees, **depends on reading** naming those that flip it. Read "
+                 "each verdict with its value.", "")
         rows = []
-        for c in d["claims"]:
+        for c in claims:
             verdicts = " ".join(badge((c.get("verdict") or {}).get(e, "?"), measured_text(c, e), e) for e in engines)
-            rows.append([f"`{c.get('id')}`: {c.get('text', '')}", c.get("rule_text", ""), verdicts])
-        page.add(*table(["claim", "rule", "verdict per engine (measured)"], rows))
-        page.add("### What the book says", "", *[f"- `{c.get('id')}`: {c.get('book', '')}" for c in d["claims"]], "")
+            summary = "<br>".join(f"{e}: {_summary_text(c, e)}" for e in engines)
+            own_q = " *(the project's question, not the book's)*" if c.get("origin") == "project" else ""
+            rows.append([f"`{c.get('id')}`: {c.get('text', '')}{own_q}", c.get("rule_text", ""), verdicts, summary])
+        page.add(*table(["claim", "rule", "verdict per engine (measured)", "summary"], rows))
+        readings = [(c, r) for c in claims for r in c.get("readings") or []]
+        if readings:
+            page.add("### Verdicts under each reading", "", *table(
+                ["claim", "reading", "rule", "verdict per engine (measured)"],
+                [[f"`{c.get('id')}`", f"{r.get('name')}" + (f": {r['note']}" if r.get("note") else ""),
+                  r.get("rule_text", ""),
+                  " ".join(badge((r.get("verdict") or {}).get(e, "?"), measured_text(r, e), e) for e in engines)]
+                 for c, r in readings]))
+        page.add("### What the book says", "", *[f"- `{c.get('id')}`: {c.get('book', '')}" for c in claims], "")
+    cols = [tuple(x) for x in d.get("table") or STUDY_COLUMNS]
     for e in engines:
         runs = [r for r in d.get("runs", []) if r.get("engine") == e]
-        rows = [[r.get("label"), _status(r), *(fmt((r.get("metrics") or {}).get(k)) for k, _ in STUDY_COLUMNS)]
-                for r in runs]
-        page.add(f"## Runs on {e}", "", *table(["run", "status", *(h for _, h in STUDY_COLUMNS)], rows))
+        rows = [[r.get("label"), _status(r), *(fmt((r.get("metrics") or {}).get(k)) for k, _ in cols)] for r in runs]
+        page.add(f"## Runs on {e}", "", *table(["run", "status", *(h for _, h in cols)], rows))
         page.figures(sorted((src / e / "figures").glob("*.png")), e, f"### Figures on {e}, runs overlaid")
 
 
@@ -298,4 +344,5 @@ def sweep(src: Path, d: dict[str, Any], page: Page) -> None:
     page.figures(sorted((src / "figures").glob("*.png")), "figures", "## Figures")
 
 
-__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "leaderboard", "measured_text", "study", "sweep", "tune"]
+__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "headline_counts", "leaderboard",
+           "measured_text", "study", "sweep", "tune"]

@@ -23,8 +23,8 @@ mean speed of progress: a run of D seconds must travel ``min_distance_m · D / 6
 threshold itself, so the released verdicts are unchanged. The heading rule and the three score
 terms are RMS and mean values over the settling window, which need no scaling; the window is
 the run's own (:func:`snake_mj.metrics.settling_window`, the one definition, also behind
-``metrics.json``): t ≥ ``t_settle_s`` (20 s) when the run is longer than that, else its second
-half (t ≥ 5 s in 10 s). Settling is a time of the closed loop, which does not shrink with the
+``metrics.json``): t ≥ ``t_settle_s`` (20 s) when the run is at least twice that long, else its
+second half (t ≥ 5 s in 10 s). Settling is a time of the closed loop, which does not shrink with the
 run: scaling it (t ≥ 3.3 s in 10 s) would judge more of a short run's transient as steady state,
 and the second half is the latest window that keeps half the run's samples. The board records
 each run's rule as applied (:func:`rule_at`, with ``settle_from_s``) in ``leaderboard.json``.

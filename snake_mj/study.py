@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from snake_mj.claims import DIRECTION_MARGIN, SIZE_BAND, Claim, evaluate, metric_value, parse_claim
+from snake_mj.claims import DIRECTION_MARGIN, OUTCOMES, SIZE_BAND, Claim, decide, headline, metric_value, parse_claim
 from snake_mj.errors import ScenarioError
 from snake_mj.executor import run_all
 from snake_mj.progress import Progress
@@ -31,19 +31,28 @@ TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("me
               ("rms_head_angle_error_rad", "RMS θ̃_n [rad]"), ("rms_vhc_norm_rad", "RMS ‖h‖ [rad]"),
               ("mean_torque_norm_nm", "mean ‖τ‖ [N m]"), ("mean_gait_frequency_radps", "mean λ̇ [rad/s]"),
               ("torque_saturation_fraction", "saturation"))
-"""The chapter table's columns (settling window t ≥ t_settle, as in metrics.json)."""
+"""The chapter table's columns for snake runs (settling window t ≥ t_settle, as in metrics.json);
+a study of another robot tables its task's ``main_metrics``."""
+CLAIMS_FORMAT = 2
+"""Version of claims.json (2: each claim's readings, summary and outcome per engine, the headline
+counts; 1, unversioned: a verdict per engine only)."""
 
 _STUDY_KEYS = {"title", "book", "engines", "runs", "claims", "base", "set"}
-_RUN_KEYS = {"label", "scenario", "set"}
+_RUN_KEYS = {"label", "scenario", "set", "keep_plant"}
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of a study: a label (used by the claims), a scenario and its overrides."""
+    """One run of a study: a label (used by the claims), a scenario and its overrides.
+
+    ``keep_plant``: a reference run on a plant of its own (the channel study's flat-ground run), to
+    which a variant study does not add its overrides.
+    """
 
     label: str
     scenario: str
     overrides: tuple[str, ...] = ()
+    keep_plant: bool = False
 
 
 @dataclass(frozen=True)
@@ -94,7 +103,9 @@ def load_study(name_or_path: str) -> Study:
                 raise ScenarioError(f"runs[{i}].{k}", f"unknown key (keys: {sorted(_RUN_KEYS)})")
         if not isinstance(r.get("label"), str) or not isinstance(r.get("scenario"), str):
             raise ScenarioError(f"runs[{i}]", "needs a label and a scenario (strings)")
-        runs.append(RunSpec(r["label"], r["scenario"], tuple(r.get("set", ()))))
+        if not isinstance(r.get("keep_plant", False), bool):
+            raise ScenarioError(f"runs[{i}].keep_plant", f"{r['keep_plant']!r}: must be true or false")
+        runs.append(RunSpec(r["label"], r["scenario"], tuple(r.get("set", ())), bool(r.get("keep_plant", False))))
     if not runs:
         raise ScenarioError("runs", "a study needs at least one run")
     labels = {r.label for r in runs}
@@ -119,7 +130,7 @@ def _variant(name: str, d: dict[str, Any]) -> Study:
     for e in engines:
         if e not in ENGINES:
             raise ScenarioError("engines", f"{e!r}: must be one of {ENGINES}")
-    runs = tuple(replace(r, overrides=r.overrides + tuple(extra)) for r in base.runs)
+    runs = tuple(r if r.keep_plant else replace(r, overrides=r.overrides + tuple(extra)) for r in base.runs)
     return Study(name, d.get("title", base.title), d.get("book", base.book), engines, runs, base.claims)
 
 
@@ -191,28 +202,62 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
     return result
 
 
+def table_keys(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
+    """The chapter table's (metric, header) columns: :data:`TABLE_KEYS` when a run is a snake's (or
+    none says), then the ``main_metrics`` of the other robots' runs (their cost left out)."""
+    from snake_mj.metrics import MAIN_KEYS
+
+    mains = [r["metrics"].get("main_metrics") for r in rows if r.get("metrics")]
+    snake = not mains or any(not m or list(m) == list(MAIN_KEYS) for m in mains)
+    cols = list(TABLE_KEYS) if snake else []
+    for m in mains:
+        for k in m or ():
+            if k != "real_time_factor" and all(k != c for c, _ in cols):
+                cols.append((k, k))
+    return cols
+
+
 def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, Any]], duration_s: float | None,
                  wall: float) -> dict[str, Any]:
     by_engine = {e: {r["label"]: r for r in rows if r["engine"] == e} for e in engines}
     claims = []
     for c in study.claims:
-        item: dict[str, Any] = {"id": c.id, "text": c.text, "book": c.book, "rule": c.rule_dict(),
-                                "rule_text": c.rule_text(), "measured": {}, "verdict": {}, "reason": {}}
+        item: dict[str, Any] = {"id": c.id, "text": c.text, "book": c.book, "origin": c.origin, "rule": c.rule_dict(),
+                                "rule_text": c.rule_text(), "measured": {}, "verdict": {}, "reason": {},
+                                "readings": [{"name": r.name, "note": r.note, "rule": r.claim.rule_dict(),
+                                              "rule_text": r.claim.rule_text(), "measured": {}, "verdict": {},
+                                              "reason": {}} for r in c.readings],
+                                "summary": {}, "flipped_by": {}, "outcome": {}}
         for e in engines:
-            v, measured, why = evaluate(c, by_engine[e], e)
-            item["measured"][e], item["verdict"][e] = measured, v
-            if why:
-                item["reason"][e] = why
+            d = decide(c, by_engine[e], e)
+            item["measured"][e], item["verdict"][e] = d["measured"], d["verdict"]
+            if d["reason"]:
+                item["reason"][e] = d["reason"]
+            for r in item["readings"]:
+                got = d["readings"][r["name"]]
+                r["measured"][e], r["verdict"][e] = got["measured"], got["verdict"]
+                if got["reason"]:
+                    r["reason"][e] = got["reason"]
+            item["summary"][e], item["flipped_by"][e], item["outcome"][e] = d["summary"], d["flipped_by"], d["outcome"]
         claims.append(item)
+    cols = table_keys(rows)
+    named = {m.partition(".")[0] for c in study.claims for x in (c, *(r.claim for r in c.readings))
+             for m in (x.metric, x.b_metric) if m}
     runs = [{k: r[k] for k in ("label", "scenario", "set", "engine", "dir", "status", "reason")}
-            | {"metrics": {k: r["metrics"].get(k) for k, _ in TABLE_KEYS} | _extra_metrics(r["metrics"])}
+            | {"metrics": {k: r["metrics"].get(k) for k, _ in cols} | _extra_metrics(r["metrics"])
+               | {k: r["metrics"].get(k) for k in sorted(named)}}
             for r in rows]
     from snake_mj.provenance import record
 
-    return {"chapter": study.name, "title": study.title, "book": study.book, "engines": list(engines),
-            "duration_s": duration_s, "wall_time_s": wall, "provenance": record(),
-            "rules": {"direction_margin": DIRECTION_MARGIN, "size_band": list(SIZE_BAND)},
-            "runs": runs, "claims": claims}
+    out = {"format": CLAIMS_FORMAT, "chapter": study.name, "title": study.title, "book": study.book,
+           "engines": list(engines), "duration_s": duration_s, "wall_time_s": wall, "provenance": record(),
+           "rules": {"direction_margin": DIRECTION_MARGIN, "size_band": list(SIZE_BAND)},
+           "headline": {e: headline([c["outcome"][e] for c in claims if c["origin"] == "book"]) for e in engines},
+           "table": [list(c) for c in cols], "runs": runs, "claims": claims}
+    if any(c["origin"] == "project" for c in claims):
+        out["headline_project"] = {e: headline([c["outcome"][e] for c in claims if c["origin"] == "project"])
+                                   for e in engines}
+    return out
 
 
 def _extra_metrics(m: dict[str, Any]) -> dict[str, Any]:
@@ -233,39 +278,77 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _row(cells: list[str]) -> str:
+    return "| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |"
+
+
+def _measured(m: dict[str, Any], reason: str) -> str:
+    return ", ".join(f"{k} {_fmt(v)}" for k, v in m.items()) or reason
+
+
+RULES_TEXT = (f"Rules (fixed before any run, `snake_mj/claims.py`): a direction is confirmed when it holds by more "
+              f"than {DIRECTION_MARGIN:.0%}; a stated size, value or ratio when the measured one lies within "
+              f"{SIZE_BAND[0]}-{SIZE_BAND[1]} times it; a range when the value lies inside it. Each claim is also "
+              "decided under its alternative readings, written with it in the study file before any run: "
+              "`robust` when every reading that could be decided agrees, `depends on reading (…)` naming those "
+              "that flip it.")
+
+
+def headline_lines(result: dict[str, Any]) -> list[str]:
+    """The headline table (claims per outcome, per engine) of a claims.json, as Markdown lines."""
+    lines = ["| engine | " + " | ".join(OUTCOMES) + " |", "|---|" + "---|" * len(OUTCOMES)]
+    for e in result["engines"]:
+        counts = result["headline"][e]
+        lines.append(_row([e, *(str(counts.get(o, 0)) for o in OUTCOMES)]))
+    for e, counts in (result.get("headline_project") or {}).items():
+        lines.append(_row([f"{e}, the project's own questions", *(str(counts.get(o, 0)) for o in OUTCOMES)]))
+    return lines
+
+
 def claims_markdown(result: dict[str, Any]) -> str:
-    """claims.md: the chapter table per engine, then each claim with its rule and verdicts."""
+    """claims.md: the headline counts, the chapter table per engine, then each claim with its rule,
+    verdicts and summaries, and each reading with its verdicts."""
     eng = result["engines"]
     dur = result["duration_s"]
+    cols = [tuple(c) for c in result.get("table") or TABLE_KEYS]
     lines = [f"# {result['title']}", "", f"Book: {result['book']}. Engines: {', '.join(eng)}. "
              f"Duration: {'each scenario’s own' if dur is None else f'{dur:g} s'}. "
              f"Wall time: {result['wall_time_s']:.0f} s.", ""]
+    if result["claims"]:
+        lines += ["## Headline", "", "The book's claims by outcome (a claim that a reading flips counts as "
+                  "`depends on reading`, whatever its own verdict):", "", *headline_lines(result), ""]
     for e in eng:
-        lines += [f"## Runs on {e}", "", "| run | status | " + " | ".join(h for _, h in TABLE_KEYS) + " |",
-                  "|---|---|" + "---|" * len(TABLE_KEYS)]
+        lines += [f"## Runs on {e}", "", _row(["run", "status", *(h for _, h in cols)]),
+                  "|---|---|" + "---|" * len(cols)]
         for r in result["runs"]:
             if r["engine"] != e:
                 continue
             status = r["status"] if r["status"] == "completed" else f"{r['status']}: {r['reason']}"
-            row = [r["label"], status, *(_fmt(r["metrics"].get(k)) for k, _ in TABLE_KEYS)]
-            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in row) + " |")
+            lines.append(_row([r["label"], status, *(_fmt(r["metrics"].get(k)) for k, _ in cols)]))
         lines.append("")
     if result["claims"]:
-        lines += ["## Claims", "", f"Rules (fixed before any run): a direction is confirmed when it holds by more "
-                  f"than {DIRECTION_MARGIN:.0%}; a stated size, value or ratio when the measured one lies within "
-                  f"{SIZE_BAND[0]}-{SIZE_BAND[1]} times it; a range when the value lies inside it.", "",
-                  "| claim | rule | " + " | ".join(f"{e}: measured | {e}: verdict" for e in eng) + " |",
-                  "|---|---|" + "---|---|" * len(eng)]
+        lines += ["## Claims", "", RULES_TEXT, "",
+                  _row(["claim", "rule", *(f"{e}: {x}" for e in eng for x in ("measured", "verdict", "summary"))]),
+                  "|---|---|" + "---|---|---|" * len(eng)]
         for c in result["claims"]:
             cells = []
             for e in eng:
-                meas = ", ".join(f"{k} {_fmt(v)}" for k, v in c["measured"][e].items()) or c["reason"].get(e, "")
-                cells += [meas, f"**{c['verdict'][e]}**"]
-            row = [f"`{c['id']}`: {c['text']}", c["rule_text"], *cells]
-            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in row) + " |")
+                cells += [_measured(c["measured"][e], c["reason"].get(e, "")), f"**{c['verdict'][e]}**",
+                          c["summary"][e]]
+            own = " (the project's question, not the book's)" if c["origin"] == "project" else ""
+            lines.append(_row([f"`{c['id']}`: {c['text']}{own}", c["rule_text"], *cells]))
+        lines += ["", "### Readings", "", _row(["claim", "reading", "rule", *(f"{e}: verdict (measured)" for e in eng)]),
+                  "|---|---|---|" + "---|" * len(eng)]
+        for c in result["claims"]:
+            for r in c["readings"]:
+                name = f"{r['name']}: {r['note']}" if r["note"] else r["name"]
+                lines.append(_row([f"`{c['id']}`", name, r["rule_text"],
+                                   *(f"**{r['verdict'][e]}** ({_measured(r['measured'][e], r['reason'].get(e, ''))})"
+                                     for e in eng)]))
         lines += ["", "### What the book says", ""]
         lines += [f"- `{c['id']}`: {c['book']}" for c in result["claims"]]
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["RunSpec", "Study", "claims_markdown", "load_study", "metric_value", "run_study", "study_names"]
+__all__ = ["CLAIMS_FORMAT", "RunSpec", "Study", "claims_markdown", "headline_lines", "load_study", "metric_value",
+           "run_study", "study_names", "table_keys"]

@@ -1,12 +1,14 @@
-"""The chapter studies: claims as data, the fixed verdict rules (issue 11), and the study runner."""
+"""The chapter studies: claims as data, the fixed verdict rules (issue 11), the readings each claim is
+also decided under and their summary (issue 27), and the study runner."""
 
 from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from snake_mj.claims import evaluate, metric_value, parse_claim
+from snake_mj.claims import decide, evaluate, headline, metric_value, parse_claim, summarize
 from snake_mj.errors import ScenarioError
 from snake_mj.scenarios import catalog_names, load
 from snake_mj.study import load_study, run_study, study_names
@@ -89,6 +91,72 @@ def test_bad_claims_name_the_key(bad: dict, key: str) -> None:
         _claim(**bad)
 
 
+def _runs_m(**metrics: dict) -> dict:
+    """Completed runs by label with the given metrics."""
+    return {label: {"status": "completed", "metrics": m} for label, m in metrics.items()}
+
+
+def test_a_reading_that_flips_the_verdict_is_named() -> None:
+    """A 3 % improvement: refuted by the 5 % margin, confirmed by a plain comparison; the whole-run
+    reading agrees with the claim: `depends on reading (plain comparison)`."""
+    c = _claim(rule="direction", b="B", direction="lower", metric="m",
+               readings=[{"name": "whole run", "metric": "m_all"}, {"name": "plain comparison", "margin": 0.0}])
+    runs = _runs_m(A={"m": 0.97, "m_all": 0.5}, B={"m": 1.0, "m_all": 1.0})
+    d = decide(c, runs, "analytic")
+    assert d["verdict"] == "refuted"
+    assert {n: r["verdict"] for n, r in d["readings"].items()} == {"whole run": "confirmed",
+                                                                    "plain comparison": "confirmed"}
+    assert d["outcome"] == "depends on reading" and d["flipped_by"] == ["whole run", "plain comparison"]
+    assert d["summary"] == "depends on reading (whole run, plain comparison)"
+    runs["A"]["metrics"]["m_all"] = 1.2  # the whole run agrees with the claim's refutation now
+    d = decide(c, runs, "analytic")
+    assert d["summary"] == "depends on reading (plain comparison)" and d["flipped_by"] == ["plain comparison"]
+
+
+def test_a_claim_that_holds_under_every_reading_is_robust() -> None:
+    c = _claim(rule="ratio", b="B", stated=1.0, readings=[{"name": "same order of magnitude", "band": [0.1, 10.0]},
+                                                          {"name": "other run", "a": "B"}])
+    d = decide(c, _runs(1.2), "mujoco")
+    assert d["verdict"] == "confirmed" and d["summary"] == "robust" and d["outcome"] == "confirmed"
+    assert d["readings"]["same order of magnitude"]["measured"]["ratio"] == pytest.approx(1.2)
+    assert summarize("refuted", {}) == {"summary": "no other reading", "flipped_by": [], "outcome": "refuted"}
+    # an undecided reading flips nothing; an undecided claim is not applicable whatever its readings say
+    assert summarize("confirmed", {"x": "not applicable"})["outcome"] == "confirmed"
+    assert summarize("not applicable", {"x": "confirmed"})["outcome"] == "not applicable"
+    assert headline(["confirmed", "depends on reading", "confirmed"]) == {
+        "confirmed": 2, "refuted": 0, "depends on reading": 1, "not applicable": 0}
+
+
+def test_a_run_against_itself_and_a_reading_with_another_rule() -> None:
+    """b_metric reads another metric on b (a settled value against the same run's initial one); a
+    reading may change the rule, dropping the keys the new rule does not use."""
+    c = _claim(rule="direction", b="A", b_metric="m0", direction="lower", metric="m",
+               readings=[{"name": "bound", "rule": "range", "range": [0.0, 0.5]}])
+    d = decide(c, _runs_m(A={"m": 0.4, "m0": 2.0}), "analytic")
+    assert d["verdict"] == "confirmed" and d["measured"]["relative"] == pytest.approx(0.8)
+    assert set(d["measured"]) == {"A: m", "A: m0", "relative"}
+    assert c.readings[0].claim.rule_dict() == {"rule": "range", "metric": "m", "a": "A", "range": [0.0, 0.5]}
+    assert d["summary"] == "robust"
+
+
+@pytest.mark.parametrize("reading,key", [({"name": "r", "window": "all"}, "claims[0].readings[0].window"),
+                                         ({"metric": "m_all"}, "claims[0].readings[0].name"),
+                                         ({"name": "r"}, "claims[0].readings[0]"),
+                                         ({"name": "r", "band": [0.1, 10]}, "claims[0].readings[0].band"),
+                                         ({"name": "r", "margin": -0.1}, "claims[0].readings[0].margin"),
+                                         ({"name": "r", "a": "Z"}, "claims[0].readings[0].a")])
+def test_bad_readings_name_the_key(reading: dict, key: str) -> None:
+    with pytest.raises(ScenarioError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        _claim(rule="direction", b="B", direction="lower", readings=[reading])
+
+
+def test_the_claims_own_rule_stays_the_fixed_one() -> None:
+    with pytest.raises(ScenarioError, match=r"claims\[0\]\.margin: only a reading"):
+        _claim(rule="direction", b="B", direction="lower", margin=0.0)
+    with pytest.raises(ScenarioError, match="unique"):
+        _claim(rule="range", range=[0, 1], readings=[{"name": "r", "range": [0, 2]}, {"name": "r", "range": [0, 3]}])
+
+
 def test_shipped_studies_parse_and_name_catalog_scenarios() -> None:
     assert {"ch2", "ch3", "ch4", "ch5", "ch6", "kappa"} <= set(study_names())
     for name in study_names():
@@ -130,6 +198,17 @@ metric = "rms_vhc_norm_rad"
 a = "ARTDC"
 b = "TDC"
 direction = "lower"
+readings = [{ name = "whole run", metric = "rms_vhc_norm_rad_all" }, { name = "plain comparison", margin = 0.0 }]
+[[claims]]
+id = "faster-initial"
+text = "a claim the project asks"
+book = "none"
+origin = "project"
+rule = "direction"
+metric = "max_torque_norm_nm_initial"
+a = "ARTDC"
+b = "TDC"
+direction = "higher"
 [[claims]]
 id = "flat"
 text = "needs the WMR"
@@ -153,7 +232,44 @@ stated = 1.0
     assert set(c["vhc"]["measured"]["analytic"]) == {"ARTDC", "TDC", "relative"}
     assert c["flat"]["verdict"]["analytic"] == "not applicable" and "no 'analytic' engine" in c["flat"]["reason"]["analytic"]
     assert (tmp_path / "out" / "analytic" / "figures" / "vhc_norm.png").exists()
-    assert "| `vhc`" in (tmp_path / "out" / "claims.md").read_text()
+    # each reading's verdict and the summary, per engine; the headline counts the book's claims
+    assert on_disk["format"] == 2 and [r["name"] for r in c["vhc"]["readings"]] == ["whole run", "plain comparison"]
+    whole = c["vhc"]["readings"][0]
+    assert whole["verdict"]["analytic"] in ("confirmed", "refuted") and "rms_vhc_norm_rad_all" in whole["rule_text"]
+    flips = [r["name"] for r in c["vhc"]["readings"] if r["verdict"]["analytic"] != c["vhc"]["verdict"]["analytic"]]
+    assert c["vhc"]["flipped_by"]["analytic"] == flips
+    assert c["vhc"]["summary"]["analytic"] == (f"depends on reading ({', '.join(flips)})" if flips else "robust")
+    assert c["flat"]["outcome"]["analytic"] == "not applicable" and c["faster-initial"]["origin"] == "project"
+    assert sum(on_disk["headline"]["analytic"].values()) == 2 and sum(on_disk["headline_project"]["analytic"].values()) == 1
+    assert on_disk["headline"]["analytic"]["not applicable"] == 1
+    tdc = next(r for r in on_disk["runs"] if r["label"] == "TDC")
+    assert "max_torque_norm_nm_initial" in tdc["metrics"] and "rms_vhc_norm_rad_all" in tdc["metrics"]
+    md = (tmp_path / "out" / "claims.md").read_text()
+    assert "| `vhc`" in md and "## Headline" in md and "| `vhc` | whole run |" in md
+    assert "the project's question, not the book's" in md
+
+
+def test_a_variant_keeps_the_plant_of_a_reference_run() -> None:
+    """ch6-native adds MuJoCo's friction cone to every channel run, not to the flat-ground C1."""
+    runs = {r.label: r for r in load_study("ch6-native").runs}
+    assert runs["C8"].overrides[-1] == "mujoco.wall_friction='native'"
+    assert runs["C1 flat ground"].keep_plant and runs["C1 flat ground"].overrides == ()
+
+
+def test_the_claims_metrics_growth_reversals_and_first_reach() -> None:
+    from snake_mj.task import first_time_below, growth_ratio, reversals_per_pass
+
+    t = np.linspace(0.0, 10.0, 1001)
+    assert growth_ratio(t, np.sin(t)) == pytest.approx(1.0, abs=1e-3)  # a bounded oscillation
+    assert growth_ratio(t, t * np.sin(3 * t)) > 1.5  # one that keeps growing
+    assert growth_ratio(t, np.exp(-t)) < 0.01 and growth_ratio(t[:1], t[:1]) is None
+    assert first_time_below(t, np.exp(-t), 0.1) == pytest.approx(2.31, abs=0.01)
+    assert first_time_below(t, np.ones_like(t), 0.1) is None
+    sweep = 0.075 + 0.05 * np.sin(2 * np.pi * t)  # wall to wall, ten cycles: 20 passes, 20 reversals
+    assert reversals_per_pass(sweep, 0.075, 0.001) == pytest.approx(1.0, abs=0.06)
+    bounce = sweep + 0.004 * np.sin(2 * np.pi * 8 * t) * (np.abs(sweep - 0.075) > 0.04)  # turns back at each wall
+    assert reversals_per_pass(bounce, 0.075, 0.001) > 1.5
+    assert reversals_per_pass(np.full(50, 0.02), 0.075, 0.001) is None  # never passes the centre
 
 
 @pytest.mark.parametrize("argv,msg", [(["study", "ch9"], "no such study"),

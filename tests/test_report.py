@@ -38,6 +38,7 @@ metric = "mean_torque_norm_nm"
 a = "SMC"
 b = "C1"
 direction = "higher"
+readings = [{ name = "whole run", metric = "mean_torque_norm_nm_all" }, { name = "plain comparison", margin = 0.0 }]
 
 [[claims]]
 id = "c1-path-x"
@@ -109,6 +110,15 @@ def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
     assert re.search(r'class="sm-badge sm-(confirmed|refuted)"><b>analytic</b> (confirmed|refuted) · [+-]\d+%', torque)
     path_x = next(line for line in study.splitlines() if "c1-path-x" in line and "sm-badge" in line)
     assert "sm-refuted" in path_x  # 0.3 s: the CM is nowhere near x = 3 m
+    # the headline counts at the top, the summary per claim, each reading's verdict
+    head = study.split("## Headline")[1].split("## ")[0]
+    assert study.index("## Headline") < study.index("## Claims")
+    counts = json.loads((results / "study" / "claims.json").read_text())["headline"]["analytic"]
+    row = next(line for line in head.splitlines() if line.startswith("| **analytic**"))
+    assert all(f"{o} · {n}</span>" in row for o, n in counts.items()) and sum(counts.values()) == 2
+    assert re.search(r"analytic: (robust|depends on reading \((whole run|plain comparison)[^)]*\))", torque)
+    assert "no other reading" in path_x
+    assert re.search(r"\| `smc-torque-higher` \| plain comparison \| .*sm-badge", study)
     assert study.count("](study/analytic/") >= 5 and "## Runs on analytic" in study
 
     board = (out / "leaderboard.md").read_text()
@@ -158,6 +168,27 @@ def test_main_job_page_with_video_and_frame(results: Path, tmp_path: Path) -> No
     frame = np.asarray(Image.open(out / "main" / "frame.png"))
     assert frame.shape[:2] == (64, 96) and frame[:, :40, 0].mean() > 200 and frame[:, 56:, 0].mean() < 50
     _check_links(out)
+
+
+def test_a_claims_json_of_the_first_format_still_gives_a_page(tmp_path: Path) -> None:
+    """A claims.json written before the readings (no format, headline, readings, outcome, table):
+    the headline counted from its verdicts, its claims without summaries, the snake's columns."""
+    old = {"chapter": "ch9", "title": "Chapter 9: old", "book": "Fig. 9.1", "engines": ["analytic", "mujoco"],
+           "duration_s": None, "wall_time_s": 1.0, "rules": {"direction_margin": 0.05, "size_band": [0.5, 1.5]},
+           "runs": [{"label": "A", "engine": "analytic", "status": "completed", "reason": "",
+                     "metrics": {"distance_m": 3.2}}],
+           "claims": [{"id": "far", "text": "A goes far", "book": "q", "rule_text": "distance_m of A in [3, 4]",
+                       "measured": {"analytic": {"A": 3.2}, "mujoco": {}},
+                       "verdict": {"analytic": "confirmed", "mujoco": "not applicable"},
+                       "reason": {"mujoco": "run 'A' not run"}}]}
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "claims.json").write_text(json.dumps(old))
+    out = tmp_path / "pages"
+    report.build([tmp_path / "r"], out)
+    page = (out / "ch9.md").read_text()
+    assert re.search(r"\| \*\*analytic\*\* \| .*confirmed · 1</span>.*not applicable · 0</span>", page)
+    assert re.search(r"\| \*\*mujoco\*\* \| .*confirmed · 0</span>.*not applicable · 1</span>", page)
+    assert "analytic: no readings recorded" in page and "| distance [m] |" in page and "| A | " in page
 
 
 def test_tune_json_read_defensively(tmp_path: Path) -> None:

@@ -63,11 +63,11 @@ def test_a_duration_that_is_no_positive_number_is_refused(bad) -> None:
 
 
 def test_the_settling_window_of_a_full_and_a_short_run() -> None:
-    """The heading rule's window: t ≥ 20 s in the reference 60 s, the second half of a run shorter
-    than t_settle (t ≥ 5 s in 10 s)."""
-    t60, t10 = np.arange(0, 60.0005, 0.01), np.arange(0, 10.0005, 0.01)
-    assert t60[settling_window(t60, 20.0)][0] == pytest.approx(20.0)
-    assert t10[settling_window(t10, 20.0)][0] == pytest.approx(5.0)
+    """The heading rule's window: t ≥ 20 s in the reference 60 s and in 300 s, the second half of a
+    run shorter than twice t_settle (t ≥ 5 s in 10 s, t ≥ 10.5 s in 21 s: never its last second)."""
+    for end, start in ((60.0, 20.0), (300.0, 20.0), (40.0, 20.0), (21.0, 10.5), (10.0, 5.0)):
+        t = np.arange(0, end + 0.0005, 0.01)
+        assert t[settling_window(t, 20.0)][0] == pytest.approx(start), end
 
 
 def test_a_quick_board_records_its_rule_and_does_not_stall_c1(tmp_path) -> None:

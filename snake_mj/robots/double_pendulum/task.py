@@ -22,7 +22,7 @@ class DoublePendulumTask(Task):
     ``final_abs_vhc_error_rad``, ``max_abs_vhc_error_after_settle_rad`` (t ≥ t_settle),
     ``vhc_convergence_time_s`` (from then on |e| < :data:`VHC_TOLERANCE_RAD`; None if never),
     ``rms_vhc_error_rad``, ``mean_theta2_after_settle_rad`` (the passive link's mean angle),
-    ``final_theta_rad``.
+    ``max_abs_theta2_from_pi_after_settle_rad`` (its largest swing from θ2 = π), ``final_theta_rad``.
 
     Args:
         initial: the state at t = 0.
@@ -65,6 +65,9 @@ class DoublePendulumTask(Task):
             "rms_vhc_error_rad": finite_rms(e[window]),
             "vhc_convergence_time_s": settle_time(ts["t"], e, VHC_TOLERANCE_RAD),
             "mean_theta2_after_settle_rad": finite_mean(ts["theta"][window, 1]),
+            # how far the passive link swings from hanging down (θ2 = π), the angle wrapped to (−π, π]
+            "max_abs_theta2_from_pi_after_settle_rad": finite_maxabs(np.remainder(ts["theta"][window, 1], 2 * np.pi)
+                                                                      - np.pi),
             "final_theta_rad": [float(v) for v in ts["theta"][-1]],
         }
 
