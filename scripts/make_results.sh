@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every results page of the documentation site (docs/results/) from fresh runs, in one go:
-# the chapter studies ch2-ch6 and kappa on both engines, the leaderboard, the cross-check, the bench,
-# the main job with its video, the side examples, the executor throughput, any tuning results
+# the chapter studies (ch1-ch6, ch5-wmr, ch6-native, kappa) on their engines, the leaderboard, the
+# cross-check, the bench, the main job with its video, the side examples, the executor throughput, any tuning results
 # (runs/tune*/ or TUNE_DIRS), then `snake-mj report`. The run folders stay under $RESULTS_RUNS
 # (default runs/results/), out of the repository; docs/results/ is what gets committed, with the
 # commit that made it.
@@ -44,7 +44,7 @@ allow() {
 start=$SECONDS
 rm -rf "$RUNS"
 mkdir -p "$RUNS"
-for s in ch2 ch3 ch4 ch5 ch6 kappa; do
+for s in ch1 ch2 ch3 ch4 ch5 ch5-wmr ch6 ch6-native kappa; do
   allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${STUDY[@]}"
 done
 allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"

@@ -38,6 +38,8 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
     runs, table = [], []
     given, labels = labels, []
     folders = [read_run(d) for d in run_dirs]
+    # the runs' own main metrics (the snake's MAIN_KEYS; a side example's task declares its own)
+    keys = tuple(dict.fromkeys(k for f in folders for k in f.metrics.get("main_metrics") or MAIN_KEYS))
     for i, (d, f) in enumerate(zip(run_dirs, folders)):
         m, ts = f.metrics, f.timeseries
         label = given[i] if given else f"{m['scenario']} ({m['engine']})"
@@ -45,7 +47,7 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
             label = f"{label} [{d.name}]"
         labels.append(label)
         runs.append((label, ts))
-        table.append({"run": str(d), "label": label, **{k: m.get(k) for k in ("status",) + MAIN_KEYS}})
+        table.append({"run": str(d), "label": label, **{k: m.get(k) for k in ("status",) + keys}})
     meta = folders[0].scene
     signals: dict = {}
     for f in folders:
@@ -53,7 +55,7 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
     out.mkdir(parents=True, exist_ok=True)
     figures.write_figures(runs, out / "figures", meta, signals)
     (out / "compare.json").write_text(json.dumps(table, indent=2))
-    cols = ["label", "status", *MAIN_KEYS]
+    cols = ["label", "status", *keys]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for row in table:
         lines.append("| " + " | ".join(_fmt(row[c]) for c in cols) + " |")

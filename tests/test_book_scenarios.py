@@ -44,8 +44,8 @@ def test_ch2_baseline_reproduces_figs_2_4_to_2_11(book_runs) -> None:
     assert p[-1, 0] == pytest.approx(3.1, abs=0.15)  # Fig. 2.4
     assert p[-1, 1] == pytest.approx(-1.1, abs=0.15)
     assert float(np.mean(ts["vt_error"][settle])) == pytest.approx(-0.04, abs=0.005)  # Fig. 2.7
-    assert 0.45 <= float(np.nanmean(ts["lam_dot"][settle])) <= 0.50  # Fig. 2.9
-    # heading is held (Fig. 2.6) while φ0 oscillates at the gait frequency and its mean decays
+    assert 0.45 <= float(np.nanmean(ts["lam_dot"][settle])) <= 0.50  # Fig. 2.8
+    # heading is held (Fig. 2.9) while φ0 oscillates at the gait frequency and its mean decays (Fig. 2.10)
     assert float(np.sqrt(np.mean(ts["head_angle_error"][settle] ** 2))) < 0.02
     early, late = np.nanmean(ts["phi0"][(t >= 20) & (t < 100)]), np.nanmean(ts["phi0"][t >= 200])
     assert abs(late) < abs(early)
