@@ -9,6 +9,10 @@ engines have the same damping and the same wall law: MuJoCo applies the configur
 (``mujoco.wall_friction = "applied"``), or, with MuJoCo's own friction cone (``"native"``), the
 analytic law is ``"ratchet"`` (Coulomb with the book's slip-direction coefficient), which is what
 the cone implements (:func:`snake_mj.build.matched_assumptions`).
+
+A case whose run diverges or fails on either engine is a row of its own: ``status_mujoco`` /
+``status_analytic`` with their ``reason_*``, the gap numbers null, not passed; the command exits 3
+(as ``run`` does for a diverged run).
 """
 
 from __future__ import annotations
@@ -54,16 +58,21 @@ DEFAULT_CASES: tuple[Case, ...] = (
 )
 
 
-def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, np.ndarray]:
+def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, Any]:
+    """One engine's run of a case: its time series, wall time, status and reason."""
     from snake_mj.api import simulate
     from snake_mj.build import matched_assumptions
 
     scenario, overrides, engine, duration = args
     sc = matched_assumptions(load(scenario, overrides))
     res = simulate(sc, engine, duration)
-    if res.status != "completed":
-        raise RuntimeError(f"{scenario} {overrides} on {engine}: {res.reason}")
-    return {**res.timeseries, "_wall": np.array(res.wall_time_s)}
+    return {**res.timeseries, "_wall": np.array(res.wall_time_s), "_status": res.status, "_reason": res.reason}
+
+
+NULL_GAPS = ("distance_mujoco_m", "distance_analytic_m", "max_cm_gap_m", "final_cm_gap_m", "max_cm_gap_ratio",
+             "rms_head_angle_gap_rad", "rms_joint_angle_gap_rad", "mean_forward_speed_mujoco_mps",
+             "mean_forward_speed_analytic_mps", "forward_speed_ratio", "max_angle_gap_rad")
+"""The keys of :func:`gaps` (null in the row of a case that did not complete on both engines)."""
 
 
 def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, float]:
@@ -100,9 +109,11 @@ def gaps(ts_m: dict[str, np.ndarray], ts_a: dict[str, np.ndarray]) -> dict[str, 
 @dataclass
 class CrosscheckResult:
     cases: dict[str, dict[str, Any]] = field(default_factory=dict)
-    worst_max_cm_gap_ratio: float = 0.0
+    worst_max_cm_gap_ratio: float | None = 0.0
     wall_time_s: float = 0.0
     passed: bool = True
+    diverged: list[str] = field(default_factory=list)
+    """Cases that diverged or failed on an engine (their rows say which and why)."""
 
 
 def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None, out: Path | None = None,
@@ -117,11 +128,10 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
         quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.progress`).
 
     Returns:
-        The gaps per case (``gaps``, with each case's thresholds and verdict), the worst max CM
-            gap over the distance, the wall time and whether every threshold held.
-
-    Raises:
-        RuntimeError: a case that did not complete on one engine.
+        The gaps per case (``gaps``, with each case's thresholds and verdict; a case that did not
+            complete on an engine has its status and reason per engine and null gaps), the worst max
+            CM gap over the distance, the wall time, whether every threshold held and the cases that
+            diverged or failed.
     """
     from snake_mj.progress import Progress
 
@@ -140,21 +150,26 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
     res = CrosscheckResult()
     for i, c in enumerate(cases):
         ts_m, ts_a = series[2 * i], series[2 * i + 1]
-        g = gaps(ts_m, ts_a)
+        completed = ts_m["_status"] == ts_a["_status"] == "completed"
+        g: dict[str, Any] = gaps(ts_m, ts_a) if completed else dict.fromkeys(NULL_GAPS)
         g.update(scenario=c.scenario, overrides=list(c.overrides), threshold=c.threshold,
                  head_threshold=c.head_threshold, wall_time_mujoco_s=float(ts_m["_wall"]),
-                 wall_time_analytic_s=float(ts_a["_wall"]))
-        ok = (c.threshold is None or g["max_cm_gap_ratio"] <= c.threshold) and (
+                 wall_time_analytic_s=float(ts_a["_wall"]), status_mujoco=ts_m["_status"],
+                 reason_mujoco=ts_m["_reason"], status_analytic=ts_a["_status"], reason_analytic=ts_a["_reason"])
+        ok = completed and (c.threshold is None or g["max_cm_gap_ratio"] <= c.threshold) and (
             c.head_threshold is None or g["rms_head_angle_gap_rad"] <= c.head_threshold)
         g["passed"] = bool(ok)
         res.passed &= ok
         res.cases[c.name] = g
-        if out is not None:
+        if not completed:
+            res.diverged.append(c.name)
+        elif out is not None:
             from snake_mj.build import scene
             from snake_mj.figures import crosscheck_figures
 
             crosscheck_figures(c.name, ts_m, ts_a, out / "figures", scene(load(c.scenario, c.overrides)))
-    res.worst_max_cm_gap_ratio = max(c["max_cm_gap_ratio"] for c in res.cases.values())
+    ratios = [c["max_cm_gap_ratio"] for c in res.cases.values() if c["max_cm_gap_ratio"] is not None]
+    res.worst_max_cm_gap_ratio = max(ratios) if ratios else None
     res.wall_time_s = time.perf_counter() - t0
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -162,7 +177,7 @@ def run(cases: tuple[Case, ...] = DEFAULT_CASES, duration_s: float | None = None
 
         doc = {"cases": res.cases, "worst_max_cm_gap_ratio": res.worst_max_cm_gap_ratio,
                "passed": res.passed, "wall_time_s": res.wall_time_s,
-               "duration_s": duration_s, "provenance": record()}
+               "duration_s": duration_s, "provenance": record(), "diverged": res.diverged}
         (out / "crosscheck.json").write_text(json.dumps(doc, indent=2))
     return res
 

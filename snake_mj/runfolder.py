@@ -15,6 +15,7 @@ import hashlib
 import json
 import tomllib
 import uuid
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ import numpy as np
 from snake_mj.errors import ScenarioError
 from snake_mj.runner import RunResult
 from snake_mj.scenarios import Scenario
+from snake_mj.series import save_npz
 
 
 @dataclass
@@ -69,7 +71,7 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: Any = None
     info = res.info
     m["scenario_file"] = info.get("scenario_file", "")
     m["scene"] = info.get("scene", {})
-    np.savez_compressed(out_dir / "timeseries.npz", **res.timeseries)
+    save_npz(out_dir / "timeseries.npz", res.timeseries)  # a spilled run's a block at a time
     (out_dir / "scenario.toml").write_text(m["scenario_file"])
     meta = {**m["scene"], "engine": res.engine}
     if figures and res.timeseries.get("t", np.zeros(0)).size:
@@ -94,10 +96,13 @@ def read_run(run_dir: Path) -> RunFolder:
     mpath, tpath = run_dir / "metrics.json", run_dir / "timeseries.npz"
     if not mpath.exists() or not tpath.exists():
         raise ScenarioError(str(run_dir), "not a run folder (metrics.json and timeseries.npz expected)")
-    with np.load(tpath) as z:
-        ts = {k: z[k] for k in z.files}
-    m = json.loads(mpath.read_text())
-    sc = Scenario(tomllib.loads(m["scenario_file"]), str(run_dir))
+    try:  # a folder of another program, a truncated or hand-edited file
+        with np.load(tpath) as z:
+            ts = {k: z[k] for k in z.files}
+        m = json.loads(mpath.read_text())
+        sc = Scenario(tomllib.loads(m["scenario_file"]), str(run_dir))
+    except (OSError, ValueError, EOFError, KeyError, TypeError, zipfile.BadZipFile) as e:
+        raise ScenarioError(str(run_dir), f"not a readable run folder ({type(e).__name__}: {e})") from None
     return RunFolder(run_dir, m, ts, sc)
 
 
