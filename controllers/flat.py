@@ -219,12 +219,16 @@ def eta0_rate(eta0: float, F: np.ndarray, F_dot: np.ndarray, delta: float, rate1
 
 
 FLAT_SIGNALS = COMPENSATOR_SIGNALS + (
-    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True, summary=("growth",)),
+    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True),
     Signal("F", "-", "‖F‖ = ‖[F_t; F_n; F_{n+1}]‖", plot=True, figure="flat_outputs", logy=True),
+    # the augmented flat outputs F_a = [F_n; F_{n+1}] of eq. 5.36, whose norm is Fig. 5.16
+    Signal("F_a", "-", "‖F_a‖ = ‖[F_n; F_{n+1}]‖", plot=True, summary=("growth",)),
 )
 FLAT_ARC_SIGNALS = COMPENSATOR_SIGNALS + (
-    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True, summary=("growth",)),
+    Signal("F_np1", "rad/s", "F_{n+1} = K_v ṽ_t + λ̇", plot=True),
     Signal("F", "-", "‖F‖, filtered flat outputs (5.52)", plot=True, figure="flat_outputs", logy=True),
+    Signal("F_a", "-", "‖F_a‖, the filtered augmented outputs [Ḟ_n + K_n1 F_n; F_{n+1}] (5.52)", plot=True,
+           summary=("growth",)),
     Signal("eta0", "-", "η0 (switching gain, 5.54)", plot=True, figure="gain_eta0", summary=("final", "max", "growth")),
 )
 
@@ -292,7 +296,8 @@ class FlatController(Controller):
             self._no_prev if prev is None else prev, prev is not None, self._loads_vector(meas), buf)
         F = buf[2 * nj:]
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
-                   "phi0_dot": phi0_dot, "h": buf[nj: 2 * nj], "psi3": psi3, "F_np1": Fv, "F": F}
+                   "phi0_dot": phi0_dot, "h": buf[nj: 2 * nj], "psi3": psi3, "F_np1": Fv, "F": F,
+                   "F_a": F[-2:]}
         if self.robust:
             signals["eta0"] = eta0
             self.eta0 = eta_next
@@ -332,7 +337,7 @@ class FlatController(Controller):
         phi_ddot = t.ddPhi * c.lam_dot**2 + t.dPhi * u_lam + self.model.ops.b * u_phi0 + want_h  # row 1: ḧ = want_h
         tau = self.k.joint_acceleration_torque(t.M, t.bias, self.model.ops, phi_ddot)
         signals.update(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
-                       h=h.copy(), psi3=t.psi3, F_np1=Fv, F=F)
+                       h=h.copy(), psi3=t.psi3, F_np1=Fv, F=F, F_a=F[-2:])
         c.advance(u_lam, u_phi0, dt)
         return ControlOutput(tau=tau, signals=signals)
 
