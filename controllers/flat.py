@@ -229,7 +229,8 @@ FLAT_ARC_SIGNALS = COMPENSATOR_SIGNALS + (
     Signal("F", "-", "‖F‖, filtered flat outputs (5.52)", plot=True, figure="flat_outputs", logy=True),
     Signal("F_a", "-", "‖F_a‖, the filtered augmented outputs [Ḟ_n + K_n1 F_n; F_{n+1}] (5.52)", plot=True,
            summary=("growth",)),
-    Signal("eta0", "-", "η0 (switching gain, 5.54)", plot=True, figure="gain_eta0", summary=("final", "max", "growth")),
+    Signal("eta0", "-", "η0 (switching gain, 5.54)", plot=True, figure="gain_eta0",
+           summary=("final", "max", "growth")),
 )
 
 

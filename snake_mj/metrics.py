@@ -3,10 +3,11 @@ distance; :meth:`snake_mj.task.Task.metrics`) and the declared signals' summarie
 
 Honest numbers: a value that is not finite, or does not apply (an empty settling window, a
 signal the controller does not have, a health quantity the engine cannot measure), is ``None``
-(``null`` in metrics.json), never 0. Settling window (:func:`settling_window`): t ≥ ``t_settle_s``,
-or the second half of a run shorter than twice that; the ``_all`` variants use the whole run, the
-``_initial`` ones the part before the window. Units are in the key names. Health: the analytic planar model carries exactly m g per link (ratio 1, no contact
-loss, no lift), the channel has no floor contact (null). Health is sampled at the logging stride
+(``null`` in metrics.json), never 0. Settling window (:func:`settling_window`): t ≥
+``t_settle_s``, or the second half of a run shorter than twice that; the ``_all`` variants use
+the whole run, the ``_initial`` ones the part before the window. Units are in the key names.
+Health: the analytic planar model carries exactly m g per link (ratio 1, no contact loss, no
+lift), the channel has no floor contact (null). Health is sampled at the logging stride
 (the contact-loss fraction is over those samples); MuJoCo warnings are all counted.
 """
 

@@ -297,12 +297,13 @@ class ChannelSnakeTask(SnakeTask):
         out["all_links_inside"] = inside
         X12 = np.concatenate(near)
         for i in (1, 2):
-            out[f"link{i}_reversals_per_pass"] = reversals_per_pass(X12[:, i - 1], width / 2, WALL_PASS_HYSTERESIS_M)
+            out[f"link{i}_reversals_per_pass"] = reversals_per_pass(X12[:, i - 1], width / 2,
+                                                                    WALL_PASS_HYSTERESIS_M)
         return out
 
 
 TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
 """Task classes by robot kind."""
 
-__all__ = ["HEADING_BAND", "WALL_PASS_HYSTERESIS_M", "ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask", "TASKS", "Task",
-           "first_time_below", "growth_ratio", "reversals_per_pass", "settle_time"]
+__all__ = ["HEADING_BAND", "TASKS", "WALL_PASS_HYSTERESIS_M", "ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask",
+           "Task", "first_time_below", "growth_ratio", "reversals_per_pass", "settle_time"]

@@ -158,7 +158,7 @@ def test_the_claims_own_rule_stays_the_fixed_one() -> None:
 
 
 def test_shipped_studies_parse_and_name_catalog_scenarios() -> None:
-    assert {"ch2", "ch3", "ch4", "ch5", "ch6", "kappa"} <= set(study_names())
+    assert {"ch1", "ch2", "ch3", "ch4", "ch5", "ch5-wmr", "ch6", "ch6-native", "kappa"} <= set(study_names())
     for name in study_names():
         st = load_study(name)
         for r in st.runs:
