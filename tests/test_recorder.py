@@ -107,6 +107,20 @@ def test_row_reductions_by_blocks_equal_the_whole_ones(monkeypatch, rng) -> None
         assert np.array_equal(w, b, equal_nan=True)
 
 
+def test_the_channel_metrics_by_row_blocks_equal_the_whole_ones(monkeypatch) -> None:
+    """The wall depth, the links inside and the first two links' wall-to-wall reversals (issue 27's
+    C8/C9 transition claims) are computed a block of rows at a time; 37-row blocks change nothing."""
+    from snake_mj import metrics
+
+    res = api.simulate(load("ch6-channel", ["duration_s=6.0", "t_settle_s=1.0"]), "analytic")
+    whole = metrics.compute(res)
+    monkeypatch.setattr(series, "CHUNK_ROWS", 37)
+    blocks = metrics.compute(res)
+    keys = ("max_wall_penetration_m", "all_links_inside", "link1_reversals_per_pass", "link2_reversals_per_pass")
+    assert whole["link1_reversals_per_pass"] is not None
+    assert {k: whole[k] for k in keys} == {k: blocks[k] for k in keys}
+
+
 def test_decimation_keeps_the_extremes_and_bounds_the_points(rng) -> None:
     y = np.sin(np.linspace(0, 2000 * np.pi, 100_001)) + 0.01 * rng.normal(size=100_001)
     y[31_337] = 50.0  # a spike a stride would miss
