@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from snake_mj.analytic._constraint_kernels import constraint_inline, torque_inline
-from snake_mj.analytic._layout import F2, H, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE, VN, VT
+from snake_mj.analytic._layout import F2, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE, VN, VT, H
 
 
 # error_model numpy: the inlined kernels' (a division by ψ3 = 0 gives inf, then the loop's non-finite

@@ -14,8 +14,8 @@ crossings, not the arithmetic, were most of the step's cost).
 
 The arithmetic is that of :class:`controllers.flat.FlatController` line by line (the same
 operations in the same order, bit for bit in the runs measured), except ‖F‖ and FᵀḞ, summed in
-index order here (numpy's BLAS may block them): agreement to rounding. ``tests/test_flat.py`` checks the kernel against the numpy
-path (1e-9).
+index order here (numpy's BLAS may block them): agreement to rounding. ``tests/test_flat.py``
+checks the kernel against the numpy path (1e-9).
 """
 
 from __future__ import annotations
@@ -26,8 +26,7 @@ import numba
 import numpy as np
 
 from snake_mj.analytic._constraint_kernels import constraint_kernel, torque_kernel
-from snake_mj.analytic._layout import (DDPHI, DPHI, F2, H, H_DOT, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE,
-                                       VN, VT)
+from snake_mj.analytic._layout import DDPHI, DPHI, F2, H_DOT, PSI1, PSI2, PSI3, PSI4, PSI5, PSI6, PSI7, SHAPE, VN, VT, H
 
 # prm layout: [Ka1, Ka2, Kn1, Kn2, Kn+1, Kv, eps_F, delta, eta_bar1, eta_bar2, Te, c_t, c_n, α, δ, robust,
 # manifold f2, want Ψ, (unused); b (n − 1); cst]
@@ -47,7 +46,8 @@ def flat_params(gains, dt: float, coef, alpha: float, delta: float, robust: bool
 @numba.njit(cache=True)
 def flat_kernel(theta, theta_dot, p_dot, prm, comp, ref, eta0, F_prev, has_prev, loads, out):
     """One step. ``comp`` = (λ, λ̇, φ0, φ̇0, λ̇²) (λ̇² from the caller: Python's ``**`` calls the C
-    library's pow, which is not always the rounded product that compiled code uses); ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
+    library's pow, which is not always the rounded product that compiled code uses);
+    ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref);
     ``eta0`` and ``F_prev`` (n + 1; ``has_prev`` False on the first step: Ḟ = 0) the C7/C9
     adaptation state; ``loads`` empty (the planar model's ground friction) or C9's nominal
     [F_x; F_y; τ_e] (3n). Writes [τ (n − 1), h (n − 1), F (n + 1)] into ``out`` and returns

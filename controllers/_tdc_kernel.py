@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from controllers._linalg import chol_solve, cholesky, extreme_eigenvalues, norm2x2, put
 from snake_mj.analytic._constraint_kernels import constraint_kernel
-from snake_mj.analytic._layout import DDPHI, DPHI, H, H_DOT, PSI2, PSI3, SHAPE, VT
+from snake_mj.analytic._layout import DDPHI, DPHI, H_DOT, PSI2, PSI3, SHAPE, VT, H
 
 
 @register_jitable
@@ -223,8 +223,9 @@ def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot,
 @numba.njit(cache=True)
 def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
                out):
-    """The whole C4/C5 step compiled: the nominal terms (:func:`snake_mj.analytic._constraint_kernels.constraint_kernel`,
-    inertia only: ``loads`` zero) and :func:`tdc_core`. ``prm``: :func:`kernel_params`. Writes
+    """The whole C4/C5 step compiled: the nominal terms
+    (:func:`snake_mj.analytic._constraint_kernels.constraint_kernel`, inertia only: ``loads`` zero)
+    and :func:`tdc_core`. ``prm``: :func:`kernel_params`. Writes
     [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)] into ``out`` and returns (u_λ, u_φ0, margin 3.9,
     margin 3.22, ψ3, η_h, η_σ): boxing a returned array costs more than the caller allocating the
     buffer."""
@@ -239,8 +240,8 @@ def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_a
     dPhi, ddPhi = vec[o + DPHI * nj: o + (DPHI + 1) * nj], vec[o + DDPHI * nj: o + (DDPHI + 1) * nj]
     psi2, psi3, vt = vec[n + PSI2], vec[n + PSI3], vec[n + VT]
     tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tdc_core(
-        M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm[:N_CORE], Mbar, g1,
-        st, tau_applied, first, robust, margin, dt)
+        M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, theta[n - 1], theta_dot[n - 1], comp[1], ref, prm[:N_CORE], Mbar,
+        g1, st, tau_applied, first, robust, margin, dt)
     for i in range(nj):
         out[i] = tau[i]
         out[nj + i] = h[i]

@@ -27,8 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import (COMPENSATOR_SIGNALS, F2_FORMS, Compensator, ControlContext, Controller, require,
-                              require_signs)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    F2_FORMS,
+    Compensator,
+    ControlContext,
+    Controller,
+    require,
+    require_signs,
+)
 from controllers.baseline import f2_of
 from controllers.laws import BodyShapeGains, body_shape_law, loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
@@ -135,7 +142,7 @@ def asmc_rate(eta: float, sigma_norm: float, mu: float, eta_bar: float, dt: floa
 
 SMC_SIGNALS = COMPENSATOR_SIGNALS + (
     Signal("sigma", "-", "‖σ‖", plot=True, figure="sliding_surface", logy=True),
-    Signal("eta", "1/s²", "η (switching gain)", plot=True, figure="gain_eta", summary=("final", "max")),
+    Signal("eta", "1/s²", "η (switching gain)", plot=True, figure="gain_eta", summary=("final", "max", "mean")),
 )
 
 

@@ -48,8 +48,16 @@ import numpy as np
 
 from controllers import _tdc_kernel as tk
 from controllers._tdc_kernel import dual_rate, margin_sigma, sat
-from controllers.base import (COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, ReferenceVector, require,
-                              require_signs, warn)
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    Compensator,
+    ControlContext,
+    Controller,
+    ReferenceVector,
+    require,
+    require_signs,
+    warn,
+)
 from controllers.laws import loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import prepare
@@ -146,7 +154,7 @@ class ARTDCParams(TDCParams):
             require(k, getattr(self, k) >= 0, getattr(self, k), "must be >= 0")
         lam = lyapunov_residual(self.KP, self.KD, self.Gamma11, self.Gamma12, self.Gamma22)
         ev = np.linalg.eigvalsh(lam)
-        require("Gamma11", bool(ev[0] > 0) and self.Gamma11 * self.Gamma22 > self.Gamma12**2, 
+        require("Gamma11", bool(ev[0] > 0) and self.Gamma11 * self.Gamma22 > self.Gamma12**2,
                 (self.Gamma11, self.Gamma12, self.Gamma22),
                 f"Γ must be positive definite with Λ = −(K̄ᵀΓ + ΓK̄) > 0 (eq. 4.9); eigenvalues of Λ: {ev}")
 
@@ -168,16 +176,16 @@ TDC_SIGNALS = COMPENSATOR_SIGNALS + (
     Signal("tde_margin_h", "-", "1 − ‖I − M_h⁻¹M̄_h‖₂ (eq. 3.9)", plot=True, summary=("min",)),
     Signal("tde_margin_sigma", "-", "1 − ‖I − g_σḡ1‖₂ (eq. 3.22)", plot=True, summary=("min",)),
     Signal("xi", "rad/s²", "‖ξ‖, ξ = ḧ + K_P h + K_D ḣ", plot=True, figure="tde_error_xi", logy=True,
-           summary=("rms",)),
+           summary=("rms", "max_initial")),
     Signal("eps_sigma", "1/s", "‖ε_σ‖, ε_σ = σ̇ + K σ", plot=True, figure="tde_error_sigma", logy=True,
-           summary=("rms",)),
+           summary=("rms", "max_initial")),
 )
 """C4's signals: the compensator's, σ, the TDE margins (3.9), (3.22) and the TDE errors (Fig. 3.9)."""
 
 ARTDC_SIGNALS = TDC_SIGNALS + (
     Signal("s", "-", "‖s‖, s = Γ21 h + Γ22 ḣ", plot=True, figure="sliding_surface_s", logy=True),
-    Signal("eta_h", "1/s²", "η_h", plot=True, figure="gain_eta_h", summary=("final", "max")),
-    Signal("eta_sigma", "1/s²", "η_σ", plot=True, figure="gain_eta_sigma", summary=("final", "max")),
+    Signal("eta_h", "1/s²", "η_h", plot=True, figure="gain_eta_h", summary=("final", "max", "first", "mean")),
+    Signal("eta_sigma", "1/s²", "η_σ", plot=True, figure="gain_eta_sigma", summary=("final", "max", "first", "mean")),
 )
 """C5's signals: C4's, s and the adaptive gains η_h, η_σ (eqs. 4.13, 4.22)."""
 

@@ -12,10 +12,11 @@ from __future__ import annotations
 import os
 import shutil
 import traceback
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 from snake_mj.errors import ScenarioError
 
@@ -129,7 +130,7 @@ class LocalExecutor:
         ds = [str(d) for d in dests] if dests is not None else [None] * len(items)
         if len(ds) != len(items):
             raise ValueError(f"{len(ds)} destinations for {len(items)} jobs")
-        jobs = [(fn, it, d) for it, d in zip(items, ds)]
+        jobs = [(fn, it, d) for it, d in zip(items, ds, strict=True)]
         report = on_result or (lambda row: None)
         if self.workers <= 1:  # in this process (a job that kills it ends the batch; finished folders stay)
             rows = []

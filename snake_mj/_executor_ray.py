@@ -12,8 +12,9 @@ import shutil
 import socket
 import sys
 import tempfile
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 from snake_mj._executor_local import Job, OnResult, call_job, check_workers, failed_row, write_folder
 from snake_mj.errors import ScenarioError

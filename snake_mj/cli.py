@@ -9,10 +9,18 @@ from pathlib import Path
 from typing import Any
 
 import snake_mj
-from snake_mj.errors import ControlPeriodError, ParameterError, RenderUnavailable, ScenarioError
-from snake_mj._cli_common import (EXIT_DIVERGED, EXIT_INPUT, EXIT_OK, QUIET_HELP, InputError, add_executor,
-                                  checked_duration, fail)
+from snake_mj._cli_common import (
+    EXIT_DIVERGED,
+    EXIT_INPUT,
+    EXIT_OK,
+    QUIET_HELP,
+    InputError,
+    add_executor,
+    checked_duration,
+    fail,
+)
 from snake_mj._cli_tools import EXTRA_COMMANDS
+from snake_mj.errors import ControlPeriodError, ParameterError, RenderUnavailable, ScenarioError
 from snake_mj.scenarios import ENGINES
 
 

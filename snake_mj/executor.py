@@ -11,26 +11,29 @@ with an empty temporary folder to fill, and the executor puts that folder in pla
 (written under ``.tmp-<name>-<pid>`` beside the destination, then renamed), so that an
 interrupted batch leaves complete run folders only.
 
-- :class:`LocalExecutor` (``--executor local``, the default; :mod:`snake_mj._executor_local`): ``workers`` processes of a
-  :class:`concurrent.futures.ProcessPoolExecutor` (this process when 1). Each process writes its
-  own folders. A worker process that dies (``os._exit``, a signal, the OOM killer) breaks the pool:
-  the jobs that were in flight are run again one at a time, so that only the job that kills its
-  process is recorded as failed (``worker process died``), and the batch goes on in a new pool.
+- :class:`LocalExecutor` (``--executor local``, the default; :mod:`snake_mj._executor_local`):
+  ``workers`` processes of a :class:`concurrent.futures.ProcessPoolExecutor` (this process when
+  1). Each process writes its own folders. A worker process that dies (``os._exit``, a signal,
+  the OOM killer) breaks the pool: the jobs that were in flight are run again one at a time, so
+  that only the job that kills its process is recorded as failed (``worker process died``), and
+  the batch goes on in a new pool.
 - :class:`RayExecutor` (``--executor ray``, the optional extra ``pip install -e '.[ray]'``;
-  :mod:`snake_mj._executor_ray`, the only import of ``ray``): one Ray task per job (1 CPU, no Ray-level retries: the callers retry failed
-  runs once themselves). ``address=None`` starts a local Ray with ``num_cpus=workers``;
-  ``"auto"`` or ``"HOST:PORT"`` joins an existing cluster (``workers`` then caps the jobs in flight,
-  by default the cluster's CPUs). A worker fills its folder in its own temporary directory and
-  returns ``{relative path: bytes}`` with its row; the driver writes the run folders. A user's own
-  controller module (``controller.kind = "pkg.mod:Class"`` or ``"path/to/file.py:Class"``) reaches
-  the workers through the job's runtime environment (``py_modules``); the kind string itself, and
-  so the scenario and its run id, stay those of the driver. snake_mj and its dependencies must be
-  installed on every node (the sweep checks the workers' code revision against the driver's).
+  :mod:`snake_mj._executor_ray`, the only import of ``ray``): one Ray task per job (1 CPU, no
+  Ray-level retries: the callers retry failed runs once themselves). ``address=None`` starts a
+  local Ray with ``num_cpus=workers``; ``"auto"`` or ``"HOST:PORT"`` joins an existing cluster
+  (``workers`` then caps the jobs in flight, by default the cluster's CPUs). A worker fills its
+  folder in its own temporary directory and returns ``{relative path: bytes}`` with its row; the
+  driver writes the run folders. A user's own controller module (``controller.kind =
+  "pkg.mod:Class"`` or ``"path/to/file.py:Class"``) reaches the workers through the job's
+  runtime environment (``py_modules``); the kind string itself, and so the scenario and its run
+  id, stay those of the driver. snake_mj and its dependencies must be installed on every node
+  (the sweep checks the workers' code revision against the driver's).
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 from snake_mj._executor_local import LocalExecutor, OnResult, check_workers, write_folder
 from snake_mj._executor_ray import RAY_INSTALL, RayExecutor, ship_controllers

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from controllers import Measurement, Reference
-from controllers.base import Compensator, ControllerWarning
 from controllers._linalg import extreme_eigenvalues, norm2x2
 from controllers._tdc_kernel import outer_law
+from controllers.base import Compensator, ControllerWarning
 from controllers.tdc import BOOK_G1, dual_rate, lyapunov_residual, sat, tde_margin
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
@@ -140,7 +140,7 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
     args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
     a, b = outer_law(*args), numba.njit(outer_law)(*args)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
     if margin:
@@ -159,7 +159,7 @@ def test_compiled_outer_law_matches_numpy(margin: int, rng) -> None:
         M = X @ X.T + n * np.eye(n)
         Mbar = 5e-4 * np.eye(n - 1) if margin < 2 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
         args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-        for want, got in zip(outer_law(*args), call(*args)):
+        for want, got in zip(outer_law(*args), call(*args), strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True)
 
 
@@ -171,7 +171,9 @@ def test_extreme_eigenvalues_by_bisection(rng) -> None:
         n = int(rng.integers(1, 25))
         X = rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-3, 3)
         Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-        S = [X + X.T, X @ X.T, Q @ np.diag(np.round(rng.normal(size=n), 1)) @ Q.T, np.diag(rng.normal(size=n))][trial % 4]
+        S = [X + X.T, X @ X.T, Q @ np.diag(np.round(rng.normal(size=n), 1)) @ Q.T, np.diag(rng.normal(size=n))][
+            trial % 4
+        ]
         ev = np.linalg.eigvalsh(S)
         lo, hi = ext(S)
         scale = max(float(np.max(np.abs(ev))), 1e-300)

@@ -12,8 +12,23 @@ import numpy as np
 
 from snake_mj.analytic._chain_kernels import nt_apply
 from snake_mj.analytic._compile import jit, jit_inner
-from snake_mj.analytic._layout import (C_A, C_B, C_DAMP, C_EPS, C_HERTZ, C_J, C_KCON, C_KFRIC, C_L, C_LAW, C_M,
-                                       C_MU, C_MUTAU, C_RRUB, C_W)
+from snake_mj.analytic._layout import (
+    C_A,
+    C_B,
+    C_DAMP,
+    C_EPS,
+    C_HERTZ,
+    C_J,
+    C_KCON,
+    C_KFRIC,
+    C_L,
+    C_LAW,
+    C_M,
+    C_MU,
+    C_MUTAU,
+    C_RRUB,
+    C_W,
+)
 
 
 @jit_inner

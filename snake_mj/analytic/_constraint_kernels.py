@@ -13,8 +13,30 @@ import numpy as np
 
 from snake_mj.analytic._chain_kernels import n_apply, nt_apply, planar_loads
 from snake_mj.analytic._compile import jit, jit_inline, jit_inner
-from snake_mj.analytic._layout import (DDPHI, DPHI, F2, F3, G_SIGMA, H, H_DOT, N_WORK, P_J, P_L, P_M, PDD, PHI,
-                                       PSI1, PSI2, PSI3, PSI4, PSI5, SHAPE, VN, VT, vec_size)
+from snake_mj.analytic._layout import (
+    DDPHI,
+    DPHI,
+    F2,
+    F3,
+    G_SIGMA,
+    H_DOT,
+    N_WORK,
+    P_J,
+    P_L,
+    P_M,
+    PDD,
+    PHI,
+    PSI1,
+    PSI2,
+    PSI3,
+    PSI4,
+    PSI5,
+    SHAPE,
+    VN,
+    VT,
+    H,
+    vec_size,
+)
 
 
 def constraint_kernel(

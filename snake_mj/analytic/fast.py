@@ -42,8 +42,15 @@ import numpy as np
 
 from snake_mj.analytic._channel_kernels import channel_loads_kernel
 from snake_mj.analytic._constraint_kernels import constraint_kernel, torque_kernel
-from snake_mj.analytic._layout import (DAMPING_FORMS, KIND_CHAIN, KIND_CHANNEL, KIND_PLANAR, WALL_LAWS, vec_layout,
-                                       vec_size)
+from snake_mj.analytic._layout import (
+    DAMPING_FORMS,
+    KIND_CHAIN,
+    KIND_CHANNEL,
+    KIND_PLANAR,
+    WALL_LAWS,
+    vec_layout,
+    vec_size,
+)
 from snake_mj.analytic._rk4_kernel import rk4_hold_chain
 from snake_mj.analytic.chain import ChainModel
 from snake_mj.analytic.channel import ChannelModel
@@ -75,7 +82,8 @@ class Prepared(NamedTuple):
         prm: float64 parameter vector of the kernels.
         coef: default (tangential, normal) friction of a planar model; (μ_fric, 0) for the
             channel.
-        cst: constants of the constraint kernel (:mod:`snake_mj.analytic._constraint_kernels`): [m l² V (n², row-major); b (n−1); prm].
+        cst: constants of the constraint kernel (:mod:`snake_mj.analytic._constraint_kernels`):
+            [m l² V (n², row-major); b (n−1); prm].
         want_psi: Ψ4..ψ7 exist for this model (viscous law, CM contact).
         layout: :func:`vec_layout` of n.
         slices: the layout's slices in the order of :data:`_SLICE_ORDER`.

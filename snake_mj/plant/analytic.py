@@ -95,9 +95,13 @@ class AnalyticPlant(Plant):
         else:
             k = self._auto_substeps()
         if k > SUBSTEPS_MAX:
-            raise ParameterError("analytic.substeps", k if k < 10**12 else float(k), f"more than SUBSTEPS_MAX = {SUBSTEPS_MAX} RK4 steps per "
-                                 "control period (the model's stiffness: lower the friction or wall coefficients, raise "
-                                 "analytic.eps_v or robot.mass_kg, or shorten control_dt_s)")
+            raise ParameterError(
+                "analytic.substeps",
+                k if k < 10**12 else float(k),
+                f"more than SUBSTEPS_MAX = {SUBSTEPS_MAX} RK4 steps per "
+                "control period (the model's stiffness: lower the friction or wall coefficients, raise "
+                "analytic.eps_v or robot.mass_kg, or shorten control_dt_s)",
+            )
         return k
 
     @property

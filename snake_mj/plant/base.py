@@ -27,7 +27,6 @@ from snake_mj.errors import SimulationDiverged
 from snake_mj.plant._kernels import clip, state_status
 from snake_mj.state import BookState
 
-
 MAX_RATE = 1e3
 """|θ̇| (rad/s) above which a run is declared diverged."""
 MAX_SPEED = 1e2
