@@ -269,10 +269,13 @@ class TDCController(Controller):
         self._b = np.array(self.model.ops.b, dtype=float)
         self._ref, self._comp = ReferenceVector(), np.zeros(4)
         self._zero_tau = np.zeros(n - 1)
-        if self.k.name == "numba":
+        if self.k.name == "numba":  # the step's strategy, chosen once: the whole step compiled
             self._cst = prepare(self.model).cst
             self._loads_vec = np.zeros(3 * n)
             self._kprm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, ctx.control_dt, self._b)
+            self._core = self._core_compiled
+        else:  # the nominal terms of the kernel set, then tdc_core as numpy
+            self._core = self._core_reference
         super().__init__(ctx, p)
 
     def reset(self) -> None:
@@ -300,29 +303,40 @@ class TDCController(Controller):
     def eta_sigma(self) -> float:
         return float(self.st[tk.ETA_S])
 
+    def _core_compiled(self, meas: Measurement, ref: np.ndarray, tau_applied: np.ndarray, lam: float, lam_dot: float,
+                       phi0: float, phi0_dot: float) -> tuple:
+        """The step after the compensator, as one compiled call (:func:`controllers._tdc_kernel.tdc_kernel`)."""
+        comp = self._comp
+        comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
+        nj = self._zero_tau.shape[0]
+        buf = np.empty(4 * nj + 4)
+        u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tk.tdc_kernel(
+            meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
+            tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
+        tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
+        sigma, eps = buf[4 * nj: 4 * nj + 2], buf[4 * nj + 2:]
+        return tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
+
+    def _core_reference(self, meas: Measurement, ref: np.ndarray, tau_applied: np.ndarray, lam: float,
+                        lam_dot: float, phi0: float, phi0_dot: float) -> tuple:
+        """The step after the compensator: the kernel set's nominal terms, then
+        :func:`controllers._tdc_kernel.tdc_core` as numpy."""
+        t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
+                                    phi0, phi0_dot, loads=self._zero_loads)
+        h, psi3 = np.array(t.h), t.psi3
+        tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tk.tdc_core(
+            t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
+            float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
+            self.first, self.robust, self._margin_mode, self.ctx.control_dt)
+        return tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
+
     def step(self, meas: Measurement) -> ControlOutput:
         c = self.comp
         ref = self._ref.fill(meas.reference)
         tau_applied = self._zero_tau if meas.tau_applied is None else np.asarray(meas.tau_applied, dtype=float)
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-        if self.k.name == "numba":
-            comp = self._comp
-            comp[0], comp[1], comp[2], comp[3] = lam, lam_dot, phi0, phi0_dot
-            nj = self._zero_tau.shape[0]
-            buf = np.empty(4 * nj + 4)
-            u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tk.tdc_kernel(
-                meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
-                tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
-            tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
-            sigma, eps = buf[4 * nj: 4 * nj + 2], buf[4 * nj + 2:]
-        else:
-            t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
-                                        phi0, phi0_dot, loads=self._zero_loads)
-            h, psi3 = np.array(t.h), t.psi3
-            tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tk.tdc_core(
-                t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
-                float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
-                self.first, self.robust, self._margin_mode, self.ctx.control_dt)
+        tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = self._core(
+            meas, ref, tau_applied, lam, lam_dot, phi0, phi0_dot)
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3, "sigma": sigma, "tde_margin_h": m_h,
                    "tde_margin_sigma": m_s, "xi": xi, "eps_sigma": eps}

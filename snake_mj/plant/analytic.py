@@ -72,6 +72,8 @@ class AnalyticPlant(Plant):
 
             prep = fast.prepare(model)
             self._prm, self._default_coef = prep.prm, prep.coef
+        # the period's strategy, chosen once: saturation, RK4 and the state check in one compiled call, or numpy
+        self._period = self._period_compiled if kernels == "numba" else self._period_reference
 
     @abstractmethod
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -119,24 +121,30 @@ class AnalyticPlant(Plant):
         self._x.setflags(write=False)  # observe() hands out views
         self.time = 0.0
 
+    def _period_compiled(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the state after one period, the applied torque) by one compiled call."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != self._tau_shape:
+            raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
+        prm, c1, c2 = self._kernel_inputs()
+        x, applied = np.empty(self._x.shape[0]), np.empty(self._tau_shape[0])
+        code, _ = advance_checked(self._x, tau, self.torque_limit, prm, c1, c2, self.control_dt, self._substeps,
+                                  MAX_RATE, MAX_SPEED, x, applied)
+        self.time += self.control_dt
+        if code:
+            self._check(x)  # raises with the reason
+        return x, applied
+
+    def _period_reference(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the state after one period, the applied torque) in numpy."""
+        tau = self.saturate(tau)
+        x = self._advance_numpy(tau)
+        self.time += self.control_dt
+        self._check(x)
+        return x, tau
+
     def step(self, tau: np.ndarray) -> np.ndarray:
-        if self.kernels == "numba":  # saturation, RK4 and the state check in one compiled call
-            tau = np.asarray(tau, dtype=float)
-            if tau.shape != self._tau_shape:
-                raise ValueError(f"tau must have shape ({self.n - 1},), got {tau.shape}")
-            prm, c1, c2 = self._kernel_inputs()
-            x, applied = np.empty(self._x.shape[0]), np.empty(self._tau_shape[0])
-            code, _ = advance_checked(self._x, tau, self.torque_limit, prm, c1, c2, self.control_dt, self._substeps,
-                                      MAX_RATE, MAX_SPEED, x, applied)
-            tau = applied
-            self.time += self.control_dt
-            if code:
-                self._check(x)  # raises with the reason
-        else:
-            tau = self.saturate(tau)
-            x = self._advance_numpy(tau)
-            self.time += self.control_dt
-            self._check(x)
+        x, tau = self._period(tau)
         x.setflags(write=False)  # observe() hands out views
         self._x = x
         return tau
@@ -286,18 +294,19 @@ class AnalyticChannelPlant(AnalyticPlant):
 
         self._floor_force = float(model.hertz(REFERENCE_DEPTH_M))
         super().__init__(model, control_dt, substeps, torque_limit, kernels)
+        if kernels == "numba":  # the same bound, compiled (agreement to rounding)
+            from snake_mj.analytic._channel_kernels import channel_rate_kernel
+
+            prm, floor = self._prm, self._floor_force
+            self._stiffness_rate = lambda x: channel_rate_kernel(x, prm, floor)
+        else:
+            self._stiffness_rate = model.stiffness_rate
 
     def _auto_substeps(self) -> int:
         return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(self.model.stiffness_rate(), self.control_dt))
 
     def _substeps_at(self, x: np.ndarray) -> int:
-        if self.kernels == "numba":  # the same bound, compiled (agreement to rounding)
-            from snake_mj.analytic._channel_kernels import channel_rate_kernel
-
-            rate = channel_rate_kernel(x, self._prm, self._floor_force)
-        else:
-            rate = self.model.stiffness_rate(x)
-        return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(rate, self.control_dt))
+        return max(MIN_CHANNEL_SUBSTEPS, stable_substeps(self._stiffness_rate(x), self.control_dt))
 
     def reset(self, state: BookState) -> None:
         super().reset(state)

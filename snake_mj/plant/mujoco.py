@@ -285,15 +285,20 @@ class SnakeMujocoPlant(MujocoPlant):
         self._nx = 2 * n + 4
         self._slices = BookState.slices(n)
         self._x_obs: np.ndarray | None = None
+        # the strategies of step() and observe(), chosen once (``kernels`` is set before this runs)
+        compiled = self.kernels == "numba"
+        self._step = self._step_compiled if compiled else super().step
+        self._observe = self._observe_compiled if compiled else self._observe_reference
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         """:meth:`MujocoPlant.step`; with ``kernels = "numba"`` the saturation and actuator write are
         one compiled call, and the divergence check after the physics steps reads the book state
-        exactly (:func:`snake_mj.plant._kernels.chain_read_checked`, the test of :meth:`_check` on every step
-        instead of the qpos/qvel bound) and keeps it for :meth:`observe`: two compiled calls around
-        ``mj_step`` instead of five Python-level ones."""
-        if self.kernels != "numba":
-            return super().step(tau)
+        exactly (:func:`snake_mj.plant._kernels.chain_read_checked`, the test of :meth:`_check` on
+        every step instead of the qpos/qvel bound) and keeps it for :meth:`observe`: two compiled
+        calls around ``mj_step`` instead of five Python-level ones."""
+        return self._step(tau)
+
+    def _step_compiled(self, tau: np.ndarray) -> np.ndarray:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != self._tau_shape:
             raise ValueError(f"tau must have shape {self._tau_shape}, got {tau.shape}")
@@ -347,14 +352,18 @@ class SnakeMujocoPlant(MujocoPlant):
         """The book state. With ``kernels = "numba"`` it is the state read at the end of the last
         :meth:`step` (or after :meth:`reset`): code that writes ``data.qpos``/``qvel`` itself
         and wants to observe without stepping calls :meth:`reset` or sets ``_x_obs = None``."""
-        if self.kernels == "numba":
-            x = self._x_obs
-            if x is None:
-                d = self.data
-                x = self._x_obs = self.pose.read_compiled(d.qpos, d.qvel)
-                x.setflags(write=False)  # handed out as views
-            a, b, c, e = self._slices
-            return BookState.trusted(x[a], x[b], x[c], x[e])
+        return self._observe()
+
+    def _observe_compiled(self) -> BookState:
+        x = self._x_obs
+        if x is None:
+            d = self.data
+            x = self._x_obs = self.pose.read_compiled(d.qpos, d.qvel)
+            x.setflags(write=False)  # handed out as views
+        a, b, c, e = self._slices
+        return BookState.trusted(x[a], x[b], x[c], x[e])
+
+    def _observe_reference(self) -> BookState:
         d = self.data
         return BookState.trusted(*self.pose.read(d.qpos, d.qvel))
 
