@@ -200,9 +200,9 @@ class BaselineController(Controller):
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
         self._gains = (p.heading, p.velocity, p.body)
-        self.k = kernels(ctx.kernels)
+        self.kernel_set = kernels(ctx.kernels)
         self._fused = FusedC1.c1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
-            if self.k.name == "numba" else None
+            if self.kernel_set.name == "numba" else None
         self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
         self._manifold = p.f2_form == "manifold"
         super().__init__(ctx, p)
@@ -212,7 +212,7 @@ class BaselineController(Controller):
 
     def terms(self, meas: Measurement) -> ConstraintTerms:
         c = self.comp
-        return self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
+        return self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                                        c.lam, c.lam_dot, c.phi0, c.phi0_dot)
 
     def step(self, meas: Measurement) -> ControlOutput:
@@ -221,4 +221,5 @@ class BaselineController(Controller):
         p, c = self.params, self.comp
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
-        return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2, self.k.body_shape_torque)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2,
+                       self.kernel_set.body_shape_torque)

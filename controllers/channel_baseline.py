@@ -101,12 +101,12 @@ class ChannelBaselineController(Controller):
                                                              params or ChannelBaselineParams()))
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.comp = Compensator()
-        self.k = kernels(ctx.kernels)
+        self.kernel_set = kernels(ctx.kernels)
         super().__init__(ctx, params)
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
         self._fused = None
-        if self.k.name == "numba":
+        if self.kernel_set.name == "numba":
             from snake_mj.analytic.fast import ChannelLoads
 
             self._fused = FusedC1.c1(self.model, self.gait, *self._gains, ctx.control_dt)
@@ -121,7 +121,7 @@ class ChannelBaselineController(Controller):
         if self._fused is not None:  # f_v = f2 of the nominal loads (the state form)
             return self._fused(meas, c, self._loads(x), False, False)
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
-        t = self.k.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
+        t = self.kernel_set.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
         # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads
-        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2, self.k.body_shape_torque)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2, self.kernel_set.body_shape_torque)

@@ -260,9 +260,9 @@ class FlatController(Controller):
         p = params or self.Params()
         self.model = self._nominal_model(ctx, p)
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
-        self.k = kernels(ctx.kernels)
+        self.kernel_set = kernels(ctx.kernels)
         self._fused = None
-        if self.k.name == "numba":  # the whole step in one compiled call (controllers/_flat_kernel.py)
+        if self.kernel_set.name == "numba":  # the whole step in one compiled call (controllers/_flat_kernel.py)
             from controllers._flat_kernel import flat_kernel, flat_params
             from snake_mj.analytic import fast
 
@@ -283,7 +283,7 @@ class FlatController(Controller):
         return PlanarModel(ctx.robot, GroundFriction(ct=p.nominal_ct, cn=p.nominal_cn))
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
-        return self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
+        return self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
                                        c.lam_dot, c.phi0, c.phi0_dot)
 
     def reset(self) -> None:
@@ -344,7 +344,7 @@ class FlatController(Controller):
             self.F_prev = F
         u_lam, u_phi0 = solve_flat(t, meas, f2, p.Kv, want_n, want_v)
         phi_ddot = t.ddPhi * c.lam_dot**2 + t.dPhi * u_lam + self.model.ops.b * u_phi0 + want_h  # row 1: ḧ = want_h
-        tau = self.k.joint_acceleration_torque(t.M, t.bias, self.model.ops, phi_ddot)
+        tau = self.kernel_set.joint_acceleration_torque(t.M, t.bias, self.model.ops, phi_ddot)
         signals.update(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
                        h=h.copy(), psi3=t.psi3, F_np1=Fv, F=F, F_a=F[-2:])
         c.advance(u_lam, u_phi0, dt)
@@ -389,7 +389,7 @@ class ChannelFlatARCController(FlatController):
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         loads = self.model.loads(x)  # the nominal wall forces, moments and joint damping
-        return self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
+        return self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, c.lam,
                                        c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
 
 

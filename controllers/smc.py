@@ -167,11 +167,11 @@ class SMCController(Controller):
         fr = GroundFriction(ct=p.nominal_ct, cn=p.nominal_cn)
         self.model = PlanarModel(ctx.robot, fr)
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
-        self.k = kernels(ctx.kernels)
+        self.kernel_set = kernels(ctx.kernels)
         self.body = BodyShapeGains(p.KP, p.KD)
         self.comp = Compensator()
         self._fused = None
-        if self.k.name == "numba":
+        if self.kernel_set.name == "numba":
             from controllers.baseline import FusedC1
 
             self._fused = FusedC1(self.model, self.gait, [p.Kn, p.Kv, 0.0, p.boundary_layer, 0.0, 0.0, p.KP, p.KD],
@@ -194,13 +194,13 @@ class SMCController(Controller):
             out = self._fused(meas, c, _EMPTY, True, self._manifold)
             self.after_step(out.signals["sigma"])
             return out
-        t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
+        t = self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                                     c.lam, c.lam_dot, c.phi0, c.phi0_dot)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
         sigma, f_sigma = sliding_surface(meas, t, c, f2, p.Kn, p.Kv)
         eta = self.gain()
         u_lam, u_phi0 = smc_inputs(t.g_sigma, f_sigma, eta, switching(sigma, p.boundary_layer))
-        tau = body_shape_law(self.body, t, self.model.ops, c, u_lam, u_phi0, self.k.body_shape_torque)
+        tau = body_shape_law(self.body, t, self.model.ops, c, u_lam, u_phi0, self.kernel_set.body_shape_torque)
         signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
                        h=t.h, psi3=t.psi3, sigma=sigma, eta=eta)
         c.advance(u_lam, u_phi0, self.ctx.control_dt)

@@ -244,15 +244,15 @@ class TDCController(Controller):
         n = ctx.robot.n
         self.model = PlanarModel(ctx.robot, GroundFriction())  # inertia only: friction loads are zero
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, n)
-        self.k = kernels(ctx.kernels)
+        self.kernel_set = kernels(ctx.kernels)
         self._zero_loads = (np.zeros(n), np.zeros(n), np.zeros(n))
         self.Mbar = _as_matrix(p.Mbar, n - 1, "Mbar")
         ev = np.linalg.eigvalsh(0.5 * (self.Mbar + self.Mbar.T))
         require("Mbar", bool(np.allclose(self.Mbar, self.Mbar.T)) and ev[0] > 0, p.Mbar,
                 f"M̄_h must be symmetric positive definite (eigenvalues {ev.min():.3g}..{ev.max():.3g})")
         self._margin_mode = 1 if np.array_equal(self.Mbar, self.Mbar[0, 0] * np.eye(n - 1)) else 2
-        g_straight = self.k.constraint_terms(self.model, self.gait, np.zeros(n), np.zeros(n), np.zeros(2), 0.0, 0.0,
-                                             0.0, 0.0, loads=self._zero_loads).g_sigma
+        g_straight = self.kernel_set.constraint_terms(self.model, self.gait, np.zeros(n), np.zeros(n), np.zeros(2), 0.0,
+                                                      0.0, 0.0, 0.0, loads=self._zero_loads).g_sigma
         self._g_straight = g_straight
         if p.g1 == "auto":
             self.g1 = np.array(BOOK_G1) if ctx.robot.offset == "neck" else p.g1_scale * np.linalg.inv(g_straight)
@@ -269,10 +269,10 @@ class TDCController(Controller):
         self._b = np.array(self.model.ops.b, dtype=float)
         self._ref, self._comp = ReferenceVector(), np.zeros(4)
         self._zero_tau = np.zeros(n - 1)
-        if self.k.name == "numba":  # the step's strategy, chosen once: the whole step compiled
+        if self.kernel_set.name == "numba":  # the step's strategy, chosen once: the whole step compiled
             self._cst = prepare(self.model).cst
             self._loads_vec = np.zeros(3 * n)
-            self._kprm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, ctx.control_dt, self._b)
+            self._kernel_prm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, ctx.control_dt, self._b)
             self._core = self._core_compiled
         else:  # the nominal terms of the kernel set, then tdc_core as numpy
             self._core = self._core_reference
@@ -282,9 +282,9 @@ class TDCController(Controller):
         n = self.ctx.robot.n
         self.comp = Compensator()
         self.first = True
-        self.st = np.zeros(tk.history_size(n - 1))
-        self.st[tk.ETA_H] = float(getattr(self.params, "eta_h0", 0.0))
-        self.st[tk.ETA_S] = float(getattr(self.params, "eta_sigma0", 0.0))
+        self._history = np.zeros(tk.history_size(n - 1))
+        self._history[tk.ETA_H] = float(getattr(self.params, "eta_h0", 0.0))
+        self._history[tk.ETA_S] = float(getattr(self.params, "eta_sigma0", 0.0))
 
     def history(self, **values: Any) -> None:
         """Set entries of the one-period history (for tests): u_prev, sigma_prev, r_prev, eta_h,
@@ -292,16 +292,16 @@ class TDCController(Controller):
         nj = self.ctx.robot.n - 1
         where = tk.history_slices(nj)
         for k, v in values.items():
-            self.st[where[k]] = v
+            self._history[where[k]] = v
         self.first = False
 
     @property
     def eta_h(self) -> float:
-        return float(self.st[tk.ETA_H])
+        return float(self._history[tk.ETA_H])
 
     @property
     def eta_sigma(self) -> float:
-        return float(self.st[tk.ETA_S])
+        return float(self._history[tk.ETA_S])
 
     def _core_compiled(self, meas: Measurement, ref: np.ndarray, tau_applied: np.ndarray, lam: float, lam_dot: float,
                        phi0: float, phi0_dot: float) -> tuple:
@@ -311,8 +311,8 @@ class TDCController(Controller):
         nj = self._zero_tau.shape[0]
         buf = np.empty(4 * nj + 4)
         u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tk.tdc_kernel(
-            meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kprm, self.Mbar, self.g1, comp, ref, self.st,
-            tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
+            meas.theta, meas.theta_dot, meas.p_dot, self._cst, self._kernel_prm, self.Mbar, self.g1, comp, ref,
+            self._history, tau_applied, self.first, self.robust, self._margin_mode, self._loads_vec, buf)
         tau, h, xi, s = buf[:nj], buf[nj: 2 * nj], buf[2 * nj: 3 * nj], buf[3 * nj: 4 * nj]
         sigma, eps = buf[4 * nj: 4 * nj + 2], buf[4 * nj + 2:]
         return tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
@@ -321,12 +321,12 @@ class TDCController(Controller):
                         lam_dot: float, phi0: float, phi0_dot: float) -> tuple:
         """The step after the compensator: the kernel set's nominal terms, then
         :func:`controllers._tdc_kernel.tdc_core` as numpy."""
-        t = self.k.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam, lam_dot,
-                                    phi0, phi0_dot, loads=self._zero_loads)
+        t = self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot, lam,
+                                             lam_dot, phi0, phi0_dot, loads=self._zero_loads)
         h, psi3 = np.array(t.h), t.psi3
         tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tk.tdc_core(
             t.M, h, np.array(t.h_dot), t.dPhi, t.ddPhi, self._b, t.vt, t.psi2, t.psi3, float(meas.theta[-1]),
-            float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self.st, tau_applied,
+            float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self._history, tau_applied,
             self.first, self.robust, self._margin_mode, self.ctx.control_dt)
         return tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
 
