@@ -169,6 +169,9 @@ def _page_for(fname: str, d: Path, data: Any, out: Path, taken: set[str]) -> Pag
         return Page(out, _unique(_slug(data.get("chapter") or d.name), taken), data.get("title") or d.name, "study",
                     str(d))
     if fname == "leaderboard.json":
+        if data.get("gains") in ("both", "tuned"):  # a board of the tuned gains (snake-mj tune) has its own page
+            return Page(out, _unique("leaderboard-tuned", taken), f"Leaderboard: book and tuned gains, seeds from "
+                        f"{data.get('seed_start', 0)}", "leaderboard", str(d))
         return Page(out, _unique("leaderboard", taken), "Leaderboard", "leaderboard", str(d))
     if fname == "crosscheck.json":
         return Page(out, _unique("crosscheck", taken), "Model fidelity: the cross-check", "crosscheck", str(d))

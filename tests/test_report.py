@@ -250,3 +250,12 @@ def test_provenance_records_the_command_and_date(results: Path) -> None:
         assert prov["date"] and prov["cpu"] and (prov["git_commit"] or prov["source_sha256"]), name
     cmd = json.loads((results / "board" / "leaderboard.json").read_text())["provenance"]["command"]
     assert cmd.startswith("snake-mj leaderboard --tasks planar-track-v1 --controllers baseline")
+
+
+def test_a_board_of_tuned_gains_gets_its_own_page(tmp_path: Path) -> None:
+    """The board of book against tuned gains (``--gains both``) is a page beside the book board's."""
+    taken: set[str] = set()
+    book = report._page_for("leaderboard.json", tmp_path / "a", {"gains": "book"}, tmp_path, taken)
+    tuned = report._page_for("leaderboard.json", tmp_path / "b", {"gains": "both", "seed_start": 0}, tmp_path, taken)
+    assert (book.slug, book.title) == ("leaderboard", "Leaderboard")
+    assert tuned.slug == "leaderboard-tuned" and "tuned gains, seeds from 0" in tuned.title
