@@ -38,6 +38,14 @@ def on_config(config, **kwargs):
     for p in pages:
         entry = {p.get("nav") or p["title"]: f"results/{p['file']}"}
         sections.setdefault(p.get("section") or p["kind"], []).append(entry)
+    # pages that scripts write beside the report's (scripts/channel_speed_map.py): a Markdown file in
+    # a results subfolder, titled by its first heading
+    listed = {f"results/{p['file']}" for p in pages}
+    for md in sorted((Path(config["docs_dir"]) / "results").glob("*/*.md")):
+        rel = md.relative_to(config["docs_dir"]).as_posix()
+        if rel not in listed:
+            head = next((ln[2:].strip() for ln in md.read_text().splitlines() if ln.startswith("# ")), md.stem)
+            sections.setdefault("Analyses", []).append({head: rel})
     results = [{"Overview": "results/index.md"}] + [{k: v} for k, v in sections.items()]
     nav = config["nav"] or []
     for i, item in enumerate(nav):
