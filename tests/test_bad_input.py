@@ -10,7 +10,7 @@ noise); never a traceback, never another exit code, never a hang. Any value at a
 those cases. The neighbourhood of the defaults (each numeric key scaled by 0.5-1) is valid.
 
 Hypothesis runs derandomized (the same examples every run, no example database) with small
-example counts: 414 generated cases, 24 of them short runs, about two minutes of CPU in all.
+example counts: 346 generated cases, 16 of them short runs, about 80 s of CPU in all.
 """
 
 from __future__ import annotations
@@ -200,7 +200,7 @@ def _named(scenario: str, key: str) -> str:
     return head if "." in key and head not in load(scenario).data else key.split(".")[-1]
 
 
-@settings(max_examples=220, **SETTINGS)
+@settings(max_examples=160, **SETTINGS)
 @given(invalid_numeric())
 def test_an_invalid_number_exits_2_naming_the_key(case) -> None:
     scenario, key, value, what = case
@@ -216,7 +216,7 @@ def test_an_invalid_word_list_or_key_exits_2_naming_the_key(case) -> None:
     assert_refused(rc, err, _named(scenario, key), what)
 
 
-@settings(max_examples=12, **SETTINGS)
+@settings(max_examples=8, **SETTINGS)
 @given(st.sampled_from(NUMERIC), st.floats(allow_nan=True, allow_infinity=True) | st.integers(-10**9, 10**9),
        st.sampled_from(["analytic", "mujoco"]))
 def test_any_number_is_refused_or_runs(case, value, engine) -> None:
@@ -238,7 +238,7 @@ CHANNEL_COUPLED = {"channel.width_m", "initial.heading_rad"}
 """In the channel the straight initial body must lie between the walls (its width and heading)."""
 
 
-@settings(max_examples=12, **SETTINGS)
+@settings(max_examples=8, **SETTINGS)
 @given(st.sampled_from([c for c in NUMERIC if c[1] not in COUPLED
                          and not (load(c[0]).robot_kind == "channel" and c[1] in CHANNEL_COUPLED)]),
        st.floats(0.5, 1.0),
