@@ -260,6 +260,15 @@ def speed_map_figure(doc: dict[str, Any], path: Path) -> Path:
                        "C8 in the channel: speed against gait frequency")
 
 
+def _board_label(controller: str, width: int = 40) -> str:
+    """A row's label: a user controller given by file path (``/long/path/mine.py:Mine``) keeps its file
+    name, so that a deep path cannot push the panel off the figure; any label is cut at ``width``."""
+    path, sep, cls = controller.rpartition(":")
+    if sep and ("/" in path or path.endswith(".py")):
+        controller = f"{Path(path).name}:{cls}"
+    return controller if len(controller) <= width else controller[: width - 1] + "…"
+
+
 def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
     """Mean score with its 95 % interval per controller, one panel per (task, engine)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -272,7 +281,7 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
             means = [r["score_mean"] or 0.0 for r in rs]
             err = [r["score_ci95"] or 0.0 for r in rs]
             ax.barh(y, means, xerr=err, color="tab:blue", alpha=0.8, capsize=3)
-            ax.set_yticks(y, [f"{r['controller']} ({r['success_rate']:.0%})" for r in rs])
+            ax.set_yticks(y, [f"{_board_label(r['controller'])} ({r['success_rate']:.0%})" for r in rs])
             ax.set_xlim(0, 1)
             ax.set_title(f"{task} on {engine}", fontsize=9)
         axes[-1, 0].set_xlabel("score [0, 1] (mean ± 95 % CI over seeds; success rate in brackets)")

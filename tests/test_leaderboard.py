@@ -122,3 +122,21 @@ def test_bad_board_input_names_it(kw: dict, key: str, tmp_path) -> None:
     args.update({k if k != "tasks" else "tasks": v for k, v in kw.items()})
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         leaderboard.run(**args)
+
+
+def test_board_figure_keeps_a_deep_controller_path_on_the_page(tmp_path) -> None:
+    """A user controller given by a deep file path is labelled by its file name, so the figure lays
+    out without matplotlib's 'Tight layout not applied' warning (it fired at a 150-character path)."""
+    import warnings
+
+    from snake_mj import figures
+
+    deep = "/tmp/" + "a-very-deep-folder/" * 8 + "mine.py:Mine"
+    rows = [{"task": "planar-track-v1", "engine": "analytic", "controller": c, "score_mean": 0.5,
+             "score_ci95": 0.1, "success_rate": 1.0} for c in ("C1", deep)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        figures.leaderboard_figure(rows, tmp_path / "board.png")
+    assert (tmp_path / "board.png").stat().st_size > 0
+    assert figures._board_label(deep) == "mine.py:Mine"
+    assert figures._board_label("x" * 60).endswith("…") and len(figures._board_label("x" * 60)) == 40
