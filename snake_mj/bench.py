@@ -145,7 +145,7 @@ def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
 
     def replay(step) -> float:  # seconds per control step, ``step`` called for every mj_step
         plant = build.make_plant(sc, engine)
-        plant.reset(build.initial_state(sc))
+        plant.reset(build.make_task(sc).initial_state())
         m, d = plant.model, plant.data
         act = plant.act
         pf, ps, xf = m.pair_friction, m.pair_solref, d.xfrc_applied

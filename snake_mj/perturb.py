@@ -31,12 +31,15 @@ from __future__ import annotations
 import collections
 import math
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from snake_mj.errors import ScenarioError
 from snake_mj.protocol import Measurement
+
+if TYPE_CHECKING:
+    from snake_mj.scenarios import Scenario
 
 STREAMS = {"noise_theta": 1, "noise_theta_dot": 2, "noise_p": 3, "noise_p_dot": 4, "initial_heading": 5,
            "initial_posture": 6}
@@ -150,4 +153,10 @@ def initial_offsets(params: PerturbParams, seed: int, n: int) -> np.ndarray:
     return out
 
 
-__all__ = ["STREAMS", "PerturbParams", "Perturbation", "initial_offsets", "stream"]
+def perturb_params(sc: Scenario) -> PerturbParams:
+    """The ``[perturb]`` table of a scenario: all off by default, and for the side examples, which
+    have no such table."""
+    return PerturbParams(**sc.data.get("perturb", {}))
+
+
+__all__ = ["STREAMS", "PerturbParams", "Perturbation", "initial_offsets", "perturb_params", "stream"]

@@ -11,8 +11,8 @@ A :class:`Task` owns, for one robot kind:
 - the errors it defines (:meth:`Task.errors`: θ̃_n, v_t, v_n, ṽ_t) with their declarations;
 - the metrics it computes from a finished run (:meth:`Task.metrics`).
 
-Tasks are built from scenarios by :mod:`snake_mj.build` (the only module that reads scenario
-keys) and registered by robot kind in :data:`TASKS`.
+Tasks are built from scenarios by their robot kind's spec (:mod:`snake_mj.robots.spec`), through
+:func:`snake_mj.build.make_task`.
 """
 
 from __future__ import annotations
@@ -302,8 +302,5 @@ class ChannelSnakeTask(SnakeTask):
         return out
 
 
-TASKS: dict[str, type[Task]] = {t.robot_kind: t for t in (PlanarSnakeTask, ChannelSnakeTask)}
-"""Task classes by robot kind."""
-
-__all__ = ["HEADING_BAND", "TASKS", "WALL_PASS_HYSTERESIS_M", "ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask",
+__all__ = ["HEADING_BAND", "WALL_PASS_HYSTERESIS_M", "ChannelSnakeTask", "PlanarSnakeTask", "SnakeTask",
            "Task", "first_time_below", "growth_ratio", "reversals_per_pass", "settle_time"]

@@ -138,7 +138,7 @@ class _Problem:
             raise ScenarioError("--engine", f"{s.engine!r}: {self.task.name} runs on {sc['engines']}")
         self.cls = build.controller_class(self.kind)
         self.book = {k: v for k, v in sc["controller"].items() if k != "kind"}
-        self.space: dict[str, Dimension] = resolve(self.cls, build.CONTEXT_BUILDERS[sc.robot_kind](sc), self.book,
+        self.space: dict[str, Dimension] = resolve(self.cls, build.make_context(sc), self.book,
                                                    s.space, s.factor)
 
     def scenario(self, seed: int, gains: list[str]):

@@ -451,9 +451,10 @@ def test_warnings_counted_since_last_health() -> None:
 
 
 def test_registry_by_robot_kind_and_engine() -> None:
-    """build.PLANT_BUILDERS builds, for every robot kind of the catalogue and each of its engines, a
+    """The robot specs build, for every robot kind of the catalogue and each of its engines, a
     plant of that kind and engine; only the snakes on flat ground take ground friction."""
     from snake_mj import build
+    from snake_mj.robots.spec import robots
     from snake_mj.scenarios import catalog_names, load
 
     built = set()
@@ -467,5 +468,5 @@ def test_registry_by_robot_kind_and_engine() -> None:
             assert isinstance(plant, Plant) and plant.kind == sc.robot_kind and plant.engine == engine
             assert isinstance(plant, GroundFrictionPlant) == (sc.robot_kind == "planar")
             assert hasattr(plant, "set_ground_friction") == (sc.robot_kind == "planar")
-    assert built == set(build.PLANT_BUILDERS)
+    assert built == {(kind, engine) for kind, spec in robots().items() for engine in spec.plants}
     assert MujocoPlanarPlant.coulomb

@@ -10,6 +10,7 @@ from snake_mj import build
 from snake_mj.api import simulate
 from snake_mj.errors import ScenarioError
 from snake_mj.perturb import Perturbation, PerturbParams
+from snake_mj.robots.snake.scenario import initial_state, plant_robot
 from snake_mj.runner import run_loop
 from snake_mj.scenarios import load
 
@@ -84,7 +85,7 @@ def test_delay_applies_the_command_of_k_periods_ago(k: int) -> None:
 def test_tighter_torque_limit() -> None:
     res, _ = _probe_run(["perturb.torque_limit_nm=0.05"], duration=0.2)
     assert np.nanmax(np.abs(res.timeseries["tau"])) == pytest.approx(0.05)  # the final sample has no command
-    assert build.plant_robot(load("ch2-baseline", ["perturb.torque_limit_nm=9"])).torque_limit == 7.0  # not looser
+    assert plant_robot(load("ch2-baseline", ["perturb.torque_limit_nm=9"])).torque_limit == 7.0  # not looser
 
 
 def test_nominal_model_mismatch_reaches_only_the_controller() -> None:
@@ -101,15 +102,15 @@ def test_nominal_model_mismatch_reaches_only_the_controller() -> None:
 
 
 def test_initial_randomization_is_seeded() -> None:
-    a = build.initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3"]))
-    b = build.initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3"]))
-    c = build.initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3", "seed=4"]))
+    a = initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3"]))
+    b = initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3"]))
+    c = initial_state(load("ch2-baseline", ["perturb.initial_heading_sd_rad=0.3", "seed=4"]))
     np.testing.assert_array_equal(a.theta, b.theta)
     assert np.ptp(a.theta) == pytest.approx(0.0, abs=1e-15) and a.theta[0] != 0.0  # the straight body turned
     assert a.theta[0] != c.theta[0]
-    d = build.initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1"]))
+    d = initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1"]))
     assert np.ptp(d.theta) > 0 and np.array_equal(d.p, [0.0, 0.0])
-    both = build.initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1",
+    both = initial_state(load("ch2-baseline", ["perturb.initial_posture_sd_rad=0.1",
                                                       "perturb.initial_heading_sd_rad=0.3"]))
     np.testing.assert_allclose(both.theta, a.theta + d.theta, rtol=1e-12)  # each from its own stream
 

@@ -16,9 +16,12 @@ import snake_mj.protocol as protocol
 WITHOUT_CONTROLLERS = ("snake_mj.protocol", "snake_mj.task", "snake_mj.perturb", "snake_mj.runner",
                        "snake_mj.robots.double_pendulum.model", "snake_mj.robots.double_pendulum.plant",
                        "snake_mj.robots.double_pendulum.task", "snake_mj.robots.wmr.model",
-                       "snake_mj.robots.wmr.plant", "snake_mj.robots.wmr.task")
+                       "snake_mj.robots.wmr.plant", "snake_mj.robots.wmr.task", "snake_mj.robots.spec",
+                       "snake_mj.robots.snake.planar", "snake_mj.robots.snake.channel",
+                       "snake_mj.robots.double_pendulum.spec", "snake_mj.robots.wmr.spec")
 """Modules that must import nothing of :mod:`controllers` (nor MuJoCo: only a robot's ``mujoco``
-module and :mod:`snake_mj.plant.mujoco` load it)."""
+module and :mod:`snake_mj.plant.mujoco` load it). The robots' specs import both only inside
+their builders."""
 
 
 def _loaded_after(code: str) -> set[str]:

@@ -31,7 +31,7 @@ def _space(scenario: str, kind: str, user: dict | None = None, factor: float = 1
     sc = load(scenario, [f"controller.kind={kind!r}"])
     cls = build.controller_class(kind)
     values = {k: v for k, v in sc["controller"].items() if k != "kind"}
-    return resolve(cls, build.CONTEXT_BUILDERS[sc.robot_kind](sc), values, user, factor)
+    return resolve(cls, build.make_context(sc), values, user, factor)
 
 
 def test_default_space_is_the_book_gain_times_or_over_ten_and_stability_bounds_win() -> None:

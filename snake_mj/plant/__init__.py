@@ -7,7 +7,8 @@
   also the side examples') and the MuJoCo snake; :mod:`snake_mj.plant.mujoco_planar` and
   :mod:`snake_mj.plant.mujoco_channel` the snake on flat ground and in the channel.
 
-:data:`snake_mj.build.PLANT_BUILDERS` builds the plant of a scenario. Importing this package
+A robot kind's spec (:attr:`snake_mj.robots.spec.RobotSpec.plants`, through
+:func:`snake_mj.build.make_plant`) builds the plant of a scenario. Importing this package
 loads neither MuJoCo nor the analytic models; only the ``mujoco*`` modules import MuJoCo.
 """
 

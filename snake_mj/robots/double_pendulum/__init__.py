@@ -9,6 +9,8 @@ role:
 - :mod:`snake_mj.robots.double_pendulum.task`: the VHC task, its errors and metrics.
 - :mod:`snake_mj.robots.double_pendulum.mujoco`: the MJCF built in code, the MuJoCo plant, the
   pose writer.
+- :mod:`snake_mj.robots.double_pendulum.spec`: the scenario keys → parameters, and the robot
+  kind's spec.
 
 This package imports none of them, so that importing the model loads no plant and no MuJoCo.
 """

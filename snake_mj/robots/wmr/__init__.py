@@ -7,6 +7,7 @@ Figs. 5.2-5.7), one module per role:
 - :mod:`snake_mj.robots.wmr.plant`: the analytic plant (eq. 5.3 stepped exactly).
 - :mod:`snake_mj.robots.wmr.task`: the tracking task, its errors and metrics.
 - :mod:`snake_mj.robots.wmr.mujoco`: the MJCF built in code, the MuJoCo plant, the pose writer.
+- :mod:`snake_mj.robots.wmr.spec`: the scenario keys → parameters, and the robot kind's spec.
 
 This package imports none of them, so that importing the model loads no plant and no MuJoCo.
 """

@@ -1,0 +1,77 @@
+"""The robot kind ``"wmr"``: its scenario keys → parameters, task, plants, scene."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from snake_mj.errors import ParameterError, ScenarioError
+from snake_mj.robots.spec import RenderModel, RobotSpec, register
+from snake_mj.robots.wmr.model import WMRParams
+
+if TYPE_CHECKING:
+    from controllers import ControlContext
+    from snake_mj.plant.base import Plant
+    from snake_mj.scenarios import Scenario
+    from snake_mj.task import Task
+
+
+def wmr_params(sc: Scenario) -> WMRParams:
+    """The wheeled robot's ``[robot]`` (keys: :data:`WMRParams.KEYS`)."""
+    r = sc["robot"]
+    try:
+        return WMRParams(**{f: r[key] for f, key in WMRParams.KEYS.items()})
+    except ParameterError as e:
+        raise ScenarioError(e.field, str(e)) from None
+
+
+def _task(sc: Scenario) -> Task:
+    from snake_mj.robots.wmr.task import WMRTask
+
+    ini = sc["initial"]
+    try:
+        return WMRTask(sc["reference"]["trajectory"], tuple(ini["error_m"]), ini["heading_error_rad"])
+    except ParameterError as e:
+        raise ScenarioError(e.field, str(e)) from None
+
+
+def _analytic(sc: Scenario) -> Plant:
+    from snake_mj.robots.wmr.plant import AnalyticWMRPlant
+
+    return AnalyticWMRPlant(wmr_params(sc), sc["control_dt_s"])
+
+
+def _mujoco(sc: Scenario) -> Plant:
+    from snake_mj.robots.wmr.mujoco import MujocoWMRPlant
+
+    return MujocoWMRPlant(wmr_params(sc), sc["control_dt_s"], sc["physics_dt_s"])
+
+
+def _context(sc: Scenario) -> ControlContext:
+    """The nominal parameters are the true ones: the book studies no mismatch here."""
+    from controllers import ControlContext
+
+    return ControlContext(None, None, sc["control_dt_s"], model=wmr_params(sc))
+
+
+def _scene(sc: Scenario) -> dict[str, Any]:
+    return {"trajectory": sc["reference"]["trajectory"], "track_m": sc["robot"]["track_m"],
+            "wheel_radius_m": sc["robot"]["wheel_radius_m"]}
+
+
+def _render_model(sc: Scenario) -> RenderModel:
+    from snake_mj.robots.wmr.model import pose_reference
+    from snake_mj.robots.wmr.mujoco import WMRPose, build_wmr
+
+    params = wmr_params(sc)
+    traj = sc["reference"]["trajectory"]
+    path = [(r.x, r.y) for r in (pose_reference(traj, t) for t in np.arange(0.0, sc["duration_s"], 0.25))]
+    return (lambda model, prefix="": WMRPose(model, params, prefix)), lambda: build_wmr(params, reference_path=path)
+
+
+SPEC = register(RobotSpec(
+    name="wmr", params=wmr_params, task=_task, plants={"analytic": _analytic, "mujoco": _mujoco},
+    context=_context, scene=_scene, render_model=_render_model,
+))
+"""The wheeled robot's spec (its two models already match: no cross-check assumptions to set)."""
