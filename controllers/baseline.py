@@ -106,7 +106,7 @@ def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: flo
 
 
 def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains, dt: float, comp: Compensator,
-            terms: ConstraintTerms, ops, meas: Measurement, f2: float, torque=body_shape_torque) -> ControlOutput:
+            terms: ConstraintTerms, ops, meas: Measurement, f2: float, *, torque=body_shape_torque) -> ControlOutput:
     """One period of C1's three laws on evaluated constraint terms; advances ``comp``.
 
     Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
@@ -117,7 +117,7 @@ def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains
     vt_err = terms.vt - ref.speed
     u_phi0 = head_angle_law(heading, comp, terms.psi3, th_err, th_err_dot)
     u_lam = velocity_law(velocity, comp, vt_err, f2, ref.speed_dot)
-    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0, torque)
+    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0, torque=torque)
     signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
                    phi0_dot=comp.phi0_dot, h=terms.h, psi3=terms.psi3)
     comp.advance(u_lam, u_phi0, dt)
@@ -222,4 +222,4 @@ class BaselineController(Controller):
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
         return c1_step(*self._gains, self.ctx.control_dt, c, t, self.model.ops, meas, f2,
-                       self.kernel_set.body_shape_torque)
+                       torque=self.kernel_set.body_shape_torque)

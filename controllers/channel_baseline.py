@@ -124,4 +124,5 @@ class ChannelBaselineController(Controller):
         t = self.kernel_set.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)
         # f_v = uᵀ p̂̈ + vᵀ ṗ θ̇_n is f2 evaluated with the nominal wall loads
-        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2, self.kernel_set.body_shape_torque)
+        return c1_step(*self._gains, self.ctx.control_dt, c, t, m.ops, meas, t.f2,
+                       torque=self.kernel_set.body_shape_torque)

@@ -65,10 +65,10 @@ def velocity_law(g: VelocityGains, comp: Compensator, vt_err: float, f2: float, 
 
 
 def body_shape_law(g: BodyShapeGains, terms: ConstraintTerms, ops: Operators, comp: Compensator, u_lam: float,
-                   u_phi0: float, torque: Callable = body_shape_torque) -> np.ndarray:
+                   u_phi0: float, *, torque: Callable = body_shape_torque) -> np.ndarray:
     """τ of book eq. 1.31: ḧ = −K_P h − K_D ḣ on the nominal model (``torque``: the numpy or the
     compiled implementation of :func:`snake_mj.analytic.constraint.body_shape_torque`)."""
-    return torque(terms, ops, comp.lam_dot, u_lam, u_phi0, g.KP, g.KD)
+    return torque(terms, ops, comp.lam_dot, u_lam, u_phi0, KP=g.KP, KD=g.KD)
 
 
 def loop_bounds(control_dt: float, *keys: str) -> dict[str, Bound]:

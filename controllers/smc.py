@@ -200,7 +200,7 @@ class SMCController(Controller):
         sigma, f_sigma = sliding_surface(meas, t, c, f2, p.Kn, p.Kv)
         eta = self.gain()
         u_lam, u_phi0 = smc_inputs(t.g_sigma, f_sigma, eta, switching(sigma, p.boundary_layer))
-        tau = body_shape_law(self.body, t, self.model.ops, c, u_lam, u_phi0, self.kernel_set.body_shape_torque)
+        tau = body_shape_law(self.body, t, self.model.ops, c, u_lam, u_phi0, torque=self.kernel_set.body_shape_torque)
         signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=c.lam, lam_dot=c.lam_dot, phi0=c.phi0, phi0_dot=c.phi0_dot,
                        h=t.h, psi3=t.psi3, sigma=sigma, eta=eta)
         c.advance(u_lam, u_phi0, self.ctx.control_dt)

@@ -70,7 +70,7 @@ def test_planar_rhs_matches_numpy(rng, n, law, contact, offset):
         x, tau = random_state(rng, n), rng.normal(size=n - 1)
         assert_close(fast.planar_rhs(m, x, tau), m.rhs(x, tau), what="default coef")
         coef = (float(rng.uniform(0.2, 1.0)), float(rng.uniform(1.0, 5.0)))
-        assert_close(fast.planar_rhs(m, x, tau, coef), m.rhs(x, tau, coef), what="explicit coef")
+        assert_close(fast.planar_rhs(m, x, tau, coef=coef), m.rhs(x, tau, coef), what="explicit coef")
 
 
 @pytest.mark.parametrize("n,law,contact", [(n, law, c) for n in NS for law in LAWS for c in CONTACTS])
@@ -81,7 +81,7 @@ def test_rk4_period_matches_rk4_hold(rng, n, law, contact, substeps):
     x, tau = random_state(rng, n), rng.normal(size=n - 1)
     coef = m.coef
     want = rk4_hold(lambda y: m.rhs(y, tau, coef), x, 1e-3, substeps)
-    assert_close(fast.rk4_planar(m, x, tau, coef, 1e-3, substeps), want)
+    assert_close(fast.rk4_planar(m, x, tau, 1e-3, substeps=substeps, coef=coef), want)
     p = fast.prepare(m)
     assert_close(rk4_hold_planar(x, tau, p.prm, coef[0], coef[1], 1e-3, substeps), want, what="raw kernel")
 
@@ -89,7 +89,7 @@ def test_rk4_period_matches_rk4_hold(rng, n, law, contact, substeps):
 def test_rk4_rejects_bad_substeps():
     m = planar(3, "viscous", None)
     with pytest.raises(ValueError):
-        fast.rk4_planar(m, np.zeros(10), np.zeros(2), None, 1e-3, 0)
+        fast.rk4_planar(m, np.zeros(10), np.zeros(2), 1e-3, substeps=0)
 
 
 # ---------------------------------------------------------------------------- constraint terms
@@ -146,14 +146,14 @@ def test_body_shape_and_joint_acceleration_torque(rng, n, offset):
         KPm = rng.normal(size=(n - 1, n - 1)) + 5 * np.eye(n - 1)
         KDm = rng.normal(size=(n - 1, n - 1))
         for KP, KD in ((0.0, 0.0), (10.0, 10.0), (KPm, KDm), (3.0, KDm), (KPm, 2.0)):
-            want = ref.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP, KD)
-            assert_close(fast.body_shape_torque(t_fast, m.ops, lam_dot, u_lam, u_phi0, KP, KD), want)
+            want = ref.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP=KP, KD=KD)
+            assert_close(fast.body_shape_torque(t_fast, m.ops, lam_dot, u_lam, u_phi0, KP=KP, KD=KD), want)
             # numpy-made terms work as well
-            assert_close(fast.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP, KD), want)
+            assert_close(fast.body_shape_torque(t_ref, m.ops, lam_dot, u_lam, u_phi0, KP=KP, KD=KD), want)
         # a copy with a changed field must not reuse the kernel's buffer
         h2 = t_ref.h + 0.1
-        want = ref.body_shape_torque(dataclasses.replace(t_ref, h=h2), m.ops, lam_dot, u_lam, u_phi0, 4.0, 1.0)
-        got = fast.body_shape_torque(dataclasses.replace(t_fast, h=h2), m.ops, lam_dot, u_lam, u_phi0, 4.0, 1.0)
+        want = ref.body_shape_torque(dataclasses.replace(t_ref, h=h2), m.ops, lam_dot, u_lam, u_phi0, KP=4.0, KD=1.0)
+        got = fast.body_shape_torque(dataclasses.replace(t_fast, h=h2), m.ops, lam_dot, u_lam, u_phi0, KP=4.0, KD=1.0)
         assert_close(got, want, what="replaced h")
         phi_ddot = rng.normal(size=n - 1)
         assert_close(fast.joint_acceleration_torque(t_fast.M, t_fast.bias, m.ops, phi_ddot),
@@ -170,7 +170,7 @@ def test_body_shape_torque_enforces_the_constraint(rng):
     lam, lam_dot, phi0, phi0_dot = compensator(rng)
     u_lam, u_phi0, KP, KD = 0.4, -0.3, 7.0, 3.0
     t = fast.constraint_terms(m, gait, th, thd, pd, lam, lam_dot, phi0, phi0_dot)
-    tau = fast.body_shape_torque(t, m.ops, lam_dot, u_lam, u_phi0, KP, KD)
+    tau = fast.body_shape_torque(t, m.ops, lam_dot, u_lam, u_phi0, KP=KP, KD=KD)
     thdd = fast.planar_rhs(m, x, tau)[n + 2 : 2 * n + 2]
     # ḧ = D θ̈ − Φ'' λ̇² − Φ' λ̈ − b φ̈0 with λ̈ = u_λ, φ̈0 = u_φ0
     h_ddot = -np.diff(thdd) - t.ddPhi * lam_dot**2 - t.dPhi * u_lam - m.ops.b * u_phi0
@@ -207,7 +207,7 @@ def test_channel_rhs_and_rk4_match_numpy(rng, n, wall_law):
         assert_close(fast.channel_rhs(cm, x, tau, mu=0.2), cm.rhs(x, tau, mu=0.2), what="mu")
         for sub in (1, 19):
             want = rk4_hold(lambda y, tau=tau: cm.rhs(y, tau), x, 1e-3, sub)
-            assert_close(fast.rk4_channel(cm, x, tau, 1e-3, sub), want, what=f"rk4 {sub}")
+            assert_close(fast.rk4_channel(cm, x, tau, 1e-3, substeps=sub), want, what=f"rk4 {sub}")
         # the channel controller's path: constraint terms with the nominal wall loads
         gait = Serpenoid(0.5, 1.2, n)
         th, thd, pd = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]

@@ -129,6 +129,7 @@ def constraint_terms(
     lam_dot: float,
     phi0: float,
     phi0_dot: float,
+    *,
     loads: tuple[np.ndarray, np.ndarray, np.ndarray | float] | None = None,
     coef: tuple[float, float] | None = None,
 ) -> ConstraintTerms:
@@ -222,6 +223,7 @@ def body_shape_torque(
     lam_dot: float,
     u_lam: float,
     u_phi0: float,
+    *,
     KP: np.ndarray | float = 0.0,
     KD: np.ndarray | float = 0.0,
 ) -> np.ndarray:

@@ -8,23 +8,26 @@ with numpy within 1e-9 relative on any state (``tests/test_fast_kernels.py``). T
 treated as immutable after construction::
 
     prepare(model) -> Prepared                       # constant arrays of a model (cached per model)
-    planar_rhs(model, x, tau, coef=None) -> ẋ        # = PlanarModel.rhs          (book eq. 1.8)
-    rk4_planar(model, x, tau, coef, dt, substeps) -> x(t + dt)
+    planar_rhs(model, x, tau, *, coef=None) -> ẋ     # = PlanarModel.rhs          (book eq. 1.8)
+    rk4_planar(model, x, tau, dt, *, substeps=1, coef=None) -> x(t + dt)
                                                      # = integrate.rk4_hold(PlanarModel.rhs ...)
-    channel_rhs(model, x, tau, mu=None) -> ẋ         # = ChannelModel.rhs         (book eqs. 6.23-6.24)
-    channel_loads(model, x, mu=None) -> [F_x; F_y; τ_e]  # = ChannelModel.loads, flat (eqs. 6.2-6.22)
-    rk4_channel(model, x, tau, dt, substeps, mu=None) -> x(t + dt)
-    constraint_terms(model, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot,
+    channel_rhs(model, x, tau, *, mu=None) -> ẋ      # = ChannelModel.rhs         (book eqs. 6.23-6.24)
+    channel_loads(model, x, *, mu=None) -> [F_x; F_y; τ_e]  # = ChannelModel.loads, flat (eqs. 6.2-6.22)
+    rk4_channel(model, x, tau, dt, *, substeps=1, mu=None) -> x(t + dt)
+    constraint_terms(model, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot, *,
                      loads=None, coef=None) -> ConstraintTerms        (book eqs. 1.29-1.38)
-    body_shape_torque(terms, ops, lam_dot, u_lam, u_phi0, KP=0.0, KD=0.0) -> τ   (book eq. 1.31)
+    body_shape_torque(terms, ops, lam_dot, u_lam, u_phi0, *, KP=0.0, KD=0.0) -> τ   (book eq. 1.31)
     joint_acceleration_torque(M, bias, ops, phi_ddot) -> τ
+
+The options after ``*`` are keyword-only (as in :func:`mujoco.rollout.rollout`), here and in the
+numpy functions they mirror.
 
 Example (one control step of a user's controller and of the analytic plant)::
 
     from snake_mj.analytic import fast
     terms = fast.constraint_terms(nominal, gait, theta, theta_dot, p_dot, lam, lam_dot, phi0, phi0_dot)
-    tau = fast.body_shape_torque(terms, nominal.ops, lam_dot, u_lam, u_phi0, KP, KD)
-    x = fast.rk4_planar(plant_model, x, tau, coef, dt, substeps)
+    tau = fast.body_shape_torque(terms, nominal.ops, lam_dot, u_lam, u_phi0, KP=KP, KD=KD)
+    x = fast.rk4_planar(plant_model, x, tau, dt, substeps=substeps, coef=coef)
 
 The kernels themselves are private (``snake_mj/analytic/_*_kernels.py``, their packed layouts in
 :mod:`snake_mj.analytic._layout`, how they map to the book's equations on the documentation's
@@ -139,7 +142,7 @@ def prepare(model: ChainModel) -> Prepared:
     return p
 
 
-def planar_rhs(model: PlanarModel, x: np.ndarray, tau: np.ndarray,
+def planar_rhs(model: PlanarModel, x: np.ndarray, tau: np.ndarray, *,
                coef: tuple[float, float] | None = None) -> np.ndarray:
     """Compiled :meth:`PlanarModel.rhs` (book eq. 1.8): ẋ at x = (θ, p, θ̇, ṗ), torque held."""
     p = _CACHE.get(model) or prepare(model)
@@ -149,8 +152,8 @@ def planar_rhs(model: PlanarModel, x: np.ndarray, tau: np.ndarray,
     return rk4_hold_chain(x, tau, p.prm, float(ct), float(cn), 0.0, 0)
 
 
-def rk4_planar(model: PlanarModel, x: np.ndarray, tau: np.ndarray, coef: tuple[float, float] | None,
-               dt: float, substeps: int = 1) -> np.ndarray:
+def rk4_planar(model: PlanarModel, x: np.ndarray, tau: np.ndarray, dt: float, *, substeps: int = 1,
+               coef: tuple[float, float] | None = None) -> np.ndarray:
     """Compiled ``integrate.rk4_hold(lambda y: model.rhs(y, tau, coef), x, dt, substeps)``."""
     if substeps < 1:
         raise ValueError(f"substeps = {substeps!r}: must be >= 1")
@@ -161,7 +164,7 @@ def rk4_planar(model: PlanarModel, x: np.ndarray, tau: np.ndarray, coef: tuple[f
     return rk4_hold_chain(x, tau, p.prm, float(ct), float(cn), float(dt), int(substeps))
 
 
-def channel_rhs(model: ChannelModel, x: np.ndarray, tau: np.ndarray, mu: float | None = None) -> np.ndarray:
+def channel_rhs(model: ChannelModel, x: np.ndarray, tau: np.ndarray, *, mu: float | None = None) -> np.ndarray:
     """Compiled :meth:`ChannelModel.rhs` (book eqs. 6.23-6.24), torque held."""
     p = _CACHE.get(model) or prepare(model)
     if p.kind != "channel":
@@ -169,7 +172,7 @@ def channel_rhs(model: ChannelModel, x: np.ndarray, tau: np.ndarray, mu: float |
     return rk4_hold_chain(x, tau, p.prm, p.coef[0] if mu is None else float(mu), 0.0, 0.0, 0)
 
 
-def channel_loads(model: ChannelModel, x: np.ndarray, mu: float | None = None) -> np.ndarray:
+def channel_loads(model: ChannelModel, x: np.ndarray, *, mu: float | None = None) -> np.ndarray:
     """Compiled :meth:`ChannelModel.loads` as one flat vector [F_x; F_y; τ_e] (3n)."""
     p = _CACHE.get(model) or prepare(model)
     if p.kind != "channel":
@@ -184,7 +187,7 @@ class ChannelLoads:
     """:func:`channel_loads` bound to one model: ``loads(x)`` writes [F_x; F_y; τ_e] into one array
     it owns and returns it (a controller's per-step call without the wrapper's lookups)."""
 
-    def __init__(self, model: ChannelModel, mu: float | None = None) -> None:
+    def __init__(self, model: ChannelModel, *, mu: float | None = None) -> None:
         p = prepare(model)
         if p.kind != "channel":
             raise TypeError(f"ChannelLoads needs a ChannelModel, got {type(model).__name__}")
@@ -196,7 +199,7 @@ class ChannelLoads:
         return self._out
 
 
-def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, substeps: int = 1,
+def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, *, substeps: int = 1,
                 mu: float | None = None) -> np.ndarray:
     """Compiled ``integrate.rk4_hold(lambda y: model.rhs(y, tau, mu), x, dt, substeps)``."""
     if substeps < 1:
@@ -217,6 +220,7 @@ def constraint_terms(
     lam_dot: float,
     phi0: float,
     phi0_dot: float,
+    *,
     loads: tuple[np.ndarray, np.ndarray, np.ndarray | float] | None = None,
     coef: tuple[float, float] | None = None,
 ) -> ConstraintTerms:
@@ -307,6 +311,7 @@ def body_shape_torque(
     lam_dot: float,
     u_lam: float,
     u_phi0: float,
+    *,
     KP: np.ndarray | float = 0.0,
     KD: np.ndarray | float = 0.0,
 ) -> np.ndarray:
