@@ -223,8 +223,6 @@ class MujocoPlant(Plant):
         if d.ncon == 0:
             return np.zeros(self.n)
         con = d.contact
-        if getattr(self, "kernels", "numpy") == "numba":  # the same sums, one compiled call
-            return link_normals(con.geom1, con.geom2, con.efc_address, d.efc_force, self.geom_to_link, self.n)
         l1 = self.geom_to_link[con.geom1]
         link = np.where(l1 >= 0, l1, self.geom_to_link[con.geom2])
         adr = con.efc_address
@@ -289,6 +287,19 @@ class SnakeMujocoPlant(MujocoPlant):
         compiled = self.kernels == "numba"
         self._step = self._step_compiled if compiled else super().step
         self._observe = self._observe_compiled if compiled else self._observe_reference
+        self._contact_normals = self._contact_normals_compiled if compiled else super().contact_normals
+
+    def contact_normals(self) -> np.ndarray:
+        """:meth:`MujocoPlant.contact_normals`; with ``kernels = "numba"`` the same sums in one
+        compiled call."""
+        return self._contact_normals()
+
+    def _contact_normals_compiled(self) -> np.ndarray:
+        d = self.data
+        if d.ncon == 0:
+            return np.zeros(self.n)
+        con = d.contact
+        return link_normals(con.geom1, con.geom2, con.efc_address, d.efc_force, self.geom_to_link, self.n)
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         """:meth:`MujocoPlant.step`; with ``kernels = "numba"`` the saturation and actuator write are

@@ -67,6 +67,7 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         self._last_fric: tuple[float, float] | None = None
         self._q_z = int(self.q_z)
         self.z_rest = self._rest_height()
+        self._health = self._health_compiled if self.kernels == "numba" else self._health_reference
 
     def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
         z = np.broadcast_to(np.asarray(self.z_rest if z is None else z, dtype=float), (self.n,))
@@ -130,15 +131,24 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         return d.qpos[self.q_z] + np.concatenate([np.cumsum(lifts[::-1])[::-1], [0.0]])
 
     def health(self) -> Health:
-        w = self.robot.mass * GRAVITY
+        """The contact diagnostics; with ``kernels = "numba"`` the normals, the lift and the NaN
+        test in one compiled call."""
+        return self._health()
+
+    def _health_compiled(self) -> Health:
         d = self.data
-        if self.kernels == "numba" and d.ncon:  # normals, lift and NaN test in one compiled call
-            normals = np.empty(self.n)
-            con = d.contact
-            without, lift, nan = planar_health(con.geom, con.efc_address, d.efc_force, self.geom_to_link, self._qpos,
-                                               self._qvel, self._q_z, self.q_lift, self.z_rest, normals)
-            return Health(normal_force_ratio=float(normals.sum() / (self.n * w)), links_without_contact=without,
-                          max_lift_m=lift, warnings=self._new_warnings(), nan=nan)
+        if not d.ncon:
+            return self._health_reference()
+        w = self.robot.mass * GRAVITY
+        normals = np.empty(self.n)
+        con = d.contact
+        without, lift, nan = planar_health(con.geom, con.efc_address, d.efc_force, self.geom_to_link, self._qpos,
+                                           self._qvel, self._q_z, self.q_lift, self.z_rest, normals)
+        return Health(normal_force_ratio=float(normals.sum() / (self.n * w)), links_without_contact=without,
+                      max_lift_m=lift, warnings=self._new_warnings(), nan=nan)
+
+    def _health_reference(self) -> Health:
+        w = self.robot.mass * GRAVITY
         normals = self.contact_normals()
         return Health(
             normal_force_ratio=float(normals.sum() / (self.n * w)),
