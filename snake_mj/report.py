@@ -170,7 +170,11 @@ def _page_for(fname: str, d: Path, data: Any, out: Path, taken: set[str]) -> Pag
                     str(d))
     if fname == "leaderboard.json":
         if data.get("gains") in ("both", "tuned"):  # a board of the tuned gains (snake-mj tune) has its own page
-            return Page(out, _unique("leaderboard-tuned", taken), f"Leaderboard: book and tuned gains, seeds from "
+            names = [t["name"] for t in data.get("tasks") or [] if isinstance(t, dict) and t.get("name")]
+            # one page per board: a board of one task is named by it, as the campaign runs one per task
+            slug = f"leaderboard-tuned-{_slug(names[0])}" if len(names) == 1 else "leaderboard-tuned"
+            on = f" on {', '.join(names)}" if names else ""
+            return Page(out, _unique(slug, taken), f"Leaderboard: book and tuned gains{on}, seeds from "
                         f"{data.get('seed_start', 0)}", "leaderboard", str(d))
         return Page(out, _unique("leaderboard", taken), "Leaderboard", "leaderboard", str(d))
     if fname == "crosscheck.json":

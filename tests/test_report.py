@@ -259,3 +259,7 @@ def test_a_board_of_tuned_gains_gets_its_own_page(tmp_path: Path) -> None:
     tuned = report._page_for("leaderboard.json", tmp_path / "b", {"gains": "both", "seed_start": 0}, tmp_path, taken)
     assert (book.slug, book.title) == ("leaderboard", "Leaderboard")
     assert tuned.slug == "leaderboard-tuned" and "tuned gains, seeds from 0" in tuned.title
+    one = report._page_for("leaderboard.json", tmp_path / "c", {"gains": "both", "seed_start": 3,
+                                                                "tasks": [{"name": "channel-v2"}]}, tmp_path, taken)
+    assert one.slug == "leaderboard-tuned-channel-v2"
+    assert one.title == "Leaderboard: book and tuned gains on channel-v2, seeds from 3"
