@@ -139,8 +139,11 @@ def make_context(sc: Scenario) -> ControlContext:
 
 # ----------------------------------------------------------------------------- descriptions
 def scene(sc: Scenario) -> dict[str, Any]:
-    """What figures, recordings and videos need to know about the scene (JSON-ready)."""
-    return {"kind": sc.robot_kind, "scenario": sc.name, **robot_spec(sc.robot_kind).scene(sc)}
+    """What figures, recordings and videos need to know about the scene (JSON-ready): the robot
+    kind, its drawing style (:attr:`~snake_mj.robots.spec.RobotSpec.scene_style`), the scenario's
+    name and the kind's own description."""
+    spec = robot_spec(sc.robot_kind)
+    return {"kind": sc.robot_kind, "style": spec.scene_style, "scenario": sc.name, **spec.scene(sc)}
 
 
 def run_info(sc: Scenario, engine: str) -> dict[str, Any]:

@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from snake_mj.robots.spec import scene_style  # noqa: E402
 from snake_mj.series import envelope_index, row_norm, stride_index  # noqa: E402
 
 GAIT_FREQUENCY_LIMIT = 2.0  # rad/s, book §2.5.4
@@ -176,9 +177,9 @@ def _snake_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
     return made
 
 
-SCENE_FIGURES = {"planar": _snake_figures, "channel": _snake_figures, "double-pendulum": _pendulum_figures,
-                 "wmr": _wmr_figures}
-"""Robot kind → its own figures (paths, the book's figure layouts), beside the signal plots."""
+SCENE_FIGURES = {"snake": _snake_figures, "pendulum": _pendulum_figures, "wheeled": _wmr_figures}
+"""Scene style (:attr:`snake_mj.robots.spec.RobotSpec.scene_style`) → the robot's own figures
+(paths, the book's figure layouts), beside the signal plots."""
 
 HLINES: dict[str, tuple[tuple[float, str], ...]] = {
     "gait_frequency": ((GAIT_FREQUENCY_LIMIT, "book limit 2 rad/s"),)}
@@ -199,14 +200,14 @@ def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta
     """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths.
 
     One time plot per declared signal with ``plot`` set (vectors as their norm), titled by its
-    label and unit, and the robot kind's own figures (:data:`SCENE_FIGURES`: the snake's CM path
-    and true ground friction; the side examples' book figure layouts).
+    label and unit, and the robot's own figures by its scene style (:data:`SCENE_FIGURES`: the
+    snake's CM path and true ground friction; the side examples' book figure layouts).
     """
     out.mkdir(parents=True, exist_ok=True)
     made: list[Path] = []
     norm = lambda a: row_norm(a) if a.ndim == 2 else np.abs(a)  # noqa: E731
     with plt.rc_context(_STYLE):
-        made += SCENE_FIGURES[meta.get("kind", "planar")](_thinned(runs), meta, out)
+        made += SCENE_FIGURES[scene_style(meta)](_thinned(runs), meta, out)
         for key, s in signals.items():
             if not s.get("plot"):
                 continue
@@ -358,10 +359,10 @@ def crosscheck_figures(name: str, ts_m: dict[str, np.ndarray], ts_a: dict[str, n
     out.mkdir(parents=True, exist_ok=True)
     runs = [("MuJoCo", ts_m), ("analytic", ts_a)]
     scene = scene or {}
-    if SCENE_FIGURES.get(scene.get("kind", "planar")) not in (None, _snake_figures):
+    if SCENE_FIGURES.get(scene_style(scene)) not in (None, _snake_figures):
         (out / name).mkdir(exist_ok=True)
         with plt.rc_context(_STYLE):
-            return SCENE_FIGURES[scene["kind"]](runs, scene, out / name)
+            return SCENE_FIGURES[scene_style(scene)](runs, scene, out / name)
     k = min(len(ts_m["t"]), len(ts_a["t"]))
     made = []
     with plt.rc_context(_STYLE):

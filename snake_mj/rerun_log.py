@@ -30,6 +30,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from snake_mj.robots.spec import scene_style
 from snake_mj.series import envelope_index, row_norm, stride_index
 
 POSE_DT_S = 0.05
@@ -67,7 +68,7 @@ def _snake_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[
     theta, p = ts["theta"], ts["p"]
     n = theta.shape[1]
     l = meta["half_length_m"]
-    channel = meta["kind"] == "channel"
+    channel = "channel_width_m" in meta  # the channel snake's scene gives its walls
     # link CM positions from the chain kinematics (book eq. 1.3), all samples at once: (T, n)
     from snake_mj.analytic.chain import ChainModel
     from snake_mj.params import RobotParams
@@ -174,8 +175,8 @@ def _wmr_world(rec: rr.RecordingStream, ts: dict[str, np.ndarray], meta: dict[st
                                                     quaternion=_quat_z(th[idx])))
 
 
-WORLDS = {"planar": _snake_world, "channel": _snake_world, "double-pendulum": _pendulum_world, "wmr": _wmr_world}
-"""Robot kind → the writer of its 3-D scene."""
+WORLDS = {"snake": _snake_world, "pendulum": _pendulum_world, "wheeled": _wmr_world}
+"""Scene style (:attr:`snake_mj.robots.spec.RobotSpec.scene_style`) → the writer of its 3-D scene."""
 
 
 def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recording_id: str,
@@ -185,9 +186,10 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
 
     Args:
         ts: the run's time series (see :mod:`snake_mj.runner`).
-        meta: the scene (:func:`snake_mj.build.scene`): ``kind`` (a key of :data:`WORLDS`) and
-            what its world writer needs (the snake: ``half_length_m``, ``radius_m`` or ``a_m``,
-            ``channel_width_m``, ``heading_rad``), ``scenario``, ``engine``.
+        meta: the scene (:func:`snake_mj.build.scene`): ``style`` (a key of :data:`WORLDS`; a
+            scene written without one: its ``kind``'s) and what its world writer needs (the snake:
+            ``half_length_m``, ``radius_m`` or ``a_m``, ``channel_width_m``, ``heading_rad``),
+            ``scenario``, ``engine``.
         recording_id: a stable id (the same seed and scenario give the same id).
         frames: optional (times, RGB frames) rendered off-screen, logged as images.
         signals: the run's signal declarations: every scalar signal is logged under
@@ -197,7 +199,8 @@ def write_rrd(path: Path, ts: dict[str, np.ndarray], meta: dict[str, Any], recor
     rec.send_recording_name(f"{meta.get('scenario', '')} ({meta.get('engine', '')})")
     t = ts["t"]
     idx = stride_index(len(t))
-    WORLDS[meta["kind"]](rec, ts if isinstance(idx, slice) else {k: np.asarray(v[idx]) for k, v in ts.items()}, meta)
+    world = WORLDS[scene_style(meta)]
+    world(rec, ts if isinstance(idx, slice) else {k: np.asarray(v[idx]) for k, v in ts.items()}, meta)
     plots: list[tuple[str, str]] = []
     for key, sdecl in (signals or {}).items():
         y = ts.get(key)

@@ -8,9 +8,12 @@ first lookup, not when this module is: importing it, or :mod:`controllers` (whic
 robots' ``model`` modules), loads no spec, no plant and no MuJoCo. A spec's builders import their
 plants, tasks and MuJoCo modules when called.
 
-A new robot kind is then one spec module plus its name in :data:`BUILTIN` (or a :func:`register`
-call made before the first scenario of that kind is built), and its scenario defaults in
-:mod:`snake_mj.scenarios`.
+A spec also carries the kind's scenario defaults (its changes to the common tree of
+:mod:`snake_mj.scenarios`), the value checks of its own tables, and the drawing style of its
+scene (the figures and the rerun world of :mod:`snake_mj.figures` and :mod:`snake_mj.rerun_log`
+are keyed by style, so that a new snake-like kind draws as ``"snake"``). A new robot kind is
+then one spec module plus its name in :data:`BUILTIN` (or a :func:`register` call made before
+the first scenario of that kind is loaded).
 """
 
 from __future__ import annotations
@@ -45,6 +48,17 @@ class RobotSpec:
         context: what the robot's controllers are told (the nominal model).
         scene: the robot's part of the scene description (JSON-ready, for figures and videos).
         render_model: (pose writer factory, MJCF root factory) for a video (:data:`RenderModel`).
+        defaults: the kind's changes to the common scenario tree (:data:`snake_mj.scenarios.COMMON`),
+            applied in order as ``--set`` would make them: a top-level key sets or adds that key
+            whole (a table replaces the common table), a dotted key ``table.key`` sets one key of a
+            table. Its ``robot`` table names the kind.
+        scene_style: how figures and the rerun world draw the scene (``"snake"``, ``"pendulum"``,
+            ``"wheeled"``: the keys of :data:`snake_mj.figures.SCENE_FIGURES`); :func:`snake_mj.build.scene`
+            writes it into the scene as ``style``.
+        drops: the tables of the common tree the kind does not have (removed before ``defaults``).
+        validate: the value checks of the kind's own keys in a resolved tree, made after the
+            common ones (:func:`snake_mj.scenarios.validation.validate`), a ScenarioError naming
+            the key; None: the common checks are all.
         stiffness_keys: the keys the analytic plant's automatic substep count depends on, named
             when the count is refused.
         matched_assumptions: sets the analytic engine to MuJoCo's assumptions in a scenario tree
@@ -60,6 +74,10 @@ class RobotSpec:
     context: Callable[[Scenario], ControlContext]
     scene: Callable[[Scenario], dict[str, Any]]
     render_model: Callable[[Scenario], RenderModel]
+    defaults: Mapping[str, Any]
+    scene_style: str
+    drops: tuple[str, ...] = ()
+    validate: Callable[[dict[str, Any]], None] | None = None
     stiffness_keys: tuple[str, ...] = ()
     matched_assumptions: Callable[[Scenario], None] | None = None
     auto_friction: Callable[[Scenario], float] | None = None
@@ -105,4 +123,13 @@ def robot_spec(kind: str) -> RobotSpec:
     return spec
 
 
-__all__ = ["BUILTIN", "ROBOTS", "RenderModel", "RobotSpec", "register", "robot_spec", "robots"]
+def scene_style(scene: Mapping[str, Any]) -> str:
+    """The drawing style of a scene description (:func:`snake_mj.build.scene`): its ``style``; for
+    a scene written before scenes carried one, its kind's; ``"snake"`` for a scene naming neither
+    (the planar snake's, as a scene without a kind always was)."""
+    if "style" in scene:
+        return str(scene["style"])
+    return robot_spec(str(scene["kind"])).scene_style if "kind" in scene else "snake"
+
+
+__all__ = ["BUILTIN", "ROBOTS", "RenderModel", "RobotSpec", "register", "robot_spec", "robots", "scene_style"]

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
+from snake_mj.robots.spec import robot_spec, robots
 from snake_mj.scenarios.validation import (
     ENGINES,
     ITERATIONS_MAX,
@@ -28,10 +29,10 @@ from snake_mj.scenarios.validation import (
     POSITION_MAX_M,
     SEED_MAX,
     SUBSTEPS_MAX,
-    _validate,
+    validate,
 )
 
-_COMMON: dict[str, Any] = {
+COMMON: dict[str, Any] = {
     "name": "",
     "description": "",
     "book": "",
@@ -57,71 +58,38 @@ _COMMON: dict[str, Any] = {
     },
     "controller": {"kind": "gait"},
 }
-
-_PLANAR_ROBOT: dict[str, Any] = {
-    "kind": "planar", "n": 10, "mass_kg": 1.0, "link_length_m": 0.14, "inertia_kgm2": 0.0016,
-    "offset": "neck", "torque_limit_nm": 7.0, "contact": "point", "radius_m": 0.02,
-}
-_CHANNEL_ROBOT: dict[str, Any] = {
-    "kind": "channel", "n": 10, "mass_kg": 1.0, "link_length_m": 0.2, "inertia_kgm2": 0.0026,
-    "offset": "neck", "torque_limit_nm": math.inf, "contact": "point", "radius_m": 0.02,
-}
-_CHANNEL: dict[str, Any] = {
-    "width_m": 0.15, "a_m": 0.02, "modulus_pa": 0.05e6, "poisson": 0.49, "r_rub_m": 0.001,
-    "mu_fric": 0.5, "mu_tau": 0.4, "k_con": 1000.0, "k_fric": 150.0, "eps_slip_mps": 1e-4,
-    "damping": "link",
-}
-_SIDE_EXAMPLES: dict[str, dict[str, Any]] = {
-    # book §1.4.2: unit point masses on unit massless links, q(0) = [π/2, 0], VHC θ1 = sin(2θ2)/4
-    "double-pendulum": {
-        "duration_s": 10.0, "t_settle_s": 5.0,
-        "robot": {"kind": "double-pendulum", "mass_kg": 1.0, "link_length_m": 1.0, "gravity_mps2": 9.81,
-                  "torque_limit_nm": math.inf},
-        "initial": {"theta_rad": [math.pi / 2, 0.0], "theta_dot_radps": [0.0, 0.0]},
-        "reference": {"vhc_amplitude_rad": 0.25},
-        "analytic": {"substeps": 1},
-    },
-    # book §5.2.6: F(0) = (0.1, 0.2), 20 s; the robot's dimensions are ours (snake_mj/robots/wmr/model.py)
-    "wmr": {
-        "duration_s": 20.0, "t_settle_s": 5.0,
-        "robot": {"kind": "wmr", "wheel_radius_m": 0.03, "track_m": 0.15, "mass_kg": 1.0,
-                  "max_wheel_speed_radps": math.inf, "wheel_kv_nms": 0.05, "wheel_torque_limit_nm": 0.2,
-                  "wheel_friction": 1.0},
-        "initial": {"error_m": [0.1, 0.2], "heading_error_rad": 0.0},
-        "reference": {"trajectory": "circle"},
-    },
-}
-"""The book's side examples (robots of their own): their default trees replace the snake's
-robot, initial state, reference and analytic sections; they have no gait, ground friction or
-perturbation tables."""
-_SNAKE_ONLY = ("gait", "friction", "analytic", "perturb")
-ROBOT_KINDS = ("planar", "channel", *_SIDE_EXAMPLES)
+"""The tree every robot kind's defaults start from: each kind's spec drops the tables it does not
+have (``RobotSpec.drops``) and sets its own keys (``RobotSpec.defaults``, its ``robot`` table
+among them)."""
 
 
-def defaults(robot_kind: str = "planar", controller_kind: str | None = None) -> dict[str, Any]:
-    """The complete default tree for a robot kind (and the controller's own keys)."""
-    if robot_kind not in ROBOT_KINDS:
-        raise ScenarioError("robot.kind", f"{robot_kind!r} is not one of {ROBOT_KINDS}")
-    d = copy.deepcopy(_COMMON)
-    if robot_kind in _SIDE_EXAMPLES:
-        for k in _SNAKE_ONLY:
-            del d[k]
-        d.update(copy.deepcopy(_SIDE_EXAMPLES[robot_kind]))
-    else:
-        d["robot"] = copy.deepcopy(_PLANAR_ROBOT if robot_kind == "planar" else _CHANNEL_ROBOT)
-    if robot_kind == "channel":
-        d["channel"] = copy.deepcopy(_CHANNEL)
-        d["reference"] = {"heading_rad": math.pi / 2, "speed_mps": 0.07}
-        d["gait"] = {"alpha_rad": 0.35, "delta_rad": 1.048}
-        d["initial"] = {"heading_rad": math.pi / 2, "p_m": [_CHANNEL["width_m"] / 2, 0.0]}
-        d["friction"]["schedule"] = "constant"
-        # how MuJoCo realizes the wall friction: "applied" (the wall law as a force; realizes every
-        # law) or "native" (MuJoCo's friction cone; only resists slip), see snake_mj.plant
-        d["mujoco"]["wall_friction"] = "applied"
-        # MuJoCo's first-order step at 1 ms holds each wall force for the whole control period, as
-        # the controller's cancellation assumes, and so reports a VHC error 5× below the converged
-        # one (C8, 20 s: RMS ‖h‖ 0.0074 at 1 ms, 0.034 at 0.25 ms, 0.037 at 0.125 ms, analytic 0.038)
-        d["physics_dt_s"] = 0.00025
+DEFAULT_KIND = "planar"
+"""The robot kind of a scenario that names none."""
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ROBOT_KINDS":  # the registered kinds, read when asked: the specs load on the first lookup
+        return tuple(robots())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def defaults(robot_kind: str = DEFAULT_KIND, controller_kind: str | None = None) -> dict[str, Any]:
+    """The complete default tree for a robot kind (and the controller's own keys): the common tree
+    with the kind's spec's changes (:attr:`snake_mj.robots.spec.RobotSpec.defaults`).
+
+    Raises:
+        ScenarioError: naming ``robot.kind`` when no robot of that kind is registered.
+    """
+    spec = robot_spec(robot_kind)
+    d = copy.deepcopy(COMMON)
+    for k in spec.drops:
+        del d[k]
+    for key, value in spec.defaults.items():
+        *path, leaf = key.split(".")
+        table = d
+        for part in path:
+            table = table[part]
+        table[leaf] = copy.deepcopy(value)
     if controller_kind is not None:
         d["controller"] = {"kind": controller_kind, **controller_defaults(controller_kind)}
     return d
@@ -294,7 +262,7 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
         raw["controller"] = {}
     for p, v in parsed:
         _deep_update(raw, _nest(p, v))
-    robot_kind = raw.get("robot", {}).get("kind", "planar") if isinstance(raw.get("robot"), dict) else "planar"
+    robot_kind = raw.get("robot", {}).get("kind", DEFAULT_KIND) if isinstance(raw.get("robot"), dict) else DEFAULT_KIND
     ctrl = raw.get("controller", {})
     ctrl_kind = ctrl.get("kind", "gait") if isinstance(ctrl, dict) else "gait"
     if not isinstance(ctrl_kind, str):
@@ -303,10 +271,13 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
     _merge(tree, raw, "", open_keys=False)
     if not tree["name"]:
         tree["name"] = path.stem if source != f"catalog:{name_or_path}" else name_or_path
-    _validate(tree, side_example=str(robot_kind) in _SIDE_EXAMPLES)
+    validate(tree)
+    check = robot_spec(str(robot_kind)).validate
+    if check is not None:
+        check(tree)
     return Scenario(tree, source)
 
 
-__all__ = ["ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX", "POSITION_MAX_M",
-           "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names", "controller_defaults", "defaults",
-           "load", "parse_override"]
+__all__ = ["COMMON", "DEFAULT_KIND", "ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX",
+           "POSITION_MAX_M", "ROBOT_KINDS", "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names",
+           "controller_defaults", "defaults", "load", "parse_override"]

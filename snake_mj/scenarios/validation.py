@@ -1,11 +1,13 @@
 """Value checks of a resolved scenario tree (ranges, enumerations, divisibility, sizes).
 
 The type check of :func:`snake_mj.scenarios.load` makes sure every key has its default's type;
-:func:`_validate` then checks what types cannot: every number finite (±inf only where it means
+:func:`validate` then checks what types cannot: every number finite (±inf only where it means
 "no limit"), each numeric key in its range (:data:`_RANGES`), the enumerations, the whole
 multiples between the periods, and the sizes that bound a run's cost (:data:`N_LINKS_MAX`,
-:data:`PHYSICS_STEPS_MAX`, :data:`SUBSTEPS_MAX`, :data:`ITERATIONS_MAX`). Every error is a
-:class:`snake_mj.errors.ScenarioError` naming the key (exit 2 on the command line).
+:data:`PHYSICS_STEPS_MAX`, :data:`SUBSTEPS_MAX`, :data:`ITERATIONS_MAX`); a robot kind's spec
+checks its own tables after it (``RobotSpec.validate``: the snake's :func:`snake_checks`, the side
+examples' :func:`side_example_checks`). Every error is a :class:`snake_mj.errors.ScenarioError`
+naming the key (exit 2 on the command line).
 """
 
 from __future__ import annotations
@@ -118,9 +120,9 @@ def _integer(key: str, v: Any, lo: int, hi: int, why: str = "") -> None:
         raise ScenarioError(key, f"bad value {v!r}: must be an integer in [{lo}, {hi}]" + (f" ({why})" if why else ""))
 
 
-def _validate(t: dict[str, Any], side_example: bool = False) -> None:
-    """Value checks the type check cannot make (ranges, enumerations, divisibility); ``side_example``:
-    the tree is one of the book's side examples (no snake tables)."""
+def validate(t: dict[str, Any]) -> None:
+    """Value checks of the common keys the type check cannot make (ranges, enumerations,
+    divisibility); a robot kind checks its own tables after these (``RobotSpec.validate``)."""
     _check_finite(t)
     for key, rng in _RANGES.items():
         head, _, leaf = key.rpartition(".")
@@ -148,9 +150,11 @@ def _validate(t: dict[str, Any], side_example: bool = False) -> None:
     if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
         raise ScenarioError("log_dt_s", f"bad value {t['log_dt_s']!r}: must be a whole multiple of "
                             f"control_dt_s = {t['control_dt_s']!r}")
-    if side_example:
-        _validate_side_example(t)
-        return
+
+
+def snake_checks(t: dict[str, Any]) -> None:
+    """The snake's tables (``robot``, ``initial``, ``friction``, ``analytic``, ``mujoco``): the
+    value checks of both snake kinds, after :func:`validate`."""
     r = t["robot"]
     _integer("robot.n", r["n"], 2, N_LINKS_MAX, "a snake has at least 2 links; N_LINKS_MAX in "
              "snake_mj/scenarios/validation.py gives the reason for the most")
@@ -193,25 +197,9 @@ def _validate(t: dict[str, Any], side_example: bool = False) -> None:
     if mj["solver"] not in MUJOCO_SOLVERS:
         raise ScenarioError("mujoco.solver", f"bad value {mj['solver']!r}: must be one of {MUJOCO_SOLVERS}")
     _integer("mujoco.iterations", mj["iterations"], 0, ITERATIONS_MAX, "0: the model's own")
-    if r["kind"] == "channel":
-        _inside_channel(t)
 
 
-def _inside_channel(t: dict[str, Any]) -> None:
-    """The straight initial body (link ellipses of semi-axes l along, a across) lies between the
-    walls x = 0 and x = width: a body started in a wall meets Hertz forces of kN and diverges."""
-    n, l = t["robot"]["n"], t["robot"]["link_length_m"] / 2
-    a, width = t["channel"]["a_m"], t["channel"]["width_m"]
-    h, x = t["initial"]["heading_rad"], t["initial"]["p_m"][0]
-    c, s = math.cos(h), math.sin(h)
-    half = (n - 1) * l * abs(c) + math.hypot(l * c, a * s)  # the extreme link CM plus its ellipse's reach
-    if not (x - half > 0 and x + half < width):
-        raise ScenarioError("initial.p_m", f"bad value {t['initial']['p_m']!r}: the straight body at "
-                            f"initial.heading_rad = {h:g} reaches x = {x - half:.4g} .. {x + half:.4g} m, outside the "
-                            f"channel 0 .. {width:g} m (channel.width_m)")
-
-
-def _validate_side_example(t: dict[str, Any]) -> None:
+def side_example_checks(t: dict[str, Any]) -> None:
     """The side examples' arrays hold finite numbers; the rest is checked by their parameter
     dataclasses when the scenario is built."""
     for key, v in t["initial"].items():
@@ -229,4 +217,4 @@ def _validate_side_example(t: dict[str, Any]) -> None:
 
 
 __all__ = ["ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX", "POSITION_MAX_M",
-           "SEED_MAX", "SUBSTEPS_MAX"]
+           "SEED_MAX", "SUBSTEPS_MAX", "side_example_checks", "snake_checks", "validate"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -9,6 +10,7 @@ import numpy as np
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.robots.double_pendulum.model import PendulumParams
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
+from snake_mj.scenarios.validation import side_example_checks
 
 if TYPE_CHECKING:
     from controllers import ControlContext
@@ -68,8 +70,25 @@ def _render_model(sc: Scenario) -> RenderModel:
     return (lambda model, prefix="": PendulumPose(model, params, prefix)), lambda: build_double_pendulum(params)
 
 
+DROPS = ("gait", "friction", "analytic", "perturb")
+"""The snake's tables of the common scenario tree (no gait, ground friction or perturbations; its
+own ``analytic`` table in :data:`DEFAULTS`)."""
+
+DEFAULTS: dict[str, Any] = {
+    # book §1.4.2: unit point masses on unit massless links, q(0) = [π/2, 0], VHC θ1 = sin(2θ2)/4
+    "duration_s": 10.0, "t_settle_s": 5.0,
+    "robot": {"kind": "double-pendulum", "mass_kg": 1.0, "link_length_m": 1.0, "gravity_mps2": 9.81,
+              "torque_limit_nm": math.inf},
+    "initial": {"theta_rad": [math.pi / 2, 0.0], "theta_dot_radps": [0.0, 0.0]},
+    "reference": {"vhc_amplitude_rad": 0.25},
+    "analytic": {"substeps": 1},
+}
+"""The double pendulum's changes to the common scenario tree: its robot, initial state, reference
+and analytic tables replace the snake's."""
+
 SPEC = register(RobotSpec(
     name="double-pendulum", params=pendulum_params, task=_task, plants={"analytic": _analytic, "mujoco": _mujoco},
-    context=_context, scene=_scene, render_model=_render_model,
+    context=_context, scene=_scene, render_model=_render_model, defaults=DEFAULTS, scene_style="pendulum",
+    drops=DROPS, validate=side_example_checks,
 ))
 """The double pendulum's spec (its two models already match: no cross-check assumptions to set)."""

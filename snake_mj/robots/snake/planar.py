@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.params import GroundFriction
@@ -16,6 +16,7 @@ from snake_mj.robots.snake.scenario import (
     snake_task,
 )
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
+from snake_mj.scenarios.validation import snake_checks
 
 if TYPE_CHECKING:
     from snake_mj.plant.base import Plant
@@ -67,9 +68,16 @@ def _match_mujoco(sc: Scenario) -> None:
     a["contact_s"] = 0.0 if r["contact"] == "point" else r["link_length_m"] / 2 - r["radius_m"]
 
 
+DEFAULTS: dict[str, Any] = {
+    "robot": {"kind": "planar", "n": 10, "mass_kg": 1.0, "link_length_m": 0.14, "inertia_kgm2": 0.0016,
+              "offset": "neck", "torque_limit_nm": 7.0, "contact": "point", "radius_m": 0.02},
+}
+"""The planar snake's changes to the common scenario tree (which is the planar snake's otherwise)."""
+
 SPEC = register(RobotSpec(
     name="planar", params=robot_params, task=_task, plants={"analytic": _analytic, "mujoco": _mujoco},
-    context=snake_context, scene=snake_scene, render_model=_render_model,
+    context=snake_context, scene=snake_scene, render_model=_render_model, defaults=DEFAULTS, scene_style="snake",
+    validate=snake_checks,
     # the stiffness rates of snake_mj.analytic.PlanarModel.stiffness_rate
     stiffness_keys=("friction.ct", "friction.cn", "friction.kappa", "analytic.eps_v", "robot.mass_kg",
                     "robot.inertia_kgm2", "analytic.contact_s", "control_dt_s"),

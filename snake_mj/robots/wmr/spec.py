@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -9,6 +10,7 @@ import numpy as np
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
 from snake_mj.robots.wmr.model import WMRParams
+from snake_mj.scenarios.validation import side_example_checks
 
 if TYPE_CHECKING:
     from controllers import ControlContext
@@ -70,8 +72,25 @@ def _render_model(sc: Scenario) -> RenderModel:
     return (lambda model, prefix="": WMRPose(model, params, prefix)), lambda: build_wmr(params, reference_path=path)
 
 
+DROPS = ("gait", "friction", "analytic", "perturb")
+"""The snake's tables of the common scenario tree (no gait, ground friction, analytic options or
+perturbations)."""
+
+DEFAULTS: dict[str, Any] = {
+    # book §5.2.6: F(0) = (0.1, 0.2), 20 s; the robot's dimensions are ours (snake_mj/robots/wmr/model.py)
+    "duration_s": 20.0, "t_settle_s": 5.0,
+    "robot": {"kind": "wmr", "wheel_radius_m": 0.03, "track_m": 0.15, "mass_kg": 1.0,
+              "max_wheel_speed_radps": math.inf, "wheel_kv_nms": 0.05, "wheel_torque_limit_nm": 0.2,
+              "wheel_friction": 1.0},
+    "initial": {"error_m": [0.1, 0.2], "heading_error_rad": 0.0},
+    "reference": {"trajectory": "circle"},
+}
+"""The wheeled robot's changes to the common scenario tree: its robot, initial state and
+reference tables replace the snake's."""
+
 SPEC = register(RobotSpec(
     name="wmr", params=wmr_params, task=_task, plants={"analytic": _analytic, "mujoco": _mujoco},
-    context=_context, scene=_scene, render_model=_render_model,
+    context=_context, scene=_scene, render_model=_render_model, defaults=DEFAULTS, scene_style="wheeled",
+    drops=DROPS, validate=side_example_checks,
 ))
 """The wheeled robot's spec (its two models already match: no cross-check assumptions to set)."""
