@@ -285,7 +285,7 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
             ax.set_yticks(y, [f"{_board_label(r['controller'])} ({r['success_rate']:.0%})" for r in rs])
             ax.set_xlim(0, 1)
             ax.set_title(f"{task} on {engine}", fontsize=9)
-        axes[-1, 0].set_xlabel("score [0, 1] (mean ± 95 % CI over seeds; success rate in brackets)")
+        axes[-1, 0].set_xlabel("score [0, 1]: mean ± 95 % CI over seeds\n(success rate in brackets)")
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
