@@ -13,7 +13,9 @@
 #
 # Settings (environment): SNAKE_MJ (the command, default .venv/bin/snake-mj), RESULTS_RUNS, JOBS
 # (parallel runs, default 2), RESULTS_OUT (default docs/results), TUNE_DIRS (tuning output folders),
-# EXECUTORS=0 (skip the executor throughput measurement).
+# EXECUTORS=0 (skip the executor throughput measurement), BENCH_MEMORY=1 (add the bench's --memory cases:
+# 300 s and 3000 s runs of C2 on both engines, at 0.4-1 s of CPU per simulated second about 1-2 h more,
+# longer than every other page together; without them the bench page has no memory rows).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,7 +30,8 @@ if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
   SPEED=(--duration 2)
   NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
 else
-  STUDY=(); BOARD=(); CROSS=(); BENCH=(--memory); MAIN=(--duration 60); SIDE=(); EXEC=()
+  STUDY=(); BOARD=(); CROSS=(); BENCH=(); MAIN=(--duration 60); SIDE=(); EXEC=()
+  if [ "${BENCH_MEMORY:-0}" = "1" ]; then BENCH=(--memory); fi
   SEEDS=(--seeds 10 --duration 60); SPEED=()
   NOTE=""
 fi
@@ -69,11 +72,15 @@ tune=()
 if [ -n "${TUNE_DIRS:-}" ]; then read -r -a tune <<< "$TUNE_DIRS"; else
   for d in runs/tune*/; do [ -d "$d" ] && tune+=("$d"); done
 fi
+# C8's speed map and the equilibria of its speed loop (chapter 6): its own page, copied in after the
+# report (which empties $OUT)
+allow 0 "$PY" scripts/channel_speed_map.py --out "$RUNS/ch6-speed-map" "${SPEED[@]}"
 took=$((SECONDS - start))
 cpus=$(nproc 2>/dev/null || echo "?")
-SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
+memory="without the bench's --memory cases (BENCH_MEMORY=1 adds them)"
+[ "${BENCH[*]:-}" = "--memory" ] && memory="with the bench's --memory cases"
+SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, $memory, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
 "${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" --summary "$SUMMARY" \
   ${NOTE:+--note "$NOTE"}
-# after the report (it empties $OUT): C8's speed map and the equilibria of its speed loop (chapter 6)
-allow 0 "$PY" scripts/channel_speed_map.py --out "$OUT/ch6-speed-map" "${SPEED[@]}"
+cp -r "$RUNS/ch6-speed-map" "$OUT/"
 echo "make_results: $SUMMARY Pages in $OUT" >&2
