@@ -13,9 +13,9 @@
 #
 # Settings (environment): SNAKE_MJ (the command, default .venv/bin/snake-mj), RESULTS_RUNS, JOBS
 # (parallel runs, default 2), RESULTS_OUT (default docs/results), TUNE_DIRS (tuning output folders),
-# EXECUTORS=0 (skip the executor throughput measurement), BENCH_MEMORY=1 (add the bench's --memory cases:
-# 300 s and 3000 s runs of C2 on both engines, at 0.4-1 s of CPU per simulated second about 1-2 h more,
-# longer than every other page together; without them the bench page has no memory rows).
+# EXECUTORS=0 (skip the executor throughput measurement), BENCH_MEMORY=0 (skip the bench's --memory cases:
+# 300 s and 3000 s runs of ch2-baseline on both engines, about 12 min at the bench's measured real-time
+# factors, 6.8 on MuJoCo and 14.9 on the analytic engine; without them the bench page has no memory rows).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,7 +31,7 @@ if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
   NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
 else
   STUDY=(); BOARD=(); CROSS=(); BENCH=(); MAIN=(--duration 60); SIDE=(); EXEC=()
-  if [ "${BENCH_MEMORY:-0}" = "1" ]; then BENCH=(--memory); fi
+  if [ "${BENCH_MEMORY:-1}" = "1" ]; then BENCH=(--memory); fi
   SEEDS=(--seeds 10 --duration 60); SPEED=()
   NOTE=""
 fi
@@ -77,7 +77,7 @@ fi
 allow 0 "$PY" scripts/channel_speed_map.py --out "$RUNS/ch6-speed-map" "${SPEED[@]}"
 took=$((SECONDS - start))
 cpus=$(nproc 2>/dev/null || echo "?")
-memory="without the bench's --memory cases (BENCH_MEMORY=1 adds them)"
+memory="without the bench's --memory cases (BENCH_MEMORY=0)"
 [ "${BENCH[*]:-}" = "--memory" ] && memory="with the bench's --memory cases"
 SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, $memory, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
 "${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" --summary "$SUMMARY" \
