@@ -265,9 +265,19 @@ def executors(src: Path, d: dict[str, Any], page: Page, prov: dict[str, Any] | N
              fmt(v["runs_per_min_median"] / base) if base and v.get("runs_per_min_median") else "–",
              fmt(v.get("executor_start_s_median"))] for k, v in summary.items()]
     page.add(*table(["executor and workers", "runs / min, median", "best", "× local, 1 worker", "start-up [s]"], rows))
-    extra = [[k, fmt(d.get(k))] for k in ("ray_task_round_trip_s", "driver_plan_s_per_run") if k in d]
-    if extra:
-        page.add(*table(["cost", "seconds"], extra))
+    one, folder = d.get("one_run") or {}, d.get("folder") or {}
+    costs = [  # what a cluster's throughput depends on (the script's docstring): (what, value, scale, unit)
+        ("a run's simulation, in one process", one.get("simulate_s"), 1.0, "s"),
+        ("writing its folder with its figures, in one process", one.get("write_run_s"), 1.0, "s"),
+        ("a run folder a Ray worker returns (a sweep's, without figures)", folder.get("bytes_per_run"), 1e-3, "kB"),
+        ("the driver writing one such folder", folder.get("driver_write_s"), 1e3, "ms"),
+        ("a Ray task's round trip (no-op tasks)", d.get("ray_task_round_trip_s"), 1e3, "ms"),
+        ("the driver's planning per run (resolve the scenario, hash the id)", d.get("driver_plan_s_per_run"), 1e3,
+         "ms"),
+    ]
+    rows = [[what, fmt(v * scale), unit] for what, v, scale, unit in costs if v is not None]
+    if rows:
+        page.add("## What a run costs", "", *table(["cost", "value", "unit"], rows))
 
 
 def tune(src: Path, d: dict[str, Any], page: Page) -> None:

@@ -263,3 +263,33 @@ def test_a_board_of_tuned_gains_gets_its_own_page(tmp_path: Path) -> None:
                                                                 "tasks": [{"name": "channel-v2"}]}, tmp_path, taken)
     assert one.slug == "leaderboard-tuned-channel-v2"
     assert one.title == "Leaderboard: book and tuned gains on channel-v2, seeds from 3"
+
+
+def test_executor_throughput_page_gives_the_per_run_costs(tmp_path: Path) -> None:
+    """scripts/bench_executors.py's bench.json (its layout: ``summary`` per configuration, the nested
+    ``one_run`` and ``folder`` costs): the throughput table against local with one worker, and every
+    per-run cost a cluster's throughput depends on, with its unit."""
+    d = {"scenario": "gait", "engine": "analytic", "duration_s": 2.0, "runs": 20, "cpus": 2,
+         "one_run": {"simulate_s": 0.21, "write_run_s": 1.96}, "driver_plan_s_per_run": 0.0025,
+         "folder": {"bytes_per_run": 105387, "files_per_run": 3, "npz_bytes": 96515, "driver_write_s": 0.00062},
+         "ray_task_round_trip_s": 0.00216,
+         "summary": {"local1": {"runs_per_min_best": 265.0, "runs_per_min_median": 240.0,
+                                "executor_start_s_median": 0.0},
+                     "ray2": {"runs_per_min_best": 178.0, "runs_per_min_median": 120.0,
+                              "executor_start_s_median": 5.5}},
+         "provenance": {"git_commit": "0123456789abcdef", "date": "2026-12-22T05:23:17+00:00", "cpu": "a CPU",
+                        "command": "python scripts/bench_executors.py"}}
+    (tmp_path / "ex").mkdir()
+    (tmp_path / "ex" / "bench.json").write_text(json.dumps(d))
+    out = tmp_path / "pages"
+    report.build([tmp_path / "ex"], out)
+    page = (out / "executors.md").read_text()
+    assert "| ray2 | 120 | 178 | 0.5 | 5.5 |" in page
+    assert "## What a run costs" in page
+    for what, value, unit in (("a run's simulation, in one process", "0.21", "s"),
+                              ("writing its folder with its figures, in one process", "1.96", "s"),
+                              ("a run folder a Ray worker returns (a sweep's, without figures)", "105", "kB"),
+                              ("the driver writing one such folder", "0.62", "ms"),
+                              ("a Ray task's round trip (no-op tasks)", "2.16", "ms"),
+                              ("the driver's planning per run (resolve the scenario, hash the id)", "2.5", "ms")):
+        assert f"| {what} | {value} | {unit} |" in page
