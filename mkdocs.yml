@@ -82,4 +82,3 @@ nav:
       - Using it: api.md
       - Reference: reference.md
   - Results: results/index.md
-  - Hand-typed results (README, to 42eb8f7): archive.md
