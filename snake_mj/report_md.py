@@ -34,7 +34,10 @@ def fmt(v: Any, digits: int = 3) -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             return str(v)
-        return f"{v:.{digits}g}" if v == 0 or 1e-3 <= abs(v) < 1e5 else f"{v:.{max(digits - 1, 1)}e}"
+        if not (v == 0 or 1e-3 <= abs(v) < 1e5):
+            return f"{v:.{max(digits - 1, 1)}e}"
+        g = f"{v:.{digits}g}"
+        return f"{v:.0f}" if "e" in g else g  # whole units, not g's "1.54e+03" from 10**digits up
     return str(v)
 
 

@@ -293,3 +293,14 @@ def test_executor_throughput_page_gives_the_per_run_costs(tmp_path: Path) -> Non
                               ("a Ray task's round trip (no-op tasks)", "2.16", "ms"),
                               ("the driver's planning per run (resolve the scenario, hash the id)", "2.5", "ms")):
         assert f"| {what} | {value} | {unit} |" in page
+
+
+def test_numbers_read_as_numbers() -> None:
+    """Three significant digits below 1000, whole units from 1000 to 1e5 (Python's ``g`` would give
+    1.54e+03 s for a board's wall time), exponents only outside."""
+    from snake_mj.report_md import fmt
+
+    assert [fmt(x) for x in (0.0, 0.0123, 1.234, 152.55, 999.4)] == ["0", "0.0123", "1.23", "153", "999"]
+    assert [fmt(x) for x in (999.6, 1537.1, 2049.6, 99999.0, -1537.1)] == ["1000", "1537", "2050", "99999", "-1537"]
+    assert [fmt(x) for x in (1.5e5, 2.16e-4)] == ["1.50e+05", "2.16e-04"]
+    assert fmt(1537) == "1537" and fmt(None) == "–" and fmt([1.0, 2049.6]) == "(1, 2050)"
