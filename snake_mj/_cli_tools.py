@@ -114,7 +114,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from snake_mj import bench
 
     out = Path(args.out or "runs/bench")
-    result = bench.run(quick=args.quick, out=out, memory=args.memory)
+    result = bench.run(quick=args.quick, out=out, memory=args.memory, repeats=args.repeats)
     print(bench.table(result))
     print(f"output: {out / 'bench.json'}, {out / 'scaling.png'}")
     return EXIT_OK
@@ -125,6 +125,8 @@ def _add_bench(sub) -> None:
                        "measured in the same run; scaling in n; peak memory")
     p.add_argument("--quick", action="store_true", help="a short set of short cases (CI)")
     p.add_argument("--memory", action="store_true", help="also 300 s and 3000 s runs on both engines (long)")
+    p.add_argument("--repeats", type=int, default=None,
+                   help="timed loops per case, the fastest kept (default 3, with --quick 1; memory cases once)")
     p.add_argument("--out", help="folder for bench.json, startup.json, scaling.png (default runs/bench)")
     p.set_defaults(func=cmd_bench)
 

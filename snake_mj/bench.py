@@ -4,7 +4,8 @@ Each case runs in its own (spawned) process, so that its peak resident memory is
 case (a scenario on one engine at one link count n):
 
 - ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
-  control step, after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
+  control step, the fastest of the case's ``repeats`` timed loops (``per_step_us_all``: each;
+  the floor likewise), after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
   the same run), so that no timed loop compiles: with an empty numba cache the first case of a
   run, and the first MuJoCo channel case, would otherwise time kernels' compilation;
 - ``compile_s``: the seconds of precompile's jobs in that warm-up (compiling the case's kernels
@@ -58,25 +59,35 @@ class Case:
     overrides: tuple[str, ...] = ()
     numpy_duration_s: float = 2.0
     """Duration of the numpy reference run (analytic engine; it is slow)."""
+    repeats: int = 1
+    """Timed closed loops (and floor replays) of the case; its cost is the fastest of them."""
     group: str = "main"
 
 
-def _cases(quick: bool, memory: bool) -> list[Case]:
+REPEATS = 3
+"""Timed loops per case in the full set. On this project's shared 2-core machine one timing per case
+moved a controller's ratio to its baseline by up to 2x between two bench runs of the same commit
+(C7 on MuJoCo 2.26 and 0.94, with the solver iterations equal to all digits); the fastest of
+three is the least disturbed, as timeit takes the minimum."""
+
+
+def _cases(quick: bool, memory: bool, repeats: int | None = None) -> list[Case]:
     d = 2.0 if quick else 10.0
     nd = 0.5 if quick else 2.0
-    out = [Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd)
+    r = repeats if repeats is not None else 1 if quick else REPEATS
+    out = [Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, repeats=r)
            for s in ("gait", "ch2-baseline", "ch6-channel") for e in ("mujoco", "analytic")]
     out.append(Case("ch2-baseline-analytic-coulomb", "ch2-baseline", "analytic", 10, d,
-                    ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
+                    ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5, repeats=r))
     for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc", "ch5-flat", "ch5-flat-arc", "ch6-channel-arc"):
         for e in ("mujoco", "analytic"):  # each controller's cost against C1's (C8's in the channel)
-            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers"))
+            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers", repeats=r))
     sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
     for s in ("gait", "ch2-baseline"):
         for e in ("mujoco", "analytic"):
             for n in sizes:
                 out.append(Case(f"scaling-{s}-{e}-n{n}", s, e, n, 0.5 if quick else 2.0, (f"robot.n={n}",),
-                                numpy_duration_s=0.1 if quick else 0.3, group="scaling"))
+                                numpy_duration_s=0.1 if quick else 0.3, group="scaling", repeats=r))
     if memory:
         for e in ("mujoco", "analytic"):
             for dur in (300.0, 3000.0):
@@ -127,10 +138,11 @@ class _Recording:
         plant.step = step
 
 
-def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
-    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant, and the
-    constraint solver's mean iteration count per physics step (a second, untimed replay: what
-    makes one run's physics costlier than another's on the same model)."""
+def _floor(sc: Any, engine: str, rec: _Recording, repeats: int = 1) -> tuple[list[float], float]:
+    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant
+    (``repeats`` timed replays, each), and the constraint solver's mean iteration count per
+    physics step (one more, untimed replay: what makes one run's physics costlier than another's
+    on the same model)."""
     import mujoco
 
     from snake_mj import build
@@ -171,9 +183,9 @@ def _floor(sc: Any, engine: str, rec: _Recording) -> tuple[float, float]:
         niter[0] += int(d.solver_niter[0])
         niter[1] += 1
 
-    floor = replay(mujoco.mj_step)
+    floors = [replay(mujoco.mj_step) for _ in range(max(repeats, 1))]
     replay(counted)
-    return floor, niter[0] / max(niter[1], 1)
+    return floors, niter[0] / max(niter[1], 1)
 
 
 def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
@@ -265,16 +277,27 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     from snake_mj.scenarios import load
 
     base = list(case.overrides)
-    res, rec = _loop(sc, case.engine, _records(case))
-    per = res.wall_time_s / max(res.steps, 1)
-    row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6,
+    # the same deterministic run each time: its fastest repeat is its least disturbed timing (only
+    # the fastest so far is kept, so that the peak memory is at most two runs')
+    pers: list[float] = []
+    for _ in range(max(case.repeats, 1)):
+        r, rc = _loop(sc, case.engine, _records(case))
+        pers.append(r.wall_time_s / max(r.steps, 1))
+        if pers[-1] == min(pers):
+            res, rec = r, rc
+        del r, rc
+    per = min(pers)
+    row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
+               per_step_us_all=[p * 1e6 for p in pers],
                controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
                ratio_to_numpy=None)
     if rec is not None:
-        floor, niter = _floor(sc, case.engine, rec)
-        row.update(floor_per_step_us=floor * 1e6, ratio_to_floor=per / floor, solver_iterations=niter)
+        floors, niter = _floor(sc, case.engine, rec, len(pers))
+        floor = min(floors)
+        row.update(floor_per_step_us=floor * 1e6, floor_per_step_us_all=[f * 1e6 for f in floors],
+                   ratio_to_floor=per / floor, solver_iterations=niter)
     elif case.engine == "analytic" and case.numpy_duration_s > 0:
         scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
         rn, _ = _loop(scn, case.engine, False)
@@ -313,10 +336,16 @@ def startup_times() -> dict[str, float]:
     return out
 
 
-def run(quick: bool = False, out: Path | None = None, memory: bool = False) -> dict[str, Any]:
+def run(quick: bool = False, out: Path | None = None, memory: bool = False,
+        repeats: int | None = None) -> dict[str, Any]:
     """Measure every case; write ``bench.json`` (one row per case), ``startup.json`` and the scaling
-    figure into ``out``. Returns {"rows": [...], "startup": {...}}."""
-    rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory)]
+    figure into ``out``. ``repeats``: timed loops per case (default :data:`REPEATS`, 1 with
+    ``quick``; the memory cases run once). Returns {"rows": [...], "startup": {...}}."""
+    if repeats is not None and repeats < 1:
+        from snake_mj.errors import ParameterError
+
+        raise ParameterError("repeats", repeats, "must be >= 1")
+    rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory, repeats)]
     add_ratio_to_baseline(rows)
     startup = startup_times()
     if out is not None:

@@ -215,6 +215,11 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     _stamp(page, prov)
     page.add("Only the ratios compare across machines; the rates are this machine's, under its load at the time.", "")
     page.add(*provenance_lines(prov))
+    reps = sorted({r["repeats"] for r in rows if r.get("repeats")})
+    if reps:
+        page.add(f"Each case's cost is the fastest of its {' or '.join(map(str, reps))} timed loops (and floor "
+                 "replays), the same deterministic run each time; `slowest / fastest` says how much the "
+                 "machine moved it.", "")
     main = [r for r in rows if r.get("group") == "main"]
     page.add("## Cost per control step", "", *table(
         ["case", "per step [µs]", "MuJoCo floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",
@@ -227,10 +232,10 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     if ctrl:
         page.add("## Each controller against C1 (C8 in the channel), same engine, same run", "", *table(
             ["case", "controller", "per step [µs]", "× baseline", "above the floor, × baseline", "own [µs]",
-             "solver iterations"],
+             "solver iterations", "slowest / fastest"],
             [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")),
               fmt(r.get("ratio_to_baseline")), fmt(r.get("excess_ratio_to_baseline")),
-              fmt(r.get("controller_us_per_step")), fmt(r.get("solver_iterations"))] for r in ctrl]))
+              fmt(r.get("controller_us_per_step")), fmt(r.get("solver_iterations")), _spread(r)] for r in ctrl]))
     from snake_mj.bench import scaling_ratios
 
     scal = scaling_ratios(rows)
@@ -249,6 +254,12 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     if startup:
         page.add("## Start-up (fresh process to the first control steps)", "",
                  *table(["numba cache", "seconds"], [[k, fmt(v)] for k, v in startup.items() if k != "provenance"]))
+
+
+def _spread(row: dict[str, Any]) -> str:
+    """The slowest over the fastest of a bench case's timed loops ("–" when it ran once)."""
+    times = row.get("per_step_us_all") or []
+    return fmt(max(times) / min(times)) if len(times) > 1 and min(times) > 0 else "–"
 
 
 def _bench_status(r: dict[str, Any]) -> dict[str, Any]:

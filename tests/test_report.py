@@ -82,7 +82,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from snake_mj.bench import Case, run_case
 
     (root / "bench").mkdir()
-    row = run_case(Case("ch2-baseline-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05))
+    row = run_case(Case("ch2-baseline-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05,
+                        repeats=2))
     (root / "bench" / "bench.json").write_text(json.dumps([row]))
     from snake_mj.provenance import record
 
@@ -140,6 +141,7 @@ def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
 
     bench = (out / "bench.md").read_text()
     assert "`ch2-baseline-analytic`" in bench and "× faster than numpy" in bench
+    assert "the fastest of its 2 timed loops" in bench
     assert "- **commit**: `not recorded`" not in bench  # from provenance.json beside bench.json
 
 
@@ -304,3 +306,23 @@ def test_numbers_read_as_numbers() -> None:
     assert [fmt(x) for x in (999.6, 1537.1, 2049.6, 99999.0, -1537.1)] == ["1000", "1537", "2050", "99999", "-1537"]
     assert [fmt(x) for x in (1.5e5, 2.16e-4)] == ["1.50e+05", "2.16e-04"]
     assert fmt(1537) == "1537" and fmt(None) == "–" and fmt([1.0, 2049.6]) == "(1, 2050)"
+
+
+def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_path: Path) -> None:
+    rows = [{"name": "ch2-baseline-mujoco", "group": "main", "engine": "mujoco", "controller": "baseline",
+             "baseline": "baseline", "per_step_us": 100.0, "per_step_us_all": [100.0, 120.0, 101.0], "repeats": 3,
+             "ratio_to_baseline": 1.0, "status": "completed"},
+            {"name": "ch2-smc-mujoco", "group": "controllers", "engine": "mujoco", "controller": "smc",
+             "per_step_us": 200.0, "per_step_us_all": [300.0, 200.0, 250.0], "repeats": 3,
+             "ratio_to_baseline": 2.0, "status": "completed"},
+            {"name": "ch2-asmc-mujoco", "group": "controllers", "engine": "mujoco", "controller": "asmc",
+             "per_step_us": 150.0, "ratio_to_baseline": 1.5, "status": "completed"}]  # a row from before repeats
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "bench.json").write_text(json.dumps(rows))
+    out = tmp_path / "pages"
+    report.build([tmp_path / "b"], out)
+    page = (out / "bench.md").read_text()
+    assert "the fastest of its 3 timed loops" in page and "| slowest / fastest |" in page
+    assert "| `ch2-baseline-mujoco` | baseline | 100 | 1 | – | – | – | 1.2 |" in page
+    assert "| `ch2-smc-mujoco` | smc | 200 | 2 | – | – | – | 1.5 |" in page
+    assert "| `ch2-asmc-mujoco` | asmc | 150 | 1.5 | – | – | – | – |" in page
