@@ -66,7 +66,7 @@ class Case:
 
 REPEATS = 3
 """Timed loops per case in the full set. On this project's shared 2-core machine one timing per case
-moved a controller's ratio to its baseline by up to 2x between two bench runs of the same commit
+moved a controller's ratio to its baseline by up to 2x between two bench runs of the same code
 (C7 on MuJoCo 2.26 and 0.94, with the solver iterations equal to all digits); the fastest of
 three is the least disturbed, as timeit takes the minimum."""
 
