@@ -215,11 +215,12 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     _stamp(page, prov)
     page.add("Only the ratios compare across machines; the rates are this machine's, under its load at the time.", "")
     page.add(*provenance_lines(prov))
-    reps = sorted({r["repeats"] for r in rows if r.get("repeats")})
+    reps = sorted({r["repeats"] for r in rows if (r.get("repeats") or 0) > 1})
     if reps:
-        page.add(f"Each case's cost is the fastest of its {' or '.join(map(str, reps))} timed loops (and floor "
+        once = sorted(r["name"] for r in rows if r.get("repeats") == 1)
+        page.add(f"A case's cost is the fastest of its {' or '.join(map(str, reps))} timed loops (and floor "
                  "replays), the same deterministic run each time; `slowest / fastest` says how much the "
-                 "machine moved it.", "")
+                 "machine moved it." + (f" Timed once: {', '.join(f'`{n}`' for n in once)}." if once else ""), "")
     main = [r for r in rows if r.get("group") == "main"]
     page.add("## Cost per control step", "", *table(
         ["case", "per step [µs]", "MuJoCo floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",

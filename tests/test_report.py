@@ -316,13 +316,16 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
              "per_step_us": 200.0, "per_step_us_all": [300.0, 200.0, 250.0], "repeats": 3,
              "ratio_to_baseline": 2.0, "status": "completed"},
             {"name": "ch2-asmc-mujoco", "group": "controllers", "engine": "mujoco", "controller": "asmc",
-             "per_step_us": 150.0, "ratio_to_baseline": 1.5, "status": "completed"}]  # a row from before repeats
+             "per_step_us": 150.0, "ratio_to_baseline": 1.5, "status": "completed"},  # a row from before repeats
+            {"name": "memory-ch2-baseline-mujoco-300s", "group": "memory", "engine": "mujoco", "per_step_us": 150.0,
+             "per_step_us_all": [150.0], "repeats": 1, "peak_rss_mb": 293.0, "status": "completed"}]
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "bench.json").write_text(json.dumps(rows))
     out = tmp_path / "pages"
     report.build([tmp_path / "b"], out)
     page = (out / "bench.md").read_text()
     assert "the fastest of its 3 timed loops" in page and "| slowest / fastest |" in page
+    assert "Timed once: `memory-ch2-baseline-mujoco-300s`." in page
     assert "| `ch2-baseline-mujoco` | baseline | 100 | 1 | – | – | – | 1.2 |" in page
     assert "| `ch2-smc-mujoco` | smc | 200 | 2 | – | – | – | 1.5 |" in page
     assert "| `ch2-asmc-mujoco` | asmc | 150 | 1.5 | – | – | – | – |" in page
