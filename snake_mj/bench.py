@@ -34,6 +34,7 @@ Rates are machine dependent; only ratios within one run compare across machines.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import multiprocessing as mp
 import os
@@ -74,21 +75,22 @@ three is the least disturbed, as timeit takes the minimum."""
 def _cases(quick: bool, memory: bool, repeats: int | None = None) -> list[Case]:
     d = 2.0 if quick else 10.0
     nd = 0.5 if quick else 2.0
-    r = repeats if repeats is not None else 1 if quick else REPEATS
-    out = [Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, repeats=r)
+    out = [Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd)
            for s in ("gait", "ch2-baseline", "ch6-channel") for e in ("mujoco", "analytic")]
     out.append(Case("ch2-baseline-analytic-coulomb", "ch2-baseline", "analytic", 10, d,
-                    ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5, repeats=r))
+                    ("analytic.friction_law=coulomb",), numpy_duration_s=0.2 if quick else 0.5))
     for s in ("ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc", "ch5-flat", "ch5-flat-arc", "ch6-channel-arc"):
         for e in ("mujoco", "analytic"):  # each controller's cost against C1's (C8's in the channel)
-            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers", repeats=r))
+            out.append(Case(f"{s}-{e}", s, e, 10, d, numpy_duration_s=nd, group="controllers"))
     sizes = (5, 10, 20) if quick else (5, 10, 20, 50, 100)
     for s in ("gait", "ch2-baseline"):
         for e in ("mujoco", "analytic"):
             for n in sizes:
                 out.append(Case(f"scaling-{s}-{e}-n{n}", s, e, n, 0.5 if quick else 2.0, (f"robot.n={n}",),
-                                numpy_duration_s=0.1 if quick else 0.3, group="scaling", repeats=r))
-    if memory:
+                                numpy_duration_s=0.1 if quick else 0.3, group="scaling"))
+    r = repeats if repeats is not None else 1 if quick else REPEATS
+    out = [dataclasses.replace(c, repeats=r) for c in out]
+    if memory:  # minutes-long runs for the peak memory: timed once
         for e in ("mujoco", "analytic"):
             for dur in (300.0, 3000.0):
                 out.append(Case(f"memory-ch2-baseline-{e}-{dur:g}s", "ch2-baseline", e, 10, dur,
@@ -281,11 +283,10 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     # the fastest so far is kept, so that the peak memory is at most two runs')
     pers: list[float] = []
     for _ in range(max(case.repeats, 1)):
-        r, rc = _loop(sc, case.engine, _records(case))
-        pers.append(r.wall_time_s / max(r.steps, 1))
+        result, recording = _loop(sc, case.engine, _records(case))
+        pers.append(result.wall_time_s / max(result.steps, 1))
         if pers[-1] == min(pers):
-            res, rec = r, rc
-        del r, rc
+            res, rec = result, recording
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
