@@ -20,7 +20,7 @@ for the coming period and advances internal states. A user's own controller is a
 module, run with ``[controller] kind = "package.module:ClassName"`` or ``"path/to/file.py:ClassName"``
 (see :func:`controllers.resolve` and the README).
 
-What ``snake-mj tune`` may change (:mod:`snake_mj.search_space`, :mod:`snake_mj.tune`), declared
+What ``snake-mj tune`` may change (:mod:`snake_mj.experiments.search_space`, :mod:`snake_mj.experiments.tune`), declared
 by the controller too:
 
 - ``tunable``: ``{key: Tunable(lo, hi, log)}`` of the ``Params`` keys a tuner may set;
@@ -46,9 +46,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from snake_mj.params import ChannelParams, GaitParams, RobotParams
-from snake_mj.protocol import ControlOutput, Measurement, Reference, Signal
-from snake_mj.search_space import Bound, Tunable
+from snake_mj.protocol import ControlContext, ControlOutput, Measurement, Reference, Signal
+from snake_mj.tunable import Bound, Tunable
 
 
 class ControllerWarning(UserWarning):
@@ -70,30 +69,6 @@ class ReferenceVector:
             a[0], a[1], a[2], a[3], a[4] = r.heading, r.heading_dot, r.speed, r.speed_dot, r.heading_ddot
             self._last = r
         return self.array
-
-
-@dataclass(frozen=True)
-class ControlContext:
-    """What a controller is told about the task at construction (never the plant's truth).
-
-    Attributes:
-        robot: link count, mass, length, inertia, offset option (the nominal robot).
-        gait: serpenoid amplitude and phase lag.
-        control_dt: control period Te (s).
-        channel: nominal channel parameters (channel controllers only).
-        kernels: implementation of the nominal-model terms, ``"numba"`` or ``"numpy"``
-            (:func:`snake_mj.analytic.kernels.kernels`).
-        model: the nominal parameters of a robot that is not a snake (robot and gait are then
-            None): :class:`snake_mj.robots.double_pendulum.model.PendulumParams`,
-            :class:`snake_mj.robots.wmr.model.WMRParams`.
-    """
-
-    robot: RobotParams | None
-    gait: GaitParams | None
-    control_dt: float
-    channel: ChannelParams | None = None
-    kernels: str = "numpy"
-    model: Any = None
 
 
 @dataclass
@@ -122,7 +97,7 @@ class Controller(ABC):
     robot_kinds: ClassVar[tuple[str, ...]] = ("planar",)
     kernel_family: ClassVar[str] = ""
     """Controllers that call the same compiled kernels name the same family ("": none shared);
-    ``snake-mj compile`` warms one family in one process (:mod:`snake_mj.precompile`)."""
+    ``snake-mj compile`` warms one family in one process (:mod:`snake_mj.parallel.precompile`)."""
     tunable: ClassVar[dict[str, Tunable]] = {}
     """The ``Params`` keys ``snake-mj tune`` may change, with bounds and scale (module docstring)."""
     stability_metrics: ClassVar[tuple[str, ...]] = ()

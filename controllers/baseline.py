@@ -12,33 +12,32 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from controllers.base import (
     COMPENSATOR_SIGNALS,
     F2_FORMS,
     Compensator,
     ControlContext,
     Controller,
-    ReferenceVector,
     require,
     require_signs,
 )
 from controllers.laws import (
+    EMPTY_LOADS,
     BodyShapeGains,
+    FusedC1,
     HeadingGains,
     VelocityGains,
-    body_shape_law,
-    head_angle_law,
+    c1_step,
+    f2_of,
     loop_bounds,
-    velocity_law,
 )
-from snake_mj.analytic import PlanarModel, Serpenoid, body_shape_torque
+from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
+from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement
-from snake_mj.search_space import gains
+from snake_mj.tunable import gains
 
 
 @dataclass(frozen=True)
@@ -95,90 +94,6 @@ class BaselineParams:
         return BodyShapeGains(self.KP, self.KD)
 
 
-def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: float, theta_n: float,
-          comp: Compensator) -> float:
-    """f2 = v̇_t (book eq. 1.37) in the chosen form (see the module docstring)."""
-    if form == "manifold" and terms.Psi4 is not None:
-        p_ddot = terms.Psi4 @ p_dot + terms.psi5 * theta_n_dot + terms.psi6 * comp.lam_dot + terms.psi7 * comp.phi0_dot
-        u = np.array([np.cos(theta_n), np.sin(theta_n)])
-        return float(theta_n_dot * terms.vn + u @ p_ddot)
-    return terms.f2
-
-
-def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains, dt: float, comp: Compensator,
-            terms: ConstraintTerms, ops, meas: Measurement, f2: float, *, torque=body_shape_torque) -> ControlOutput:
-    """One period of C1's three laws on evaluated constraint terms; advances ``comp``.
-
-    Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
-    """
-    ref = meas.reference
-    th_err = float(meas.theta[-1] - ref.heading)
-    th_err_dot = float(meas.theta_dot[-1] - ref.heading_dot)
-    vt_err = terms.vt - ref.speed
-    u_phi0 = head_angle_law(heading, comp, terms.psi3, th_err, th_err_dot)
-    u_lam = velocity_law(velocity, comp, vt_err, f2, ref.speed_dot)
-    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0, torque=torque)
-    signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
-                   phi0_dot=comp.phi0_dot, h=terms.h, psi3=terms.psi3)
-    comp.advance(u_lam, u_phi0, dt)
-    return ControlOutput(tau=tau, signals=signals)
-
-
-_EMPTY = np.empty(0)
-
-
-class FusedC1:
-    """A VHC controller's step through :func:`controllers._c1_kernel.c1_kernel` (``kernels =
-    "numba"``): C1 (ground friction of the nominal model), C8 (the channel's nominal loads passed
-    in) and, with ``mode = 1``, the sliding-mode law of C2/C3 (its switching gain η set by
-    :meth:`set_eta`)."""
-
-    mode = 0
-
-    def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
-        from controllers._c1_kernel import GAINS, c1_kernel, c1_params
-        from snake_mj.analytic import fast
-
-        self.kernel = c1_kernel
-        prep = fast.prepare(model)
-        gains = np.asarray(gains, dtype=float)
-        self.prm = c1_params(prep.coef[0], prep.coef[1], float(gait.alpha), float(gait.delta), float(dt), gains,
-                             model.ops.b, prep.cst)
-        self.gains = self.prm[GAINS]  # a view: the kernel reads the gains from prm
-        self.dt = dt
-        self._nj = model.n - 1
-        self._ref = ReferenceVector()  # the kernel's reference input
-        self._eta = float(self.gains[2])
-
-    def set_eta(self, eta: float) -> None:
-        """The sliding-mode switching gain η of this period (mode 1)."""
-        self.gains[2] = eta
-        self._eta = float(eta)
-
-    @classmethod
-    def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
-           dt: float) -> FusedC1:
-        return cls(model, gait, [heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
-                                 body.KP, body.KD], dt)
-
-    def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
-                 manifold_f2: bool) -> ControlOutput:
-        ref = self._ref.fill(meas.reference)
-        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
-        nj = self._nj
-        tau, h = np.empty(nj), np.empty(nj)
-        # the kernel also advances the compensator (Compensator.advance's operations)
-        u_lam, u_phi0, psi3, s1, s2, c.lam, c.lam_dot, c.phi0, c.phi0_dot = self.kernel(
-            meas.theta, meas.theta_dot, meas.p_dot, self.prm, lam, lam_dot, phi0, phi0_dot, ref, loads,
-            want_psi, manifold_f2, self.mode, tau, h)
-        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
-                   "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
-        if self.mode == 1:
-            signals["sigma"] = np.array((s1, s2))
-            signals["eta"] = self._eta
-        return ControlOutput(tau, signals)
-
-
 class BaselineController(Controller):
     """C1 (see the module docstring)."""
 
@@ -201,11 +116,14 @@ class BaselineController(Controller):
         self.comp = Compensator()
         self._gains = (p.heading, p.velocity, p.body)
         self.kernel_set = kernels(ctx.kernels)
-        self._fused = FusedC1.c1(self.model, self.gait, p.heading, p.velocity, p.body, ctx.control_dt) \
-            if self.kernel_set.name == "numba" else None
         self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
         self._manifold = p.f2_form == "manifold"
+        self._step = choose(ctx.kernels, lambda: self._bind_compiled(p, ctx.control_dt), lambda: self._step_reference)
         super().__init__(ctx, p)
+
+    def _bind_compiled(self, p: BaselineParams, dt: float):
+        self._fused = FusedC1.c1(self.model, self.gait, p.heading, p.velocity, p.body, dt)
+        return self._step_compiled
 
     def reset(self) -> None:
         self.comp = Compensator()
@@ -216,8 +134,14 @@ class BaselineController(Controller):
                                        c.lam, c.lam_dot, c.phi0, c.phi0_dot)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        if self._fused is not None:
-            return self._fused(meas, self.comp, _EMPTY, self._want_psi, self._manifold)
+        return self._step(meas)
+
+    def _step_compiled(self, meas: Measurement) -> ControlOutput:
+        """The three laws in one compiled call (:class:`controllers.laws.FusedC1`)."""
+        return self._fused(meas, self.comp, EMPTY_LOADS, self._want_psi, self._manifold)
+
+    def _step_reference(self, meas: Measurement) -> ControlOutput:
+        """The three laws of :mod:`controllers.laws` on the kernel set's nominal terms."""
         p, c = self.params, self.comp
         t = self.terms(meas)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)

@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, require, require_signs
-from controllers.baseline import FusedC1, c1_step
-from controllers.laws import BodyShapeGains, HeadingGains, VelocityGains, loop_bounds
+from controllers.laws import BodyShapeGains, FusedC1, HeadingGains, VelocityGains, c1_step, loop_bounds
 from snake_mj.analytic import ChannelModel, Serpenoid
 from snake_mj.analytic.kernels import kernels
+from snake_mj.backend import choose
 from snake_mj.params import ChannelParams
 from snake_mj.protocol import ControlOutput, Measurement
-from snake_mj.search_space import gains
+from snake_mj.tunable import gains
 
 
 @dataclass(frozen=True)
@@ -105,21 +105,30 @@ class ChannelBaselineController(Controller):
         super().__init__(ctx, params)
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
-        self._fused = None
-        if self.kernel_set.name == "numba":
-            from snake_mj.analytic.fast import ChannelLoads
+        self._step = choose(ctx.kernels, lambda: self._bind_compiled(ctx.control_dt), lambda: self._step_reference)
 
-            self._fused = FusedC1.c1(self.model, self.gait, *self._gains, ctx.control_dt)
-            self._loads = ChannelLoads(self.model)
+    def _bind_compiled(self, dt: float):
+        from snake_mj.analytic.fast import ChannelLoads
+
+        self._fused = FusedC1.c1(self.model, self.gait, *self._gains, dt)
+        self._loads = ChannelLoads(self.model)
+        return self._step_compiled
 
     def reset(self) -> None:
         self.comp = Compensator()
 
     def step(self, meas: Measurement) -> ControlOutput:
+        return self._step(meas)
+
+    def _step_compiled(self, meas: Measurement) -> ControlOutput:
+        """C1's laws in one compiled call on the compiled nominal wall loads; f_v = f2 of those
+        loads (the state form)."""
+        x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
+        return self._fused(meas, self.comp, self._loads(x), False, False)
+
+    def _step_reference(self, meas: Measurement) -> ControlOutput:
         c, m = self.comp, self.model
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
-        if self._fused is not None:  # f_v = f2 of the nominal loads (the state form)
-            return self._fused(meas, c, self._loads(x), False, False)
         loads = m.loads(x)  # F̂_x, F̂_y, τ̂_e − d̂ (damping folded into the moments)
         t = self.kernel_set.constraint_terms(m, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                              c.lam, c.lam_dot, c.phi0, c.phi0_dot, loads=loads)

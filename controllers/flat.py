@@ -53,15 +53,15 @@ from controllers.base import (
     require,
     require_signs,
 )
-from controllers.baseline import f2_of
 from controllers.channel_baseline import nominal_channel
-from controllers.laws import loop_bounds
+from controllers.laws import f2_of, loop_bounds
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
+from snake_mj.backend import choose
 from snake_mj.params import ChannelParams, GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
-from snake_mj.search_space import gains
+from snake_mj.tunable import gains
 
 _GAINS = ("Ka1", "Ka2", "Kn1", "Kn2", "Kn_plus_1", "Kv")
 _ARC_GAINS = ("eps_F", "delta", "eta0", "eta_bar1", "eta_bar2")
@@ -261,22 +261,29 @@ class FlatController(Controller):
         self.model = self._nominal_model(ctx, p)
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.kernel_set = kernels(ctx.kernels)
-        self._fused = None
-        if self.kernel_set.name == "numba":  # the whole step in one compiled call (controllers/_flat_kernel.py)
-            from controllers._flat_kernel import flat_kernel, flat_params
-            from snake_mj.analytic import fast
-
-            prep = fast.prepare(self.model)
-            channel = prep.kind == "channel"
-            g = lambda k: float(getattr(p, k, 0.0))  # noqa: E731 (C6 has no adaptation keys)
-            self._fused = flat_kernel
-            self._prm = flat_params([p.Ka1, p.Ka2, p.Kn1, p.Kn2, p.Kn_plus_1, p.Kv, g("eps_F"), g("delta"),
-                                     g("eta_bar1"), g("eta_bar2")], ctx.control_dt, prep.coef, self.gait.alpha,
-                                    self.gait.delta, self.robust, p.f2_form == "manifold",
-                                    prep.want_psi and not channel, self.model.ops.b, prep.cst)
-            self._comp_in, self._ref_in = np.zeros(5), ReferenceVector()
-            self._no_prev = np.zeros(ctx.robot.n + 1)
+        self._step = choose(ctx.kernels, lambda: self._bind_compiled(ctx, p), lambda: self._step_reference)
         super().__init__(ctx, p)
+
+    def _bind_compiled(self, ctx: ControlContext, p: FlatParams):
+        """The whole step in one compiled call (controllers/_flat_kernel.py)."""
+        from controllers._flat_kernel import flat_kernel, flat_params
+        from snake_mj.analytic import fast
+
+        prep = fast.prepare(self.model)
+        channel = prep.kind == "channel"
+        g = lambda k: float(getattr(p, k, 0.0))  # noqa: E731 (C6 has no adaptation keys)
+        self._fused = flat_kernel
+        self._prm = flat_params([p.Ka1, p.Ka2, p.Kn1, p.Kn2, p.Kn_plus_1, p.Kv, g("eps_F"), g("delta"),
+                                 g("eta_bar1"), g("eta_bar2")], ctx.control_dt, prep.coef, self.gait.alpha,
+                                self.gait.delta, self.robust, p.f2_form == "manifold",
+                                prep.want_psi and not channel, self.model.ops.b, prep.cst)
+        self._comp_in, self._ref_in = np.zeros(5), ReferenceVector()
+        self._no_prev = np.zeros(ctx.robot.n + 1)
+        self._bind_loads()
+        return self._step_compiled
+
+    def _bind_loads(self) -> None:
+        """The compiled nominal loads of the fused step (none here: the model's ground friction)."""
 
     @staticmethod
     def _nominal_model(ctx: ControlContext, p):
@@ -291,7 +298,7 @@ class FlatController(Controller):
         self.eta0 = float(getattr(self.params, "eta0", 0.0))
         self.F_prev: np.ndarray | None = None
 
-    def _step_fused(self, meas: Measurement) -> ControlOutput:
+    def _step_compiled(self, meas: Measurement) -> ControlOutput:
         c, comp = self.comp, self._comp_in
         ref = self._ref_in.fill(meas.reference)
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
@@ -319,8 +326,9 @@ class FlatController(Controller):
         return _EMPTY
 
     def step(self, meas: Measurement) -> ControlOutput:
-        if self._fused is not None:
-            return self._step_fused(meas)
+        return self._step(meas)
+
+    def _step_reference(self, meas: Measurement) -> ControlOutput:
         p, c, dt = self.params, self.comp, self.ctx.control_dt
         t = self._terms(meas, c)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)
@@ -373,17 +381,17 @@ class ChannelFlatARCController(FlatController):
     robot_kinds = ("channel",)
     robust = True
     tunable = gains(*_GAINS, *_ARC_GAINS)
-    _loads = None  # the compiled nominal wall loads, bound on the first fused step
 
     @staticmethod
     def _nominal_model(ctx: ControlContext, p):
         return ChannelModel(ctx.robot, nominal_channel(ctx.channel or ChannelParams(), p))
 
-    def _loads_vector(self, meas: Measurement) -> np.ndarray:
-        if self._loads is None:
-            from snake_mj.analytic.fast import ChannelLoads
+    def _bind_loads(self) -> None:
+        from snake_mj.analytic.fast import ChannelLoads
 
-            self._loads = ChannelLoads(self.model)
+        self._loads = ChannelLoads(self.model)  # the compiled nominal wall loads
+
+    def _loads_vector(self, meas: Measurement) -> np.ndarray:
         return self._loads(np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:

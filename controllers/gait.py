@@ -27,7 +27,7 @@ from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
-from snake_mj.search_space import Bound, gains
+from snake_mj.tunable import Bound, gains
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import Compensator, require
-from snake_mj.analytic.constraint import ConstraintTerms, body_shape_torque
+from controllers.base import Compensator, ReferenceVector, require
+from snake_mj.analytic.constraint import ConstraintTerms, Serpenoid, body_shape_torque
 from snake_mj.analytic.operators import Operators
-from snake_mj.search_space import Bound, sampled_data_bound
+from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.tunable import Bound, sampled_data_bound
 
 
 @dataclass(frozen=True)
@@ -80,5 +81,90 @@ def loop_bounds(control_dt: float, *keys: str) -> dict[str, Bound]:
     return sampled_data_bound(control_dt, *keys, what=" (held input over Te)")
 
 
-__all__ = ["BodyShapeGains", "HeadingGains", "VelocityGains", "body_shape_law", "head_angle_law", "loop_bounds",
-           "velocity_law"]
+def f2_of(terms: ConstraintTerms, form: str, p_dot: np.ndarray, theta_n_dot: float, theta_n: float,
+          comp: Compensator) -> float:
+    """f2 = v̇_t (book eq. 1.37) in the chosen form (see the module docstring)."""
+    if form == "manifold" and terms.Psi4 is not None:
+        p_ddot = terms.Psi4 @ p_dot + terms.psi5 * theta_n_dot + terms.psi6 * comp.lam_dot + terms.psi7 * comp.phi0_dot
+        u = np.array([np.cos(theta_n), np.sin(theta_n)])
+        return float(theta_n_dot * terms.vn + u @ p_ddot)
+    return terms.f2
+
+
+def c1_step(heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains, dt: float, comp: Compensator,
+            terms: ConstraintTerms, ops, meas: Measurement, f2: float, *, torque=body_shape_torque) -> ControlOutput:
+    """One period of C1's three laws on evaluated constraint terms; advances ``comp``.
+
+    Shared by C1 and C8 (which differ only in the nominal loads inside ``terms`` and in f2).
+    """
+    ref = meas.reference
+    th_err = float(meas.theta[-1] - ref.heading)
+    th_err_dot = float(meas.theta_dot[-1] - ref.heading_dot)
+    vt_err = terms.vt - ref.speed
+    u_phi0 = head_angle_law(heading, comp, terms.psi3, th_err, th_err_dot)
+    u_lam = velocity_law(velocity, comp, vt_err, f2, ref.speed_dot)
+    tau = body_shape_law(body, terms, ops, comp, u_lam, u_phi0, torque=torque)
+    signals = dict(u_lam=u_lam, u_phi0=u_phi0, lam=comp.lam, lam_dot=comp.lam_dot, phi0=comp.phi0,
+                   phi0_dot=comp.phi0_dot, h=terms.h, psi3=terms.psi3)
+    comp.advance(u_lam, u_phi0, dt)
+    return ControlOutput(tau=tau, signals=signals)
+
+
+EMPTY_LOADS = np.empty(0)
+"""The nominal loads :class:`FusedC1` takes when its model computes its own (C1, C2, C3; C8 passes the channel's)."""
+
+
+class FusedC1:
+    """A VHC controller's step through :func:`controllers._c1_kernel.c1_kernel` (``kernels =
+    "numba"``): C1 (ground friction of the nominal model), C8 (the channel's nominal loads passed
+    in) and, with ``mode = 1``, the sliding-mode law of C2/C3 (its switching gain η set by
+    :meth:`set_eta`)."""
+
+    mode = 0
+
+    def __init__(self, model, gait: Serpenoid, gains: np.ndarray, dt: float) -> None:
+        from controllers._c1_kernel import GAINS, c1_kernel, c1_params
+        from snake_mj.analytic import fast
+
+        self.kernel = c1_kernel
+        prep = fast.prepare(model)
+        gains = np.asarray(gains, dtype=float)
+        self.prm = c1_params(prep.coef[0], prep.coef[1], float(gait.alpha), float(gait.delta), float(dt), gains,
+                             model.ops.b, prep.cst)
+        self.gains = self.prm[GAINS]  # a view: the kernel reads the gains from prm
+        self.dt = dt
+        self._nj = model.n - 1
+        self._ref = ReferenceVector()  # the kernel's reference input
+        self._eta = float(self.gains[2])
+
+    def set_eta(self, eta: float) -> None:
+        """The sliding-mode switching gain η of this period (mode 1)."""
+        self.gains[2] = eta
+        self._eta = float(eta)
+
+    @classmethod
+    def c1(cls, model, gait: Serpenoid, heading: HeadingGains, velocity: VelocityGains, body: BodyShapeGains,
+           dt: float) -> FusedC1:
+        return cls(model, gait, [heading.eps, heading.kn, heading.k1, heading.k2, velocity.Kz, velocity.Klam,
+                                 body.KP, body.KD], dt)
+
+    def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
+                 manifold_f2: bool) -> ControlOutput:
+        ref = self._ref.fill(meas.reference)
+        lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+        nj = self._nj
+        tau, h = np.empty(nj), np.empty(nj)
+        # the kernel also advances the compensator (Compensator.advance's operations)
+        u_lam, u_phi0, psi3, s1, s2, c.lam, c.lam_dot, c.phi0, c.phi0_dot = self.kernel(
+            meas.theta, meas.theta_dot, meas.p_dot, self.prm, lam, lam_dot, phi0, phi0_dot, ref, loads,
+            want_psi, manifold_f2, self.mode, tau, h)
+        signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
+                   "phi0_dot": phi0_dot, "h": h, "psi3": psi3}
+        if self.mode == 1:
+            signals["sigma"] = np.array((s1, s2))
+            signals["eta"] = self._eta
+        return ControlOutput(tau, signals)
+
+
+__all__ = ["EMPTY_LOADS", "BodyShapeGains", "FusedC1", "HeadingGains", "VelocityGains", "body_shape_law", "c1_step",
+           "f2_of", "head_angle_law", "loop_bounds", "velocity_law"]

@@ -36,14 +36,14 @@ from controllers.base import (
     require,
     require_signs,
 )
-from controllers.baseline import f2_of
-from controllers.laws import BodyShapeGains, body_shape_law, loop_bounds
+from controllers.laws import EMPTY_LOADS, BodyShapeGains, FusedC1, body_shape_law, f2_of, loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
+from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
-from snake_mj.search_space import gains
+from snake_mj.tunable import gains
 
 
 @dataclass(frozen=True)
@@ -146,9 +146,6 @@ SMC_SIGNALS = COMPENSATOR_SIGNALS + (
 )
 
 
-_EMPTY = np.empty(0)
-
-
 class SMCController(Controller):
     """C2 (see the module docstring)."""
 
@@ -170,15 +167,14 @@ class SMCController(Controller):
         self.kernel_set = kernels(ctx.kernels)
         self.body = BodyShapeGains(p.KP, p.KD)
         self.comp = Compensator()
-        self._fused = None
-        if self.kernel_set.name == "numba":
-            from controllers.baseline import FusedC1
-
-            self._fused = FusedC1(self.model, self.gait, [p.Kn, p.Kv, 0.0, p.boundary_layer, 0.0, 0.0, p.KP, p.KD],
-                                  ctx.control_dt)
-            self._fused.mode = 1
         self._manifold = p.f2_form == "manifold"
+        self._step = choose(ctx.kernels, lambda: self._bind_compiled(p, ctx.control_dt), lambda: self._step_reference)
         super().__init__(ctx, p)
+
+    def _bind_compiled(self, p: SMCParams, dt: float):
+        self._fused = FusedC1(self.model, self.gait, [p.Kn, p.Kv, 0.0, p.boundary_layer, 0.0, 0.0, p.KP, p.KD], dt)
+        self._fused.mode = 1
+        return self._step_compiled
 
     def reset(self) -> None:
         self.comp = Compensator()
@@ -188,12 +184,17 @@ class SMCController(Controller):
         return self.params.eta  # type: ignore[attr-defined]
 
     def step(self, meas: Measurement) -> ControlOutput:
+        return self._step(meas)
+
+    def _step_compiled(self, meas: Measurement) -> ControlOutput:
+        """The same laws in one compiled call (:class:`controllers.laws.FusedC1`, its sliding-mode form)."""
+        self._fused.set_eta(self.gain())
+        out = self._fused(meas, self.comp, EMPTY_LOADS, True, self._manifold)
+        self.after_step(out.signals["sigma"])
+        return out
+
+    def _step_reference(self, meas: Measurement) -> ControlOutput:
         p, c = self.params, self.comp
-        if self._fused is not None:  # the same laws in one compiled call
-            self._fused.set_eta(self.gain())
-            out = self._fused(meas, c, _EMPTY, True, self._manifold)
-            self.after_step(out.signals["sigma"])
-            return out
         t = self.kernel_set.constraint_terms(self.model, self.gait, meas.theta, meas.theta_dot, meas.p_dot,
                                     c.lam, c.lam_dot, c.phi0, c.phi0_dot)
         f2 = f2_of(t, p.f2_form, meas.p_dot, float(meas.theta_dot[-1]), float(meas.theta[-1]), c)

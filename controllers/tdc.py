@@ -62,9 +62,10 @@ from controllers.laws import loop_bounds
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.fast import prepare
 from snake_mj.analytic.kernels import kernels
+from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
-from snake_mj.search_space import Bound, gains
+from snake_mj.tunable import Bound, gains
 
 BOOK_G1 = ((0.0, 0.6), (-0.6, 0.2))
 """ḡ1 of book eq. 3.29 (neck offset)."""
@@ -269,14 +270,16 @@ class TDCController(Controller):
         self._b = np.array(self.model.ops.b, dtype=float)
         self._ref, self._comp = ReferenceVector(), np.zeros(4)
         self._zero_tau = np.zeros(n - 1)
-        if self.kernel_set.name == "numba":  # the step's strategy, chosen once: the whole step compiled
-            self._cst = prepare(self.model).cst
-            self._loads_vec = np.zeros(3 * n)
-            self._kernel_prm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, ctx.control_dt, self._b)
-            self._core = self._core_compiled
-        else:  # the nominal terms of the kernel set, then tdc_core as numpy
-            self._core = self._core_reference
+        # the step's strategy, chosen once: the whole step compiled, or the nominal terms of the kernel
+        # set and then tdc_core as numpy
+        self._core = choose(ctx.kernels, lambda: self._bind_compiled(n, ctx.control_dt), lambda: self._core_reference)
         super().__init__(ctx, p)
+
+    def _bind_compiled(self, n: int, dt: float):
+        self._cst = prepare(self.model).cst
+        self._loads_vec = np.zeros(3 * n)
+        self._kernel_prm = tk.kernel_params(self._prm, self.gait.alpha, self.gait.delta, dt, self._b)
+        return self._core_compiled
 
     def reset(self) -> None:
         n = self.ctx.robot.n

@@ -28,7 +28,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from snake_mj import api, executor, sweep  # noqa: E402
+from snake_mj import api
+from snake_mj.experiments import sweep  # noqa: E402
+from snake_mj.parallel import executor
 from snake_mj.scenarios import load  # noqa: E402
 
 SCENARIO, ENGINE, DURATION = "gait", "analytic", 2.0
@@ -127,7 +129,7 @@ def main() -> int:
         summary[f"{kind}{w}"] = {"runs_per_min_best": max(xs), "runs_per_min_median": statistics.median(xs),
                                  "all": xs, "executor_start_s_median": statistics.median(st)}
     result["summary"] = summary
-    from snake_mj.provenance import record
+    from snake_mj.outputs.provenance import record
 
     result["provenance"] = record()
     (out / "bench.json").write_text(json.dumps(result, indent=2))

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from snake_mj import build
-from snake_mj.provenance import record
+from snake_mj.outputs.provenance import record
 from snake_mj.runner import run_loop
 from snake_mj.scenarios import ENGINES, load
 
@@ -34,7 +34,8 @@ LOOP_OMEGAS = (-3.0, -8.0, -11.0, -13.0)
 
 def _run(engine: str, omega: float, duration: float, held: bool) -> dict:
     sc = load("ch6-channel", [f"duration_s={duration}"])
-    ctrl = build.make_controller(sc)
+    run = build.assemble(sc, engine)
+    ctrl = run.controller
     if held:  # λ̇ stays at its initial value: the velocity loop's k_z and k_λ are zero
         ctrl._fused.gains[4:6] = 0.0
     reset = ctrl.reset
@@ -44,8 +45,7 @@ def _run(engine: str, omega: float, duration: float, held: bool) -> dict:
         c.comp.lam_dot = w
 
     ctrl.reset = start_at
-    res = run_loop(build.make_plant(sc, engine), ctrl, build.make_task(sc), build.run_config(sc), None,
-                   build.run_info(sc, engine))
+    res = run_loop(run)
     ts = res.timeseries
     half = ts["t"] >= ts["t"][-1] / 2
     return {
@@ -76,7 +76,7 @@ def main() -> None:
         rows += [_run(e, w, 2 * args.duration, False) for w in LOOP_OMEGAS]
     doc = {"v_ref_mps": v_ref, "k_lam": k_lam, "duration_s": args.duration, "rows": rows, "provenance": record()}
     (out / "speed_map.json").write_text(json.dumps(doc, indent=2))
-    from snake_mj.figures import speed_map_figure
+    from snake_mj.outputs.figures import speed_map_figure
 
     speed_map_figure(doc, out / "speed_map.png")
     lines = [

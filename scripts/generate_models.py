@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Regenerate the MJCF files shipped in ``models/`` from the builders (the snakes at n = 10 from
-:mod:`snake_mj.mjcf_builder`, the side examples from :mod:`snake_mj.robots`).
+:mod:`snake_mj.robots.snake.mjcf`, the side examples from :mod:`snake_mj.robots`).
 
 Usage: ``python scripts/generate_models.py [--check]``. With ``--check`` nothing is written and
 the exit status is 1 if a file differs from the builder's output.
@@ -13,8 +13,9 @@ import sys
 from pathlib import Path
 
 import snake_mj  # noqa: F401  (sets MUJOCO_GL before dm_control is imported)
-from snake_mj.mjcf_builder import build_channel, build_planar, to_xml
+from snake_mj.mjcf import to_xml
 from snake_mj.robots.double_pendulum.mujoco import build_double_pendulum
+from snake_mj.robots.snake.mjcf import build_channel, build_planar
 from snake_mj.robots.wmr.mujoco import build_wmr
 
 MODELS = Path(__file__).resolve().parent.parent / "models"

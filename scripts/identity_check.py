@@ -45,7 +45,8 @@ def _hash_value(v: object) -> str:
 
 def hashes(scenario: str, engine: str, kernels: str, duration_s: float) -> dict[str, object]:
     """The hashes of one short run: ``{"ts": {name: sha}, "metrics": {key: sha}, "status": ...}``."""
-    from snake_mj import api, metrics
+    from snake_mj import api
+    from snake_mj.outputs import metrics
     from snake_mj.scenarios import load
 
     sc = load(scenario, [f"duration_s={duration_s!r}", f'kernels="{kernels}"'])

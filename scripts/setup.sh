@@ -30,6 +30,6 @@ fi
 .venv/bin/python -m pip install -q -c scripts/constraints.txt --upgrade pip
 .venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym,tune,docs]'
 # numba compiles each kernel on its first call; compile those of the whole catalogue now, one kernel
-# family per process (snake_mj/precompile.py: about 21 s on 2 cores against 37 s in one process), so
+# family per process (snake_mj/parallel/precompile.py: about 21 s on 2 cores against 37 s in one process), so
 # that the first run starts from a filled cache (about 1 s to the first control step)
 .venv/bin/snake-mj compile --quiet

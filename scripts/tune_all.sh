@@ -59,7 +59,7 @@ for engine in $ENGINES; do
 done
 
 # book and best score on the tuning seeds, and which gains moved, per study
-"${PYTHON:-.venv/bin/python}" -m snake_mj.tune_output "$OUT"/tune-* | tee "$OUT/gains.md"
+"${PYTHON:-.venv/bin/python}" -m snake_mj.experiments.tune_output "$OUT"/tune-* | tee "$OUT/gains.md"
 
 if [ "$BOARD" = "1" ]; then
   # held out: seeds 0..BOARD_SEEDS-1, none of them a tuning seed; book and tuned rows side by side

@@ -3,7 +3,7 @@
 Runs are headless: unless the user set ``MUJOCO_GL`` themselves, snake_mj sets it to ``egl``
 (NVIDIA's EGL on GPU machines, Mesa's software EGL elsewhere). If no EGL library can be loaded,
 importing MuJoCo with ``MUJOCO_GL=egl`` would fail for everything, rendering or not, so the
-backend is then set to ``disable`` and :mod:`snake_mj.render` reports which packages provide EGL.
+backend is then set to ``disable`` and :mod:`snake_mj.outputs.render` reports which packages provide EGL.
 """
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
-"""Run a scenario end to end: build, loop, sinks (used by the CLI, the tests and the studies).
+"""Run a scenario end to end: assemble, loop, sinks (used by the CLI, the tests and the studies).
 
-scenario → :mod:`snake_mj.build` (task, plant, controller, config) → :func:`snake_mj.runner.run_loop`
-→ :mod:`snake_mj.runfolder` (metrics, time series, figures, rrd) and, on request, the video
-(:mod:`snake_mj.render`). :func:`run` is the stable entry point (``snake_mj.run``); the others
-are the steps it composes.
+scenario (:func:`snake_mj.scenarios.load`, with the gains choice of :mod:`snake_mj.scenarios.gains`)
+→ :func:`snake_mj.build.assemble` → :func:`snake_mj.runner.run_loop` →
+:mod:`snake_mj.outputs.runfolder` (metrics, time series, figures, rrd) and, on request, the video
+(:mod:`snake_mj.outputs.render`). :func:`run` is the stable entry point (``snake_mj.run``, and the
+``snake-mj run`` command calls it); :func:`simulate` and :func:`write_run` are the steps it
+composes, for the studies that write their runs themselves.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from snake_mj import build
 from snake_mj.runner import RunResult, run_loop
-from snake_mj.scenarios import Scenario
+from snake_mj.scenario import Scenario
 
 
 @dataclass
@@ -37,12 +39,9 @@ def default_out_dir(sc: Scenario, engine: str) -> Path:
 
 def simulate(sc: Scenario, engine: str, duration_s: float | None = None,
              progress: Callable[[int], None] | None = None) -> RunResult:
-    """Build task, plant and controller from the scenario and run the loop."""
-    plant = build.make_plant(sc, engine)
-    controller = build.make_controller(sc)
-    task = build.make_task(sc)
-    return run_loop(plant, controller, task, build.run_config(sc, duration_s), progress, build.run_info(sc, engine),
-                    build.make_perturbation(sc))
+    """Assemble the scenario's run on ``engine`` and run the loop (``progress``: see
+    :func:`snake_mj.runner.run_loop`)."""
+    return run_loop(build.assemble(sc, engine, duration_s), progress)
 
 
 def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = False,
@@ -51,13 +50,13 @@ def write_run(res: RunResult, out_dir: Path, rrd: bool = True, video: bool = Fal
     ``figures`` False skips ``figures/*.png`` (bulk runs; ``snake-mj figures`` renders them later)."""
     vid = None
     if video:
-        from snake_mj import render
+        from snake_mj.outputs import render
 
         if scenario is None:
             raise ValueError("write_run(video=True) needs the scenario to pose the model")
         vid = render.render_timeseries(scenario, res.timeseries, out_dir / "video.mp4",
                                        label=f"{scenario.name} ({res.engine})")
-    from snake_mj import runfolder
+    from snake_mj.outputs import runfolder
 
     m = runfolder.write_run(res, out_dir, rrd=rrd, video=vid, figures=figures)
     return RunOutput(out_dir, m, res)
@@ -69,13 +68,14 @@ class Run:
 
     Attributes:
         folder: the run folder it was written to (``metrics.json``, ``timeseries.npz``, figures,
-            ``run.rrd``, ``video.mp4``); read it back with ``snake_mj.runfolder.read_run``.
+            ``run.rrd``, ``video.mp4``); read it back with ``snake_mj.outputs.runfolder.read_run``.
         metrics: the run's ``metrics.json`` as a dict (``status``, ``reason``, the task's metrics,
             ``provenance``, ...; ``None`` for values that are not finite or do not apply).
         timeseries: the logged series, every 10 ms (``t``, ``theta``, ``p``, ``tau``, the task's
             and the controller's signals), as in ``timeseries.npz``.
         scenario: the scenario's name.
         engine: ``"mujoco"`` or ``"analytic"``.
+        result: the loop's result (steps, wall time, totals), as written.
     """
 
     folder: Path
@@ -83,6 +83,7 @@ class Run:
     timeseries: dict[str, np.ndarray]
     scenario: str
     engine: str
+    result: RunResult | None = None
 
     @property
     def status(self) -> str:
@@ -106,9 +107,29 @@ def _override_items(overrides: Mapping[str, Any] | Sequence[str]) -> list[str]:
     return list(overrides)
 
 
+def _progress_bar(total_steps: int):
+    """A tqdm bar on stderr over the control steps, and its update function (None, None when
+    stderr is not a terminal)."""
+    import sys
+
+    if not sys.stderr.isatty():
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total_steps, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True)
+    last = [0]
+
+    def update(k: int) -> None:
+        bar.update(k - last[0])
+        last[0] = k
+
+    return update, bar
+
+
 def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None = None,
         overrides: Mapping[str, Any] | Sequence[str] = (), seed: int | None = None,
-        out: str | Path | None = None, rrd: bool = True, video: bool = False) -> Run:
+        out: str | Path | None = None, rrd: bool = True, video: bool = False, gains: str = "book",
+        task: str | None = None, progress: bool = False) -> Run:
     """Run a scenario and write its run folder: ``snake-mj run`` as a function.
 
     Args:
@@ -121,7 +142,12 @@ def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None =
         seed: the scenario's ``seed`` (random friction schedules, perturbations).
         out: the run folder (default ``runs/<scenario>-<engine>-<UTC stamp>/``).
         rrd: write ``run.rrd`` (the rerun recording).
-        video: also render ``video.mp4`` off-screen (needs EGL, see ``snake_mj.render``).
+        video: also render ``video.mp4`` off-screen (needs EGL, see ``snake_mj.outputs.render``).
+        gains: the controller's gains: ``"book"`` (the scenario's, default), ``"tuned"`` (the shipped
+            tuned gains of ``task``) or the path of a gains file (:mod:`snake_mj.scenarios.gains`);
+            ``overrides`` of ``controller.*`` keys still win over them.
+        task: with ``gains="tuned"``: the benchmark task whose tuned gains to use.
+        progress: show a progress bar on stderr (when it is a terminal).
 
     Returns:
         The run, with its folder, metrics and time series. A run that diverged or whose
@@ -129,7 +155,7 @@ def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None =
             partial outputs written.
 
     Raises:
-        ScenarioError: an unknown scenario, key, value or engine (before anything runs).
+        ScenarioError: an unknown scenario, key, value, engine or gains choice (before anything runs).
         RenderUnavailable: ``video=True`` without an off-screen OpenGL backend.
     """
     from snake_mj.scenarios import load
@@ -139,12 +165,27 @@ def run(scenario: str | Path, engine: str = "mujoco", duration_s: float | None =
         items.append(f"seed={int(seed)}")
     if duration_s is not None:
         items.append(f"duration_s={float(duration_s)!r}")
+    if gains != "book" or task:
+        from snake_mj.errors import ScenarioError
+        from snake_mj.scenarios.gains import choice
+
+        if task and gains != "tuned":
+            raise ScenarioError(f"--task {task}", "only with --gains tuned (it names whose tuned gains to use)")
+        # the gains before the other overrides, so that an explicit controller.* override still wins
+        items = choice(gains, task, load(str(scenario), items).controller_kind, engine)[1] + items
     sc = load(str(scenario), items)
     if video:  # fail before simulating, not after
-        from snake_mj.render import check_backend
+        from snake_mj.outputs.render import check_backend
 
         check_backend()
     folder = Path(out) if out is not None else default_out_dir(sc, engine)
-    res = simulate(sc, engine)
+    assembly = build.assemble(sc, engine)
+    update, bar = _progress_bar(int(round(assembly.config.duration_s / assembly.config.control_dt_s))) \
+        if progress else (None, None)
+    try:
+        res = run_loop(assembly, update)
+    finally:
+        if bar is not None:
+            bar.close()
     written = write_run(res, folder, rrd=rrd, video=video, scenario=sc)
-    return Run(folder, written.metrics, res.timeseries, sc.name, engine)
+    return Run(folder, written.metrics, res.timeseries, sc.name, engine, res)

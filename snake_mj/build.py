@@ -1,11 +1,16 @@
-"""Scenario (data) → task, plant, controller, run configuration and scene description.
+"""Scenario (data) → one :class:`Assembly` of a run: plant, controller, task, run settings, labels
+and perturbation.
 
 With the robots' specs (:mod:`snake_mj.robots.spec`), the only module that reads scenario keys:
 everything downstream sees typed parameters, a :class:`snake_mj.task.Task`, a
 :class:`snake_mj.runner.RunConfig` and a scene dict. Errors name the scenario key (exit 2 on the
 command line). The robot kind's task, plants, controller context, scene and video model come
-from its :class:`snake_mj.robots.spec.RobotSpec`, looked up by ``robot.kind``: this module
-names no robot kind.
+from its :class:`snake_mj.robots.spec.RobotSpec`, looked up by ``robot.kind`` once per call
+(:func:`assemble` makes the whole run from one lookup): this module names no robot kind.
+
+Every run is assembled here, by :func:`assemble`, and run by :func:`snake_mj.runner.run_loop`; the
+single-part builders (:func:`make_plant`, :func:`make_controller`, ...) are for the tests and the
+tools that need one part.
 """
 
 from __future__ import annotations
@@ -15,14 +20,25 @@ import warnings
 from dataclasses import fields
 from typing import Any
 
-from controllers import ControlContext, Controller, ControllerNotFound, resolve
+from controllers import Controller
 from snake_mj.errors import ControlPeriodError, ParameterError, ScenarioError
 from snake_mj.perturb import Perturbation, perturb_params
 from snake_mj.plant.base import Plant
-from snake_mj.robots.spec import RenderModel, robot_spec
-from snake_mj.runner import RunConfig
-from snake_mj.scenarios import Scenario
+from snake_mj.protocol import ControlContext
+from snake_mj.robots.spec import RenderModel, RobotSpec, robot_spec
+from snake_mj.runner import Assembly, RunConfig
+from snake_mj.scenario import Scenario
+from snake_mj.scenarios import controller_class
 from snake_mj.task import Task
+
+
+def assemble(sc: Scenario, engine: str, duration_s: float | None = None) -> Assembly:
+    """The whole run of scenario ``sc`` on ``engine`` (``duration_s``: instead of the scenario's),
+    from one lookup of its robot kind's spec; errors name the scenario key."""
+    spec = robot_spec(sc.robot_kind)
+    return Assembly(plant=_plant(sc, spec, engine), controller=_controller(sc, spec), task=spec.task(sc),
+                    config=run_config(sc, duration_s), info=_run_info(sc, spec, engine),
+                    perturbation=make_perturbation(sc))
 
 
 def robot_params(sc: Scenario) -> Any:
@@ -50,10 +66,13 @@ def make_task(sc: Scenario) -> Task:
 
 def make_plant(sc: Scenario, engine: str) -> Plant:
     """The analytic or MuJoCo plant of a scenario."""
+    return _plant(sc, robot_spec(sc.robot_kind), engine)
+
+
+def _plant(sc: Scenario, spec: RobotSpec, engine: str) -> Plant:
     if engine not in sc["engines"]:
         raise ScenarioError("engine", f"{engine!r} is not supported by scenario {sc.name!r} "
                             f"(engines: {sc['engines']})")
-    spec = robot_spec(sc.robot_kind)
     builder = spec.plants.get(engine)
     if builder is None:
         raise ScenarioError("engine", f"no {engine!r} plant for robot kind {sc.robot_kind!r}")
@@ -80,16 +99,12 @@ def _value(sc: Scenario, dotted: str) -> Any:
 
 
 # ----------------------------------------------------------------------------- controllers
-def controller_class(kind: str) -> type[Controller]:
-    """The controller class of a ``controller.kind`` (error naming the key)."""
-    try:
-        return resolve(kind)
-    except ControllerNotFound as e:
-        raise ScenarioError("controller.kind", str(e)) from None
-
-
 def make_controller(sc: Scenario) -> Controller:
     """The scenario's controller with its ``[controller]`` parameters (unknown keys are errors)."""
+    return _controller(sc, robot_spec(sc.robot_kind))
+
+
+def _controller(sc: Scenario, spec: RobotSpec) -> Controller:
     kind = sc.controller_kind
     cls = controller_class(kind)
     if sc.robot_kind not in cls.robot_kinds:
@@ -110,13 +125,13 @@ def make_controller(sc: Scenario) -> Controller:
             if k in types:
                 v = values.get(k, getattr(cls.Params(), k))
                 if v == "auto":
-                    v = _auto_friction(sc, k)
+                    v = _auto_friction(sc, spec, k)
                 values[k] = float(v) * scale
     try:
         params = cls.Params(**values)
     except (ValueError, TypeError) as e:
         raise ScenarioError("controller", str(e)) from None
-    ctx = make_context(sc)
+    ctx = spec.context(sc)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         try:
@@ -125,8 +140,8 @@ def make_controller(sc: Scenario) -> Controller:
             raise ScenarioError("controller", f"{kind!r} rejected its parameters: {e}") from None
 
 
-def _auto_friction(sc: Scenario, key: str) -> float:
-    auto = robot_spec(sc.robot_kind).auto_friction
+def _auto_friction(sc: Scenario, spec: RobotSpec, key: str) -> float:
+    auto = spec.auto_friction
     if auto is None:
         raise ScenarioError(f"controller.{key}", f"'auto' stands for no friction of a {sc.robot_kind!r} robot")
     return auto(sc)
@@ -142,17 +157,24 @@ def scene(sc: Scenario) -> dict[str, Any]:
     """What figures, recordings and videos need to know about the scene (JSON-ready): the robot
     kind, its drawing style (:attr:`~snake_mj.robots.spec.RobotSpec.scene_style`), the scenario's
     name and the kind's own description."""
-    spec = robot_spec(sc.robot_kind)
+    return _scene(sc, robot_spec(sc.robot_kind))
+
+
+def _scene(sc: Scenario, spec: RobotSpec) -> dict[str, Any]:
     return {"kind": sc.robot_kind, "style": spec.scene_style, "scenario": sc.name, **spec.scene(sc)}
 
 
 def run_info(sc: Scenario, engine: str) -> dict[str, Any]:
     """Labels of a run for its metrics (scenario, engine, controller, seed, options; the snake's
     offset, κ and perturbations only where the robot has them)."""
+    return _run_info(sc, robot_spec(sc.robot_kind), engine)
+
+
+def _run_info(sc: Scenario, spec: RobotSpec, engine: str) -> dict[str, Any]:
     return {"scenario": sc.name, "engine": engine, "controller": sc.controller_kind, "seed": sc["seed"],
             "offset": sc["robot"].get("offset"), "kappa": sc.data.get("friction", {}).get("kappa"),
             "robot_kind": sc.robot_kind, "control_dt_s": sc["control_dt_s"], "scenario_file": sc.to_toml(),
-            "scene": scene(sc), "perturb": perturb_params(sc).active}
+            "scene": _scene(sc, spec), "perturb": perturb_params(sc).active}
 
 
 def matched_assumptions(sc: Scenario) -> Scenario:
@@ -171,7 +193,7 @@ def render_models(sc: Scenario) -> RenderModel:
 
 
 __all__ = [
-    "NOMINAL_FRICTION_KEYS", "controller_class", "make_context", "make_controller", "make_perturbation",
-    "make_plant", "make_task", "matched_assumptions", "perturb_params", "render_models", "robot_params",
-    "run_config", "run_info", "scene",
+    "NOMINAL_FRICTION_KEYS", "Assembly", "assemble", "controller_class", "make_context", "make_controller",
+    "make_perturbation", "make_plant", "make_task", "matched_assumptions", "perturb_params", "render_models",
+    "robot_params", "run_config", "run_info", "scene",
 ]

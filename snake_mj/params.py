@@ -29,8 +29,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
+from snake_mj.checks import check_fields_not_nan, nonnegative, positive
 from snake_mj.errors import ParameterError
 
 GRAVITY = 9.81
@@ -47,25 +48,6 @@ joint damper: it does not resist a rigid rotation of the whole snake)."""
 
 class FrictionWarning(UserWarning):
     """c_n ≤ c_t (or μ_n ≤ μ_t): lateral undulation cannot propel the snake."""
-
-
-def _check_finite(obj: object, prefix: str) -> None:
-    for f in fields(obj):  # type: ignore[arg-type]
-        v = getattr(obj, f.name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            continue
-        if math.isnan(v):
-            raise ParameterError(f"{prefix}.{f.name}", v, "NaN is not a valid value")
-
-
-def _positive(prefix: str, name: str, value: float, allow_inf: bool = False) -> None:
-    if not (value > 0) or (math.isinf(value) and not allow_inf):
-        raise ParameterError(f"{prefix}.{name}", value, "must be a positive finite number")
-
-
-def _nonnegative(prefix: str, name: str, value: float) -> None:
-    if not (value >= 0) or math.isinf(value):
-        raise ParameterError(f"{prefix}.{name}", value, "must be a non-negative finite number")
 
 
 @dataclass(frozen=True)
@@ -85,13 +67,13 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         p = "robot"
-        _check_finite(self, p)
+        check_fields_not_nan(self, p)
         if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 2:
             raise ParameterError(f"{p}.n", self.n, "a snake needs an integer n >= 2 links")
-        _positive(p, "mass", self.mass)
-        _positive(p, "half_length", self.half_length)
-        _positive(p, "inertia", self.inertia)
-        _positive(p, "torque_limit", self.torque_limit, allow_inf=True)
+        positive(p, "mass", self.mass)
+        positive(p, "half_length", self.half_length)
+        positive(p, "inertia", self.inertia)
+        positive(p, "torque_limit", self.torque_limit, allow_inf=True)
         if self.offset not in OFFSETS:
             raise ParameterError(f"{p}.offset", self.offset, f"must be one of {OFFSETS}")
 
@@ -128,12 +110,12 @@ class GroundFriction:
 
     def __post_init__(self) -> None:
         p = "friction"
-        _check_finite(self, p)
+        check_fields_not_nan(self, p)
         if self.law not in GROUND_LAWS:
             raise ParameterError(f"{p}.law", self.law, f"must be one of {GROUND_LAWS}")
         for name in ("ct", "cn", "mu_t", "mu_n"):
-            _nonnegative(p, name, getattr(self, name))
-        _positive(p, "eps_v", self.eps_v)
+            nonnegative(p, name, getattr(self, name))
+        positive(p, "eps_v", self.eps_v)
         t, nrm = (self.ct, self.cn) if self.law == "viscous" else (self.mu_t, self.mu_n)
         if nrm <= t:
             warnings.warn(
@@ -168,11 +150,11 @@ class ChannelParams:
 
     def __post_init__(self) -> None:
         p = "channel"
-        _check_finite(self, p)
+        check_fields_not_nan(self, p)
         for name in ("a", "b", "width", "modulus", "r_rub", "k_con", "k_fric", "eps_slip"):
-            _positive(p, name, getattr(self, name))
-        _nonnegative(p, "mu_fric", self.mu_fric)
-        _nonnegative(p, "mu_tau", self.mu_tau)
+            positive(p, name, getattr(self, name))
+        nonnegative(p, "mu_fric", self.mu_fric)
+        nonnegative(p, "mu_tau", self.mu_tau)
         if not (0.0 <= self.poisson < 0.5):
             raise ParameterError(f"{p}.poisson", self.poisson, "must lie in [0, 0.5)")
         if self.a > self.b:
@@ -210,7 +192,7 @@ class GaitParams:
     delta: float = math.radians(72.0)
 
     def __post_init__(self) -> None:
-        _check_finite(self, "gait")
+        check_fields_not_nan(self, "gait")
 
 
 BOOK_CHANNEL = ChannelParams()

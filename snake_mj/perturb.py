@@ -39,7 +39,7 @@ from snake_mj.errors import ScenarioError
 from snake_mj.protocol import Measurement
 
 if TYPE_CHECKING:
-    from snake_mj.scenarios import Scenario
+    from snake_mj.scenario import Scenario
 
 STREAMS = {"noise_theta": 1, "noise_theta_dot": 2, "noise_p": 3, "noise_p_dot": 4, "initial_heading": 5,
            "initial_posture": 6}

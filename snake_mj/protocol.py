@@ -8,6 +8,9 @@ reference. The controller returns a :class:`ControlOutput`: the command τ for t
 (one value per plant input, finite) and the values of the signals it declared. The loop saturates
 τ, holds it for Te and records the state, the task's errors and the controller's signals.
 
+What a controller is told once, at construction, is the :class:`ControlContext`: the nominal
+robot, the gait, the control period and the kernels (never the plant's truth).
+
 A :class:`Signal` declares one logged series (name, unit, label, how it is plotted and
 summarized); tasks, controllers and the loop each declare theirs, and the metrics, figures and
 the rerun writer iterate over these declarations. A signal a controller returns that it did not
@@ -24,6 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from snake_mj.backend import DEFAULT_KERNELS
+from snake_mj.params import ChannelParams, GaitParams, RobotParams
 
 
 @dataclass(frozen=True)
@@ -85,7 +91,7 @@ class Signal:
         figure: figure file stem ("" = the name).
         summary: metrics to report: "final", "max" (e.g. switching and adaptive gains), "min"
             (e.g. TDE margins), "min_abs", "rms", "first", "mean", "max_initial", "growth"
-            (:func:`snake_mj.metrics.signal_summaries`); a vector signal is summarized by its norm.
+            (:func:`snake_mj.outputs.metrics.signal_summaries`); a vector signal is summarized by its norm.
         logy: logarithmic y axis.
     """
 
@@ -102,4 +108,29 @@ class Signal:
                 "summary": list(self.summary), "logy": self.logy}
 
 
-__all__ = ["ControlOutput", "Measurement", "Reference", "Signal"]
+@dataclass(frozen=True)
+class ControlContext:
+    """What a controller is told about the task at construction (never the plant's truth).
+
+    Attributes:
+        robot: link count, mass, length, inertia, offset option (the nominal robot).
+        gait: serpenoid amplitude and phase lag.
+        control_dt: control period Te (s).
+        channel: nominal channel parameters (channel controllers only).
+        kernels: implementation of the nominal-model terms, ``"numba"`` or ``"numpy"``
+            (:func:`snake_mj.analytic.kernels.kernels`; default
+            :data:`snake_mj.backend.DEFAULT_KERNELS`).
+        model: the nominal parameters of a robot that is not a snake (robot and gait are then
+            None): :class:`snake_mj.robots.double_pendulum.model.PendulumParams`,
+            :class:`snake_mj.robots.wmr.model.WMRParams`.
+    """
+
+    robot: RobotParams | None
+    gait: GaitParams | None
+    control_dt: float
+    channel: ChannelParams | None = None
+    kernels: str = DEFAULT_KERNELS
+    model: Any = None
+
+
+__all__ = ["ControlContext", "ControlOutput", "Measurement", "Reference", "Signal"]

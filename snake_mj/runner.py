@@ -1,7 +1,8 @@
 """The control loop: the only loop that drives a plant with a controller.
 
-scenario (data) → :mod:`snake_mj.build` → task + plant + controller → :func:`run_loop` → sinks
-(:mod:`snake_mj.runfolder`: metrics, time series, rerun, figures, video). Per control period k
+scenario (data) → :func:`snake_mj.build.assemble` → an :class:`Assembly` (plant, controller, task,
+settings, perturbation) → :func:`run_loop` → sinks (:mod:`snake_mj.outputs.runfolder`: metrics,
+time series, rerun, figures, video). Per control period k
 (t = k Te) the loop only steps and records:
 
 1. the task changes the plant (``task.before_step``: the true friction c(t), ...);
@@ -30,6 +31,7 @@ import numpy as np
 from snake_mj import series
 from snake_mj._loop_kernels import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
+from snake_mj.perturb import Perturbation
 from snake_mj.plant.base import GroundFrictionPlant, Plant
 from snake_mj.protocol import Measurement, Signal
 from snake_mj.task import Task
@@ -78,6 +80,28 @@ class RunConfig:
     control_dt_s: float
     log_dt_s: float
     t_settle_s: float
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """Everything :func:`run_loop` needs to run one scenario on one engine (made by
+    :func:`snake_mj.build.assemble`).
+
+    Attributes:
+        plant: the engine's plant of the robot.
+        controller: the scenario's controller, built on its nominal model.
+        task: initial state, reference, friction schedule, errors and metrics.
+        config: duration, control and logging periods, settling time.
+        info: the run's labels for its metrics (:func:`snake_mj.build.run_info`).
+        perturbation: measurement noise and command delay, or None when the scenario sets neither.
+    """
+
+    plant: Plant
+    controller: Controller
+    task: Task
+    config: RunConfig
+    info: dict[str, Any]
+    perturbation: Perturbation | None
 
 
 @dataclass
@@ -251,19 +275,13 @@ def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dic
     return row
 
 
-def run_loop(
-    plant: Plant,
-    controller: Controller,
-    task: Task,
-    config: RunConfig,
-    progress: Callable[[int], None] | None = None,
-    info: dict[str, Any] | None = None,
-    perturbation: Any = None,
-) -> RunResult:
-    """Run one task to its end, to divergence or to a controller failure (module docstring).
+def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> RunResult:
+    """Run one assembled run to its end, to divergence or to a controller failure (module
+    docstring); ``progress`` is called with the control step about every 1000 steps.
 
-    ``perturbation`` (a :class:`snake_mj.perturb.Perturbation`) adds measurement noise before the
-    controller and delays the command on its way to the actuators; None: neither."""
+    The assembly's ``perturbation`` (a :class:`snake_mj.perturb.Perturbation`) adds measurement
+    noise before the controller and delays the command on its way to the actuators; None: neither."""
+    plant, controller, task, config, perturbation = run.plant, run.controller, run.task, run.config, run.perturbation
     dt = config.control_dt_s
     steps = int(round(config.duration_s / dt))
     stride = int(round(config.log_dt_s / dt))
@@ -365,9 +383,9 @@ def run_loop(
         signals,
         config,
         task,
-        dict(info or {}),
+        dict(run.info),
     )
 
 
-__all__ = ["ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS", "declared_signals",
+__all__ = ["Assembly", "ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS", "declared_signals",
            "run_loop"]

@@ -15,6 +15,28 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# The flat layout's offsets, named once for numpy and compiled code alike (the kernels call these
+# same functions: snake_mj.analytic._layout makes them callable from numba).
+def p_index(n: int) -> int:
+    """Where p = (p_x, p_y) starts in the flat state of n links."""
+    return n
+
+
+def theta_dot_index(n: int) -> int:
+    """Where θ̇_1 … θ̇_n start in the flat state of n links."""
+    return n + 2
+
+
+def p_dot_index(n: int) -> int:
+    """Where ṗ = (ṗ_x, ṗ_y) starts in the flat state of n links."""
+    return 2 * n + 2
+
+
+def state_length(n: int) -> int:
+    """The length of the flat state of n links, 2n + 4."""
+    return 2 * n + 4
+
+
 @dataclass(frozen=True)
 class BookState:
     """Snake state in book coordinates. Arrays are copies owned by the instance."""
@@ -48,9 +70,10 @@ class BookState:
         """Inverse of :meth:`to_vector`."""
         x = np.asarray(x, dtype=float)
         n = (x.shape[0] - 4) // 2
-        if x.shape != (2 * n + 4,) or n < 2:
+        if x.shape != (state_length(n),) or n < 2:
             raise ValueError(f"state vector must have length 2n+4 with n >= 2, got {x.shape}")
-        return cls(x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :])
+        a, b, c, d = cls.slices(n)
+        return cls(x[a], x[b], x[c], x[d])
 
     @classmethod
     def trusted(cls, theta: np.ndarray, p: np.ndarray, theta_dot: np.ndarray, p_dot: np.ndarray) -> BookState:
@@ -65,9 +88,13 @@ class BookState:
     def slices(n: int) -> tuple[slice, slice, slice, slice]:
         """The slices of θ, p, θ̇, ṗ in the flat vector: a plant that builds a state every step keeps
         them and hands out ``trusted(x[a], x[b], x[c], x[d])``, views into the vector."""
-        return slice(0, n), slice(n, n + 2), slice(n + 2, 2 * n + 2), slice(2 * n + 2, 2 * n + 4)
+        p, td, pd = p_index(n), theta_dot_index(n), p_dot_index(n)
+        return slice(0, p), slice(p, p + 2), slice(td, td + n), slice(pd, pd + 2)
 
     @classmethod
     def straight(cls, n: int, heading: float = 0.0, p: tuple[float, float] = (0.0, 0.0)) -> BookState:
         """All links along ``heading`` at rest with the CM at ``p``."""
         return cls(np.full(n, heading), np.array(p, float), np.zeros(n), np.zeros(2))
+
+
+__all__ = ["BookState", "p_dot_index", "p_index", "state_length", "theta_dot_index"]

@@ -29,10 +29,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from snake_mj.checks import ITERATIONS_MAX, N_LINKS_MAX
 from snake_mj.cli import main
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.scenarios import load
-from snake_mj.scenarios.validation import _INF_OK, _RANGES, ITERATIONS_MAX, N_LINKS_MAX
+from snake_mj.scenarios.validation import _INF_OK, _RANGES
 
 SCENARIOS = ("gait", "ch2-baseline", "ch2-smc", "ch2-asmc", "ch3-tdc", "ch4-artdc", "ch5-flat", "ch5-flat-arc",
              "ch6-channel", "ch6-channel-arc", "ex-double-pendulum", "ex-wmr-circle")

@@ -18,7 +18,7 @@ def test_a_case_with_an_empty_cache_compiles_only_in_its_warm_up(tmp_path) -> No
     bench alone: its rehearsal), the timed loops nothing; the same case again, from the filled
     cache, compiles nothing at all."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    code = ("import json; from snake_mj.bench import Case, run_case\n"
+    code = ("import json; from snake_mj.experiments.bench import Case, run_case\n"
             "r = run_case(Case('t-mujoco', 'gait', 'mujoco', 10, 0.1))\n"
             "print(json.dumps({k: r.get(k) for k in ('status', 'error', 'compile_s', 'compiled_kernels', "
             "'rehearsal_compiled', 'compiled_while_timed', 'ratio_to_floor')}))\n")
@@ -37,7 +37,7 @@ def test_a_case_with_an_empty_cache_compiles_only_in_its_warm_up(tmp_path) -> No
 
 
 def test_a_bad_case_fails_in_its_warm_up_with_the_key() -> None:
-    from snake_mj.bench import Case, run_case
+    from snake_mj.experiments.bench import Case, run_case
 
     bad = run_case(Case("t-bad", "gait", "analytic", 10, 0.1, ("robot.n=1",)))
     assert bad["status"] == "failed" and "robot.n" in bad["error"] and "warm-up" in bad["error"]
@@ -46,7 +46,7 @@ def test_a_bad_case_fails_in_its_warm_up_with_the_key() -> None:
 def test_a_case_keeps_its_fastest_repeat_of_the_loop_and_of_the_floor() -> None:
     """The timings of a case are the fastest of its repeats (the same deterministic run each time),
     each repeat recorded; the ratio to the floor is of the two minima."""
-    from snake_mj.bench import Case, run_case
+    from snake_mj.experiments.bench import Case, run_case
 
     row = run_case(Case("t-rep", "gait", "mujoco", 5, 0.05, repeats=2))
     assert row["status"] == "completed" and row["repeats"] == 2
@@ -56,7 +56,7 @@ def test_a_case_keeps_its_fastest_repeat_of_the_loop_and_of_the_floor() -> None:
 
 
 def test_repeats_per_case_set() -> None:
-    from snake_mj.bench import REPEATS, _cases
+    from snake_mj.experiments.bench import REPEATS, _cases
 
     full = _cases(False, True)
     assert {c.repeats for c in full if c.group != "memory"} == {REPEATS} and REPEATS >= 3

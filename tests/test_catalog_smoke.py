@@ -8,7 +8,7 @@ import math
 import pytest
 
 from snake_mj.api import simulate
-from snake_mj.metrics import compute
+from snake_mj.outputs.metrics import compute
 from snake_mj.scenarios import catalog_names, load
 
 

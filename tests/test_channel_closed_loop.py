@@ -11,9 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from snake_mj import build, metrics
+from snake_mj import build
+from snake_mj.outputs import metrics
 from snake_mj.params import ChannelParams
-from snake_mj.plant.analytic import AnalyticChannelPlant
+from snake_mj.robots.snake.plant.analytic import AnalyticChannelPlant
 from snake_mj.runner import run_loop
 from snake_mj.scenarios import load
 from snake_mj.state import BookState
@@ -21,8 +22,7 @@ from snake_mj.state import BookState
 
 def _run(engine: str, overrides: list[str]):
     sc = load("ch6-channel", overrides)
-    return run_loop(build.make_plant(sc, engine), build.make_controller(sc), build.make_task(sc),
-                    build.run_config(sc), None, build.run_info(sc, engine), build.make_perturbation(sc))
+    return run_loop(build.assemble(sc, engine))
 
 
 @pytest.mark.slow

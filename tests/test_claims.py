@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from snake_mj.claims import decide, evaluate, headline, metric_value, parse_claim, summarize
 from snake_mj.errors import ScenarioError
+from snake_mj.experiments.claims import decide, evaluate, headline, metric_value, parse_claim, summarize
+from snake_mj.experiments.study import load_study, run_study, study_names
 from snake_mj.scenarios import catalog_names, load
-from snake_mj.study import load_study, run_study, study_names
 
 LABELS = {"A", "B"}
 
@@ -263,7 +263,7 @@ def test_a_variant_keeps_the_plant_of_a_reference_run() -> None:
 
 
 def test_the_claims_metrics_growth_reversals_and_first_reach() -> None:
-    from snake_mj.task import first_time_below, growth_ratio, reversals_per_pass
+    from snake_mj.stats import first_time_below, growth_ratio, reversals_per_pass
 
     t = np.linspace(0.0, 10.0, 1001)
     assert growth_ratio(t, np.sin(t)) == pytest.approx(1.0, abs=1e-3)  # a bounded oscillation

@@ -8,8 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from snake_mj import contact_fit
-from snake_mj.contact_fit import (
+from snake_mj.params import ChannelParams
+from snake_mj.robots.snake import contact_fit
+from snake_mj.robots.snake.contact_fit import (
     FIT_RANGE_M,
     FIT_SPAN_M,
     TABLE_6_1_FIT,
@@ -20,7 +21,6 @@ from snake_mj.contact_fit import (
     wall_fit,
     wall_softness,
 )
-from snake_mj.params import ChannelParams
 
 CONSTANT_RTOL = 1e-6
 """Refit vs the shipped constants (8 digits; a refit moves by about 2e-9 between machines)."""

@@ -16,7 +16,7 @@ from snake_mj import build
 from snake_mj.api import simulate
 from snake_mj.cli import main
 from snake_mj.errors import ScenarioError
-from snake_mj.metrics import compute
+from snake_mj.outputs.metrics import compute
 from snake_mj.scenarios import load
 
 USER_MODULE = textwrap.dedent('''

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_mj import crosscheck
 from snake_mj.cli import main
-from snake_mj.crosscheck import Case
+from snake_mj.experiments import crosscheck
+from snake_mj.experiments.crosscheck import Case
 
 SHORT = (
     Case("gait-mu-0.1-0.6", "gait"),
@@ -70,7 +70,7 @@ def test_crosscheck_cli_rejects_bad_input(capsys) -> None:
 def test_gaps_of_a_robot_without_joints_or_forward_speed() -> None:
     """The side examples' cross-check: one heading angle (a whole turn is no gap), no v_t, no
     joint angles (null, not NaN)."""
-    from snake_mj.crosscheck import gaps
+    from snake_mj.experiments.crosscheck import gaps
 
     t = np.linspace(0, 1, 11)
     p = np.column_stack([t, 0 * t])

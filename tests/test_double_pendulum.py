@@ -114,7 +114,7 @@ def test_vhc_law_gives_the_linear_error_dynamics_on_the_nominal_model() -> None:
 def test_fig_1_3_the_vhc_error_converges_within_5_s(engine: str) -> None:
     """Book Fig. 1.3: from q(0) = [π/2, 0] the VHC error converges within about 5 s; the passive
     link settles about its stable equilibrium θ2 = π (the book, after Fig. 1.5)."""
-    from snake_mj.metrics import compute
+    from snake_mj.outputs.metrics import compute
 
     m = compute(simulate(load("ex-double-pendulum"), engine))
     assert m["status"] == "completed"

@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_mj import _executor_ray, executor, sweep
 from snake_mj.errors import ScenarioError
+from snake_mj.experiments import sweep
+from snake_mj.parallel import executor
+from snake_mj.parallel import ray_executor as _executor_ray
 
 try:
     import ray

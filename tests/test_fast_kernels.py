@@ -302,7 +302,7 @@ def test_compiled_loop_helpers_match_numpy(rng) -> None:
     per-step bookkeeping (|τ·Dθ̇|, saturation counts, ‖τ‖) and the clip."""
     from snake_mj import _loop_kernels
     from snake_mj.plant import _kernels
-    from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
+    from snake_mj.robots.snake.plant.mujoco_planar import MujocoPlanarPlant
     from snake_mj.state import BookState
 
     plant = MujocoPlanarPlant()

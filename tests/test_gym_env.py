@@ -1,4 +1,4 @@
-"""The Gymnasium adapter (snake_mj.gym_env): Gymnasium's own checker, seeding, episode ends, the docs' example."""
+"""The Gymnasium adapter (snake_mj.envs.gym): Gymnasium's own checker, seeding, episode ends, the docs' example."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ gym = pytest.importorskip("gymnasium", reason="gymnasium is not importable: inst
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from snake_mj import envs  # noqa: E402
+from snake_mj.envs.gym import SnakeGymEnv  # noqa: E402
 from snake_mj.errors import SimulationDiverged  # noqa: E402
-from snake_mj.gym_env import SnakeGymEnv  # noqa: E402
 
 ADVISORY = ("symmetric and normalized space", "is probably too low", "is probably too high")
 """check_env's advice on torques in N m and unbounded angles/positions: the only warnings allowed."""

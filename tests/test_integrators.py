@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from snake_mj.analytic import PlanarModel
 from snake_mj.integrate import rk4_hold, stable_substeps
 from snake_mj.params import GroundFriction, RobotParams
-from snake_mj.plant.analytic import AnalyticPlanarPlant, AnalyticPlant
+from snake_mj.robots.snake.plant.analytic import AnalyticPlanarPlant, AnalyticPlant
 from snake_mj.state import BookState
 
 DT = 1e-3

@@ -7,10 +7,10 @@ import json
 
 import pytest
 
-from snake_mj import leaderboard
 from snake_mj.errors import ScenarioError
-from snake_mj.executor import run_all
-from snake_mj.score import mean_ci95, score, success
+from snake_mj.experiments import leaderboard, tasks
+from snake_mj.experiments.score import mean_ci95, score, success
+from snake_mj.parallel.executor import run_all
 
 RULE = {"min_distance_m": 0.1, "max_rms_head_angle_error_rad": 0.1}
 SCALES = {"head_scale_rad": 0.05, "torque_scale_nm": 1.0}
@@ -27,9 +27,9 @@ RELEASED = {  # sha256 of each released task file: a released task never changes
 
 def test_released_tasks_do_not_change() -> None:
     for name, digest in RELEASED.items():
-        text = (leaderboard.tasks_dir() / f"{name}.toml").read_bytes()
+        text = (tasks.tasks_dir() / f"{name}.toml").read_bytes()
         assert hashlib.sha256(text).hexdigest() == digest, f"{name} changed: release it as a new version"
-    assert set(leaderboard.task_names(include_retired=True)) >= set(RELEASED)
+    assert set(tasks.task_names(include_retired=True)) >= set(RELEASED)
 
 
 def test_a_retired_task_is_off_the_board_and_runs_as_released() -> None:
@@ -38,12 +38,12 @@ def test_a_retired_task_is_off_the_board_and_runs_as_released() -> None:
     wall friction, the 1 ms step), so that it gives what it gave."""
     from snake_mj.scenarios import load
 
-    assert "channel-v1" not in leaderboard.task_names() and "channel-v2" in leaderboard.task_names()
-    t = leaderboard.load_task("channel-v1")
+    assert "channel-v1" not in tasks.task_names() and "channel-v2" in tasks.task_names()
+    t = tasks.load_task("channel-v1")
     sc = load(t.base, list(t.overrides))
     assert sc["channel"]["damping"] == "joint" and sc["mujoco"]["wall_friction"] == "native"
     assert sc["physics_dt_s"] == 0.001
-    v2 = leaderboard.load_task("channel-v2")
+    v2 = tasks.load_task("channel-v2")
     sc = load(v2.base, list(v2.overrides))
     assert sc["channel"]["damping"] == "link" and sc["mujoco"]["wall_friction"] == "applied"
 
@@ -129,7 +129,7 @@ def test_board_figure_keeps_a_deep_controller_path_on_the_page(tmp_path) -> None
     out without matplotlib's 'Tight layout not applied' warning (it fired at a 150-character path)."""
     import warnings
 
-    from snake_mj import figures
+    from snake_mj.outputs import figures
 
     deep = "/tmp/" + "a-very-deep-folder/" * 8 + "mine.py:Mine"
     rows = [{"task": "planar-track-v1", "engine": "analytic", "controller": c, "score_mean": 0.5,

@@ -13,9 +13,10 @@ import pytest
 
 from snake_mj.analytic.chain import ChainModel
 from snake_mj.errors import ParameterError
-from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_channel, build_planar, compile_model
+from snake_mj.mjcf import compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
-from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
+from snake_mj.robots.snake.mjcf import ChannelMJCF, PlanarMJCF, build_channel, build_planar
+from snake_mj.robots.snake.plant.mujoco_planar import MujocoPlanarPlant
 from snake_mj.state import BookState
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,7 +38,7 @@ def _structure(text: str) -> str:
 
 def _wall_force_curves(model: mujoco.MjModel) -> np.ndarray:
     """Static force of every wall pair at penetrations 0.2-10 mm (rows: pairs)."""
-    from snake_mj.contact_fit import mujoco_static_force
+    from snake_mj.robots.snake.contact_fit import mujoco_static_force
 
     xs = np.geomspace(2e-4, 1e-2, 40)
     inv = np.maximum(model.body_invweight0[model.geom_bodyid[model.pair_geom1], 0],

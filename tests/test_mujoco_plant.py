@@ -9,16 +9,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake_mj import contact_fit
 from snake_mj.analytic import ChannelModel
-from snake_mj.contact_fit import FIT_RANGE_M, target_force
 from snake_mj.errors import ControlPeriodError, SimulationDiverged
-from snake_mj.mjcf_builder import ChannelMJCF, PlanarMJCF, build_drag_probe, compile_model
+from snake_mj.mjcf import compile_model
 from snake_mj.params import ChannelParams, RobotParams, channel_robot
 from snake_mj.plant.base import GroundFrictionPlant, Plant
-from snake_mj.plant.mujoco import MujocoPlant, book_state_error
-from snake_mj.plant.mujoco_channel import MujocoChannelPlant
-from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
+from snake_mj.plant.mujoco import MujocoPlant
+from snake_mj.robots.snake import contact_fit
+from snake_mj.robots.snake.contact_fit import FIT_RANGE_M, target_force
+from snake_mj.robots.snake.mjcf import ChannelMJCF, PlanarMJCF, build_drag_probe
+from snake_mj.robots.snake.plant.mujoco import book_state_error
+from snake_mj.robots.snake.plant.mujoco_channel import MujocoChannelPlant
+from snake_mj.robots.snake.plant.mujoco_planar import MujocoPlanarPlant
 from snake_mj.state import BookState
 
 G = 9.81
@@ -132,9 +134,11 @@ def test_single_z_slide_shifts_load_between_links() -> None:
     assert out["root"][1] > 1.03 * out["per_link"][1]
 
 
-def test_state_round_trip(rng) -> None:
-    """reset(s) then observe() returns s to 1e-9, planar and channel."""
-    for plant in (MujocoPlanarPlant(), MujocoChannelPlant()):
+@pytest.mark.parametrize("kernels", ["numpy", "numba"])
+def test_state_round_trip(rng, kernels: str) -> None:
+    """reset(s) then observe() returns s to 1e-9, planar and channel; what observe returns cannot
+    change the plant (numpy: copies; numba: read-only views of the state read after the step)."""
+    for plant in (MujocoPlanarPlant(kernels=kernels), MujocoChannelPlant(kernels=kernels)):
         n = plant.n
         for _ in range(5):
             s = BookState(rng.uniform(-np.pi, np.pi) + np.cumsum(rng.uniform(-0.5, 0.5, n)), rng.normal(size=2),
@@ -142,7 +146,11 @@ def test_state_round_trip(rng) -> None:
             plant.reset(s)
             assert book_state_error(plant.observe(), s) < 1e-9
             o = plant.observe()
-            o.theta[0] += 1.0  # observe returns copies
+            if kernels == "numpy":
+                o.theta[0] += 1.0  # observe returns copies
+            else:
+                with pytest.raises(ValueError, match="read-only"):
+                    o.theta[0] += 1.0
             assert book_state_error(plant.observe(), s) < 1e-9
 
 
@@ -293,15 +301,18 @@ def _reference_observe(plant: MujocoPlant) -> np.ndarray:
     return np.concatenate([theta, p, theta_dot, p_dot])
 
 
+@pytest.mark.parametrize("kernels", ["numpy", "numba"])
 @pytest.mark.parametrize("n", [3, 10, 20])
-def test_observe_is_the_chain_kinematics_bit_for_bit(rng, n: int) -> None:
-    """The lean ``observe`` equals the plain formulas exactly, after reset and after steps."""
-    plant = MujocoPlanarPlant(robot=RobotParams(n=n))
+def test_observe_is_the_chain_kinematics_bit_for_bit(rng, n: int, kernels: str) -> None:
+    """The lean ``observe`` equals the plain formulas exactly (numpy), or to rounding (the
+    compiled read, whose sums run in another order), after reset and after steps."""
+    plant = MujocoPlanarPlant(robot=RobotParams(n=n), kernels=kernels)
+    same = np.array_equal if kernels == "numpy" else (lambda a, b: np.allclose(a, b, rtol=1e-12, atol=1e-12))
     for _ in range(3):
         plant.reset(_random_state(rng, n))
         plant.set_ground_friction(0.5, 3.0)
         for _ in range(5):
-            assert np.array_equal(plant.observe().to_vector(), _reference_observe(plant))
+            assert same(plant.observe().to_vector(), _reference_observe(plant))
             plant.step(rng.normal(size=n - 1))
 
 
@@ -369,7 +380,7 @@ def test_channel_damping_power_balance(damping: str) -> None:
     dT/dt = −μ_τ θ̇·θ̇ (the book's link form, eq. 6.22, an applied body torque) or −μ_τ φ̇·φ̇
     (the joint form, MuJoCo's joint damping), on MuJoCo (0.25 ms) as on the analytic model;
     a rigid rotation decays only with the link form."""
-    from snake_mj.plant.analytic import AnalyticChannelPlant
+    from snake_mj.robots.snake.plant.analytic import AnalyticChannelPlant
 
     ch = ChannelParams(damping=damping)
     robot = channel_robot()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -33,9 +35,9 @@ class _Probe(Controller):
 
 def _probe_run(overrides: list[str], duration: float = 0.2):
     sc = load("ch2-baseline", ["duration_s=" + repr(duration), "log_dt_s=0.001"] + overrides)
-    ctrl = _Probe(build.make_controller(sc).ctx)
-    res = run_loop(build.make_plant(sc, "analytic"), ctrl, build.make_task(sc), build.run_config(sc), None,
-                   build.run_info(sc, "analytic"), build.make_perturbation(sc))
+    run = build.assemble(sc, "analytic")
+    ctrl = _Probe(run.controller.ctx)
+    res = run_loop(replace(run, controller=ctrl))
     return res, ctrl
 
 
@@ -132,7 +134,7 @@ def test_bad_perturbation_names_the_key(override: str) -> None:
 
 
 def test_perturbations_are_recorded_in_the_metrics() -> None:
-    from snake_mj.metrics import compute
+    from snake_mj.outputs.metrics import compute
 
     m = compute(simulate(load("ch2-baseline", ["duration_s=0.1", "perturb.delay_steps=2"]), "analytic"))
     assert m["perturb"] == {"delay_steps": 2}

@@ -1,4 +1,4 @@
-"""``snake-mj compile`` (snake_mj.precompile): the warm-up jobs, their families, and the proof that
+"""``snake-mj compile`` (snake_mj.parallel.precompile): the warm-up jobs, their families, and the proof that
 it works: a run in a fresh process after :func:`warm` compiles nothing (numba's compile events).
 No timing assertions (the start-up times are measured by ``snake-mj bench``)."""
 
@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from snake_mj.cli import main
-from snake_mj.precompile import Job, plan, run_job, warm
+from snake_mj.parallel.precompile import Job, plan, run_job, warm
 from snake_mj.scenarios import ENGINES
 
 
@@ -49,7 +49,7 @@ def test_a_run_after_warm_compiles_nothing(tmp_path) -> None:
     fresh process: numba reports no compilation, so every kernel had the argument types of a real
     run. The plant's kernels and the controller's were compiled by different jobs."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    warm_code = ("import json; from snake_mj.precompile import warm; "
+    warm_code = ("import json; from snake_mj.parallel.precompile import warm; "
                  "print(json.dumps(warm(['ch2-baseline'], ['analytic', 'mujoco'], workers=2)))")
     r = subprocess.run([sys.executable, "-c", warm_code], capture_output=True, text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stderr

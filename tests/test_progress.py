@@ -1,4 +1,4 @@
-"""The long commands' progress (snake_mj.progress): counted from the executors' finished rows,
+"""The long commands' progress (snake_mj.parallel.progress): counted from the executors' finished rows,
 shown on a terminal only, never with ``--quiet``."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import io
 import pytest
 
 from snake_mj.cli import build_parser, main
-from snake_mj.executor import LocalExecutor, run_all
-from snake_mj.progress import Progress, is_terminal
+from snake_mj.parallel.executor import LocalExecutor, run_all
+from snake_mj.parallel.progress import Progress, is_terminal
 
 
 class FakeTerminal(io.StringIO):

@@ -110,7 +110,7 @@ def test_row_reductions_by_blocks_equal_the_whole_ones(monkeypatch, rng) -> None
 def test_the_channel_metrics_by_row_blocks_equal_the_whole_ones(monkeypatch) -> None:
     """The wall depth, the links inside and the first two links' wall-to-wall reversals (issue 27's
     C8/C9 transition claims) are computed a block of rows at a time; 37-row blocks change nothing."""
-    from snake_mj import metrics
+    from snake_mj.outputs import metrics
 
     res = api.simulate(load("ch6-channel", ["duration_s=6.0", "t_settle_s=1.0"]), "analytic")
     whole = metrics.compute(res)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from snake_mj.cli import main
-from snake_mj.rerun_log import read_entities
+from snake_mj.outputs.rerun_log import read_entities
 
 
 def frames_of(path: Path) -> tuple[dict, np.ndarray]:

@@ -73,19 +73,19 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
                  "--out", str(root / "study")]) == 0
     assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
                  "--engine", "analytic", "--duration", "0.3", "--out", str(root / "board")]) == 0
-    from snake_mj import crosscheck, sweep
+    from snake_mj.experiments import crosscheck, sweep
 
     crosscheck.run((crosscheck.Case("gait-short", "gait", threshold=0.5),), 0.3, root / "crosscheck", workers=1)
     sweep.run("gait", {"controller.kp_t": [5.0, 10.0]}, engines=("analytic",), duration_s=0.3, out=root / "sweep")
     assert main(["run", "ch2-baseline", "--engine", "analytic", "--duration", "0.3", "--quiet",
                  "--set", "controller.KP=20.0", "--out", str(root / "runs" / "c1")]) == 0
-    from snake_mj.bench import Case, run_case
+    from snake_mj.experiments.bench import Case, run_case
 
     (root / "bench").mkdir()
     row = run_case(Case("ch2-baseline-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05,
                         repeats=2))
     (root / "bench" / "bench.json").write_text(json.dumps([row]))
-    from snake_mj.provenance import record
+    from snake_mj.outputs.provenance import record
 
     (root / "bench" / "provenance.json").write_text(json.dumps(record()))
     return root
@@ -300,7 +300,7 @@ def test_executor_throughput_page_gives_the_per_run_costs(tmp_path: Path) -> Non
 def test_numbers_read_as_numbers() -> None:
     """Three significant digits below 1000, whole units from 1000 to 1e5 (Python's ``g`` would give
     1.54e+03 s for a board's wall time), exponents only outside."""
-    from snake_mj.report_md import fmt
+    from snake_mj.report.markdown import fmt
 
     assert [fmt(x) for x in (0.0, 0.0123, 1.234, 152.55, 999.4)] == ["0", "0.0123", "1.23", "153", "999"]
     assert [fmt(x) for x in (999.6, 1537.1, 2049.6, 99999.0, -1537.1)] == ["1000", "1537", "2050", "99999", "-1537"]

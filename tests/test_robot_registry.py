@@ -13,14 +13,15 @@ from pathlib import Path
 import pytest
 
 import snake_mj.build as build
-import snake_mj.figures as figures
-import snake_mj.rerun_log as rerun_log
+import snake_mj.outputs.figures as figures
+import snake_mj.outputs.rerun_log as rerun_log
 import snake_mj.scenarios as scenarios
 import snake_mj.scenarios.validation as validation
 from snake_mj.errors import ScenarioError
 from snake_mj.robots import spec as registry
 from snake_mj.robots.spec import RobotSpec, register, robot_spec, robots, scene_style
-from snake_mj.scenarios import COMMON, ROBOT_KINDS, Scenario, defaults, load
+from snake_mj.scenario import Scenario
+from snake_mj.scenarios import COMMON, ROBOT_KINDS, defaults, load
 
 SHIPPED = ("planar", "channel", "double-pendulum", "wmr")
 

@@ -115,7 +115,7 @@ def test_outputs_are_complete(tmp_path: Path) -> None:
 
 def test_rrd_verifies_and_reads_back(tmp_path: Path) -> None:
     """run.rrd passes `rerun rrd verify` and holds the scene and plot entities."""
-    from snake_mj.rerun_log import read_entities
+    from snake_mj.outputs.rerun_log import read_entities
 
     for name in ("gait", "ch6-channel"):
         out = _run(tmp_path, name, "mujoco", duration=0.5)
@@ -219,7 +219,7 @@ def test_override_parsing() -> None:
 def test_bench_case_rows_have_their_baselines() -> None:
     """A bench case measures the closed loop and its baseline in the same process: MuJoCo against
     the replayed physics floor, the analytic engine against the numpy path (no timing asserts)."""
-    from snake_mj.bench import Case, run_case, scaling_ratios
+    from snake_mj.experiments.bench import Case, run_case, scaling_ratios
 
     m = run_case(Case("t-mujoco", "ch2-baseline", "mujoco", 10, 0.2))
     a = run_case(Case("t-analytic", "ch2-baseline", "analytic", 10, 0.2, numpy_duration_s=0.05))
@@ -239,7 +239,7 @@ def test_bench_case_rows_have_their_baselines() -> None:
 
 
 def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
-    from snake_mj.bench import add_ratio_to_baseline
+    from snake_mj.experiments.bench import add_ratio_to_baseline
 
     rows = [
         dict(

@@ -1,4 +1,4 @@
-"""The success rule at a run's duration (snake_mj.score.rule_at): the released verdicts at the
+"""The success rule at a run's duration (snake_mj.experiments.score.rule_at): the released verdicts at the
 reference duration (60 s), the distance rule as a mean speed at any other, and the settling window
 a short run is judged over."""
 
@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from snake_mj import leaderboard
 from snake_mj.errors import ScenarioError
-from snake_mj.metrics import settling_window
-from snake_mj.score import REFERENCE_DURATION_S, rule_at, success
+from snake_mj.experiments import leaderboard, tasks
+from snake_mj.experiments.score import REFERENCE_DURATION_S, rule_at, success
+from snake_mj.outputs.metrics import settling_window
 
 RULE = {"min_distance_m": 0.1, "max_rms_head_angle_error_rad": 0.1}
 
@@ -27,8 +27,8 @@ def test_every_released_task_gives_its_released_verdicts_at_the_reference_durati
     """At 60 s the applied rule is the released one, bit for bit, and every verdict (and reason)
     over a grid of runs on both sides of each threshold is the released rule's."""
     assert REFERENCE_DURATION_S == 60.0
-    for name in leaderboard.task_names():
-        released = leaderboard.load_task(name).success
+    for name in tasks.task_names():
+        released = tasks.load_task(name).success
         at = rule_at(released, 60.0)
         assert {k: at[k] for k in released} == released and at["min_distance_m"] == released["min_distance_m"]
         d0, h0 = released["min_distance_m"], released["max_rms_head_angle_error_rad"]

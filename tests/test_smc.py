@@ -112,7 +112,7 @@ def test_asmc_has_no_fixed_eta_key() -> None:
 
 
 def test_switching_gain_metrics() -> None:
-    from snake_mj.metrics import compute
+    from snake_mj.outputs.metrics import compute
 
     m = compute(simulate(load("ch2-smc", ["duration_s=0.5"]), "analytic"))
     assert m["final_eta"] == 12.0 and m["max_eta"] == 12.0

@@ -10,8 +10,16 @@ from pathlib import Path
 
 import pytest
 
-from snake_mj.claims import OUTCOMES, VERDICTS
-from snake_mj.study import CLAIMS_FORMAT, TABLE_KEYS, _claims_json, claims_markdown, load_study, run_study, study_names
+from snake_mj.experiments.claims import OUTCOMES, VERDICTS
+from snake_mj.experiments.study import (
+    CLAIMS_FORMAT,
+    TABLE_KEYS,
+    _claims_json,
+    claims_markdown,
+    load_study,
+    run_study,
+    study_names,
+)
 
 STUDY = '''
 title = "synthetic"
@@ -172,7 +180,8 @@ def test_claims_md_shows_the_headline_summaries_and_readings(synthetic: dict) ->
 def _produced_metrics() -> dict[tuple[str, str], dict]:
     """metrics.json of every distinct (scenario, controller) any shipped study runs: 0.05 s on the
     analytic engine (or the scenario's only engine)."""
-    from snake_mj import api, metrics
+    from snake_mj import api
+    from snake_mj.outputs import metrics
     from snake_mj.scenarios import load
 
     out: dict[tuple[str, str], dict] = {}

@@ -6,8 +6,8 @@ import csv
 
 import pytest
 
-from snake_mj import sweep
 from snake_mj.errors import ScenarioError
+from snake_mj.experiments import sweep
 
 
 def test_grid_seeds_resume_and_table(tmp_path, monkeypatch) -> None:

@@ -289,7 +289,7 @@ def test_artdc_robust_terms_in_the_recursion(kernels: str, rng) -> None:
 
 
 def test_artdc_run_reports_gains_and_margins() -> None:
-    from snake_mj.metrics import compute
+    from snake_mj.outputs.metrics import compute
 
     res = simulate(load("ch4-artdc", ["duration_s=2"]), "analytic")
     m = compute(res)

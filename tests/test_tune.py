@@ -13,10 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from snake_mj import build, cli, gains, leaderboard
+from snake_mj import build, cli
 from snake_mj.errors import ScenarioError
-from snake_mj.scenarios import load
-from snake_mj.search_space import Tunable, resolve
+from snake_mj.experiments import leaderboard
+from snake_mj.experiments.search_space import resolve
+from snake_mj.scenarios import gains, load
+from snake_mj.tunable import Tunable
 
 try:
     import optuna
@@ -75,7 +77,7 @@ def test_a_trial_that_breaks_a_stability_condition_is_a_recorded_failure(tmp_pat
 
 @needs_optuna
 def test_the_pruner_stops_a_trial_clearly_worse_after_its_first_seed() -> None:
-    from snake_mj.tune import _make_pruner
+    from snake_mj.experiments.tune import _make_pruner
 
     study = optuna.create_study(direction="maximize", pruner=_make_pruner(optuna))
     dist = {"x": optuna.distributions.FloatDistribution(0.0, 1.0)}
@@ -160,7 +162,7 @@ def test_a_study_resumes_after_a_kill_and_repeats_with_its_seed(tmp_path) -> Non
     assert "3 trials x 2 seeds (1000..1001) x 2 s" in text and "commit" in text
     assert gains.read(b / "baseline-analytic.toml", "baseline") == {**res["best"]["params"], **res["best"]["derived"]}
     with pytest.raises(ScenarioError, match="other settings"):  # a resumed study must keep its settings
-        from snake_mj.tune import TuneSettings, run
+        from snake_mj.experiments.tune import TuneSettings, run
 
         run(TuneSettings("planar-track-v1", "baseline", "analytic", 3, 2, 3.0, out=b))
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from snake_mj.leaderboard import task_names
+from snake_mj.experiments.tasks import task_names
 from snake_mj.scenarios import ENGINES, ROBOT_KINDS, load
 
 pytestmark = pytest.mark.slow

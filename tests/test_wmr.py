@@ -14,7 +14,7 @@ from controllers.base import ControlContext
 from controllers.wmr import WMRFlatController, WMRFlatParams
 from snake_mj.api import simulate
 from snake_mj.errors import ScenarioError
-from snake_mj.metrics import compute
+from snake_mj.outputs.metrics import compute
 from snake_mj.robots.wmr.model import (
     PoseReference,
     WMRParams,

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from snake_mj.analytic._compile import jit_inner
-from snake_mj.analytic._layout import P_EPS2, P_L, P_LAW, P_NLOAD, P_S
+from snake_mj.analytic._layout import P_EPS2, P_L, P_LAW, P_NLOAD, P_S, p_dot_index, theta_dot_index
 
 
 @jit_inner
@@ -48,12 +48,13 @@ def n_apply(u: np.ndarray, out: np.ndarray) -> None:
 
 @jit_inner
 def chain_accel(c, s, theta_dot, Fx, Fy, tau_e, tau, m, l, J, out, work) -> None:
-    """θ̈ (into out[n+2 : 2n+2]) and p̈ (out[2n+2 :]) of book eq. 1.8 for per-link loads.
+    """θ̈ and p̈ of book eq. 1.8 for per-link loads, into their places of the flat state's derivative ``out``.
 
     O(n) block-tridiagonal joint-force solve (see the module docstring); ``work`` holds at
     least 9 n floats. Q = τ_e + Dᵀτ.
     """
     n = c.shape[0]
+    td = theta_dot_index(n)
     nj = n - 1
     Q = work[0:n]
     G = work[n : 5 * n]
@@ -139,12 +140,13 @@ def chain_accel(c, s, theta_dot, Fx, Fy, tau_e, tau, m, l, J, out, work) -> None
         if i < nj:
             ax += lam[2 * i]
             ay += lam[2 * i + 1]
-        out[n + 2 + i] = (Q[i] + l * (-s[i] * ax + c[i] * ay)) / J
+        out[td + i] = (Q[i] + l * (-s[i] * ax + c[i] * ay)) / J
         sx += Fx[i]
         sy += Fy[i]
     inv_nm = 1.0 / (n * m)
-    out[2 * n + 2] = sx * inv_nm
-    out[2 * n + 3] = sy * inv_nm
+    pd = p_dot_index(n)
+    out[pd] = sx * inv_nm
+    out[pd + 1] = sy * inv_nm
 
 
 @jit_inner

@@ -28,6 +28,9 @@ from snake_mj.analytic._layout import (
     C_MUTAU,
     C_RRUB,
     C_W,
+    p_dot_index,
+    p_index,
+    theta_dot_index,
 )
 
 
@@ -45,15 +48,16 @@ def wall_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
     Y = work[n : 2 * n]
     Yd = work[2 * n : 3 * n]
     tmp = work[3 * n : 4 * n]
-    theta_dot = x[n + 2 : 2 * n + 2]
+    td, p0, pd = theta_dot_index(n), p_index(n), p_dot_index(n)
+    theta_dot = x[td : td + n]
     for i in range(n):
         tmp[i] = c[i] * theta_dot[i]
     nt_apply(c, X)
     nt_apply(s, Y)
     nt_apply(tmp, Yd)
-    px = x[n]
-    py = x[n + 1]
-    pdy = x[2 * n + 3]
+    px = x[p0]
+    py = x[p0 + 1]
+    pdy = x[pd + 1]
     aa = a * a
     bb = b * b
     r_rub = prm[C_RRUB]
@@ -156,7 +160,7 @@ def channel_rate_kernel(x: np.ndarray, prm: np.ndarray, floor_force: float) -> f
     for i in range(n):
         c[i] = math.cos(x[i])
     nt_apply(c, X)
-    px = x[n]
+    px = x[p_index(n)]
     rate = 0.0
     for i in range(n):
         th = x[i]

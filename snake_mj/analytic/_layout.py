@@ -1,6 +1,11 @@
 """The packed layouts of the model kernels (private): each offset is defined here, once.
 
-Three layouts cross the boundary between Python and compiled code:
+Four layouts cross the boundary between Python and compiled code:
+
+* the flat book state (θ, p, θ̇, ṗ) of :mod:`snake_mj.state`, whose offsets are the functions
+  defined there (:func:`~snake_mj.state.p_index`, :func:`~snake_mj.state.theta_dot_index`,
+  :func:`~snake_mj.state.p_dot_index`, :func:`~snake_mj.state.state_length`), made callable from
+  compiled code here and re-exported for the kernels;
 
 * the parameter vector ``prm`` of a model (:func:`snake_mj.analytic.fast.prepare`): entry 0 is
   the model kind, the others the planar (``P_*``) or the channel (``C_*``) parameters;
@@ -18,6 +23,11 @@ The integer constants are module globals, which compiled code reads as constants
 from __future__ import annotations
 
 from numba.extending import register_jitable
+
+from snake_mj.state import p_dot_index, p_index, state_length, theta_dot_index
+
+for _offset in (p_index, theta_dot_index, p_dot_index, state_length):
+    register_jitable(_offset)  # the same function objects, now also compiled where a kernel calls them
 
 KIND_PLANAR, KIND_CHANNEL, KIND_CHAIN = 0.0, 1.0, 2.0
 """``prm[0]``: the planar model, the channel model, any other chain (constraint terms with loads)."""

@@ -15,7 +15,17 @@ import numpy as np
 from snake_mj.analytic._chain_kernels import chain_accel, planar_loads
 from snake_mj.analytic._channel_kernels import wall_loads
 from snake_mj.analytic._compile import jit, jit_inline
-from snake_mj.analytic._layout import KIND_PLANAR, N_WORK, P_J, P_L, P_M
+from snake_mj.analytic._layout import (
+    KIND_PLANAR,
+    N_WORK,
+    P_J,
+    P_L,
+    P_M,
+    p_dot_index,
+    p_index,
+    state_length,
+    theta_dot_index,
+)
 
 
 def rk4_hold_chain(
@@ -38,7 +48,8 @@ def rk4_hold_chain(
         substeps: RK4 steps per period (0: return ẋ).
     """
     n = tau.shape[0] + 1
-    nx = 2 * n + 4
+    nx = state_length(n)
+    p0, td, pd = p_index(n), theta_dot_index(n), p_dot_index(n)
     planar = prm[0] == KIND_PLANAR
     m = prm[P_M]
     l = prm[P_L]
@@ -77,12 +88,12 @@ def rk4_hold_chain(
             for i in range(n):
                 c[i] = math.cos(xt[i])
                 s[i] = math.sin(xt[i])
-                out[i] = xt[n + 2 + i]
-            out[n] = xt[2 * n + 2]
-            out[n + 1] = xt[2 * n + 3]
-            theta_dot = xt[n + 2 : 2 * n + 2]
+                out[i] = xt[td + i]
+            out[p0] = xt[pd]
+            out[p0 + 1] = xt[pd + 1]
+            theta_dot = xt[td : td + n]
             if planar:
-                planar_loads(c, s, theta_dot, xt[2 * n + 2], xt[2 * n + 3], c1, c2, prm, Fx, Fy, te, rest)
+                planar_loads(c, s, theta_dot, xt[pd], xt[pd + 1], c1, c2, prm, Fx, Fy, te, rest)
             else:
                 wall_loads(xt, prm, c1, c, s, Fx, Fy, te, rest)
             chain_accel(c, s, theta_dot, Fx, Fy, te, tau, m, l, J, out, rest)

@@ -18,6 +18,7 @@ from scipy.linalg.lapack import dposv as _dposv
 
 from snake_mj.analytic.operators import Operators, operators
 from snake_mj.params import RobotParams
+from snake_mj.state import BookState
 
 CosSin = tuple[np.ndarray, np.ndarray]
 
@@ -57,7 +58,8 @@ class ChainModel:
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Views (θ, p, θ̇, ṗ) into a flat state vector."""
         n = self.n
-        return x[:n], x[n : n + 2], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
+        a, b, c, d = BookState.slices(n)
+        return x[a], x[b], x[c], x[d]
 
     # ----------------------------------------------------------------- kinematics
     def link_positions(self, theta: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

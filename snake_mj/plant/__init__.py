@@ -1,15 +1,14 @@
-"""The plants: what the control loop drives, one class per robot and engine.
+"""The plants' contracts: what the control loop drives, and what every robot's plants share.
 
 - :mod:`snake_mj.plant.base`: the interface every plant implements (:class:`Plant`,
   :class:`Health`) and the ground-friction mixin (:class:`GroundFrictionPlant`);
-- :mod:`snake_mj.plant.analytic`: the book's analytic models integrated by RK4, planar and channel;
-- :mod:`snake_mj.plant.mujoco`: the MuJoCo base (:class:`~snake_mj.plant.mujoco.MujocoPlant`,
-  also the side examples') and the MuJoCo snake; :mod:`snake_mj.plant.mujoco_planar` and
-  :mod:`snake_mj.plant.mujoco_channel` the snake on flat ground and in the channel.
+- :mod:`snake_mj.plant.mujoco`: the robot-independent MuJoCo base
+  (:class:`~snake_mj.plant.mujoco.MujocoPlant`: the compiled model, a whole number of physics
+  steps per control period, the divergence check, warnings and contact normals).
 
-A robot kind's spec (:attr:`snake_mj.robots.spec.RobotSpec.plants`, through
-:func:`snake_mj.build.make_plant`) builds the plant of a scenario. Importing this package
-loads neither MuJoCo nor the analytic models; only the ``mujoco*`` modules import MuJoCo.
+The robots' own plants live with the robots: the snake's in :mod:`snake_mj.robots.snake.plant`,
+the side examples' in their packages. A robot kind's spec (:attr:`snake_mj.robots.spec.RobotSpec.plants`)
+builds the plant of a scenario. Importing this package loads neither MuJoCo nor the analytic models.
 """
 
 from snake_mj.plant.base import GroundFrictionPlant, Health, Plant

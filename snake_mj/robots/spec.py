@@ -10,7 +10,7 @@ plants, tasks and MuJoCo modules when called.
 
 A spec also carries the kind's scenario defaults (its changes to the common tree of
 :mod:`snake_mj.scenarios`), the value checks of its own tables, and the drawing style of its
-scene (the figures and the rerun world of :mod:`snake_mj.figures` and :mod:`snake_mj.rerun_log`
+scene (the figures and the rerun world of :mod:`snake_mj.outputs.figures` and :mod:`snake_mj.outputs.rerun_log`
 are keyed by style, so that a new snake-like kind draws as ``"snake"``). A new robot kind is
 then one spec module plus its name in :data:`BUILTIN` (or a :func:`register` call made before
 the first scenario of that kind is loaded).
@@ -26,9 +26,9 @@ from typing import TYPE_CHECKING, Any
 from snake_mj.errors import ScenarioError
 
 if TYPE_CHECKING:
-    from controllers import ControlContext
     from snake_mj.plant.base import Plant
-    from snake_mj.scenarios import Scenario
+    from snake_mj.protocol import ControlContext
+    from snake_mj.scenario import Scenario
     from snake_mj.task import Task
 
 RenderModel = tuple[Callable[..., Any], Callable[[], Any]]
@@ -53,7 +53,7 @@ class RobotSpec:
             whole (a table replaces the common table), a dotted key ``table.key`` sets one key of a
             table. Its ``robot`` table names the kind.
         scene_style: how figures and the rerun world draw the scene (``"snake"``, ``"pendulum"``,
-            ``"wheeled"``: the keys of :data:`snake_mj.figures.SCENE_FIGURES`); :func:`snake_mj.build.scene`
+            ``"wheeled"``: the keys of :data:`snake_mj.outputs.figures.SCENE_FIGURES`); :func:`snake_mj.build.scene`
             writes it into the scene as ``style``.
         drops: the tables of the common tree the kind does not have (removed before ``defaults``).
         validate: the value checks of the kind's own keys in a resolved tree, made after the

@@ -13,24 +13,18 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from snake_mj.checks import ITERATIONS_MAX, MUJOCO_SOLVERS, N_LINKS_MAX, PHYSICS_STEPS_MAX, POSITION_MAX_M, SEED_MAX
 from snake_mj.errors import ScenarioError
 from snake_mj.robots.spec import robot_spec, robots
-from snake_mj.scenarios.validation import (
-    ENGINES,
-    ITERATIONS_MAX,
-    MUJOCO_SOLVERS,
-    N_LINKS_MAX,
-    PHYSICS_STEPS_MAX,
-    POSITION_MAX_M,
-    SEED_MAX,
-    SUBSTEPS_MAX,
-    validate,
-)
+from snake_mj.scenario import Scenario
+from snake_mj.scenarios.validation import ENGINES, SUBSTEPS_MAX, validate
+
+if TYPE_CHECKING:
+    from controllers import Controller
 
 COMMON: dict[str, Any] = {
     "name": "",
@@ -95,14 +89,20 @@ def defaults(robot_kind: str = DEFAULT_KIND, controller_kind: str | None = None)
     return d
 
 
-def controller_defaults(kind: str) -> dict[str, Any]:
-    """Default keys of a controller (registry name or ``module:Class``)."""
+def controller_class(kind: str) -> type[Controller]:
+    """The controller class of a ``controller.kind`` (registry name or ``module:Class``; a
+    ScenarioError naming the key when there is none)."""
     from controllers import ControllerNotFound, resolve
 
     try:
-        return resolve(kind).param_defaults()
+        return resolve(kind)
     except ControllerNotFound as e:
         raise ScenarioError("controller.kind", str(e)) from None
+
+
+def controller_defaults(kind: str) -> dict[str, Any]:
+    """Default keys of a controller (registry name or ``module:Class``)."""
+    return controller_class(kind).param_defaults()
 
 
 def _type_ok(default: Any, value: Any) -> bool:
@@ -186,43 +186,6 @@ def _deep_update(a: dict[str, Any], b: dict[str, Any]) -> None:
             a[k] = v
 
 
-@dataclass
-class Scenario:
-    """A fully resolved scenario (the nested TOML tree) and where it came from."""
-
-    data: dict[str, Any]
-    source: str
-
-    @property
-    def name(self) -> str:
-        return str(self.data["name"])
-
-    @property
-    def robot_kind(self) -> str:
-        return str(self.data["robot"]["kind"])
-
-    @property
-    def engines(self) -> list[str]:
-        return list(self.data["engines"])
-
-    @property
-    def description(self) -> str:
-        return str(self.data["description"])
-
-    @property
-    def controller_kind(self) -> str:
-        return str(self.data["controller"]["kind"])
-
-    def __getitem__(self, key: str) -> Any:
-        return self.data[key]
-
-    def to_toml(self) -> str:
-        """TOML text of the resolved scenario (every default filled in)."""
-        import tomli_w
-
-        return tomli_w.dumps(self.data)
-
-
 def catalog_dir() -> Path:
     """Folder of the shipped scenario files."""
     return Path(str(resources.files("snake_mj.scenarios")))
@@ -280,4 +243,4 @@ def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scen
 
 __all__ = ["COMMON", "DEFAULT_KIND", "ENGINES", "ITERATIONS_MAX", "MUJOCO_SOLVERS", "N_LINKS_MAX", "PHYSICS_STEPS_MAX",
            "POSITION_MAX_M", "ROBOT_KINDS", "SEED_MAX", "SUBSTEPS_MAX", "Scenario", "catalog_dir", "catalog_names",
-           "controller_defaults", "defaults", "load", "parse_override"]
+           "controller_class", "controller_defaults", "defaults", "load", "parse_override"]

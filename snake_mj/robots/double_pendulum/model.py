@@ -45,8 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from snake_mj.checks import positive
 from snake_mj.errors import ParameterError
-from snake_mj.params import _positive
 from snake_mj.state import BookState
 
 
@@ -60,9 +60,9 @@ class PendulumParams:
     torque_limit: float = math.inf
 
     def __post_init__(self) -> None:
-        _positive("robot", "mass_kg", self.mass)
-        _positive("robot", "link_length_m", self.length)
-        _positive("robot", "torque_limit_nm", self.torque_limit, allow_inf=True)  # inf: none
+        positive("robot", "mass_kg", self.mass)
+        positive("robot", "link_length_m", self.length)
+        positive("robot", "torque_limit_nm", self.torque_limit, allow_inf=True)  # inf: none
         if not (self.gravity >= 0) or not math.isfinite(self.gravity):
             raise ParameterError("robot.gravity_mps2", self.gravity, "must be a finite number >= 0")
 

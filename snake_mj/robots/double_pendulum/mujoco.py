@@ -17,7 +17,7 @@ import math
 import mujoco
 import numpy as np
 
-from snake_mj.mjcf_builder import _fmt_root, compile_model
+from snake_mj.mjcf import compile_model, root_element
 from snake_mj.plant.mujoco import MujocoPlant
 from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams
 from snake_mj.state import BookState
@@ -30,7 +30,7 @@ def build_double_pendulum(params: PendulumParams | None = None, timestep: float 
     """The double pendulum as a ``dm_control.mjcf.RootElement`` (module docstring)."""
     params = params or PendulumParams()
     l, m = params.length, params.mass
-    root = _fmt_root("double_pendulum", timestep, params.gravity, "Newton", 100, 1e-10, "RK4")
+    root = root_element("double_pendulum", timestep, params.gravity, "Newton", 100, 1e-10, "RK4")
     root.statistic.extent = 4 * l
     root.asset.add("material", name="rod", rgba=[0.85, 0.55, 0.2, 1.0])
     root.asset.add("material", name="bob", rgba=[0.85, 0.25, 0.2, 1.0])

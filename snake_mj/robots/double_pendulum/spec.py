@@ -7,15 +7,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from snake_mj.checks import side_example_checks
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.robots.double_pendulum.model import PendulumParams
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
-from snake_mj.scenarios.validation import side_example_checks
 
 if TYPE_CHECKING:
-    from controllers import ControlContext
     from snake_mj.plant.base import Plant
-    from snake_mj.scenarios import Scenario
+    from snake_mj.protocol import ControlContext
+    from snake_mj.scenario import Scenario
     from snake_mj.task import Task
 
 
@@ -54,7 +54,7 @@ def _mujoco(sc: Scenario) -> Plant:
 
 def _context(sc: Scenario) -> ControlContext:
     """The nominal parameters are the true ones: the book studies no mismatch here."""
-    from controllers import ControlContext
+    from snake_mj.protocol import ControlContext
 
     return ControlContext(None, None, sc["control_dt_s"], model=pendulum_params(sc))
 

@@ -9,7 +9,8 @@ import numpy as np
 from snake_mj.protocol import Signal
 from snake_mj.robots.double_pendulum.model import DoublePendulumModel, PendulumParams, VHCReference
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_mean, finite_rms, settle_time
+from snake_mj.stats import finite_maxabs, finite_mean, finite_rms, settle_time
+from snake_mj.task import Task
 
 VHC_TOLERANCE_RAD = 0.01
 """|e| below which the VHC counts as enforced (``vhc_convergence_time_s``): 0.6° of θ1."""

@@ -6,6 +6,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from snake_mj.errors import ScenarioError
+from snake_mj.robots.snake.checks import snake_checks
 from snake_mj.robots.snake.scenario import (
     channel_params,
     plant_robot,
@@ -16,33 +17,32 @@ from snake_mj.robots.snake.scenario import (
     solver_overrides,
 )
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
-from snake_mj.scenarios.validation import snake_checks
 
 if TYPE_CHECKING:
-    from controllers import ControlContext
     from snake_mj.plant.base import Plant
-    from snake_mj.scenarios import Scenario
+    from snake_mj.protocol import ControlContext
+    from snake_mj.scenario import Scenario
     from snake_mj.task import Task
 
 
 def _task(sc: Scenario) -> Task:
     from snake_mj.analytic import ChannelModel
-    from snake_mj.task import ChannelSnakeTask
+    from snake_mj.robots.snake.task import ChannelSnakeTask
 
     return snake_task(sc, ChannelSnakeTask, geometry=ChannelModel(robot_params(sc), channel_params(sc)))
 
 
 def _analytic(sc: Scenario) -> Plant:
     from snake_mj.analytic import ChannelModel
-    from snake_mj.plant.analytic import AnalyticChannelPlant
+    from snake_mj.robots.snake.plant.analytic import AnalyticChannelPlant
 
     return AnalyticChannelPlant(ChannelModel(plant_robot(sc), channel_params(sc)), sc["control_dt_s"],
                                 substeps=sc["analytic"]["substeps"], kernels=sc["kernels"])
 
 
 def _mujoco(sc: Scenario) -> Plant:
-    from snake_mj.mjcf_builder import ChannelMJCF
-    from snake_mj.plant.mujoco_channel import MujocoChannelPlant
+    from snake_mj.robots.snake.mjcf import ChannelMJCF
+    from snake_mj.robots.snake.plant.mujoco_channel import MujocoChannelPlant
 
     opts = ChannelMJCF(timestep=sc["physics_dt_s"], wall_friction=sc["mujoco"]["wall_friction"],
                        **solver_overrides(sc))
@@ -59,8 +59,8 @@ def _scene(sc: Scenario) -> dict[str, Any]:
 
 
 def _render_model(sc: Scenario) -> RenderModel:
-    from snake_mj.mjcf_builder import build_channel
-    from snake_mj.plant.mujoco import ChainPose
+    from snake_mj.robots.snake.mjcf import build_channel
+    from snake_mj.robots.snake.plant.mujoco import ChainPose
 
     robot, ch = robot_params(sc), channel_params(sc)
     return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_channel(robot, ch)

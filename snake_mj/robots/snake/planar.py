@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 from snake_mj.errors import ParameterError, ScenarioError
 from snake_mj.params import GroundFriction
+from snake_mj.robots.snake.checks import snake_checks
 from snake_mj.robots.snake.scenario import (
     planar_mjcf,
     plant_robot,
@@ -16,23 +17,22 @@ from snake_mj.robots.snake.scenario import (
     snake_task,
 )
 from snake_mj.robots.spec import RenderModel, RobotSpec, register
-from snake_mj.scenarios.validation import snake_checks
 
 if TYPE_CHECKING:
     from snake_mj.plant.base import Plant
-    from snake_mj.scenarios import Scenario
+    from snake_mj.scenario import Scenario
     from snake_mj.task import Task
 
 
 def _task(sc: Scenario) -> Task:
-    from snake_mj.task import PlanarSnakeTask
+    from snake_mj.robots.snake.task import PlanarSnakeTask
 
     return snake_task(sc, PlanarSnakeTask, friction=schedule(sc), kappa=sc["friction"]["kappa"])
 
 
 def _analytic(sc: Scenario) -> Plant:
     from snake_mj.analytic import PlanarModel
-    from snake_mj.plant.analytic import AnalyticPlanarPlant
+    from snake_mj.robots.snake.plant.analytic import AnalyticPlanarPlant
 
     robot = plant_robot(sc)
     a = sc["analytic"]
@@ -46,15 +46,15 @@ def _analytic(sc: Scenario) -> Plant:
 
 
 def _mujoco(sc: Scenario) -> Plant:
-    from snake_mj.plant.mujoco_planar import MujocoPlanarPlant
+    from snake_mj.robots.snake.plant.mujoco_planar import MujocoPlanarPlant
 
     return MujocoPlanarPlant(plant_robot(sc), sc["control_dt_s"], planar=planar_mjcf(sc), kappa=sc["friction"]["kappa"],
                              kernels=sc["kernels"])
 
 
 def _render_model(sc: Scenario) -> RenderModel:
-    from snake_mj.mjcf_builder import build_planar
-    from snake_mj.plant.mujoco import ChainPose
+    from snake_mj.robots.snake.mjcf import build_planar
+    from snake_mj.robots.snake.plant.mujoco import ChainPose
 
     robot, opts = robot_params(sc), planar_mjcf(sc, with_solver=False)
     return (lambda model, prefix="": ChainPose(model, robot, prefix)), lambda: build_planar(robot, opts)

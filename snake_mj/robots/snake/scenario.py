@@ -16,9 +16,9 @@ from snake_mj.schedules import FrictionSchedule
 from snake_mj.state import BookState
 
 if TYPE_CHECKING:
-    from controllers import ControlContext
-    from snake_mj.mjcf_builder import PlanarMJCF
-    from snake_mj.scenarios import Scenario
+    from snake_mj.protocol import ControlContext
+    from snake_mj.robots.snake.mjcf import PlanarMJCF
+    from snake_mj.scenario import Scenario
     from snake_mj.task import Task
 
 
@@ -97,7 +97,7 @@ def solver_overrides(sc: Scenario) -> dict[str, Any]:
 
 def planar_mjcf(sc: Scenario, with_solver: bool = True) -> PlanarMJCF:
     """The planar MJCF options of a scenario."""
-    from snake_mj.mjcf_builder import PlanarMJCF
+    from snake_mj.robots.snake.mjcf import PlanarMJCF
 
     extra = solver_overrides(sc) if with_solver else {}
     return PlanarMJCF(contact=sc["robot"]["contact"], radius=sc["robot"]["radius_m"], timestep=sc["physics_dt_s"],
@@ -113,7 +113,7 @@ def snake_task(sc: Scenario, cls: type[Task], **extra: Any) -> Task:
 def snake_context(sc: Scenario, with_channel: bool = False) -> ControlContext:
     """What a snake controller is told: the nominal robot, the gait, the period (and the channel's
     parameters)."""
-    from controllers import ControlContext
+    from snake_mj.protocol import ControlContext
 
     return ControlContext(robot=nominal_robot(sc), gait=gait_params(sc), control_dt=sc["control_dt_s"],
                           channel=channel_params(sc) if with_channel else None, kernels=sc["kernels"])

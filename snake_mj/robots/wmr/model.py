@@ -40,8 +40,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from snake_mj.checks import positive
 from snake_mj.errors import ParameterError
-from snake_mj.params import _positive
 from snake_mj.state import BookState
 
 
@@ -65,7 +65,7 @@ class WMRParams:
 
     def __post_init__(self) -> None:
         for name, key in self.KEYS.items():
-            _positive("robot", key, getattr(self, name), allow_inf=name == "max_wheel_speed")  # inf: no limit
+            positive("robot", key, getattr(self, name), allow_inf=name == "max_wheel_speed")  # inf: no limit
         if self.mass <= 0.1:
             raise ParameterError("robot.mass_kg", self.mass, "must exceed the two 0.05 kg wheels")
 

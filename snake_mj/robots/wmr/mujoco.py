@@ -23,7 +23,7 @@ import math
 import mujoco
 import numpy as np
 
-from snake_mj.mjcf_builder import _fmt_root, compile_model
+from snake_mj.mjcf import compile_model, root_element
 from snake_mj.plant.mujoco import MujocoPlant
 from snake_mj.robots.wmr.model import CHASSIS_HALF_M, WMRParams, wheel_speeds
 from snake_mj.robots.wmr.plant import WMRPlant
@@ -46,7 +46,7 @@ def build_wmr(params: WMRParams | None = None, timestep: float = 1e-3,
     """
     params = params or WMRParams()
     r, B = params.wheel_radius, params.track
-    root = _fmt_root("wmr", timestep, 9.81, "Newton", 50, 1e-10, "implicitfast")
+    root = root_element("wmr", timestep, 9.81, "Newton", 50, 1e-10, "implicitfast")
     root.statistic.extent = 3.0
     root.asset.add("material", name="body", rgba=[0.25, 0.45, 0.8, 1.0])
     root.asset.add("material", name="wheel", rgba=[0.15, 0.15, 0.15, 1.0])

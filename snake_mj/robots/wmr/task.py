@@ -11,7 +11,8 @@ from snake_mj.errors import ParameterError
 from snake_mj.protocol import Signal
 from snake_mj.robots.wmr.model import TRAJECTORIES, PoseReference, initial_pose, pose_reference, posture_error
 from snake_mj.state import BookState
-from snake_mj.task import Task, finite_maxabs, finite_rms, settle_time
+from snake_mj.stats import finite_maxabs, finite_rms, settle_time
+from snake_mj.task import Task
 
 SETTLE_BOUND_M = 0.02
 """The issue's bound on the position error after settling (m)."""

@@ -1,0 +1,153 @@
+"""A ``dm_env`` environment on the benchmark tasks, for learning agents.
+
+``snake_mj.envs.load(task_name, engine="mujoco", seed=None, **kwargs)`` returns a
+:class:`dm_env.Environment` on one of :data:`TASKS` (the benchmark tasks of
+:mod:`snake_mj.experiments.leaderboard`, with their friction schedules and perturbations):
+
+- **observation**: a dict of float64 arrays: ``theta`` (n, rad), ``theta_dot`` (n, rad/s), ``p``
+  (2, m), ``p_dot`` (2, m/s) as measured (with the task's measurement noise), ``head_angle_error``
+  (1, rad: θ_n − θ_ref), ``vt_error`` (1, m/s: v_t − v_ref);
+- **action**: the n − 1 joint torques (N m), bounded by the robot's actuator limit (7 N m on flat
+  ground; the channel robot has none, so the stated bound :data:`CHANNEL_TORQUE_BOUND` applies);
+- **one step** = ``control_periods`` control periods (default 10, i.e. 10 ms) with the action held;
+- **reward** in [0, 1] per step, the score's terms on the step's end state (:mod:`snake_mj.experiments.score`):
+  0.4 exp(−|θ̃_n| / head_scale) + 0.4 max(0, 1 − |v_t − v_ref| / v_ref) + 0.2 exp(−‖τ‖ / torque_scale);
+- **episode end**: the task's duration (a truncation, discount 1) or a divergence of the
+  simulation (a termination, discount 0).
+
+The same seed gives the same episode (friction draws, noise, initial offsets). The environment
+owns its plant and task, built by :mod:`snake_mj.build` from the task's scenario; it has no
+controller (the agent is the controller).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+from snake_mj.errors import ScenarioError, SimulationDiverged
+from snake_mj.protocol import Measurement
+
+CHANNEL_TORQUE_BOUND = 50.0
+"""Action bound (N m) for robots without an actuator limit (the channel robot; C8 uses about 15 N m)."""
+
+
+def _task_names() -> list[str]:
+    from snake_mj.experiments.tasks import task_names
+
+    return task_names()
+
+
+TASKS: tuple[str, ...] = tuple(_task_names())
+"""The task names an environment can be loaded on."""
+
+
+class SnakeEnv(dm_env.Environment):
+    """One benchmark task as a ``dm_env.Environment`` (see the module docstring)."""
+
+    def __init__(self, task_name: str, engine: str = "mujoco", seed: int | None = None, control_periods: int = 10,
+                 duration_s: float | None = None) -> None:
+        from snake_mj import build
+        from snake_mj.experiments.tasks import load_task
+        from snake_mj.scenarios import load
+
+        if control_periods < 1:
+            raise ScenarioError("control_periods", f"{control_periods}: at least one control period per step")
+        self.bench = load_task(task_name)
+        overrides = list(self.bench.overrides) + ([f"seed={int(seed)}"] if seed is not None else [])
+        if duration_s is not None:
+            overrides.append(f"duration_s={float(duration_s)!r}")
+        self.scenario = load(self.bench.base, overrides)
+        self.engine = engine
+        self._plant = build.make_plant(self.scenario, engine)
+        self._task = build.make_task(self.scenario)
+        self._perturb = build.make_perturbation(self.scenario)
+        self.control_periods = control_periods
+        self.dt = self.scenario["control_dt_s"]
+        self.steps_per_episode = int(round(self.scenario["duration_s"] / (self.dt * control_periods)))
+        n = self._plant.n
+        lim = self._plant.torque_limit
+        self.bound = lim if math.isfinite(lim) else CHANNEL_TORQUE_BOUND
+        self._obs_spec = {
+            "theta": specs.Array((n,), np.float64, "theta"), "theta_dot": specs.Array((n,), np.float64, "theta_dot"),
+            "p": specs.Array((2,), np.float64, "p"), "p_dot": specs.Array((2,), np.float64, "p_dot"),
+            "head_angle_error": specs.Array((1,), np.float64, "head_angle_error"),
+            "vt_error": specs.Array((1,), np.float64, "vt_error")}
+        self._act_spec = specs.BoundedArray((n - 1,), np.float64, -self.bound, self.bound, "tau")
+        self._needs_reset = True
+
+    # ----------------------------------------------------------------- dm_env API
+    def reset(self) -> dm_env.TimeStep:
+        self._plant.reset(self._task.initial_state())
+        if self._perturb is not None:
+            self._perturb.reset()
+        self._k, self._t = 0, 0.0
+        self._tau_applied = np.zeros(self._plant.n - 1)
+        self._needs_reset = False
+        return dm_env.restart(self._observe())
+
+    def step(self, action: np.ndarray) -> dm_env.TimeStep:
+        if self._needs_reset:
+            return self.reset()
+        tau = np.clip(np.asarray(action, dtype=np.float64), -self.bound, self.bound)
+        try:
+            for _ in range(self.control_periods):
+                self._task.before_step(self._plant, self._t)
+                sent = tau if self._perturb is None else self._perturb.actuate(tau)
+                self._tau_applied = self._plant.step(sent)
+                self._t += self.dt
+        except SimulationDiverged:
+            self._needs_reset = True
+            obs = {k: np.zeros(s.shape) for k, s in self._obs_spec.items()}
+            return dm_env.termination(0.0, obs)
+        self._k += 1
+        obs = self._observe()
+        reward = self._reward(obs)
+        if self._k >= self.steps_per_episode:
+            self._needs_reset = True
+            return dm_env.truncation(reward, obs)
+        return dm_env.transition(reward, obs)
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current episode (s)."""
+        return self._t
+
+    def observation_spec(self) -> dict[str, specs.Array]:
+        return dict(self._obs_spec)
+
+    def action_spec(self) -> specs.BoundedArray:
+        return self._act_spec
+
+    # ----------------------------------------------------------------- internals
+    def _observe(self) -> dict[str, np.ndarray]:
+        s = self._plant.observe()
+        ref = self._task.reference(self._t)
+        meas = Measurement(self._t, s.theta, s.theta_dot, s.p, s.p_dot, self._tau_applied, ref)
+        if self._perturb is not None:
+            meas = self._perturb.observe(meas)
+        err = self._task.errors(s, ref)
+        return {"theta": np.array(meas.theta), "theta_dot": np.array(meas.theta_dot), "p": np.array(meas.p),
+                "p_dot": np.array(meas.p_dot), "head_angle_error": np.array([err["head_angle_error"]]),
+                "vt_error": np.array([err["vt_error"]])}
+
+    def _reward(self, obs: dict[str, np.ndarray]) -> float:
+        from snake_mj.experiments.score import combine
+
+        return float(combine(float(obs["head_angle_error"][0]), float(obs["vt_error"][0]),
+                             self.scenario["reference"]["speed_mps"], float(np.linalg.norm(self._tau_applied)),
+                             self.bench.scales)[0])
+
+
+def load(task_name: str, engine: str = "mujoco", seed: int | None = None, **kwargs: Any) -> SnakeEnv:
+    """The environment of one benchmark task (``kwargs``: ``control_periods``, ``duration_s``)."""
+    if task_name not in TASKS:
+        raise ScenarioError("task_name", f"{task_name!r}: not a task (tasks: {list(TASKS)})")
+    return SnakeEnv(task_name, engine, seed, **kwargs)
+
+
+__all__ = ["CHANNEL_TORQUE_BOUND", "SnakeEnv", "TASKS", "load"]

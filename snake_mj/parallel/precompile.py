@@ -1,0 +1,154 @@
+"""``snake-mj compile``: fill numba's on-disk cache for the scenarios' kernels, in parallel processes.
+
+numba compiles a kernel the first time it is called, and one process compiles one kernel at a
+time (a process-wide lock): the first run of ``ch2-baseline`` and ``ch6-channel`` in one process
+spends 11.9 s compiling on this machine, the whole catalogue on both engines about 40 s. The
+kernels of a run fall into two independent sets, the plant's (the analytic RK4, MuJoCo's
+compiled read-out) and the rest (the controller's fused step, the loop's bookkeeping). This
+module compiles each set in its own process by running the real loop for two control steps with
+the other set on the numpy reference path (``kernels = "numpy"``), so that every kernel sees the
+argument types of a real run (no hand-written signatures to drift); the runs that follow load
+everything from the cache (``tests/test_precompile.py`` checks that a run after :func:`warm`
+compiles nothing).
+
+Jobs that share compiled kernels run in one process, one after the other, so that no kernel is
+compiled twice at the same time: the plants by engine, the controllers by
+:attr:`controllers.base.Controller.kernel_family`. The families go to a pool of spawned
+processes. ``scripts/setup.sh`` runs ``snake-mj compile`` for the whole catalogue once, so that
+the README's first run starts from a filled cache.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Any
+
+from snake_mj.scenarios import ENGINES
+
+PARTS = ("plant", "loop")
+"""``plant``: the plant's kernels (controller on numpy); ``loop``: the controller's and the loop's
+(plant on numpy)."""
+
+
+@dataclass(frozen=True)
+class Job:
+    """One warm-up run: a scenario (with ``--set`` overrides) on one engine, compiling one part's kernels."""
+
+    scenario: str
+    engine: str
+    part: str
+    overrides: tuple[str, ...] = ()
+    """Overrides of the scenario (a friction law, a link count: what a bench case sets)."""
+
+
+def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
+    """(rank, name) of a job on scenario ``sc``: jobs of one family share compiled kernels and run
+    in one process; rank 0 for the controllers with compiled kernels (the largest compilations:
+    C4/C5's alone is 15 s here), 1 for the plants, 2 for the controllers without, so that the big
+    ones start first."""
+    from snake_mj import build
+
+    if part == "plant":
+        return 1, f"plant:{engine}"
+    cls = build.controller_class(sc.controller_kind)
+    return (0, f"controller:{cls.kernel_family}") if cls.kernel_family else (2, f"controller:{cls.kind}")
+
+
+def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES) -> list[list[Job]]:
+    """The warm-up jobs of ``scenarios`` (default: the catalogue) on ``engines``, grouped into
+    families (in the order of :func:`_family`'s rank, then of the catalogue). One job per robot
+    kind and engine (plants) and per robot kind and controller kind (the rest): the others would
+    compile nothing new."""
+    from snake_mj.scenarios import catalog_names, load
+
+    names = list(scenarios) if scenarios is not None else catalog_names()
+    engines = list(engines)
+    for e in engines:
+        if e not in ENGINES:
+            raise ValueError(f"engine {e!r}: must be one of {ENGINES}")
+    seen: set[tuple[Any, ...]] = set()
+    families: dict[tuple[int, str], list[Job]] = {}
+    for name in names:
+        sc = load(name)
+        for engine in engines:
+            if engine not in sc["engines"]:
+                continue
+            for part in PARTS:
+                key = (sc.robot_kind, engine, part) if part == "plant" else (sc.robot_kind, sc.controller_kind, part)
+                if key in seen:
+                    continue
+                seen.add(key)
+                families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
+    return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run one warm-up job in this process; returns its row (seconds, the kernels it compiled,
+    or its error: a failing job never stops the others)."""
+    import warnings
+
+    from numba.core import event
+
+    from snake_mj import build
+    from snake_mj.runner import Assembly, run_loop
+    from snake_mj.scenarios import load
+
+    row: dict[str, Any] = {"scenario": job.scenario, "engine": job.engine, "part": job.part, "compiled": []}
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings(), event.install_recorder("numba:compile") as rec:
+            warnings.simplefilter("ignore")
+            dt = build.run_config(load(job.scenario, list(job.overrides))).control_dt_s
+            over = list(job.overrides) + [f"duration_s={2 * dt!r}"]
+            sc, sc_np = load(job.scenario, over), load(job.scenario, over + ["kernels=numpy"])
+            compiled, reference = (sc, sc_np) if job.part == "plant" else (sc_np, sc)
+            # assembled by parts: the warmed part from the compiled scenario, the other from the numpy one
+            # (build.assemble would build, and compile, both from one scenario)
+            run_loop(Assembly(build.make_plant(compiled, job.engine), build.make_controller(reference),
+                              build.make_task(sc), build.run_config(sc), build.run_info(sc, job.engine),
+                              build.make_perturbation(sc)))
+        row["compiled"] = sorted({ev.data["dispatcher"].py_func.__qualname__ for _, ev in rec.buffer
+                                  if ev.is_start})
+        row["status"] = "ok"
+    except Exception as e:  # reported, and the other jobs go on
+        row.update(status="failed", error=f"{type(e).__name__}: {e}")
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _run_family(jobs: list[Job]) -> list[dict[str, Any]]:
+    return [run_job(j) for j in jobs]
+
+
+def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES,
+         workers: int | None = None, quiet: bool = False) -> list[dict[str, Any]]:
+    """Compile the kernels of ``scenarios`` on ``engines`` into numba's cache, one family per
+    process, ``workers`` processes at a time (default: the CPU count, at most one per family),
+    with a progress bar of the jobs on a terminal unless ``quiet`` (:mod:`snake_mj.parallel.progress`).
+    Returns one row per job (see :func:`run_job`), in :func:`plan`'s order. Raises ValueError for a
+    bad ``workers`` or engine, before any work."""
+    from snake_mj.parallel.progress import Progress
+
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers = {workers!r}: must be at least 1")
+    families = plan(scenarios, engines)
+    if not families:
+        return []
+    workers = min(workers or os.cpu_count() or 1, len(families))
+    with Progress(sum(len(f) for f in families), "compile", quiet) as tick:
+        if workers == 1:
+            return [tick(run_job(j)) for f in families for j in f]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = [pool.submit(_run_family, f) for f in families]
+            for done in as_completed(futures):  # a family's rows as soon as it finishes
+                for r in done.result():
+                    tick(r)
+            return [r for f in futures for r in f.result()]
+
+
+__all__ = ["Job", "PARTS", "plan", "run_job", "warm"]
