@@ -73,6 +73,7 @@ nav:
   - Environments (dm_env, Gymnasium): environments.md
   - Recordings (rerun): recordings.md
   - Model fidelity: fidelity.md
+  - Figure readings: readings.md
   - Performance: performance.md
   - Compiled kernels: kernels.md
   - Modelling decisions: decisions.md

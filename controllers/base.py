@@ -102,11 +102,19 @@ class Controller(ABC):
     """The ``Params`` keys ``snake-mj tune`` may change, with bounds and scale (module docstring)."""
     stability_metrics: ClassVar[tuple[str, ...]] = ()
     """Run metrics that report the law's stability margins (negative: a condition broken)."""
+    speed_gain: ClassVar[str | None] = None
+    """The ``Params`` key of K in the law's velocity loop λ̇ + K ṽ_t → 0 (None: no such loop). At a
+    moving equilibrium ṽ_t = −λ̇/K: the run metrics report that speed error for the mean λ̇ measured
+    (``vt_error_at_equilibrium_mps``), beside the measured ``mean_vt_error_mps``."""
 
     def __init__(self, ctx: ControlContext, params: Any | None = None) -> None:
         self.ctx = ctx
         self.params = params if params is not None else self.Params()
         self.reset()
+
+    def speed_gain_value(self) -> float | None:
+        """The value of :attr:`speed_gain` in these parameters (None: no velocity loop)."""
+        return None if self.speed_gain is None else float(getattr(self.params, self.speed_gain))
 
     @classmethod
     def param_defaults(cls) -> dict[str, Any]:

@@ -102,6 +102,7 @@ class BaselineController(Controller):
     Params = BaselineParams
     signals = COMPENSATOR_SIGNALS
     tunable = gains("KP", "KD", "eps", "kn", "k1", "k2", "Kz", "Klam")
+    speed_gain = "Klam"  # u_λ = −K_z (λ̇ + K_λ ṽ_t) − …, eq. 1.45
 
     @classmethod
     def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:

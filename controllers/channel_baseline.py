@@ -91,6 +91,7 @@ class ChannelBaselineController(Controller):
     signals = COMPENSATOR_SIGNALS
     robot_kinds = ("channel",)
     tunable = gains("KP", "KD", "eps", "kN", "k1", "k2", "kz", "klam")
+    speed_gain = "klam"  # u_λ = −k_z (λ̇ + k_λ ṽ_t) − …, eq. 6.33
 
     @classmethod
     def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:

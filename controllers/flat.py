@@ -251,6 +251,7 @@ class FlatController(Controller):
     signals = FLAT_SIGNALS
     robust = False
     tunable = gains(*_GAINS)
+    speed_gain = "Kv"  # F_{n+1} = K_v ṽ_t + λ̇ (eqs. 5.33-5.37)
 
     @classmethod
     def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:

@@ -154,6 +154,7 @@ class SMCController(Controller):
     Params = SMCParams
     signals = SMC_SIGNALS
     tunable = gains("KP", "KD", "Kn", "Kv", "eta")
+    speed_gain = "Kv"  # σ₂ = λ̇ + K_v ṽ_t, the velocity row of the sliding surface (module docstring)
 
     @classmethod
     def stability_bounds(cls, ctx: ControlContext, values: dict) -> dict:

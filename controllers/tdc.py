@@ -218,6 +218,7 @@ class TDCController(Controller):
     signals = TDC_SIGNALS
     robust = False
     tunable = gains("KP", "KD", "Kn", "Kv", "K", "Mbar")
+    speed_gain = "Kv"  # σ₂ = λ̇ + K_v ṽ_t, as in C2 (the inner layer, eq. 3.20)
     stability_metrics = ("min_tde_margin_h", "min_tde_margin_sigma")
 
     @classmethod

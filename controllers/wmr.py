@@ -12,10 +12,24 @@ flat in F = (e_x, e_y) (eq. 5.11). The control law (eq. 5.15)
 
 gives Ḟ = A_c F with A_c = −[[a1, a2], [a3, a4]] (eq. 5.16; the book's gains a = (2, 3, −2, 7),
 eigenvalues −4 and −5), exactly (``tests/test_wmr.py`` checks it at random errors). F1 = 0 is a
-singular point: while |F1| < ε (eq. 5.17) the inputs are the negative of the reference ones,
-v_b = −v_r cos e_θ, ω_b = −ω_r (the robot holds still: u = 0), so that Ḟ = (v_r cos e_θ,
-v_r sin e_θ), the book's eq. 5.18 with cos e_θ ≈ 1, which carries F1 out of the band again: the
-errors are uniformly ultimately bounded (book §5.2.5), not asymptotically zero.
+singular point (eq. 5.17): there the inputs are the negative of the reference ones, u_b = −u_r
+(v_b = −v_r, ω_b = −ω_r), so that Ḟ = (v_r, v_r sin e_θ) exactly as the book's eq. 5.18 prints
+it, which carries F1 out of the band again: the errors are uniformly ultimately bounded (book
+§5.2.5), not asymptotically zero.
+
+**Facing forward.** The law leaves e_θ as its zero dynamics, ė_θ = −ω_b ≈ −v_r sin(e_θ)/F1 as
+F1 → 0: e_θ = 0 attracts when F1 v_r > 0, and e_θ = π (the robot driving backwards along its
+path) when F1 v_r < 0. The band's u_b = −u_r gives Ḟ1 = v_r, which carries F1 out of the band on
+the side of forward motion, as the book prints eq. 5.18. An earlier reading of the band, u = 0
+(v_b = −v_r cos e_θ), gave Ḟ1 = v_r cos e_θ instead, negative once e_θ had swung past π/2 in the
+start's transient (ω reaches 10² rad/s as F1 nears 0 with F2 ≠ 0), and left the cubic on both
+engines facing backwards (measured: final e_θ = π; now 2e-4 and 4e-3 rad). On MuJoCo's circle
+the robot still ends facing backwards: its servos lag the start's commands (3.6 m/s and 12 rad/s
+at t = 0 from rest), which carries F1 past the band to −0.16 m in one sweep, and F settles at
+(−5.3e-4, 1e-4) m, just outside the band, with e_θ = π; turning round from there would take
+ω ≈ v_r/ε = 800 rad/s, which the torque-limited wheels cannot give (measured with a band kept on
+the forward side: the cubic on MuJoCo then loses its path, 1.2 m off at 20 s, under commands of
+up to 2e4 m/s). The side-example study reports it as the heading claim's verdict.
 """
 
 from __future__ import annotations
@@ -79,8 +93,8 @@ class WMRFlatController(Controller):
     def inputs(self, ref, ex: float, ey: float, eth: float) -> tuple[float, float, bool]:
         """(v, ω, in the band) of eqs. 5.8 and 5.15 at the posture error (e_x, e_y, e_θ)."""
         p = self.params
-        if abs(ex) < p.eps:  # eq. 5.17-5.18
-            wb, vb, band = -ref.omega, -ref.v * np.cos(eth), True
+        if abs(ex) < p.eps:  # eqs. 5.17-5.18: u_b = −u_r, so that Ḟ1 = v_r (module docstring)
+            wb, vb, band = -ref.omega, -ref.v, True
         else:
             wb = -ref.omega + ref.v * np.sin(eth) / ex + p.a3 + p.a4 * ey / ex
             vb = ref.omega * ey + ey * wb + p.a1 * ex + p.a2 * ey

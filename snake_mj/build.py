@@ -36,9 +36,10 @@ def assemble(sc: Scenario, engine: str, duration_s: float | None = None) -> Asse
     """The whole run of scenario ``sc`` on ``engine`` (``duration_s``: instead of the scenario's),
     from one lookup of its robot kind's spec; errors name the scenario key."""
     spec = robot_spec(sc.robot_kind)
-    return Assembly(plant=_plant(sc, spec, engine), controller=_controller(sc, spec), task=spec.task(sc),
-                    config=run_config(sc, duration_s), info=_run_info(sc, spec, engine),
-                    perturbation=make_perturbation(sc))
+    plant, controller = _plant(sc, spec, engine), _controller(sc, spec)
+    info = _run_info(sc, spec, engine) | {"speed_gain": controller.speed_gain_value()}
+    return Assembly(plant=plant, controller=controller, task=spec.task(sc), config=run_config(sc, duration_s),
+                    info=info, perturbation=make_perturbation(sc))
 
 
 def robot_params(sc: Scenario) -> Any:

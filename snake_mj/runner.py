@@ -295,12 +295,12 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
         perturbation.reset()
     rec = Recorder(steps // stride + 2, context=f" (now log_dt_s = {config.log_dt_s:g} s, duration_s = "
                                               f"{config.duration_s:g} s)")
-    tot = dict(energy=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
+    tot = dict(energy=0.0, tau_sq=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
                health_samples=0, controller_s=0.0, ground_health=isinstance(plant, GroundFrictionPlant))
     clock = time.perf_counter
     # the per-step totals in locals (written into tot after the loop; a dict update is 4× slower)
-    energy, sat_steps, sat_joint, max_norm, controller_s = 0.0, 0, 0, 0.0, 0.0
+    energy, tau_sq, sat_steps, sat_joint, max_norm, controller_s = 0.0, 0.0, 0, 0, 0.0, 0.0
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
@@ -343,6 +343,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             else:
                 power, sat_any, sat_count, norm = step_totals_mapped(applied, tau_sent, s.theta_dot, rate_map)
             energy += power * dt  # |τ·φ̇| Te with φ̇ of the period's start (NaN: no work known)
+            tau_sq += norm * norm * dt  # ‖τ‖² Te: the control energy ∫‖τ‖² dt
             sat_steps += sat_any
             sat_joint += sat_count
             if norm > max_norm:
@@ -366,7 +367,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
-    tot.update(energy=energy, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
+    tot.update(energy=energy, tau_sq=tau_sq, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
                controller_s=controller_s)
     tot["warnings"] += plant.health().warnings  # the steps after the last health() call
     wall = time.perf_counter() - t0

@@ -76,5 +76,25 @@ def reversals_per_pass(x: np.ndarray, centre: float, hysteresis: float) -> float
     return reversals / passes if passes else None
 
 
-__all__ = ["finite_maxabs", "finite_mean", "finite_rms", "first_time_below", "growth_ratio", "reversals_per_pass",
-           "settle_time"]
+def last_fraction(t: np.ndarray, fraction: float) -> np.ndarray:
+    """The mask of the samples in the last ``fraction`` of the run's time span."""
+    if t.size == 0:
+        return np.zeros(0, dtype=bool)
+    return t >= t[-1] - fraction * (t[-1] - t[0])
+
+
+def drift(t: np.ndarray, y: np.ndarray) -> float | None:
+    """The change of y across the span of ``t`` by its least-squares straight line (slope × span),
+    over the finite samples: near 0 for a signal that has settled, however it oscillates; None with
+    fewer than three finite samples."""
+    ok = np.isfinite(y) & np.isfinite(t)
+    if ok.sum() < 3:
+        return None
+    tt, yy = t[ok], y[ok]
+    tc = tt - tt.mean()
+    slope = float(np.dot(tc, yy - yy.mean()) / np.dot(tc, tc))
+    return slope * float(tt[-1] - tt[0])
+
+
+__all__ = ["drift", "finite_maxabs", "finite_mean", "finite_rms", "first_time_below", "growth_ratio", "last_fraction",
+           "reversals_per_pass", "settle_time"]

@@ -4,12 +4,23 @@ also decided under and their summary (issue 27), and the study runner."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from snake_mj.errors import ScenarioError
-from snake_mj.experiments.claims import decide, evaluate, headline, metric_value, parse_claim, summarize
+from snake_mj.experiments.claims import (
+    NMD,
+    RESOLUTION,
+    decide,
+    evaluate,
+    headline,
+    metric_unit,
+    metric_value,
+    parse_claim,
+    summarize,
+)
 from snake_mj.experiments.study import load_study, run_study, study_names
 from snake_mj.scenarios import catalog_names, load
 
@@ -27,13 +38,63 @@ def _claim(**kw):
 
 
 @pytest.mark.parametrize("direction,a,verdict", [
-    ("lower", 0.94, "confirmed"), ("lower", 0.96, "refuted"), ("lower", 1.2, "refuted"),
-    ("higher", 1.06, "confirmed"), ("higher", 1.04, "refuted"), ("higher", 0.5, "refuted")])
+    ("lower", 0.94, "confirmed"), ("lower", 0.96, NMD), ("lower", 1.04, NMD), ("lower", 1.2, "refuted"),
+    ("higher", 1.06, "confirmed"), ("higher", 1.04, NMD), ("higher", 0.96, NMD), ("higher", 0.5, "refuted")])
 def test_direction_needs_more_than_five_percent(direction: str, a: float, verdict: str) -> None:
+    """Confirmed beyond +5 % in the claimed direction, refuted beyond −5 %, no measurable difference
+    in between (the claims' own rule)."""
     c = _claim(rule="direction", b="B", direction=direction)
     v, measured, _ = evaluate(c, _runs(a), "analytic")
     assert v == verdict
     assert measured["relative"] == pytest.approx((1 - a) if direction == "lower" else (a - 1))
+
+
+@pytest.mark.parametrize("metric,a,b,verdict", [
+    ("rms_head_angle_error_rad", 3.3e-6, 3.7e-6, NMD),  # artdc-heading-better's reading (issue 32)
+    ("rms_head_angle_error_rad", 3.3e-3, 3.7e-3, "confirmed"),
+    ("distance_m", 2.0009, 2.0, NMD), ("distance_m", 2.0, 1.5, "refuted"),
+    ("mean_torque_norm_nm", 0.0105, 0.0110, NMD)])
+def test_a_difference_within_the_unit_resolution_is_no_measurable_difference(metric, a, b, verdict) -> None:
+    """|a − b| within RESOLUTION of the metric's unit: no measurable difference, whatever the margin
+    or the relative size (the plain comparison keeps the resolution too)."""
+    runs = {"A": {"status": "completed", "metrics": {metric: a}}, "B": {"status": "completed", "metrics": {metric: b}}}
+    for margin in (None, 0.0):
+        kw = {} if margin is None else {"margin": margin}
+        c = replace(_claim(rule="direction", b="B", direction="lower", metric=metric), **kw)
+        assert evaluate(c, runs, "mujoco")[0] == verdict
+
+
+def test_units_and_resolutions_cover_the_study_metrics() -> None:
+    """Every metric a study compares by direction or size has a unit with a resolution."""
+    from snake_mj.experiments.study import load_study, study_names
+
+    signals = {"eta": {"unit": "1/s²"}, "eta_h": {"unit": "1/s²"}, "eta_sigma": {"unit": "1/s²"},
+               "xi": {"unit": "rad/s²"}, "eps_sigma": {"unit": "1/s"}}
+    for name in study_names():
+        for c in load_study(name).claims:
+            for x in (c, *(r.claim for r in c.readings)):
+                if x.rule in ("direction", "size"):
+                    for m in filter(None, (x.metric, x.b_metric)):
+                        assert metric_unit(m, {"signals": signals}) in RESOLUTION, (name, c.id, m)
+    assert metric_unit("mean_vt_error_mps_all") == "m/s" and metric_unit("final_cm.0") == "m"
+    assert metric_unit("max_torque_norm_nm_initial") == "N m" and metric_unit("head_angle_settle_time_s") == "s"
+
+
+def test_a_stalled_run_decides_no_claim() -> None:
+    runs = _runs(0.5)
+    runs["A"]["stalled"] = "stalled: progress 0.006 m < 0.5 m in 300 s"
+    v, _, why = evaluate(_claim(rule="direction", b="B", direction="lower"), runs, "mujoco")
+    assert v == "not applicable" and "run 'A': stalled: progress 0.006 m" in why
+
+
+def test_the_stall_rule_reads_progress_and_the_gait() -> None:
+    from snake_mj.experiments.score import stalled
+
+    m = {"status": "completed", "duration_s": 300.0, "progress_m": 0.006, "min_vhc_norm_rad": 1.06}
+    assert stalled(m) == "stalled: progress 0.006 m < 0.5 m in 300 s"
+    assert stalled(m | {"progress_m": 2.0}).startswith("gait never formed: ‖h‖ ≥ 1.06 rad")
+    assert stalled(m | {"progress_m": 2.0, "min_vhc_norm_rad": 0.02}) == ""
+    assert stalled(m | {"status": "diverged"}) == "" and stalled({"status": "completed"}) == ""
 
 
 @pytest.mark.parametrize("a,verdict", [(0.67, "confirmed"), (0.83, "confirmed"), (0.84, "refuted"),
@@ -97,20 +158,25 @@ def _runs_m(**metrics: dict) -> dict:
 
 
 def test_a_reading_that_flips_the_verdict_is_named() -> None:
-    """A 3 % improvement: refuted by the 5 % margin, confirmed by a plain comparison; the whole-run
-    reading agrees with the claim: `depends on reading (plain comparison)`."""
+    """10 % worse: refuted; the whole-run reading confirms (it flips the verdict), the plain comparison
+    agrees: `depends on reading (whole run)`. A 3 % difference shows no measurable difference, and
+    stays so whatever its readings say: noise is never a reading."""
     c = _claim(rule="direction", b="B", direction="lower", metric="m",
                readings=[{"name": "whole run", "metric": "m_all"}, {"name": "plain comparison", "margin": 0.0}])
-    runs = _runs_m(A={"m": 0.97, "m_all": 0.5}, B={"m": 1.0, "m_all": 1.0})
+    runs = _runs_m(A={"m": 1.1, "m_all": 0.5}, B={"m": 1.0, "m_all": 1.0})
     d = decide(c, runs, "analytic")
     assert d["verdict"] == "refuted"
     assert {n: r["verdict"] for n, r in d["readings"].items()} == {"whole run": "confirmed",
-                                                                    "plain comparison": "confirmed"}
-    assert d["outcome"] == "depends on reading" and d["flipped_by"] == ["whole run", "plain comparison"]
-    assert d["summary"] == "depends on reading (whole run, plain comparison)"
-    runs["A"]["metrics"]["m_all"] = 1.2  # the whole run agrees with the claim's refutation now
+                                                                    "plain comparison": "refuted"}
+    assert d["outcome"] == "depends on reading" and d["flipped_by"] == ["whole run"]
+    assert d["summary"] == "depends on reading (whole run)"
+    runs["A"]["metrics"]["m_all"] = 1.03  # the whole run within the margin: it contradicts nothing
     d = decide(c, runs, "analytic")
-    assert d["summary"] == "depends on reading (plain comparison)" and d["flipped_by"] == ["plain comparison"]
+    assert d["readings"]["whole run"]["verdict"] == NMD and d["summary"] == "robust" and d["outcome"] == "refuted"
+    runs["A"]["metrics"]["m"] = 0.97  # the claim's own comparison within the margin
+    d = decide(c, runs, "analytic")
+    assert d["verdict"] == NMD and d["outcome"] == NMD and d["readings"]["plain comparison"]["verdict"] == "confirmed"
+    assert d["flipped_by"] == [] and "within the 5% margin" in d["reason"]
 
 
 def test_a_claim_that_holds_under_every_reading_is_robust() -> None:
@@ -123,8 +189,8 @@ def test_a_claim_that_holds_under_every_reading_is_robust() -> None:
     # an undecided reading flips nothing; an undecided claim is not applicable whatever its readings say
     assert summarize("confirmed", {"x": "not applicable"})["outcome"] == "confirmed"
     assert summarize("not applicable", {"x": "confirmed"})["outcome"] == "not applicable"
-    assert headline(["confirmed", "depends on reading", "confirmed"]) == {
-        "confirmed": 2, "refuted": 0, "depends on reading": 1, "not applicable": 0}
+    assert headline(["confirmed", "depends on reading", "confirmed", NMD]) == {
+        "confirmed": 2, "refuted": 0, NMD: 1, "depends on reading": 1, "not applicable": 0}
 
 
 def test_a_run_against_itself_and_a_reading_with_another_rule() -> None:
@@ -171,7 +237,9 @@ def test_shipped_studies_parse_and_name_catalog_scenarios() -> None:
 def test_study_runs_decide_claims_and_keep_failures(tmp_path) -> None:
     """A short ch4-like study on the analytic engine: claims.json has the issue's shape, a run that
     fails (bad override) is recorded with its reason, the others complete, a run the engine cannot
-    do is marked unavailable and its claims are not applicable."""
+    do is marked unavailable and its claims are not applicable. 8 s: long enough for TDC and ARTDC
+    to form the gait and make the progress of the stall rule (measured: ‖h‖ down to 1e-3 rad,
+    33 mm of progress against the 13 mm asked in 8 s)."""
     study_file = tmp_path / "mini.toml"
     study_file.write_text('''
 title = "mini"
@@ -219,7 +287,7 @@ a = "WMR"
 b = "TDC"
 stated = 1.0
 ''')
-    res = run_study(load_study(str(study_file)), ("analytic",), 0.3, tmp_path / "out")
+    res = run_study(load_study(str(study_file)), ("analytic",), 8.0, tmp_path / "out")
     status = {r["label"]: r["status"] for r in res["runs"]}
     assert status == {"TDC": "completed", "ARTDC": "completed", "broken": "failed", "WMR": "unavailable"}
     broken = next(r for r in res["runs"] if r["label"] == "broken")
@@ -228,7 +296,8 @@ stated = 1.0
     assert on_disk["chapter"] == "mini"
     c = {x["id"]: x for x in on_disk["claims"]}
     assert set(c["vhc"]) >= {"id", "text", "book", "measured", "verdict"}
-    assert c["vhc"]["verdict"]["analytic"] in ("confirmed", "refuted")
+    assert c["vhc"]["verdict"]["analytic"] in ("confirmed", "refuted", NMD)
+    assert {r["label"]: r["stalled"] for r in on_disk["runs"] if r["status"] == "completed"} == {"TDC": "", "ARTDC": ""}
     assert set(c["vhc"]["measured"]["analytic"]) == {"ARTDC", "TDC", "relative"}
     assert (
         c["flat"]["verdict"]["analytic"] == "not applicable"
@@ -238,10 +307,14 @@ stated = 1.0
     # each reading's verdict and the summary, per engine; the headline counts the book's claims
     assert on_disk["format"] == 2 and [r["name"] for r in c["vhc"]["readings"]] == ["whole run", "plain comparison"]
     whole = c["vhc"]["readings"][0]
-    assert whole["verdict"]["analytic"] in ("confirmed", "refuted") and "rms_vhc_norm_rad_all" in whole["rule_text"]
-    flips = [r["name"] for r in c["vhc"]["readings"] if r["verdict"]["analytic"] != c["vhc"]["verdict"]["analytic"]]
+    assert whole["verdict"]["analytic"] in ("confirmed", "refuted", NMD)
+    assert "rms_vhc_norm_rad_all" in whole["rule_text"]
+    own = c["vhc"]["verdict"]["analytic"]
+    decided = {r["name"]: r["verdict"]["analytic"] for r in c["vhc"]["readings"]}
+    flips = [] if own == NMD else [n for n, v in decided.items() if v in ("confirmed", "refuted") and v != own]
     assert c["vhc"]["flipped_by"]["analytic"] == flips
-    assert c["vhc"]["summary"]["analytic"] == (f"depends on reading ({', '.join(flips)})" if flips else "robust")
+    assert c["vhc"]["summary"]["analytic"] == (f"depends on reading ({', '.join(flips)})" if flips
+                                               else NMD if own == NMD else "robust")
     assert c["flat"]["outcome"]["analytic"] == "not applicable" and c["faster-initial"]["origin"] == "project"
     assert (
         sum(on_disk["headline"]["analytic"].values()) == 2

@@ -69,7 +69,9 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One folder of real, short results of every writer the report reads."""
     root = tmp_path_factory.mktemp("results")
     (root / "study.toml").write_text(STUDY)
-    assert main(["study", str(root / "study.toml"), "--engine", "analytic", "--duration", "0.3", "--no-rrd",
+    # 8 s: C1 and SMC form the gait and make the stall rule's progress (‖h‖ down to 0.12 rad, 21-25 mm
+    # of the 13 mm asked), so the study decides its claims
+    assert main(["study", str(root / "study.toml"), "--engine", "analytic", "--duration", "8", "--no-rrd",
                  "--out", str(root / "study")]) == 0
     assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
                  "--engine", "analytic", "--duration", "0.3", "--out", str(root / "board")]) == 0
@@ -105,12 +107,13 @@ def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
 
     study = (out / "study.md").read_text()
     assert "Short runs." in study.split("## Claims")[0]
-    assert "snake-mj study " in study and "--duration 0.3" in study  # the command of the provenance
+    assert "snake-mj study " in study and "--duration 8" in study  # the command of the provenance
     # a badge per engine with its measured value, as the rule reads it
     torque = next(line for line in study.splitlines() if "smc-torque-higher" in line and "sm-badge" in line)
-    assert re.search(r'class="sm-badge sm-(confirmed|refuted)"><b>analytic</b> (confirmed|refuted) · [+-]\d+%', torque)
+    assert re.search(r'class="sm-badge sm-(confirmed|refuted|nmd)"><b>analytic</b> (confirmed|refuted|no measurable '
+                     r'difference) · [+-]\d+%', torque)
     path_x = next(line for line in study.splitlines() if "c1-path-x" in line and "sm-badge" in line)
-    assert "sm-refuted" in path_x  # 0.3 s: the CM is nowhere near x = 3 m
+    assert "sm-refuted" in path_x  # 8 s: the CM is nowhere near x = 3 m
     # the headline counts at the top, the summary per claim, each reading's verdict
     head = study.split("## Headline")[1].split("## ")[0]
     assert study.index("## Headline") < study.index("## Claims")
@@ -329,3 +332,40 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
     assert "| `ch2-baseline-mujoco` | baseline | 100 | 1 | – | – | – | 1.2 |" in page
     assert "| `ch2-smc-mujoco` | smc | 200 | 2 | – | – | – | 1.5 |" in page
     assert "| `ch2-asmc-mujoco` | asmc | 150 | 1.5 | – | – | – | – |" in page
+
+
+def test_the_pages_are_rebuilt_from_the_data_beside_them(results: Path, tmp_path: Path) -> None:
+    """Each page's folder holds its result file (portable paths) and its assets at their result-folder
+    paths: `snake-mj report --rebuild` writes every page and the index again from them alone, equal to
+    what the runs gave, after the runs are gone."""
+    import shutil
+
+    copy = tmp_path / "results"
+    shutil.copytree(results, copy)
+    out = tmp_path / "pages"
+    assert main(["report", str(copy), "--out", str(out), "--note", "Short runs.", "--summary", "It took 1 s."]) == 0
+    first = {p.name: p.read_text() for p in out.glob("*.md")}
+    manifest = json.loads((out / "pages.json").read_text())
+    for e in manifest:
+        data = json.loads((out / e["data"]).read_text())
+        assert str(copy) not in json.dumps(data) and not Path(e["source"]).is_absolute()
+    shutil.rmtree(copy)  # the runs are gone
+    for p in out.glob("*.md"):
+        p.unlink()
+    assert main(["report", "--rebuild", str(out)]) == 0
+    assert {p.name: p.read_text() for p in out.glob("*.md")} == first
+    _check_links(out)
+
+
+def test_the_committed_pages_are_their_committed_data_s(tmp_path: Path) -> None:
+    """docs/results: every page is what `snake-mj report --rebuild` gives from the data beside it."""
+    import shutil
+
+    committed = Path(__file__).resolve().parent.parent / "docs" / "results"
+    if not (committed / "report.json").is_file():
+        pytest.skip("docs/results predates the data beside its pages (regenerate with scripts/make_results.sh)")
+    copy = tmp_path / "results"
+    shutil.copytree(committed, copy)
+    report.rebuild(copy)
+    for page in committed.glob("*.md"):
+        assert (copy / page.name).read_text() == page.read_text(), f"{page.name}: not what its data gives"

@@ -90,11 +90,11 @@ b = "B"
 direction = "higher"
 '''
 
-# (engine, label) → metrics. analytic: A 3 % farther than B in displacement, twice as far along the
+# (engine, label) → metrics. analytic: A 10 % less far than B in displacement, twice as far along the
 # path; A's torque 3 × B's; C's gain grows by 1.2. mujoco: A 50 % farther on both, torque 1.2 × B's;
 # C diverged.
 METRICS = {
-    ("analytic", "A"): {"distance_m": 1.03, "path_length_m": 2.0, "mean_torque_norm_nm": 3.0,
+    ("analytic", "A"): {"distance_m": 0.9, "path_length_m": 2.0, "mean_torque_norm_nm": 3.0,
                         "mean_torque_norm_nm_all": 3.0},
     ("analytic", "B"): {"distance_m": 1.0, "path_length_m": 1.0, "mean_torque_norm_nm": 1.0,
                         "mean_torque_norm_nm_all": 1.0},
@@ -122,11 +122,11 @@ def test_each_reading_decided_and_the_flipping_ones_named(synthetic: dict) -> No
     c = {x["id"]: x for x in synthetic["claims"]}
     far = c["far"]
     assert [r["name"] for r in far["readings"]] == ["path length", "plain comparison"]
-    assert far["verdict"] == {"analytic": "refuted", "mujoco": "confirmed"}  # 3 % is under the 5 % margin
-    assert [r["verdict"]["analytic"] for r in far["readings"]] == ["confirmed", "confirmed"]
+    assert far["verdict"] == {"analytic": "refuted", "mujoco": "confirmed"}  # 10 % the other way
+    assert [r["verdict"]["analytic"] for r in far["readings"]] == ["confirmed", "refuted"]
     assert far["readings"][0]["measured"]["analytic"] == {"A": 2.0, "B": 1.0, "relative": 1.0}
-    assert far["summary"]["analytic"] == "depends on reading (path length, plain comparison)"
-    assert far["flipped_by"] == {"analytic": ["path length", "plain comparison"], "mujoco": []}
+    assert far["summary"]["analytic"] == "depends on reading (path length)"
+    assert far["flipped_by"] == {"analytic": ["path length"], "mujoco": []}
     assert far["outcome"] == {"analytic": "depends on reading", "mujoco": "confirmed"}
     assert far["summary"]["mujoco"] == "robust"
     assert "(plain comparison)" in far["readings"][1]["rule_text"] and far["readings"][1]["rule"]["margin"] == 0.0
@@ -145,14 +145,15 @@ def test_each_reading_decided_and_the_flipping_ones_named(synthetic: dict) -> No
 def test_format_2_and_the_headline_counts(synthetic: dict) -> None:
     """The book's claims counted per outcome and engine; the project's question apart."""
     assert synthetic["format"] == CLAIMS_FORMAT == 2
+    nmd = "no measurable difference"
     assert synthetic["headline"] == {
-        "analytic": {"confirmed": 1, "refuted": 1, "depends on reading": 2, "not applicable": 0},
-        "mujoco": {"confirmed": 2, "refuted": 1, "depends on reading": 0, "not applicable": 1}}
+        "analytic": {"confirmed": 1, "refuted": 1, nmd: 0, "depends on reading": 2, "not applicable": 0},
+        "mujoco": {"confirmed": 2, "refuted": 1, nmd: 0, "depends on reading": 0, "not applicable": 1}}
     assert synthetic["headline_project"] == {
-        "analytic": {"confirmed": 0, "refuted": 1, "depends on reading": 0, "not applicable": 0},
-        "mujoco": {"confirmed": 1, "refuted": 0, "depends on reading": 0, "not applicable": 0}}
-    claim_keys = {"id", "text", "book", "origin", "rule", "rule_text", "measured", "verdict", "reason", "readings",
-                  "summary", "flipped_by", "outcome"}
+        "analytic": {"confirmed": 0, "refuted": 1, nmd: 0, "depends on reading": 0, "not applicable": 0},
+        "mujoco": {"confirmed": 1, "refuted": 0, nmd: 0, "depends on reading": 0, "not applicable": 0}}
+    claim_keys = {"id", "text", "book", "origin", "reading", "rule", "rule_text", "measured", "verdict", "reason",
+                  "readings", "summary", "flipped_by", "outcome"}
     assert all(set(c) == claim_keys for c in synthetic["claims"])
     assert {"name", "note", "rule", "rule_text", "measured", "verdict", "reason"} == set(
         synthetic["claims"][0]["readings"][0])
@@ -165,10 +166,10 @@ def test_claims_md_shows_the_headline_summaries_and_readings(synthetic: dict) ->
     md = claims_markdown(synthetic)
     assert md.index("## Headline") < md.index("## Runs on analytic") < md.index("## Claims")
     assert "| engine | " + " | ".join(OUTCOMES) + " |" in md
-    assert "| analytic | 1 | 1 | 2 | 0 |" in md and "| mujoco | 2 | 1 | 0 | 1 |" in md
-    assert "| analytic, the project's own questions | 0 | 1 | 0 | 0 |" in md
+    assert "| analytic | 1 | 1 | 0 | 2 | 0 |" in md and "| mujoco | 2 | 1 | 0 | 0 | 1 |" in md
+    assert "| analytic, the project's own questions | 0 | 1 | 0 | 0 | 0 |" in md
     far = next(line for line in md.splitlines() if line.startswith("| `far`: "))
-    assert "**refuted** | depends on reading (path length, plain comparison) |" in far
+    assert "**refuted** | depends on reading (path length) |" in far
     assert "**confirmed** | robust |" in far
     reading = next(line for line in md.splitlines() if line.startswith("| `far` | path length: along the path |"))
     assert "**confirmed** (A 2, B 1, relative 1)" in reading
@@ -238,7 +239,7 @@ def _check_side_study(res: dict, out: Path, main_metric: str) -> None:
     for c in res["claims"]:
         for e in res["engines"]:
             assert c["verdict"][e] in VERDICTS[:2], (c["id"], e, c["reason"].get(e))
-            assert c["outcome"][e] in OUTCOMES[:3]
+            assert c["outcome"][e] != "not applicable"
             assert all(r["verdict"][e] in VERDICTS for r in c["readings"])
     for e in res["engines"]:
         assert sum(res["headline"][e].values()) == len(res["claims"])

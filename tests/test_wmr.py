@@ -57,15 +57,17 @@ def test_flatness_law_gives_the_linear_error_dynamics() -> None:
         np.testing.assert_allclose(_error_rates(ref, e, v, w)[:2], Ac @ e[:2], rtol=1e-9, atol=1e-12)
 
 
-def test_singular_band_holds_the_robot_still() -> None:
-    """|F1| < ε (eq. 5.17): u = 0, so that Ḟ = (v_r cos e_θ, v_r sin e_θ) (eq. 5.18, whose
-    v_r is v_r cos e_θ to first order) carries F1 out of the band."""
+def test_singular_band_inputs_are_the_negative_of_the_reference() -> None:
+    """|F1| < ε (eq. 5.17): u_b = −u_r, so that Ḟ = (v_r, v_r sin e_θ) exactly as eq. 5.18 prints
+    it, and F1 leaves the band on the side of forward motion whatever e_θ (Ḟ1 = v_r > 0)."""
     ctrl = _controller(eps=5e-4)
     ref = PoseReference(0.0, 0.0, 0.0, 0.3, -0.4)
-    e = np.array([2e-4, 0.05, 0.2])
-    v, w, band = ctrl.inputs(ref, *e)
-    assert band and v == pytest.approx(0.0, abs=1e-15) and w == pytest.approx(0.0, abs=1e-15)
-    np.testing.assert_allclose(_error_rates(ref, e, v, w)[:2], [0.3 * math.cos(0.2), 0.3 * math.sin(0.2)])
+    for eth in (0.2, 2.5, -3.0):
+        e = np.array([2e-4, 0.05, eth])
+        v, w, band = ctrl.inputs(ref, *e)
+        assert band and v == pytest.approx(0.3 * (math.cos(eth) - 1.0), abs=1e-15)
+        assert w == pytest.approx(0.0, abs=1e-15)
+        np.testing.assert_allclose(_error_rates(ref, e, v, w)[:2], [0.3, 0.3 * math.sin(eth)], atol=1e-15)
 
 
 def test_exact_unicycle_step_matches_dop853() -> None:
@@ -119,9 +121,9 @@ def test_figs_5_2_to_5_7_errors_converge_on_the_analytic_model(traj: str) -> Non
     assert m["final_position_error_m"] < SETTLE_BOUND_M
     assert m["max_position_error_after_settle_m"] < SETTLE_BOUND_M
     assert m["position_settle_time_s"] < 5.0
-    # e_θ is not a flat output: on the cubic the transient leaves the robot driving backwards
-    # along the reference (e_θ = π), on the circle forwards; both have F → 0
-    assert m["final_abs_heading_error_rad"] == pytest.approx(math.pi if traj == "cubic" else 0.0, abs=0.01)
+    # e_θ is not a flat output; the band's u_b = −u_r (eq. 5.18 as printed) leaves F1 on the side of
+    # forward motion, so the robot faces its direction of travel on both references
+    assert m["final_abs_heading_error_rad"] < 0.01 and m["max_abs_heading_error_after_settle_rad"] < 0.01
 
 
 @pytest.mark.parametrize("traj", ["circle", "cubic"])

@@ -22,7 +22,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     if engines and engines[0] not in study.engines:
         raise InputError(f"--engine {args.engine}: study {study.name!r} is about {list(study.engines)}")
     out = Path(args.out) if args.out else None
-    res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd, quiet=args.quiet)
+    res = run_study(study, engines, args.duration, out, jobs=args.jobs, rrd=not args.no_rrd, quiet=args.quiet,
+                    resume=args.resume)
     print((Path(res["out"]) / "claims.md").read_text())
     print(f"output: {res['out']}")
     bad = [r for r in res["runs"] if r["status"] in ("failed", "diverged")]
@@ -78,6 +79,8 @@ def add_study(sub: Any) -> None:
     p.add_argument("--out", help="output folder (default runs/study-<name>-<UTC stamp>/)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (default 1)")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd for the runs")
+    p.add_argument("--resume", action="store_true", help="reuse the runs already in --out (same resolved scenario): "
+                   "decide the claims again without rerunning them")
     p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_study)
 

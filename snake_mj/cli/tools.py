@@ -46,6 +46,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     limit = report.MAX_RRD_MB if args.max_rrd_mb is None else args.max_rrd_mb
     if not limit >= 0:
         raise InputError(f"--max-rrd-mb {args.max_rrd_mb}: must be >= 0")
+    if args.rebuild:
+        if args.dirs or args.main or args.note or args.summary:
+            raise InputError("--rebuild takes the pages' folder only (the data beside its pages): no DIR, --main, "
+                             "--note or --summary")
+        pages = report.rebuild(Path(args.rebuild))
+        print(f"{len(pages)} pages and index.md rewritten in {args.rebuild} from their data")
+        return EXIT_OK
+    if not args.dirs:
+        raise InputError("report needs result folders (DIR ...), or --rebuild PAGES_DIR")
     pages = report.build([Path(d) for d in args.dirs], Path(args.out), Path(args.main) if args.main else None,
                          args.note or "", limit, args.summary or "")
     for p in pages:
@@ -57,7 +66,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 def add_report(sub) -> None:
     p = sub.add_parser("report", help="the site's results pages from result folders (claims.json, leaderboard.json, "
                        "crosscheck.json, bench.json, tune.json, sweep.json, run folders)")
-    p.add_argument("dirs", nargs="+", metavar="DIR", help="result folders, or folders holding them (searched)")
+    p.add_argument("dirs", nargs="*", metavar="DIR", help="result folders, or folders holding them (searched)")
+    p.add_argument("--rebuild", metavar="PAGES_DIR", help="write the pages of a results folder again from the data "
+                   "beside them (no runs): what docs/results' committed data gives")
     p.add_argument("--out", default="docs/results", help="the pages' folder, emptied first (default docs/results)")
     p.add_argument("--main", metavar="RUN_DIR", help="the main job's run folder (default: the first run with a video)")
     p.add_argument("--note", help="a sentence shown at the top of every page (e.g. that the runs were shortened)")

@@ -53,7 +53,9 @@ def compare(run_dirs: list[Path], out: Path, labels: list[str] | None = None) ->
     for f in folders:
         signals.update(f.signals)
     out.mkdir(parents=True, exist_ok=True)
-    figures.write_figures(runs, out / "figures", meta, signals)
+    # the scene's own figures (the CM path in the channel) only for the runs in the first run's scene
+    same = [r for r, f in zip(runs, folders, strict=True) if f.scene.get("kind") == meta.get("kind")]
+    figures.write_figures(runs, out / "figures", meta, signals, scene_runs=same)
     (out / "compare.json").write_text(json.dumps(table, indent=2))
     cols = ["label", "status", *keys]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]

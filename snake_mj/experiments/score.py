@@ -60,6 +60,33 @@ def rule_at(rule: dict[str, Any], duration_s: float,
             "duration_s": float(duration_s), "reference_duration_s": float(reference_duration_s)}
 
 
+STALL_PROGRESS_M = 0.1
+"""A snake run is stalled when it makes less progress along its reference direction than this per
+:data:`REFERENCE_DURATION_S` (the released tasks' ``min_distance_m``: 0.1 m in 60 s, 0.5 m in 300 s)."""
+GAIT_FORMED_RAD = 0.25
+"""A snake run formed its gait when ‖h‖ went below this at least once (a quarter of the 1.06 rad it
+starts from on the straight posture; a formed gait tracks its VHCs within a few hundredths of a
+radian, and the laws that stall on MuJoCo stay at about 1 rad or grow)."""
+
+
+def stalled(m: dict[str, Any]) -> str:
+    """Why a completed snake run does not count ("" when it does, or when the run has no progress to
+    judge): ``stalled: …`` when it made less progress along θ_ref than :data:`STALL_PROGRESS_M` per
+    60 s at its duration, ``gait never formed: …`` when ‖h‖ never went below :data:`GAIT_FORMED_RAD`
+    (the body never took the gait's shape, however far it went). The board's words too: such a run
+    decides no claim and scores nothing."""
+    progress, duration = m.get("progress_m"), m.get("duration_s")
+    if m.get("status") != "completed" or progress is None or not duration:
+        return ""
+    need = STALL_PROGRESS_M * duration / REFERENCE_DURATION_S
+    if progress < need:
+        return f"stalled: progress {progress:.3g} m < {need:.3g} m in {duration:g} s"
+    h = m.get("min_vhc_norm_rad")
+    if h is not None and h >= GAIT_FORMED_RAD:
+        return f"gait never formed: ‖h‖ ≥ {h:.3g} rad throughout, never below {GAIT_FORMED_RAD:g} rad"
+    return ""
+
+
 def success(m: dict[str, Any], rule: dict[str, Any]) -> tuple[bool, str]:
     """(success, why not) of one run's metrics under a ``[success]`` rule (a released one as it
     applies to the run's duration: :func:`rule_at`)."""
@@ -117,4 +144,5 @@ def mean_ci95(values: list[float]) -> tuple[float | None, float | None]:
     return mean, float(stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n))
 
 
-__all__ = ["REFERENCE_DURATION_S", "WEIGHTS", "combine", "mean_ci95", "rule_at", "score", "success"]
+__all__ = ["GAIT_FORMED_RAD", "REFERENCE_DURATION_S", "STALL_PROGRESS_M", "WEIGHTS", "combine", "mean_ci95", "rule_at",
+           "score", "stalled", "success"]

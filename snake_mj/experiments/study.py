@@ -31,13 +31,17 @@ from snake_mj.experiments.claims import (
     headline,
     metric_value,
     parse_claim,
+    rules_lines,
 )
+from snake_mj.experiments.score import stalled
 from snake_mj.parallel.executor import run_all
 from snake_mj.parallel.progress import Progress
 from snake_mj.scenarios import ENGINES, catalog_dir
 
-TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
-              ("rms_head_angle_error_rad", "RMS θ̃_n [rad]"), ("rms_vhc_norm_rad", "RMS ‖h‖ [rad]"),
+TABLE_KEYS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("progress_m", "progress [m]"),
+              ("mean_vt_mps", "mean v_t [m/s]"), ("mean_vt_over_vref", "v_t / v_ref"),
+              ("mean_vt_error_mps", "mean ṽ_t [m/s]"), ("rms_head_angle_error_rad", "RMS θ̃_n [rad]"),
+              ("rms_vhc_norm_rad", "RMS ‖h‖ [rad]"), ("min_vhc_norm_rad", "min ‖h‖ [rad]"),
               ("mean_torque_norm_nm", "mean ‖τ‖ [N m]"), ("mean_gait_frequency_radps", "mean λ̇ [rad/s]"),
               ("torque_saturation_fraction", "saturation"))
 """The chapter table's columns for snake runs (settling window t ≥ t_settle, as in metrics.json);
@@ -78,9 +82,13 @@ def studies_dir() -> Path:
     return catalog_dir() / "studies"
 
 
+READINGS_FILE = "readings.toml"
+"""The figure readings beside the study files (:mod:`snake_mj.experiments.readings`), not a study."""
+
+
 def study_names() -> list[str]:
     """Names of the shipped studies, sorted."""
-    return sorted(p.stem for p in studies_dir().glob("*.toml"))
+    return sorted(p.stem for p in studies_dir().glob("*.toml") if p.name != READINGS_FILE)
 
 
 def load_study(name_or_path: str) -> Study:
@@ -123,6 +131,14 @@ def load_study(name_or_path: str) -> Study:
     claims = tuple(parse_claim(c, f"claims[{i}]", labels) for i, c in enumerate(d.get("claims", [])))
     if len({c.id for c in claims}) != len(claims):
         raise ScenarioError("claims", "claim ids must be unique")
+    cited = [(i, c.reading) for i, c in enumerate(claims) if c.reading]
+    if cited:
+        from snake_mj.experiments.readings import load as load_readings
+
+        known = load_readings()
+        for i, r in cited:
+            if r not in known:
+                raise ScenarioError(f"claims[{i}].reading", f"{r!r}: no such reading (readings.toml: {sorted(known)})")
     return Study(path.stem, d.get("title", path.stem), d.get("book", ""), engines, tuple(runs), claims)
 
 
@@ -147,9 +163,10 @@ def slug(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", label.replace("κ", "kappa")).strip("_")
 
 
-def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str, Any]:
-    """Run one (spec, engine) into its folder; never raises (a failure is a status)."""
-    spec, engine, extra, out_dir, rrd = args
+def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool, bool]) -> dict[str, Any]:
+    """Run one (spec, engine) into its folder; never raises (a failure is a status). ``resume``:
+    a folder that holds this very run (its resolved scenario, metrics written) is read, not rerun."""
+    spec, engine, extra, out_dir, rrd, resume = args
     row: dict[str, Any] = {"label": spec.label, "scenario": spec.scenario, "set": list(spec.overrides),
                            "engine": engine, "dir": out_dir, "status": "failed", "reason": "", "metrics": {}}
     try:
@@ -160,16 +177,23 @@ def _one_run(args: tuple[RunSpec, str, tuple[str, ...], str, bool]) -> dict[str,
         if engine not in sc.engines:
             row.update(status="unavailable", reason=f"scenario {sc.name!r} has no {engine!r} engine")
             return row
+        done = Path(out_dir)
+        if resume and (done / "metrics.json").is_file() and (done / "scenario.toml").is_file() \
+                and (done / "scenario.toml").read_text() == sc.to_toml():
+            m = json.loads((done / "metrics.json").read_text())
+            row.update(status=m["status"], reason=m.get("reason") or "", metrics=m, stalled=stalled(m), resumed=True)
+            return row
         res = api.simulate(sc, engine)
         out = api.write_run(res, Path(out_dir), rrd=rrd)
-        row.update(status=res.status, reason=res.reason or "", metrics=out.metrics)
+        row.update(status=res.status, reason=res.reason or "", metrics=out.metrics, stalled=stalled(out.metrics))
     except Exception as e:  # a failing run never loses the others
         row.update(status="failed", reason=f"{type(e).__name__}: {e}", traceback=traceback.format_exc())
     return row
 
 
 def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: float | None = None,
-              out: Path | None = None, jobs: int = 1, rrd: bool = True, quiet: bool = False) -> dict[str, Any]:
+              out: Path | None = None, jobs: int = 1, rrd: bool = True, quiet: bool = False,
+              resume: bool = False) -> dict[str, Any]:
     """Run every (run, engine) of ``study``, draw the overlays, decide the claims.
 
     Args:
@@ -180,6 +204,8 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
         jobs: runs in parallel processes.
         rrd: write each run's ``run.rrd``.
         quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.parallel.progress`).
+        resume: reuse the run folders of ``out`` that hold the same run (the same resolved scenario,
+            metrics written): the claims are decided again without rerunning them.
 
     Returns:
         The dict written as ``claims.json``, with the runs and their metrics, each claim with its
@@ -189,7 +215,8 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
     out = Path(out) if out else Path("runs") / f"study-{study.name}-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
     out.mkdir(parents=True, exist_ok=True)
     extra = (f"duration_s={duration_s!r}",) if duration_s is not None else ()
-    tasks = [(r, e, extra, str(out / "runs" / f"{slug(r.label)}-{e}"), rrd) for e in engines for r in study.runs]
+    tasks = [(r, e, extra, str(out / "runs" / f"{slug(r.label)}-{e}"), rrd, resume)
+             for e in engines for r in study.runs]
     t0 = time.perf_counter()
     with Progress(len(tasks), f"study {study.name}", quiet) as tick:
         rows = run_all(_one_run, tasks, jobs, on_result=tick)
@@ -207,15 +234,19 @@ def run_study(study: Study, engines: tuple[str, ...] | None = None, duration_s: 
 
 
 def table_keys(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
-    """The chapter table's (metric, header) columns: :data:`TABLE_KEYS` when a run is a snake's (or
-    none says), then the ``main_metrics`` of the other robots' runs (their cost left out)."""
-    from snake_mj.outputs.metrics import MAIN_KEYS
+    """The chapter table's (metric, header) columns: :data:`TABLE_KEYS` when a run is a snake's (its
+    scene drawn in the snake's style, or no run says), then the ``main_metrics`` of the other
+    robots' runs (their cost left out)."""
+    ms = [r["metrics"] for r in rows if r.get("metrics")]
 
-    mains = [r["metrics"].get("main_metrics") for r in rows if r.get("metrics")]
-    snake = not mains or any(not m or list(m) == list(MAIN_KEYS) for m in mains)
-    cols = list(TABLE_KEYS) if snake else []
-    for m in mains:
-        for k in m or ():
+    def is_snake(m: dict[str, Any]) -> bool:
+        return (m.get("scene") or {}).get("style", "snake") == "snake"
+
+    cols = list(TABLE_KEYS) if not ms or any(is_snake(m) for m in ms) else []
+    for m in ms:
+        if is_snake(m):
+            continue
+        for k in m.get("main_metrics") or ():
             if k != "real_time_factor" and all(k != c for c, _ in cols):
                 cols.append((k, k))
     return cols
@@ -226,7 +257,8 @@ def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, An
     by_engine = {e: {r["label"]: r for r in rows if r["engine"] == e} for e in engines}
     claims = []
     for c in study.claims:
-        item: dict[str, Any] = {"id": c.id, "text": c.text, "book": c.book, "origin": c.origin, "rule": c.rule_dict(),
+        item: dict[str, Any] = {"id": c.id, "text": c.text, "book": c.book, "origin": c.origin, "reading": c.reading,
+                                "rule": c.rule_dict(),
                                 "rule_text": c.rule_text(), "measured": {}, "verdict": {}, "reason": {},
                                 "readings": [{"name": r.name, "note": r.note, "rule": r.claim.rule_dict(),
                                               "rule_text": r.claim.rule_text(), "measured": {}, "verdict": {},
@@ -248,6 +280,7 @@ def _claims_json(study: Study, engines: tuple[str, ...], rows: list[dict[str, An
     named = {m.partition(".")[0] for c in study.claims for x in (c, *(r.claim for r in c.readings))
              for m in (x.metric, x.b_metric) if m}
     runs = [{k: r[k] for k in ("label", "scenario", "set", "engine", "dir", "status", "reason")}
+            | {"stalled": r.get("stalled", "")}
             | {"metrics": {k: r["metrics"].get(k) for k, _ in cols} | _extra_metrics(r["metrics"])
                | {k: r["metrics"].get(k) for k in sorted(named)}}
             for r in rows]
@@ -268,7 +301,8 @@ def _extra_metrics(m: dict[str, Any]) -> dict[str, Any]:
     """Controller-specific summaries (gains, TDE margins, TDE errors) and the run's cost."""
     keep = ("final_", "max_eta", "min_tde", "rms_xi", "rms_eps", "duration_s", "wall_time_s", "real_time_factor",
             "rms_vt_error_mps", "mean_vt_mps", "cm_cross_amplitude_m", "rms_centre_offset_m", "max_wall_penetration_m",
-            "all_links_inside", "mujoco_warnings", "seed", "kappa")
+            "all_links_inside", "mujoco_warnings", "seed", "kappa", "progress_m", "min_vhc_norm_rad",
+            "vt_error_at_equilibrium_mps", "mean_vt_over_vref", "control_energy_nm2s", "path_length_m")
     return {k: v for k, v in m.items() if k.startswith(keep) and k not in ("final_cm",)}
 
 
@@ -290,13 +324,6 @@ def _measured(m: dict[str, Any], reason: str) -> str:
     return ", ".join(f"{k} {_fmt(v)}" for k, v in m.items()) or reason
 
 
-RULES_TEXT = (f"Rules (fixed before any run, `snake_mj/experiments/claims.py`): a direction is confirmed when it holds "
-              f"by more "
-              f"than {DIRECTION_MARGIN:.0%}; a stated size, value or ratio when the measured one lies within "
-              f"{SIZE_BAND[0]}-{SIZE_BAND[1]} times it; a range when the value lies inside it. Each claim is also "
-              "decided under its alternative readings, written with it in the study file before any run: "
-              "`robust` when every reading that could be decided agrees, `depends on reading (…)` naming those "
-              "that flip it.")
 
 
 def headline_lines(result: dict[str, Any]) -> list[str]:
@@ -328,11 +355,11 @@ def claims_markdown(result: dict[str, Any]) -> str:
         for r in result["runs"]:
             if r["engine"] != e:
                 continue
-            status = r["status"] if r["status"] == "completed" else f"{r['status']}: {r['reason']}"
+            status = f"{r['status']}: {r['reason']}" if r["status"] != "completed" else r.get("stalled") or "completed"
             lines.append(_row([r["label"], status, *(_fmt(r["metrics"].get(k)) for k, _ in cols)]))
         lines.append("")
     if result["claims"]:
-        lines += ["## Claims", "", RULES_TEXT, "",
+        lines += ["## Claims", "", *rules_lines(DIRECTION_MARGIN, SIZE_BAND),
                   _row(["claim", "rule", *(f"{e}: {x}" for e in eng for x in ("measured", "verdict", "summary"))]),
                   "|---|---|" + "---|---|---|" * len(eng)]
         for c in result["claims"]:

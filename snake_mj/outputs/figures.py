@@ -196,18 +196,21 @@ def _thinned(runs: list[tuple[str, dict[str, np.ndarray]]]) -> list[tuple[str, d
 
 
 def write_figures(runs: list[tuple[str, dict[str, np.ndarray]]], out: Path, meta: dict[str, Any],
-                  signals: dict[str, dict[str, Any]]) -> list[Path]:
+                  signals: dict[str, dict[str, Any]],
+                  scene_runs: list[tuple[str, dict[str, np.ndarray]]] | None = None) -> list[Path]:
     """Write every applicable figure for ``runs`` (label, time series) into ``out``; return paths.
 
     One time plot per declared signal with ``plot`` set (vectors as their norm), titled by its
     label and unit, and the robot's own figures by its scene style (:data:`SCENE_FIGURES`: the
-    snake's CM path and true ground friction; the side examples' book figure layouts).
+    snake's CM path and true ground friction; the side examples' book figure layouts), drawn for
+    ``scene_runs`` only when given (the runs in ``meta``'s scene: a flat-ground run is not drawn in
+    a channel's coordinates).
     """
     out.mkdir(parents=True, exist_ok=True)
     made: list[Path] = []
     norm = lambda a: row_norm(a) if a.ndim == 2 else np.abs(a)  # noqa: E731
     with plt.rc_context(_STYLE):
-        made += SCENE_FIGURES[scene_style(meta)](_thinned(runs), meta, out)
+        made += SCENE_FIGURES[scene_style(meta)](_thinned(runs if scene_runs is None else scene_runs), meta, out)
         for key, s in signals.items():
             if not s.get("plot"):
                 continue

@@ -34,6 +34,13 @@ def _finite_or_none(v: Any) -> Any:
     return v
 
 
+def _equilibrium(lam_dot: float | None, gain: float | None) -> float | None:
+    """ṽ_t = −λ̇/K: where the velocity loop λ̇ + K ṽ_t → 0 of the book's laws (C1 and C8's u_λ,
+    eqs. 1.45 and 6.33; SMC to ARTDC's σ₂; C6, C7 and C9's F_{n+1}) puts the speed error at a moving
+    equilibrium for the mean gait frequency λ̇ measured; None without a gait or a velocity loop."""
+    return None if lam_dot is None or not gain else -lam_dot / gain
+
+
 def settling_window(t: np.ndarray, t_settle: float) -> np.ndarray:
     """t ≥ min(t_settle, T/2) for a run of T s: t ≥ t_settle once the run is at least twice that
     long (60 s and 300 s runs: t ≥ 20 s), else its second half, so the window never shrinks below
@@ -161,10 +168,13 @@ def compute(res: RunResult) -> dict[str, Any]:
         "torque_saturation_fraction": tot["sat_steps"] / steps,
         "torque_saturation_fraction_joints": tot["sat_joint_samples"] / (steps * n_in),
         "mechanical_energy_j": float(tot["energy"]),
+        "control_energy_nm2s": float(tot["tau_sq"]),
+        "min_vhc_norm_rad": float(np.min(finite_h)) if finite_h.size else None,
         "max_gait_frequency_radps": finite_maxabs(lam_dot),
         "max_gait_frequency_radps_settled": finite_maxabs(lam_dot[win]),
         "mean_gait_frequency_radps": finite_mean(lam_dot[win]),
         "mean_gait_frequency_radps_all": finite_mean(lam_dot),
+        "vt_error_at_equilibrium_mps": _equilibrium(finite_mean(lam_dot[win]), info.get("speed_gain")),
         "wall_time_s": res.wall_time_s,
         "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,
@@ -182,7 +192,7 @@ def compute(res: RunResult) -> dict[str, Any]:
     return {k: _finite_or_none(v) for k, v in m.items()}
 
 
-MAIN_KEYS = ("distance_m", "final_cm", "mean_vt_mps", "rms_head_angle_error_rad", "mean_vt_error_mps",
-             "rms_vhc_norm_rad", "mean_torque_norm_nm", "torque_saturation_fraction",
-             "mean_gait_frequency_radps", "real_time_factor")
+MAIN_KEYS = ("distance_m", "progress_m", "final_cm", "mean_vt_mps", "mean_vt_over_vref", "rms_head_angle_error_rad",
+             "mean_vt_error_mps", "vt_error_at_equilibrium_mps", "rms_vhc_norm_rad", "mean_torque_norm_nm",
+             "torque_saturation_fraction", "mean_gait_frequency_radps", "real_time_factor")
 """Metrics printed at the end of ``snake-mj run`` and tabled by ``compare``."""

@@ -19,8 +19,15 @@ so a study's own run folders stay inside its page) it finds:
 Each page names its provenance: commit, date, CPU and command (the ``provenance`` the writers
 record, :func:`snake_mj.outputs.provenance.record`; a run folder's date is that of its ``metrics.json``
 and its command is rebuilt from its resolved scenario). The output folder is the report's own:
-it is emptied and rewritten, with ``index.md`` and ``pages.json`` (the manifest the site's
-navigation is built from, ``docs/hooks.py``).
+it is emptied and rewritten, with ``index.md``, ``pages.json`` (the manifest the site's
+navigation is built from, ``docs/hooks.py``) and ``report.json`` (the index's sentences).
+
+**The data behind every page is beside it.** A page's folder ``<slug>/`` holds its result file
+(``claims.json``, ``leaderboard.json``, ...; a run's ``metrics.json``, a bench's ``provenance.json``
+and ``startup.json``) with absolute folders made relative, and every figure, video and recording
+at its path in the result folder: the page's folder is a result folder itself, so
+:func:`rebuild` (``snake-mj report --rebuild docs/results``) writes every page again from it,
+byte for byte, without the runs (``tests/test_report.py`` checks the committed pages).
 """
 
 from __future__ import annotations
@@ -39,6 +46,13 @@ RESULT_FILES = ("claims.json", "leaderboard.json", "crosscheck.json", "bench.jso
                 "metrics.json")
 """The files that make a folder a result (searched in this order; the first found decides)."""
 MANIFEST = "pages.json"
+SETTINGS = "report.json"
+"""The index's sentences (``note``, ``summary``) and ``max_rrd_mb``, for :func:`rebuild`."""
+EXTRA_DATA = ("provenance.json", "startup.json", "verdicts.json")
+"""Files a result's page reads beside its result file (a bench's; the main job's verdicts), kept with
+the page's data."""
+VERDICTS = "verdicts.json"
+"""The main job's verdicts: the chapter study's claims on the main job's scenario and engine."""
 MAX_RRD_MB = 50.0
 """A run's ``run.rrd`` is copied beside its page up to this size (larger: named, not copied)."""
 SECTIONS = {"main": "The main job", "study": "Chapter studies", "leaderboard": "Benchmark", "tune": "Tuning",
@@ -121,8 +135,13 @@ def build(dirs: list[Path], out: Path, main: Path | None = None, note: str = "",
         found.append(("metrics.json", Path(main)))
     _clear(out)
     out.mkdir(parents=True, exist_ok=True)
+    if main is not None:
+        verdicts = main_verdicts(found, _load(Path(main) / "metrics.json"))
+        if verdicts:
+            (out / "main").mkdir(parents=True, exist_ok=True)
+            (out / "main" / VERDICTS).write_text(json.dumps(verdicts, indent=1, ensure_ascii=False) + "\n")
     taken: set[str] = {"index", "main"}
-    made: list[Page] = []
+    made: list[tuple[Page, str]] = []
     for fname, d in found:
         data = _load(d / fname)
         if fname == "metrics.json" and main is not None and d.resolve() == Path(main).resolve():
@@ -130,15 +149,101 @@ def build(dirs: list[Path], out: Path, main: Path | None = None, note: str = "",
                         "main", str(d))
         else:
             page = _page_for(fname, d, data, out, taken)
-        if note:
-            page.add('!!! warning "About these numbers"', "", f"    {note}", "")
-        _render(fname, d, data, page, max_rrd_mb)
-        page.write()
-        made.append(page)
-    manifest = [{**p.entry(), "section": SECTIONS.get(p.kind, p.kind), "nav": _nav_title(p)}
-                for p in sorted(made, key=_order)]
+        page.source_dir = d
+        _write_page(fname, d, data, page, note, max_rrd_mb)
+        _write_data(fname, d, data, page)
+        made.append((page, fname))
+    manifest = [{**p.entry(), "section": SECTIONS.get(p.kind, p.kind), "nav": _nav_title(p), "data": f"{p.slug}/{f}"}
+                for p, f in sorted(made, key=lambda pf: _order(pf[0]))]
     (out / MANIFEST).write_text(json.dumps(manifest, indent=2, ensure_ascii=False))
+    (out / SETTINGS).write_text(json.dumps({"note": note, "summary": summary, "max_rrd_mb": max_rrd_mb}, indent=2,
+                                           ensure_ascii=False))
     _index(out, manifest, note, summary)
+    return manifest
+
+
+def _write_page(fname: str, d: Path, data: Any, page: Page, note: str, max_rrd_mb: float, date: str = "") -> None:
+    if note:
+        page.add('!!! warning "About these numbers"', "", f"    {note}", "")
+    _render(fname, d, data, page, max_rrd_mb, date)
+    page.write()
+
+
+def _portable_paths(v: Any, src: Path) -> Any:
+    """``v`` with every string that names an existing absolute folder or file made relative: to the
+    result folder ``src`` when under it, else as the manifest names folders (relative to the
+    current folder, or the name alone)."""
+    from snake_mj.report.markdown import _portable
+
+    if isinstance(v, dict):
+        return {k: _portable_paths(x, src) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_portable_paths(x, src) for x in v]
+    if isinstance(v, str) and v.startswith("/") and "\n" not in v and Path(v).exists():
+        try:
+            return Path(v).resolve().relative_to(src.resolve()).as_posix()
+        except ValueError:
+            return _portable(v)
+    return v
+
+
+def _write_data(fname: str, d: Path, data: Any, page: Page) -> None:
+    """The page's result file (and the files its renderer reads beside it) into its folder, with
+    portable paths (:func:`_portable_paths`)."""
+    dest = page.root / page.slug
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in (fname, *EXTRA_DATA):
+        if (d / name).is_file() and (d / name).resolve() != (dest / name).resolve():
+            obj = data if name == fname else _load(d / name)
+            (dest / name).write_text(json.dumps(_portable_paths(obj, d), indent=1, ensure_ascii=False) + "\n")
+
+
+def main_verdicts(found: list[tuple[str, Path]], m: dict[str, Any]) -> dict[str, Any]:
+    """The claims of the chapter study that decide the main job's scenario on its engine: every claim
+    whose runs are all of that scenario (its own run at the study's length), with the outcome, the
+    measured value and the reason; {} when no study ran that scenario."""
+    scenario, engine = m.get("scenario"), m.get("engine")
+    for fname, d in found:
+        if fname != "claims.json":
+            continue
+        s = _load(d / fname)
+        labels = {r["label"] for r in s.get("runs", []) if r.get("scenario") == scenario and r.get("engine") == engine
+                  and not r.get("set")}
+        if not labels:
+            continue
+        rows = [{"id": c["id"], "text": c.get("text", ""), "origin": c.get("origin", "book"),
+                 "outcome": (c.get("outcome") or {}).get(engine, "not applicable"),
+                 "measured": pages.measured_text(c, engine)}
+                for c in s.get("claims", [])
+                if {c["rule"].get("a"), c["rule"].get("b") or c["rule"].get("a")} <= labels]
+        return {"study": s.get("chapter"), "title": s.get("title"), "engine": engine, "scenario": scenario,
+                "duration_s": next((r["metrics"].get("duration_s") for r in s["runs"] if r["label"] in labels
+                                    and r.get("engine") == engine), None), "claims": rows}
+    return {}
+
+
+def rebuild(out: Path) -> list[dict[str, str]]:
+    """Write every page of a results folder again from the data beside it (its ``pages.json``:
+    each page's ``<slug>/`` is its result folder), and the index: the committed pages are what
+    their committed data gives, with no run needed. Returns the manifest.
+
+    Raises:
+        ScenarioError: ``out`` has no ``pages.json``, or a page's data file is missing.
+    """
+    out = Path(out)
+    if not (out / MANIFEST).is_file():
+        raise ScenarioError(str(out), f"no {MANIFEST}: not a results folder of snake-mj report")
+    manifest = _load(out / MANIFEST)
+    settings = _load(out / SETTINGS) if (out / SETTINGS).is_file() else {}
+    note, max_rrd_mb = settings.get("note", ""), settings.get("max_rrd_mb", MAX_RRD_MB)
+    for e in manifest:
+        data_file = out / e.get("data", "")
+        if not e.get("data") or not data_file.is_file():
+            raise ScenarioError(str(data_file), "the page's data file is missing (regenerate with snake-mj report)")
+        slug, fname = Path(e["data"]).parent.name, data_file.name
+        page = Page(out, slug, e["title"], e["kind"], e["source"], source_dir=out / slug)
+        _write_page(fname, out / slug, _load(data_file), page, note, max_rrd_mb, e.get("date") or "")
+    _index(out, manifest, note, settings.get("summary", ""))
     return manifest
 
 
@@ -194,7 +299,7 @@ def _page_for(fname: str, d: Path, data: Any, out: Path, taken: set[str]) -> Pag
     return Page(out, _unique(_slug(f"run-{d.name}"), taken), title, "run", str(d))
 
 
-def _render(fname: str, d: Path, data: Any, page: Page, max_rrd_mb: float) -> None:
+def _render(fname: str, d: Path, data: Any, page: Page, max_rrd_mb: float, date: str = "") -> None:
     if fname == "claims.json":
         pages.study(d, data, page)
     elif fname == "leaderboard.json":
@@ -211,7 +316,7 @@ def _render(fname: str, d: Path, data: Any, page: Page, max_rrd_mb: float) -> No
     elif fname == "sweep.json":
         pages.sweep(d, data, page)
     else:
-        run_page(d, data, page, max_rrd_mb)
+        run_page(d, data, page, max_rrd_mb, date)
 
 
 def run_command(m: dict[str, Any]) -> str:
@@ -277,10 +382,11 @@ def video_frame(video: Path, dest: Path, at: float = 0.5) -> Path | None:
     return dest
 
 
-def run_page(d: Path, m: dict[str, Any], page: Page, max_rrd_mb: float = MAX_RRD_MB) -> None:
-    """A run folder: status, main metrics, the video and a frame of it, the figures, the recording."""
+def run_page(d: Path, m: dict[str, Any], page: Page, max_rrd_mb: float = MAX_RRD_MB, date: str = "") -> None:
+    """A run folder: status, main metrics, the video and a frame of it, the figures, the recording
+    (``date``: the run's, else its ``metrics.json``'s modification time)."""
     prov = m.get("provenance")
-    date = time.strftime("%Y-%m-%dT%H:%M:%S+00:00", time.gmtime((d / "metrics.json").stat().st_mtime))
+    date = date or time.strftime("%Y-%m-%dT%H:%M:%S+00:00", time.gmtime((d / "metrics.json").stat().st_mtime))
     page.commit, page.date = short_commit(prov), date
     page.add(f"{badge(m.get('status', '?'), m.get('reason') or '')} `{m.get('scenario')}` on {m.get('engine')}, "
              f"{fmt(m.get('duration_s'))} s simulated, controller `{m.get('controller', '?')}`.", "")
@@ -288,6 +394,7 @@ def run_page(d: Path, m: dict[str, Any], page: Page, max_rrd_mb: float = MAX_RRD
                                command=run_command(m) + "  # rebuilt from the folder's scenario.toml"))
     keys = m.get("main_metrics") or []
     page.add("## Metrics", "", *table(["metric", "value"], [[f"`{k}`", fmt(m.get(k), 4)] for k in keys]))
+    _against_the_book(page, m)
     if (d / "video.mp4").exists():
         frame = video_frame(d / "video.mp4", page.root / page.slug / "frame.png")
         poster = frame.relative_to(page.root).as_posix() if frame else None
@@ -306,6 +413,29 @@ def run_page(d: Path, m: dict[str, Any], page: Page, max_rrd_mb: float = MAX_RRD
             page.add(f"`run.rrd` ({size:.0f} MB, above the {max_rrd_mb:g} MB the pages carry) stays in `{d}`.", "")
 
 
+def _against_the_book(page: Page, m: dict[str, Any]) -> None:
+    """The main job against the book: its speed as a fraction of v_ref with the loop's equilibrium, and
+    the chapter study's verdicts on the same scenario and engine (``verdicts.json`` beside the page)."""
+    ratio, eq, vt = m.get("mean_vt_over_vref"), m.get("vt_error_at_equilibrium_mps"), m.get("mean_vt_error_mps")
+    f = page.root / page.slug / VERDICTS
+    if ratio is None and not f.is_file():
+        return
+    page.add("## Against the book", "")
+    if ratio is not None:
+        page.add(f"The snake settles at v_t = {fmt(ratio)} v_ref (mean v_t {fmt(m.get('mean_vt_mps'))} m/s after "
+                 f"settling): its velocity loop drives λ̇ + k ṽ_t to zero, so ṽ_t settles at −λ̇/k = {fmt(eq)} m/s "
+                 f"for the mean λ̇ of {fmt(m.get('mean_gait_frequency_radps'))} rad/s it runs at (measured ṽ_t "
+                 f"{fmt(vt)} m/s): no law of the book tracks v_ref exactly while its gait runs.", "")
+    if f.is_file():
+        v = json.loads(f.read_text())
+        page.add(f"The book's claims on this scenario and engine, from [{v.get('title')}]({v.get('study')}.md) "
+                 f"({fmt(v.get('duration_s'))} s runs; this page's run is {fmt(m.get('duration_s'))} s):", "",
+                 *table(["claim", "outcome", "measured"],
+                        [[f"`{c['id']}`: {c['text']}" + (" *(the project's question)*" if c["origin"] == "project"
+                                                          else ""), badge(c["outcome"]), c["measured"]]
+                         for c in v.get("claims", [])]))
+
+
 def _index(out: Path, manifest: list[dict[str, str]], note: str, summary: str) -> None:
     lines = ["# Results", "", "Every page here is generated by `snake-mj report` from the result files "
              "(`scripts/make_results.sh` regenerates them all); none is typed by hand.", ""]
@@ -319,4 +449,5 @@ def _index(out: Path, manifest: list[dict[str, str]], note: str, summary: str) -
     (out / "index.md").write_text("\n".join(lines).rstrip() + "\n")
 
 
-__all__ = ["MAX_RRD_MB", "RESULT_FILES", "SECTIONS", "build", "find_results", "run_command", "run_page", "video_frame"]
+__all__ = ["MAX_RRD_MB", "RESULT_FILES", "SECTIONS", "build", "find_results", "rebuild", "run_command", "run_page",
+           "video_frame"]

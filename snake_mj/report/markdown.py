@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Any
 
 BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable": "na",
-                 "depends on reading": "depends", "ok": "confirmed",
+                 "depends on reading": "depends", "no measurable difference": "nmd", "stalled": "stalled",
+                 "gait never formed": "stalled",
+                 "ok": "confirmed",
                  "miss": "refuted", "reported": "na", "completed": "confirmed", "diverged": "refuted",
                  "failed": "refuted", "unavailable": "na", "COMPLETE": "confirmed", "PRUNED": "na", "FAIL": "refuted",
                  "RUNNING": "na", "WAITING": "na"}
@@ -112,15 +114,26 @@ class Page:
     lines: list[str] = field(default_factory=list)
     commit: str = "not recorded"
     date: str = ""
+    source_dir: Path | None = None
+    """The result folder the page is made from: an asset keeps its path under it in the page's
+    folder, so that the page's folder is a result folder too (:func:`snake_mj.report.rebuild`)."""
 
     def add(self, *lines: str) -> None:
         self.lines.extend(lines)
 
     def copy(self, src: Path, sub: str = "") -> str:
-        """Copy ``src`` into the page's assets; return its path relative to the page."""
-        dest = self.root / self.slug / sub / src.name
+        """Copy ``src`` into the page's assets (at its path under :attr:`source_dir`, else under
+        ``sub``); return its path relative to the pages' folder."""
+        rel = None
+        if self.source_dir is not None:
+            try:
+                rel = Path(src).resolve().relative_to(Path(self.source_dir).resolve())
+            except ValueError:
+                rel = None
+        dest = self.root / self.slug / (rel if rel is not None else Path(sub) / src.name)
         dest.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, dest)
+        if Path(src).resolve() != dest.resolve():
+            shutil.copyfile(src, dest)
         return dest.relative_to(self.root).as_posix()
 
     def figures(self, paths: list[Path], sub: str = "", heading: str = "") -> None:
@@ -150,8 +163,21 @@ class Page:
 
     def entry(self) -> dict[str, str]:
         """The page's line in the manifest (``pages.json``)."""
-        return {"file": f"{self.slug}.md", "title": self.title, "kind": self.kind, "source": self.source,
+        return {"file": f"{self.slug}.md", "title": self.title, "kind": self.kind, "source": _portable(self.source),
                 "commit": self.commit, "date": self.date}
+
+
+def _portable(path: str) -> str:
+    """A folder as the manifest names it: relative to the current folder (the repository, where
+    ``scripts/make_results.sh`` runs) when it is under it, else its name alone: no machine's
+    absolute folders in the committed pages."""
+    p = Path(path)
+    if not p.is_absolute():
+        return p.as_posix()
+    try:
+        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return p.name
 
 
 __all__ = ["BADGE_CLASSES", "Page", "badge", "caption", "cell", "fmt", "provenance_lines", "short_commit", "table"]

@@ -12,14 +12,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from snake_mj.experiments.claims import OUTCOMES
+from snake_mj.experiments.claims import DIRECTION_MARGIN, OUTCOMES, SIZE_BAND, rules_lines
+from snake_mj.experiments.study import TABLE_KEYS
 from snake_mj.report.markdown import Page, badge, fmt, provenance_lines, short_commit, table
 
-STUDY_COLUMNS = (("final_cm", "final CM [m]"), ("distance_m", "distance [m]"), ("mean_vt_error_mps", "mean ṽ_t [m/s]"),
-                 ("rms_head_angle_error_rad", "RMS θ̃_n [rad]"), ("rms_vhc_norm_rad", "RMS ‖h‖ [rad]"),
-                 ("mean_torque_norm_nm", "mean ‖τ‖ [N m]"), ("mean_gait_frequency_radps", "mean λ̇ [rad/s]"),
-                 ("torque_saturation_fraction", "saturation"))
-"""The chapter table's columns (those of :data:`snake_mj.experiments.study.TABLE_KEYS`)."""
+STUDY_COLUMNS = TABLE_KEYS
+"""The chapter table's columns for a claims.json that does not name its own (the study's)."""
 
 
 def _stamp(page: Page, prov: dict[str, Any] | None) -> None:
@@ -27,7 +25,12 @@ def _stamp(page: Page, prov: dict[str, Any] | None) -> None:
 
 
 def _status(row: dict[str, Any]) -> str:
+    """A run's status badge: completed, stalled (completed without the task's progress or the gait,
+    with why: it decides no claim), diverged or failed (with the reason)."""
     s = row.get("status", "?")
+    if s == "completed" and row.get("stalled"):
+        word, _, why = row["stalled"].partition(": ")
+        return badge(word, why)
     return badge(s, row.get("reason") or "") if s != "completed" else badge(s)
 
 
@@ -68,6 +71,31 @@ def _summary_text(claim: dict[str, Any], engine: str) -> str:
     return s if s else "no readings recorded"
 
 
+def _reading_link(claim: dict[str, Any]) -> str:
+    """A link to the figure reading a claim tests, on the site's readings page."""
+    r = claim.get("reading")
+    return f" ([reading `{r}`](../readings.md#{r.replace('.', '')}))" if r else ""
+
+
+def _equilibrium(d: dict[str, Any], engines: list[str], page: Page) -> None:
+    """The velocity loops' moving equilibrium, ṽ_t = −λ̇/K, against the measured ṽ_t, per run."""
+    rows = []
+    for r in d.get("runs", []):
+        m = r.get("metrics") or {}
+        eq, vt = m.get("vt_error_at_equilibrium_mps"), m.get("mean_vt_error_mps")
+        if eq is None or vt is None or r.get("engine") not in engines:
+            continue
+        rows.append([r.get("label"), r.get("engine"), fmt(m.get("mean_gait_frequency_radps")), fmt(eq), fmt(vt),
+                     fmt(vt / eq if eq else None), fmt(m.get("mean_vt_over_vref"))])
+    if rows:
+        page.add("## The speed loops' moving equilibrium", "", "Every velocity loop of the book drives λ̇ + K ṽ_t to "
+                 "zero (C1 and C8's u_λ, eqs. 1.45 and 6.33; SMC to ARTDC's σ₂; C6, C7 and C9's F_{n+1}), so while "
+                 "the gait runs at λ̇ the speed error settles at ṽ_t = −λ̇/K, not at 0: a law of these cannot track "
+                 "v_ref exactly. Measured after settling:", "", *table(
+                     ["run", "engine", "mean λ̇ [rad/s]", "−λ̇/K [m/s]", "mean ṽ_t [m/s]", "ṽ_t / (−λ̇/K)",
+                      "v_t / v_ref"], rows))
+
+
 def study(src: Path, d: dict[str, Any], page: Page) -> None:
     """A chapter study (``claims.json``): the headline counts per engine, the verdicts with their
     values and readings, the runs, the overlaid figures."""
@@ -84,21 +112,15 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
         rows += [[f"{e}, the project's own questions", *(badge(o, str(own[e].get(o, 0))) for o in OUTCOMES)]
                  for e in engines if e in own]
         page.add("## Headline", "", "The book's claims by outcome on each engine. A claim one of its readings flips "
-                 "counts as *depends on reading*, whatever its own verdict.", "",
+                 "counts as *depends on reading*, whatever its own verdict; a claim on a run that did not complete or "
+                 "stalled is *not applicable* (the runs' table below says which).", "",
                  *table(["engine", *OUTCOMES], rows))
     page.add(*provenance_lines(prov))
     rules = d.get("rules") or {}
     if claims:
-        band = rules.get("size_band") or ["?", "?"]
-        margin = rules.get("direction_margin") or 0.05
-        page.add("## Claims", "", "Rules, fixed before any run (`snake_mj/experiments/claims.py`): a direction is "
-                 "confirmed when it "
-                 f"holds by more than {margin:.0%} of the reference run's value; a stated size, value or ratio when "
-                 f"the measured one lies within {band[0]}-{band[1]} times it; a range when the value lies inside it; "
-                 "`not applicable` when a run it needs did not complete. Each claim is also decided under its "
-                 "alternative readings (written with it in the study file before any run): **robust** when every "
-                 "reading that could be decided agrees, **depends on reading** naming those that flip it. Read "
-                 "each verdict with its value.", "")
+        band = tuple(rules.get("size_band") or SIZE_BAND)
+        margin = rules.get("direction_margin") or DIRECTION_MARGIN
+        page.add("## Claims", "", *rules_lines(margin, band))
         rows = []
         for c in claims:
             verdicts = " ".join(badge((c.get("verdict") or {}).get(e, "?"), measured_text(c, e), e) for e in engines)
@@ -114,7 +136,9 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
                   r.get("rule_text", ""),
                   " ".join(badge((r.get("verdict") or {}).get(e, "?"), measured_text(r, e), e) for e in engines)]
                  for c, r in readings]))
-        page.add("### What the book says", "", *[f"- `{c.get('id')}`: {c.get('book', '')}" for c in claims], "")
+        page.add("### What the book says", "", *[f"- `{c.get('id')}`: {c.get('book', '')}" + _reading_link(c)
+                                                 for c in claims], "")
+    _equilibrium(d, engines, page)
     cols = [tuple(x) for x in d.get("table") or STUDY_COLUMNS]
     for e in engines:
         runs = [r for r in d.get("runs", []) if r.get("engine") == e]

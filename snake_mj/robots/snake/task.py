@@ -17,11 +17,13 @@ from snake_mj.protocol import Reference, Signal
 from snake_mj.schedules import FrictionSchedule
 from snake_mj.state import BookState
 from snake_mj.stats import (
+    drift,
     finite_maxabs,
     finite_mean,
     finite_rms,
     first_time_below,
     growth_ratio,
+    last_fraction,
     reversals_per_pass,
     settle_time,
 )
@@ -31,6 +33,10 @@ HEADING_BAND = 0.02
 """The band of the heading's settling time, a fraction of the initial error |θ̃_n(0)| (the usual 2 %)."""
 WALL_PASS_HYSTERESIS_M = 0.001
 """The hysteresis of :func:`reversals_per_pass` in the channel: the Hertz layer r_rub (1 mm)."""
+
+
+def _ratio(x: float | None, ref: float) -> float | None:
+    return None if x is None or ref == 0 else x / ref
 
 
 class SnakeTask(Task):
@@ -74,17 +80,31 @@ class SnakeTask(Task):
           :data:`HEADING_BAND` of its initial value (the 2 % settling time; None when the run
           starts on the heading or never settles), ``head_angle_reach_time_s``: the first time it
           is within that band;
-        - ``head_angle_error_growth``: :func:`growth_ratio` of θ̃_n over the whole run.
+        - ``head_angle_error_growth``: :func:`growth_ratio` of θ̃_n over the whole run;
+        - ``mean_vt_over_vref``: mean v_t over v_ref (settling window), the fraction of the
+          reference speed the loop settles at (below 1 by −λ̇/K at the moving equilibrium);
+        - ``progress_m``: the CM's displacement along the reference direction θ_ref (the heading on
+          flat ground, the channel's axis in the channel), (p(T) − p(0))·(cos θ_ref, sin θ_ref): what
+          a task asks the snake to make, where ``distance_m`` counts any displacement;
+        - ``vt_error_drift_mps``: the change of ṽ_t across the last third of the run by its
+          least-squares line (:func:`snake_mj.stats.drift`; near 0 once ṽ_t has settled, however
+          it oscillates), ``max_abs_vt_error_last_third_mps`` its largest magnitude there (bounded).
         """
         p, win, t = ts["p"], window, ts["t"]
         e = ts["head_angle_error"]
         band = HEADING_BAND * abs(float(e[0])) if np.isfinite(e[0]) else 0.0
+        heading = self._ref.heading
+        last = last_fraction(t, 1.0 / 3.0)
         return {
             "final_cm": [float(p[-1, 0]), float(p[-1, 1])],
             "distance_m": float(np.linalg.norm(p[-1] - p[0])),
+            "progress_m": float((p[-1, 0] - p[0, 0]) * math.cos(heading) + (p[-1, 1] - p[0, 1]) * math.sin(heading)),
+            "vt_error_drift_mps": drift(t[last], ts["vt_error"][last]),
+            "max_abs_vt_error_last_third_mps": finite_maxabs(ts["vt_error"][last]),
             "path_length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
             "mean_vt_mps": finite_mean(ts["vt"][win]),
             "mean_vt_mps_all": finite_mean(ts["vt"]),
+            "mean_vt_over_vref": _ratio(finite_mean(ts["vt"][win]), self._ref.speed),
             "head_angle_settle_time_s": settle_time(t, e, band) if band > 0 else None,
             "head_angle_reach_time_s": first_time_below(t, e, band) if band > 0 else None,
             "head_angle_error_growth": growth_ratio(t, e),
