@@ -4,12 +4,12 @@
 # then the board of book against tuned gains on held-out seeds (tuning seeds 1000.., board seeds 0..).
 #
 #   scripts/tune_all.sh                # the whole campaign (resumable: rerun it after an interruption)
-#   ONLY=planar-track-v1 scripts/tune_all.sh      # the studies of one task (then the board of all)
+#   ONLY=planar-track-v2 scripts/tune_all.sh      # the studies of one task (then the board of all)
 #   BOARD=0 scripts/tune_all.sh        # the studies only
 #
 # Budget (environment, defaults): TRIALS=40 trials x SEEDS=2 seeds x DURATION=30 s per study,
-# WORKERS=2 runs in parallel, each gain searched within its book value x/÷ FACTOR=10 (the same rule
-# for every law; stability bounds still cap it); the board: BOARD_SEEDS=5 seeds x BOARD_DURATION=60 s.
+# WORKERS=2 runs in parallel, each gain searched within its book value x/÷ FACTOR=100 (the same rule
+# for every law; stability bounds still cap it; x/÷ 10 holds no gains that move C1 on MuJoCo: docs/tuning.md); the board: BOARD_SEEDS=5 seeds x BOARD_DURATION=60 s.
 # Each study resumes from OUT/tune-<task>-<controller>-<engine>/study.db: finished trials stay.
 # Commit before running: each tuned file names the commit that made it ("with local changes" if dirty).
 set -euo pipefail
@@ -18,7 +18,7 @@ SNAKE=${SNAKE:-.venv/bin/snake-mj}
 TRIALS=${TRIALS:-40}
 SEEDS=${SEEDS:-2}
 DURATION=${DURATION:-30}
-FACTOR=${FACTOR:-10}
+FACTOR=${FACTOR:-100}
 WORKERS=${WORKERS:-2}
 BOARD_SEEDS=${BOARD_SEEDS:-5}
 BOARD_DURATION=${BOARD_DURATION:-60}
@@ -26,9 +26,9 @@ OUT=${OUT:-runs/tune-campaign}
 ONLY=${ONLY:-}
 BOARD=${BOARD:-1}
 
-PLANAR_TASKS="planar-track-v1 planar-uncertain-v1"
+PLANAR_TASKS="planar-track-v2 planar-uncertain-v2"
 PLANAR_CONTROLLERS="baseline smc asmc tdc artdc flat flat-arc"    # C1-C7
-CHANNEL_TASKS="channel-v2"
+CHANNEL_TASKS="channel-v3"
 CHANNEL_CONTROLLERS="channel-baseline channel-flat-arc"           # C8, C9
 ENGINES="analytic mujoco"
 
@@ -63,6 +63,9 @@ done
 
 if [ "$BOARD" = "1" ]; then
   # held out: seeds 0..BOARD_SEEDS-1, none of them a tuning seed; book and tuned rows side by side
-  "$SNAKE" leaderboard --tasks $PLANAR_TASKS $CHANNEL_TASKS --gains both --seed-start 0 --seeds "$BOARD_SEEDS" \
-    --duration "$BOARD_DURATION" --engine both --jobs "$WORKERS" --out "$OUT/board" | tee -a "$log"
+  # one board per task (a page each): book, tuned and, where one is documented, the hand-tune's rows
+  for task in $PLANAR_TASKS $CHANNEL_TASKS; do
+    "$SNAKE" leaderboard --tasks "$task" --gains all --seed-start 0 --seeds "$BOARD_SEEDS" \
+      --duration "$BOARD_DURATION" --engine both --jobs "$WORKERS" --out "$OUT/board-$task" | tee -a "$log"
+  done
 fi

@@ -51,6 +51,11 @@ class Task(ABC):
     def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
         """The task's error signals at a state (declared in :attr:`signals`)."""
 
+    def inside(self, state: BookState) -> bool:
+        """Whether a state is within the task's bounds (the channel's walls; True where there are none):
+        a learning environment's step outside earns nothing (:mod:`snake_mj.envs`)."""
+        return True
+
     @abstractmethod
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
         """Task metrics of a run's time series; ``window`` masks the settling window."""

@@ -29,7 +29,7 @@ def _run(engine: str, overrides: list[str]):
 @pytest.mark.parametrize("physics_dt", [1e-3, 2.5e-4])
 @pytest.mark.parametrize("seed", [2, 4, 9])
 def test_c8_survives_the_channel_v2_perturbation_on_mujoco(seed: int, physics_dt: float) -> None:
-    """C8 on MuJoCo from channel-v2's initial heading (σ = 0.02 rad): past the first wall contacts
+    """C8 on MuJoCo from channel-v3's initial heading (σ = 0.02 rad): past the first wall contacts
     (0.9 s) and the old divergence (2 s), every link inside the channel, no MuJoCo warning."""
     res = _run("mujoco", [f"seed={seed}", f"physics_dt_s={physics_dt}", "duration_s=4.0",
                           "perturb.initial_heading_sd_rad=0.02"])

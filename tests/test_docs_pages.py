@@ -59,7 +59,8 @@ def test_api_page_examples_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, 
     assert not (tmp_path / "runs" / "api-c1-mujoco" / "run.rrd").exists()  # rrd=False
     _run_shortened(studies_block, tmp_path, monkeypatch, "docs/api.md")
     lines = capsys.readouterr().out.splitlines()
-    assert sorted(x.rsplit(" ", 2)[0] for x in lines[:-1]) == ["analytic C1", "analytic C4 TDC"]
+    # rank engine controller… success_rate iqm iqm_lo iqm_hi
+    assert sorted(x.split(" ", 1)[1].rsplit(" ", 4)[0] for x in lines[:-1]) == ["analytic C1", "analytic C4 TDC"]
     name, gap = lines[-1].split()
     assert name == "gait-mu-0.1-0.6" and float(gap) >= 0.0
     assert (tmp_path / "runs" / "api-board" / "leaderboard.json").exists()

@@ -14,7 +14,7 @@ from snake_mj.errors import ScenarioError, SimulationDiverged
 
 class _Base(test_utils.EnvironmentTestMixin):
     engine = "analytic"
-    task = "planar-uncertain-v1"
+    task = "planar-uncertain-v2"
 
     def make_object_under_test(self):
         return envs.load(self.task, self.engine, seed=3, duration_s=0.05)  # 5 steps: the episode ends
@@ -35,11 +35,11 @@ class MujocoEnvTest(_Base, absltest.TestCase):
 
 
 class ChannelEnvTest(_Base, absltest.TestCase):
-    task = "channel-v2"
+    task = "channel-v3"
 
 
 def _episode(seed: int) -> list[float]:
-    env = envs.load("planar-uncertain-v1", "analytic", seed=seed, duration_s=0.1)
+    env = envs.load("planar-uncertain-v2", "analytic", seed=seed, duration_s=0.1)
     ts = env.reset()
     out = [float(ts.observation["theta"][0])]
     while not ts.last():
@@ -55,7 +55,7 @@ def test_same_seed_same_episode_and_rewards_in_range() -> None:
 
 
 def test_time_out_is_a_truncation_and_divergence_a_termination(monkeypatch) -> None:
-    env = envs.load("planar-track-v1", "analytic", seed=0, duration_s=0.02)
+    env = envs.load("planar-track-v2", "analytic", seed=0, duration_s=0.02)
     env.reset()
     env.step(np.zeros(9))
     ts = env.step(np.zeros(9))
@@ -71,13 +71,13 @@ def test_time_out_is_a_truncation_and_divergence_a_termination(monkeypatch) -> N
 
 
 def test_specs_and_bad_task() -> None:
-    env = envs.load("channel-v2", "analytic")
+    env = envs.load("channel-v3", "analytic")
     assert float(env.action_spec().maximum) == envs.CHANNEL_TORQUE_BOUND  # the channel robot has no limit
-    assert float(envs.load("planar-track-v1", "analytic").action_spec().maximum) == 7.0
+    assert float(envs.load("planar-track-v2", "analytic").action_spec().maximum) == 7.0
     assert set(env.observation_spec()) == {"theta", "theta_dot", "p", "p_dot", "head_angle_error", "vt_error"}
     with pytest.raises(ScenarioError, match="task_name"):
         envs.load("nope-v1")
-    assert set(envs.TASKS) == {"planar-track-v1", "planar-uncertain-v1", "channel-v2"}
+    assert set(envs.TASKS) == {"planar-track-v2", "planar-uncertain-v2", "channel-v3"}
 
 
 def test_docs_random_policy_runs(monkeypatch, capsys) -> None:
@@ -92,4 +92,71 @@ def test_docs_random_policy_runs(monkeypatch, capsys) -> None:
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.5}))
     exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
-    assert 0.0 < ret <= 50.0  # 50 steps of 10 ms, each reward in [0, 1]
+    assert 0.0 <= ret <= 50.0  # 50 steps of 10 ms, each reward in [0, 1] (a random policy hardly moves: about 0)
+
+
+def _mean_reward(policy, duration_s: float = 12.0) -> tuple[float, dict]:
+    """Mean reward over the second half of an episode of planar-track-v2 (analytic, seed 0, one
+    control period a step) under ``policy(env, observation) -> torque``, and the last terms."""
+    env = envs.load("planar-track-v2", "analytic", seed=0, control_periods=1, duration_s=duration_s)
+    ts, rewards = env.reset(), []
+    while not ts.last():
+        ts = env.step(policy(env, ts.observation))
+        rewards.append(ts.reward)
+    half = rewards[len(rewards) // 2:]
+    return sum(half) / len(half), env.reward_terms
+
+
+def test_standing_still_earns_less_per_step_than_the_books_c1() -> None:
+    """Measured, not assumed: zero torque (the snake stays where it is, heading as drawn) against
+    the book's C1 driving the environment step by step (its own law on the measurements, as the
+    control loop runs it). Standing still earns about 0 (no progress along θ_ref: P = 0 whatever
+    the heading), C1 its progress times its heading term."""
+    from snake_mj import build
+    from snake_mj.protocol import Measurement
+
+    still, still_terms = _mean_reward(lambda env, obs: np.zeros(env.action_spec().shape))
+    env0 = envs.load("planar-track-v2", "analytic", seed=0)
+    c1 = build.make_controller(env0.scenario)
+    c1.reset()
+
+    def book_c1(env, obs):
+        ref = env._task.reference(env.time_s)
+        meas = Measurement(env.time_s, obs["theta"], obs["theta_dot"], obs["p"], obs["p_dot"], env._tau_applied, ref)
+        return np.asarray(c1.step(meas).tau)
+
+    moving, moving_terms = _mean_reward(book_c1)
+    assert still < 1e-3 and still_terms["progress"] < 0.05
+    assert moving > 0.05 > still, (moving, still)
+    assert set(moving_terms) >= {"progress", "heading", "effort", "speed_along_mps", "torque_norm_nm"}
+
+
+def test_a_retired_task_keeps_its_own_reward() -> None:
+    """planar-track-v1 still loads, with its version-1 reward: 0.2 + 0.4 exp(−|θ̃_n| / 0.05 rad) a
+    step for standing still (0.6 with the heading held: what it paid, the reason it was retired)."""
+    env = envs.load("planar-track-v1", "analytic", seed=0, duration_s=0.02)
+    env.reset()
+    ts = env.step(np.zeros(9))
+    t = env.reward_terms
+    assert t["effort"] == 1.0 and t["progress"] < 0.01
+    assert ts.reward == pytest.approx(0.4 * t["tracking"] + 0.4 * t["progress"] + 0.2)
+    assert t["tracking"] == pytest.approx(np.exp(-abs(ts.observation["head_angle_error"][0]) / 0.05))
+
+
+def test_the_docs_reward_table_states_each_tasks_numbers() -> None:
+    """docs/environments.md's reward table gives, per released task, its v_ref, head_scale and price
+    as the task file and its scenario have them (a drift test)."""
+    from pathlib import Path
+
+    from snake_mj.experiments.tasks import load_task
+    from snake_mj.scenarios import load
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "environments.md").read_text()
+    rows = {ln.split("|")[1].strip().strip("`"): [c.strip() for c in ln.split("|")[2:6]]
+            for ln in text[text.index("## The reward per task"):].splitlines() if ln.startswith("| `")}
+    assert set(rows) == set(envs.TASKS)
+    for name, (v_ref, _, head, price) in rows.items():
+        task = load_task(name)
+        sc = load(task.base, list(task.overrides))
+        assert float(v_ref) == sc["reference"]["speed_mps"], name
+        assert float(head) == task.scales["head_scale_rad"] and float(price) == task.scales["torque_price_per_nm"], name

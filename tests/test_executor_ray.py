@@ -206,7 +206,7 @@ def test_a_user_controller_reaches_the_ray_workers(tmp_path, local_ray, monkeypa
         assert r["params"]["controller.kind"] in (tmp_path / "o" / "runs" / r["id"] / "scenario.toml").read_text()
     from snake_mj.cli import main
 
-    board = ["leaderboard", "--tasks", "planar-track-v1", "--controllers", f"{single}:Logged", "--seeds", "1",
+    board = ["leaderboard", "--tasks", "planar-track-v2", "--controllers", f"{single}:Logged", "--seeds", "1",
              "--engine", "analytic", "--duration", "0.3"]
     assert main(board + ["--out", str(tmp_path / "board"), "--executor", "ray", "--address", local_ray,
                          "--jobs", "2"]) == 0  # the leaderboard, on the same executor

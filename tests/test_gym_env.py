@@ -21,8 +21,8 @@ ADVISORY = ("symmetric and normalized space", "is probably too low", "is probabl
 """check_env's advice on torques in N m and unbounded angles/positions: the only warnings allowed."""
 
 
-@pytest.mark.parametrize("task,engine", [("planar-uncertain-v1", "analytic"), ("planar-track-v1", "mujoco"),
-                                         ("channel-v2", "analytic")])
+@pytest.mark.parametrize("task,engine", [("planar-uncertain-v2", "analytic"), ("planar-track-v2", "mujoco"),
+                                         ("channel-v3", "analytic")])
 def test_passes_gymnasiums_env_checker(task: str, engine: str) -> None:
     env = gym.make(f"snake_mj/{task}", engine=engine, duration_s=0.05).unwrapped  # a spec: determinism checked
     with warnings.catch_warnings(record=True) as caught:
@@ -48,11 +48,11 @@ def _episode(env: SnakeGymEnv, seed: int | None) -> tuple[list[np.ndarray], list
 
 
 def test_same_seed_same_episode_the_dm_env_episode_of_that_seed() -> None:
-    env = SnakeGymEnv("planar-uncertain-v1", "analytic", duration_s=0.1)
+    env = SnakeGymEnv("planar-uncertain-v2", "analytic", duration_s=0.1)
     a, b, c = _episode(env, 1), _episode(env, 1), _episode(env, 2)
     assert all(np.array_equal(x, y) for x, y in zip(a[0], b[0], strict=True)) and a[1] == b[1]
     assert not np.array_equal(a[0][0], c[0][0])  # another seed, other initial offsets
-    dm = envs.load("planar-uncertain-v1", "analytic", seed=1, duration_s=0.1)  # reset(seed=1) is dm_env seed 1
+    dm = envs.load("planar-uncertain-v2", "analytic", seed=1, duration_s=0.1)  # reset(seed=1) is dm_env seed 1
     ts = dm.reset()
     assert np.array_equal(ts.observation["theta"], a[0][0])
     rewards = []
@@ -68,7 +68,7 @@ def test_same_seed_same_episode_the_dm_env_episode_of_that_seed() -> None:
 
 
 def test_truncated_on_time_out_terminated_on_divergence(monkeypatch) -> None:
-    env = SnakeGymEnv("planar-track-v1", "analytic", duration_s=0.02)
+    env = SnakeGymEnv("planar-track-v2", "analytic", duration_s=0.02)
     env.reset(seed=0)
     assert env.step(np.zeros(9))[2:4] == (False, False)
     obs, r, terminated, truncated, info = env.step(np.zeros(9))
@@ -95,4 +95,4 @@ def test_docs_gymnasium_example_runs(monkeypatch, capsys) -> None:
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.3}))
     exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
-    assert 0.0 < ret <= 30.0  # 30 steps of 10 ms, each reward in [0, 1]
+    assert 0.0 <= ret <= 30.0  # 30 steps of 10 ms, each reward in [0, 1] (a random policy: about 0)

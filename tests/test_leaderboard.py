@@ -18,10 +18,13 @@ GOOD = {"status": "completed", "distance_m": 1.0, "rms_head_angle_error_rad": 0.
         "mean_torque_norm_nm": 0.0}
 
 RELEASED = {  # sha256 of each released task file: a released task never changes (a change is a new version)
-    "planar-track-v1": "7ba61e493a11c9bb425234e2ac151e53920135fbdfd10b05607c9f79dabad842",
-    "planar-uncertain-v1": "1d8da129cc55dbd2dab58ba6aa57aae41764150ef27ccb3b02b1c99b476830c8",
+    "planar-track-v1": "7ba61e493a11c9bb425234e2ac151e53920135fbdfd10b05607c9f79dabad842",  # retired
+    "planar-uncertain-v1": "1d8da129cc55dbd2dab58ba6aa57aae41764150ef27ccb3b02b1c99b476830c8",  # retired
     "channel-v1": "fc284feef3bb6cca1b1e154c8c1d82e3c2dbf89e2fee1b174c83f474329f210e",  # retired
-    "channel-v2": "515148eae71f19d558fd8e0b78c01002d1670a6920d0e4933613972ac65db32c",
+    "channel-v2": "515148eae71f19d558fd8e0b78c01002d1670a6920d0e4933613972ac65db32c",  # retired
+    "planar-track-v2": "49b3990345fdcc9c4d9c9a8af17680a1e70a021f1216027f7df4bec19683ce62",
+    "planar-uncertain-v2": "453f6ced412572e36aa6eddbededb95c32199ec39133650b30f0b42a3c68a419",
+    "channel-v3": "6c3b0371088874195664b5c81dd23e4098e2dd6d33b7a2248ca63c6c08e81ba3",
 }
 
 
@@ -38,7 +41,7 @@ def test_a_retired_task_is_off_the_board_and_runs_as_released() -> None:
     wall friction, the 1 ms step), so that it gives what it gave."""
     from snake_mj.scenarios import load
 
-    assert "channel-v1" not in tasks.task_names() and "channel-v2" in tasks.task_names()
+    assert "channel-v1" not in tasks.task_names() and "channel-v3" in tasks.task_names()
     t = tasks.load_task("channel-v1")
     sc = load(t.base, list(t.overrides))
     assert sc["channel"]["damping"] == "joint" and sc["mujoco"]["wall_friction"] == "native"
@@ -87,26 +90,47 @@ def test_executor_keeps_order_and_failures(workers: int) -> None:
 
 
 def test_board_shape_and_reproducibility(tmp_path) -> None:
-    a = leaderboard.run(["planar-track-v1"], ["baseline", "tdc"], 2, ("analytic",), 0.3, tmp_path / "a")
-    b = leaderboard.run(["planar-track-v1"], ["baseline", "tdc"], 2, ("analytic",), 0.3, tmp_path / "b")
-    assert a["version"] == leaderboard.BOARD_VERSION and [t["name"] for t in a["tasks"]] == ["planar-track-v1"]
+    a = leaderboard.run(["planar-track-v2"], ["baseline", "tdc"], 2, ("analytic",), 0.3, tmp_path / "a")
+    b = leaderboard.run(["planar-track-v2"], ["baseline", "tdc"], 2, ("analytic",), 0.3, tmp_path / "b")
+    assert a["version"] == leaderboard.BOARD_VERSION and [t["name"] for t in a["tasks"]] == ["planar-track-v2"]
     row = a["rows"][0]
-    assert set(row) >= {"controller", "task", "engine", "n_seeds", "success_rate", "score_mean", "score_ci95",
-                        "metrics"}
+    assert set(row) >= {"controller", "task", "engine", "n_seeds", "success_rate", "success_wilson", "score_mean",
+                        "iqm", "iqm_lo", "iqm_hi", "rank", "tied_with_above", "terms", "failure_counts", "metrics"}
     assert row["n_seeds"] == 2 and row["metrics"]["controller_us_per_step"] > 0
     assert [r["score_mean"] for r in a["rows"]] == [r["score_mean"] for r in b["rows"]]
     assert [r["metrics"]["rms_head_angle_error_rad"] for r in a["rows"]] == \
         [r["metrics"]["rms_head_angle_error_rad"] for r in b["rows"]]
     on_disk = json.loads((tmp_path / "a" / "leaderboard.json").read_text())
     assert on_disk["rows"] == json.loads(json.dumps(a["rows"]))
-    assert (tmp_path / "a" / "leaderboard.png").exists() and "| 1 |" in (tmp_path / "a" / "leaderboard.md").read_text()
+    md = (tmp_path / "a" / "leaderboard.md").read_text()
+    assert (tmp_path / "a" / "leaderboard.png").exists() and "| 1 |" in md
+    # the seeded bootstrap: the same intervals, and the same page but for the timings and the folder
+    assert [(r["iqm"], r["iqm_lo"], r["iqm_hi"], r.get("p_above_next")) for r in a["rows"]] == \
+        [(r["iqm"], r["iqm_lo"], r["iqm_hi"], r.get("p_above_next")) for r in b["rows"]]
+    assert _without_times(md) == _without_times((tmp_path / "b" / "leaderboard.md").read_text())
     seeds = {r["seed"] for r in a["runs"]}
     assert seeds == {0, 1}
 
 
+def _without_times(md: str) -> str:
+    """The page without what differs between two runs of the same board: the wall time and the
+    µs/step column (the machine's), the commit line's folder."""
+    import re
+
+    out, drop = [], None
+    for ln in re.sub(r"wall time \d+ s", "wall time", md).splitlines():
+        cells = ln.split("|")
+        if ln.startswith("| rank"):
+            drop = cells.index(" µs/step ") if " µs/step " in cells else None
+        if ln.startswith("|") and drop is not None and len(cells) > drop:
+            cells[drop] = ""
+        out.append("|".join(cells))
+    return "\n".join(out)
+
+
 def test_a_failing_controller_is_a_row_with_its_reason(tmp_path, failing_controller) -> None:
     bad = failing_controller
-    res = leaderboard.run(["planar-track-v1"], ["baseline", f"{bad}:Bad"], 1, ("analytic",), 0.2, tmp_path / "o")
+    res = leaderboard.run(["planar-track-v2"], ["baseline", f"{bad}:Bad"], 1, ("analytic",), 0.2, tmp_path / "o")
     rows = {r["controller"]: r for r in res["rows"]}
     assert rows[f"{bad}:Bad"]["success_rate"] == 0.0 and rows[f"{bad}:Bad"]["score_mean"] == 0.0
     assert any("broken on purpose" in f or "failed" in f for f in rows[f"{bad}:Bad"]["failures"])
@@ -115,9 +139,9 @@ def test_a_failing_controller_is_a_row_with_its_reason(tmp_path, failing_control
 
 @pytest.mark.parametrize("kw,key", [(dict(tasks=["nope-v1"]), "--tasks"), (dict(seeds=0), "--seeds"),
                                     (dict(controllers=["no-such"]), "controller.kind"),
-                                    (dict(tasks=["channel-v2"], controllers=["tdc"]), "--controllers")])
+                                    (dict(tasks=["channel-v3"], controllers=["tdc"]), "--controllers")])
 def test_bad_board_input_names_it(kw: dict, key: str, tmp_path) -> None:
-    args = dict(tasks=["planar-track-v1"], controllers=None, seeds=1, engines=("analytic",), duration_s=0.1,
+    args = dict(tasks=["planar-track-v2"], controllers=None, seeds=1, engines=("analytic",), duration_s=0.1,
                 out=tmp_path)
     args.update({k if k != "tasks" else "tasks": v for k, v in kw.items()})
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
@@ -132,8 +156,8 @@ def test_board_figure_keeps_a_deep_controller_path_on_the_page(tmp_path) -> None
     from snake_mj.outputs import figures
 
     deep = "/tmp/" + "a-very-deep-folder/" * 8 + "mine.py:Mine"
-    rows = [{"task": "planar-track-v1", "engine": "analytic", "controller": c, "score_mean": 0.5,
-             "score_ci95": 0.1, "success_rate": 1.0} for c in ("C1", deep)]
+    rows = [{"task": "planar-track-v2", "engine": "analytic", "controller": c, "iqm": 0.5, "iqm_lo": 0.4,
+             "iqm_hi": 0.6, "rank": 1, "tied_with_above": c != "C1", "success_rate": 1.0} for c in ("C1", deep)]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         figures.leaderboard_figure(rows, tmp_path / "board.png")

@@ -82,7 +82,7 @@ def test_the_long_commands_accept_quiet(argv: list[str]) -> None:
 
 
 def test_a_board_on_a_terminal_shows_its_progress_and_none_with_quiet(tmp_path, monkeypatch) -> None:
-    argv = ["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "smc", "--seeds", "1",
+    argv = ["leaderboard", "--tasks", "planar-track-v2", "--controllers", "baseline", "smc", "--seeds", "1",
             "--engine", "analytic", "--duration", "0.1"]
     for quiet in (False, True):
         term = FakeTerminal()

@@ -73,7 +73,7 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     # of the 13 mm asked), so the study decides its claims
     assert main(["study", str(root / "study.toml"), "--engine", "analytic", "--duration", "8", "--no-rrd",
                  "--out", str(root / "study")]) == 0
-    assert main(["leaderboard", "--tasks", "planar-track-v1", "--controllers", "baseline", "--seeds", "1",
+    assert main(["leaderboard", "--tasks", "planar-track-v2", "--controllers", "baseline", "--seeds", "1",
                  "--engine", "analytic", "--duration", "0.3", "--out", str(root / "board")]) == 0
     from snake_mj.experiments import crosscheck, sweep
 
@@ -128,7 +128,7 @@ def test_every_result_becomes_a_page(results: Path, tmp_path: Path) -> None:
     board = (out / "leaderboard.md").read_text()
     assert "| C1 | " in board and re.search(r"\((0|100)%\)", board)
     assert (
-        "snake-mj leaderboard --tasks planar-track-v1" in board
+        "snake-mj leaderboard --tasks planar-track-v2" in board
         and "![leaderboard](leaderboard/leaderboard.png)" in board
     )
 
@@ -200,14 +200,14 @@ def test_a_claims_json_of_the_first_format_still_gives_a_page(tmp_path: Path) ->
 
 
 def test_tune_json_read_defensively(tmp_path: Path) -> None:
-    full = {"task": "planar-track-v1", "controller": "baseline", "engine": "mujoco",
+    full = {"task": "planar-track-v2", "controller": "baseline", "engine": "mujoco",
             "budget": {"trials": 3, "seeds": 2, "duration_s": 30.0, "tuning_seeds": [100, 101]},
             "trials": [{"number": 0, "state": "COMPLETE", "value": 0.41, "params": {"KP": 12.5, "KD": 3.0}},
                        {"number": 1, "state": "PRUNED", "value": None, "params": {"KP": 800.0, "KD": 1.0}},
                        {"number": 2, "state": "FAIL", "params": {"KP": 0.5}, "reason": "diverged"}],
             "best": {"number": 0, "value": 0.41, "params": {"KP": 12.5, "KD": 3.0}},
             "provenance": {"git_commit": "0123456789abcdef", "date": "2026-12-20T10:00:00+00:00", "cpu": "a CPU",
-                           "command": "snake-mj tune planar-track-v1 --controller baseline --engine mujoco"}}
+                           "command": "snake-mj tune planar-track-v2 --controller baseline --engine mujoco"}}
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "tune.json").write_text(json.dumps(full))
     (tmp_path / "a" / "figures").mkdir()
@@ -220,12 +220,12 @@ def test_tune_json_read_defensively(tmp_path: Path) -> None:
     (tmp_path / "b" / "tune.json").write_text(json.dumps(sparse))
     out = tmp_path / "pages"
     manifest = report.build([tmp_path / "a", tmp_path / "b"], out)
-    assert {p["file"] for p in manifest} == {"tune-planar-track-v1-baseline-mujoco.md", "tune-b.md"}
-    page = (out / "tune-planar-track-v1-baseline-mujoco.md").read_text()
+    assert {p["file"] for p in manifest} == {"tune-planar-track-v2-baseline-mujoco.md", "tune-b.md"}
+    page = (out / "tune-planar-track-v2-baseline-mujoco.md").read_text()
     assert "## Trials (3: 1 COMPLETE, 1 FAIL, 1 PRUNED)" in page and "Trial 0, value 0.41." in page
     assert "| `KP` | 12.5 |" in page and "| tuning_seeds | (100, 101) |" in page
-    assert "`0123456789ab`" in page and "snake-mj tune planar-track-v1" in page
-    assert "](tune-planar-track-v1-baseline-mujoco/figures/optimization_history.png)" in page
+    assert "`0123456789ab`" in page and "snake-mj tune planar-track-v2" in page
+    assert "](tune-planar-track-v2-baseline-mujoco/figures/optimization_history.png)" in page
     sparse_page = (out / "tune-b.md").read_text()
     assert "not recorded in tune.json" in sparse_page and "the highest value of the completed trials" in sparse_page
     assert "Trial 1, value 0.3." in sparse_page and "| 0 | <span" in sparse_page and "| 0.2 |" in sparse_page
@@ -254,7 +254,7 @@ def test_provenance_records_the_command_and_date(results: Path) -> None:
         prov = d.get("provenance", d)
         assert prov["date"] and prov["cpu"] and (prov["git_commit"] or prov["source_sha256"]), name
     cmd = json.loads((results / "board" / "leaderboard.json").read_text())["provenance"]["command"]
-    assert cmd.startswith("snake-mj leaderboard --tasks planar-track-v1 --controllers baseline")
+    assert cmd.startswith("snake-mj leaderboard --tasks planar-track-v2 --controllers baseline")
 
 
 def test_a_board_of_tuned_gains_gets_its_own_page(tmp_path: Path) -> None:
@@ -265,9 +265,9 @@ def test_a_board_of_tuned_gains_gets_its_own_page(tmp_path: Path) -> None:
     assert (book.slug, book.title) == ("leaderboard", "Leaderboard")
     assert tuned.slug == "leaderboard-tuned" and "tuned gains, seeds from 0" in tuned.title
     one = report._page_for("leaderboard.json", tmp_path / "c", {"gains": "both", "seed_start": 3,
-                                                                "tasks": [{"name": "channel-v2"}]}, tmp_path, taken)
-    assert one.slug == "leaderboard-tuned-channel-v2"
-    assert one.title == "Leaderboard: book and tuned gains on channel-v2, seeds from 3"
+                                                                "tasks": [{"name": "channel-v3"}]}, tmp_path, taken)
+    assert one.slug == "leaderboard-tuned-channel-v3"
+    assert one.title == "Leaderboard: book and tuned gains on channel-v3, seeds from 3"
 
 
 def test_executor_throughput_page_gives_the_per_run_costs(tmp_path: Path) -> None:

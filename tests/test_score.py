@@ -19,7 +19,7 @@ RULE = {"min_distance_m": 0.1, "max_rms_head_angle_error_rad": 0.1}
 
 
 def _run(distance: float, head: float, inside: bool | None = True) -> dict:
-    return {"status": "completed", "distance_m": distance, "rms_head_angle_error_rad": head,
+    return {"status": "completed", "distance_m": distance, "progress_m": distance, "rms_head_angle_error_rad": head,
             "all_links_inside": inside}
 
 
@@ -30,8 +30,9 @@ def test_every_released_task_gives_its_released_verdicts_at_the_reference_durati
     for name in tasks.task_names():
         released = tasks.load_task(name).success
         at = rule_at(released, 60.0)
-        assert {k: at[k] for k in released} == released and at["min_distance_m"] == released["min_distance_m"]
-        d0, h0 = released["min_distance_m"], released["max_rms_head_angle_error_rad"]
+        key = "min_progress_m" if "min_progress_m" in released else "min_distance_m"
+        assert {k: at[k] for k in released} == released and at[key] == released[key]
+        d0, h0 = released[key], released["max_rms_head_angle_error_rad"]
         for d, h, inside in itertools.product((0.0, d0 * 0.999, d0, d0 * 1.001, 3.0), (0.0, h0, h0 * 1.001),
                                               (True, False, None)):
             assert success(_run(d, h, inside), at) == success(_run(d, h, inside), released), (name, d, h, inside)
@@ -73,13 +74,16 @@ def test_the_settling_window_of_a_full_and_a_short_run() -> None:
 def test_a_quick_board_records_its_rule_and_does_not_stall_c1(tmp_path) -> None:
     """One 10 s run of C1 on the analytic engine: judged by the rule at 10 s, which the board
     records per task and per run (with the settling window's start), and no longer stalled."""
-    res = leaderboard.run(["planar-track-v1"], ["baseline"], 1, ("analytic",), 10.0, tmp_path / "b")
+    res = leaderboard.run(["planar-track-v2"], ["baseline"], 1, ("analytic",), 10.0, tmp_path / "b")
     task_rule = res["tasks"][0]["success_at_duration"]
-    assert task_rule["min_distance_m"] == pytest.approx(0.1 / 6) and res["tasks"][0]["success"] == RULE
+    assert task_rule["min_progress_m"] == pytest.approx(0.1 / 6)
+    assert res["tasks"][0]["success"] == {"min_progress_m": 0.1, "max_rms_head_angle_error_rad": 0.1}
     run = res["runs"][0]
     assert run["rule"]["settle_from_s"] == pytest.approx(5.0)
-    assert run["rule"]["min_distance_m"] == task_rule["min_distance_m"]
-    assert run["metrics"]["distance_m"] > task_rule["min_distance_m"] and "stalled" not in run["why"]
-    assert "Success in 10 s: distance ≥ 0.0167 m (0.1 m per 60 s)" in (tmp_path / "b" / "leaderboard.md").read_text()
+    assert run["rule"]["min_progress_m"] == task_rule["min_progress_m"]
+    assert run["metrics"]["progress_m"] > task_rule["min_progress_m"] and "stalled" not in run["why"]
+    assert run["success"] and run["score"] > 0
+    page = (tmp_path / "b" / "leaderboard.md").read_text()
+    assert "progress along θ_ref ≥ 0.0167 m in 10 s (0.1 m per 60 s)" in page
     with pytest.raises(ScenarioError, match="--duration"):
-        leaderboard.run(["planar-track-v1"], ["baseline"], 1, ("analytic",), 0.0, tmp_path / "c")
+        leaderboard.run(["planar-track-v2"], ["baseline"], 1, ("analytic",), 0.0, tmp_path / "c")

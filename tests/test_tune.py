@@ -26,7 +26,7 @@ except ImportError:  # the tune extra (pip install -e '.[tune]'; scripts/setup.s
     optuna = None
 needs_optuna = pytest.mark.skipif(optuna is None, reason="Optuna (the tune extra) is not installed")
 ROOT = Path(__file__).resolve().parent.parent
-TUNE = ["tune", "planar-track-v1", "--controller", "baseline", "--engine", "analytic"]
+TUNE = ["tune", "planar-track-v2", "--controller", "baseline", "--engine", "analytic"]
 
 
 def _space(scenario: str, kind: str, user: dict | None = None, factor: float = 10.0):
@@ -66,7 +66,7 @@ def test_a_bad_space_is_exit_2_naming_the_key(item: str, words: list[str], tmp_p
 @needs_optuna
 def test_a_trial_that_breaks_a_stability_condition_is_a_recorded_failure(tmp_path) -> None:
     out = tmp_path / "t"
-    args = ["tune", "planar-track-v1", "--controller", "tdc", "--engine", "analytic", "--trials", "2", "--seeds", "1",
+    args = ["tune", "planar-track-v2", "--controller", "tdc", "--engine", "analytic", "--trials", "2", "--seeds", "1",
             "--duration", "0.2", "--space", "Mbar=1e-3:2e-3", "--out", str(out), "--quiet"]
     assert cli.main(args) == 0
     res = json.loads((out / "tune.json").read_text())
@@ -98,7 +98,7 @@ def test_the_pruner_stops_a_trial_clearly_worse_after_its_first_seed() -> None:
 
 
 def _study(out: Path):
-    return optuna.load_study(study_name="planar-track-v1-baseline-analytic", storage=f"sqlite:///{out / 'study.db'}")
+    return optuna.load_study(study_name="planar-track-v2-baseline-analytic", storage=f"sqlite:///{out / 'study.db'}")
 
 
 def _kill_mid_trial(out: Path) -> None:
@@ -164,7 +164,7 @@ def test_a_study_resumes_after_a_kill_and_repeats_with_its_seed(tmp_path) -> Non
     with pytest.raises(ScenarioError, match="other settings"):  # a resumed study must keep its settings
         from snake_mj.experiments.tune import TuneSettings, run
 
-        run(TuneSettings("planar-track-v1", "baseline", "analytic", 3, 2, 3.0, out=b))
+        run(TuneSettings("planar-track-v2", "baseline", "analytic", 3, 2, 3.0, out=b))
 
 
 def test_gains_file_with_an_unknown_key_is_an_error_naming_it(tmp_path, capsys) -> None:
@@ -187,10 +187,10 @@ def test_gains_file_with_an_unknown_key_is_an_error_naming_it(tmp_path, capsys) 
 def test_gains_both_gives_two_labelled_rows_and_seed_start_moves_the_seeds(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(gains, "tuned_dir", lambda: tmp_path / "tuned")
     with pytest.raises(ScenarioError, match="no tuned gains"):  # before any run
-        leaderboard.run(["planar-track-v1"], ["baseline"], 1, ("analytic",), 0.3, tmp_path / "none", gains="tuned")
-    gains.write(gains.tuned_path("planar-track-v1", "baseline", "analytic"), "baseline", {"KP": 50.0, "KD": 5.0},
+        leaderboard.run(["planar-track-v2"], ["baseline"], 1, ("analytic",), 0.3, tmp_path / "none", gains="tuned")
+    gains.write(gains.tuned_path("planar-track-v2", "baseline", "analytic"), "baseline", {"KP": 50.0, "KD": 5.0},
                 ["test gains"])
-    res = leaderboard.run(["planar-track-v1"], ["baseline"], 2, ("analytic",), 0.3, tmp_path / "o", gains="both",
+    res = leaderboard.run(["planar-track-v2"], ["baseline"], 2, ("analytic",), 0.3, tmp_path / "o", gains="both",
                           seed_start=5)
     assert sorted(r["controller"] for r in res["rows"]) == ["C1 [book]", "C1 [tuned]"]
     assert {r["seed"] for r in res["runs"]} == {5, 6} and res["seed_start"] == 5
@@ -200,8 +200,33 @@ def test_gains_both_gives_two_labelled_rows_and_seed_start_moves_the_seeds(tmp_p
     assert load(str(Path(book["dir"]) / "scenario.toml"))["controller"]["KP"] == 10.0
     one = tmp_path / "one"  # a scenario takes a task's tuned gains when the task is named
     assert cli.main(["run", "ch5-baseline", "--engine", "analytic", "--duration", "0.1", "--gains", "tuned", "--task",
-                     "planar-track-v1", "--out", str(one), "--quiet", "--no-rrd"]) == 0
+                     "planar-track-v2", "--out", str(one), "--quiet", "--no-rrd"]) == 0
     assert load(str(one / "scenario.toml"))["controller"]["KD"] == 5.0
     assert not (Path(book["dir"]) / "figures").exists()  # bulk runs skip the per-run figures ...
     assert cli.main(["figures", book["dir"]]) == 0  # ... and render them on demand
     assert (Path(book["dir"]) / "figures" / "cm_path.png").is_file()
+
+
+@needs_optuna
+def test_the_book_then_the_hand_tune_are_enqueued_and_each_study_starts_from_its_own_sobol_points(
+        tmp_path, monkeypatch) -> None:
+    """Trial 0 is the book's gains, trial 1 the documented hand-tune (with the book's value for a
+    searched key it does not set); the sampled trials after them are scrambled Sobol points seeded
+    by the study's name, so two studies of one controller start from different points."""
+    from snake_mj.experiments import tune
+
+    hand = tmp_path / "hand.toml"
+    gains.write(hand, "baseline", {"KP": 50.0, "KD": 20.0}, ["a test's hand-tune"])
+    monkeypatch.setattr(gains, "hand_path", lambda task, kind, engine: hand)
+    out = tmp_path / "t"
+    assert cli.main([*TUNE, "--trials", "4", "--seeds", "1", "--duration", "0.2", "--out", str(out), "--quiet"]) == 0
+    trials = json.loads((out / "tune.json").read_text())["trials"]
+    book = {k: v for k, v in load("ch5-baseline")["controller"].items() if k != "kind"}
+    assert trials[0]["params"] == {k: pytest.approx(book[k]) for k in trials[0]["params"]}
+    assert trials[1]["params"]["KP"] == 50.0 and trials[1]["params"]["KD"] == 20.0
+    assert trials[1]["params"]["Kz"] == pytest.approx(book["Kz"])
+    assert "Sobol" in json.loads((out / "tune.json").read_text())["sampler"]
+    a = tune._sampler(optuna, 0, "planar-track-v2-baseline-analytic", 0, 0)
+    b = tune._sampler(optuna, 0, "planar-uncertain-v2-baseline-analytic", 0, 0)
+    assert isinstance(a, optuna.samplers.QMCSampler) and a._seed != b._seed
+    assert isinstance(tune._sampler(optuna, 0, "x", tune.STARTUP_TRIALS, 20), optuna.samplers.TPESampler)

@@ -95,8 +95,9 @@ def add_leaderboard(sub: Any) -> None:
     p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
     p.add_argument("--quick", action="store_true", help="2 seeds of 10 s")
     p.add_argument("--seed-start", type=int, default=0, metavar="K", help="evaluate on seeds K..K+S-1 (default 0)")
-    p.add_argument("--gains", default="book", metavar="book|tuned|both|FILE",
-                   help="the book's gains (default), the shipped tuned ones, both side by side, or a TOML file")
+    p.add_argument("--gains", default="book", metavar="book|tuned|hand|both|all|FILE",
+                   help="the book's gains (default), the shipped tuned ones, a documented hand-tune, book and tuned "
+                        "side by side (both), those and the hand-tunes (all), or a TOML file")
     _add_figures_flag(p)
     add_executor(p, jobs_alias=True)
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")

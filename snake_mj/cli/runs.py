@@ -84,9 +84,10 @@ def add_run(sub: Any) -> None:
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd")
     p.add_argument("--video", action="store_true", help="also render video.mp4 off-screen (EGL), at most 60 s long")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    p.add_argument("--gains", default="book", metavar="book|tuned|FILE",
-                   help="the book's gains (default), the shipped tuned ones of --task, or a TOML overrides file")
-    p.add_argument("--task", help="with --gains tuned: the task whose tuned gains to use (a scenario is not a task)")
+    p.add_argument("--gains", default="book", metavar="book|tuned|hand|FILE",
+                   help="the book's gains (default), the shipped tuned ones of --task, its documented hand-tune, or a "
+                        "TOML overrides file")
+    p.add_argument("--task", help="with --gains tuned or hand: the task whose gains to use (a scenario is not a task)")
     p.set_defaults(func=cmd_run)
 
 

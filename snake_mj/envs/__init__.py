@@ -10,8 +10,20 @@
 - **action**: the n − 1 joint torques (N m), bounded by the robot's actuator limit (7 N m on flat
   ground; the channel robot has none, so the stated bound :data:`CHANNEL_TORQUE_BOUND` applies);
 - **one step** = ``control_periods`` control periods (default 10, i.e. 10 ms) with the action held;
-- **reward** in [0, 1] per step, the score's terms on the step's end state (:mod:`snake_mj.experiments.score`):
-  0.4 exp(−|θ̃_n| / head_scale) + 0.4 max(0, 1 − |v_t − v_ref| / v_ref) + 0.2 exp(−‖τ‖ / torque_scale);
+- **reward** per step: the task's score on the step (:func:`snake_mj.experiments.score.step_reward`),
+  its terms in :attr:`SnakeEnv.reward_terms` (the Gymnasium wrapper's ``info["reward_terms"]``).
+  On the version-2 tasks (planar-track-v2, planar-uncertain-v2, channel-v3)::
+
+      reward = max(0, P · H − c · mean ‖τ‖)        0 on a step that ends with a link outside the channel
+      P = max(0, 1 − |s − 1|),  s = Δp·e_ref / (Δt · v_ref)   the CM's progress along θ_ref over the step
+      H = exp(−|θ̃_n| / head_scale)                           the heading error at the step's end
+      mean ‖τ‖ over the step's control periods; c, head_scale: the task's [score] table
+
+  so an episode's mean reward is the score's formula on per-step values (its P is the mean of the
+  steps' P: a law whose progress swings within the gait earns a little less than its settled
+  mean), a snake that stands still earns 0 whatever its heading, and effort has the task's price
+  (see docs/benchmark.md, "The reward per task", for each task's numbers). The retired tasks keep
+  their version-1 form (0.4 heading + 0.4 speed + 0.2 effort, on v_t);
 - **episode end**: the task's duration (a truncation, discount 1) or a divergence of the
   simulation (a termination, discount 0).
 
@@ -79,6 +91,8 @@ class SnakeEnv(dm_env.Environment):
             "vt_error": specs.Array((1,), np.float64, "vt_error")}
         self._act_spec = specs.BoundedArray((n - 1,), np.float64, -self.bound, self.bound, "tau")
         self._needs_reset = True
+        self.reward_terms: dict[str, float] = {}
+        """The last step's reward terms (P, H, the effort cost, ``speed_along_mps``, ``torque_norm_nm``)."""
 
     # ----------------------------------------------------------------- dm_env API
     def reset(self) -> dm_env.TimeStep:
@@ -87,6 +101,8 @@ class SnakeEnv(dm_env.Environment):
             self._perturb.reset()
         self._k, self._t = 0, 0.0
         self._tau_applied = np.zeros(self._plant.n - 1)
+        self._p = np.array(self._plant.observe().p)
+        self.reward_terms = {}
         self._needs_reset = False
         return dm_env.restart(self._observe())
 
@@ -94,19 +110,22 @@ class SnakeEnv(dm_env.Environment):
         if self._needs_reset:
             return self.reset()
         tau = np.clip(np.asarray(action, dtype=np.float64), -self.bound, self.bound)
+        torque = 0.0
         try:
             for _ in range(self.control_periods):
                 self._task.before_step(self._plant, self._t)
                 sent = tau if self._perturb is None else self._perturb.actuate(tau)
                 self._tau_applied = self._plant.step(sent)
+                torque += float(np.linalg.norm(self._tau_applied)) / self.control_periods
                 self._t += self.dt
         except SimulationDiverged:
             self._needs_reset = True
+            self.reward_terms = {}
             obs = {k: np.zeros(s.shape) for k, s in self._obs_spec.items()}
             return dm_env.termination(0.0, obs)
         self._k += 1
         obs = self._observe()
-        reward = self._reward(obs)
+        reward = self._reward(obs, torque)
         if self._k >= self.steps_per_episode:
             self._needs_reset = True
             return dm_env.truncation(reward, obs)
@@ -135,17 +154,30 @@ class SnakeEnv(dm_env.Environment):
                 "p_dot": np.array(meas.p_dot), "head_angle_error": np.array([err["head_angle_error"]]),
                 "vt_error": np.array([err["vt_error"]])}
 
-    def _reward(self, obs: dict[str, np.ndarray]) -> float:
-        from snake_mj.experiments.score import combine
+    def _reward(self, obs: dict[str, np.ndarray], torque: float) -> float:
+        """The step's reward (module docstring); its terms kept in :attr:`reward_terms`."""
+        from snake_mj.experiments.score import step_reward
 
-        return float(combine(float(obs["head_angle_error"][0]), float(obs["vt_error"][0]),
-                             self.scenario["reference"]["speed_mps"], float(np.linalg.norm(self._tau_applied)),
-                             self.bench.scales)[0])
+        state = self._plant.observe()
+        ref = self._task.reference(self._t)
+        e = np.array([math.cos(ref.heading), math.sin(ref.heading)])
+        along = float((np.asarray(state.p) - self._p) @ e) / (self.dt * self.control_periods)
+        self._p = np.array(state.p)
+        if self.bench.scales.get("version", 1) == 1:  # the retired form: on v_t
+            along = float(obs["vt_error"][0]) + ref.speed
+        reward, terms = step_reward(self.bench.scales, ref.speed, float(obs["head_angle_error"][0]), along, torque)
+        if not self._task.inside(state):
+            reward, terms = 0.0, {**terms, "inside": 0.0}
+        self.reward_terms = {**terms, "speed_along_mps": along, "torque_norm_nm": torque}
+        return float(reward)
 
 
 def load(task_name: str, engine: str = "mujoco", seed: int | None = None, **kwargs: Any) -> SnakeEnv:
-    """The environment of one benchmark task (``kwargs``: ``control_periods``, ``duration_s``)."""
-    if task_name not in TASKS:
+    """The environment of one benchmark task (``kwargs``: ``control_periods``, ``duration_s``); a
+    retired task (:data:`snake_mj.experiments.tasks.RETIRED`) loads too, with its own reward."""
+    from snake_mj.experiments.tasks import task_names
+
+    if task_name not in TASKS and task_name not in task_names(include_retired=True):
         raise ScenarioError("task_name", f"{task_name!r}: not a task (tasks: {list(TASKS)})")
     return SnakeEnv(task_name, engine, seed, **kwargs)
 

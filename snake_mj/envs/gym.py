@@ -14,10 +14,10 @@ environment's observations, actions, steps and rewards unchanged:
   reset, else by entropy);
 - ``step`` returns ``terminated=True`` on a divergence of the simulation (dm_env discount 0) and
   ``truncated=True`` at the task's duration (dm_env discount 1); ``info`` holds the simulated time
-  ``t_s``.
+  ``t_s`` and the reward's terms ``reward_terms`` (:attr:`snake_mj.envs.SnakeEnv.reward_terms`).
 
 Importing this module registers ``snake_mj/<task>`` for every task of :data:`snake_mj.envs.TASKS`
-(``gymnasium.make("snake_mj/planar-track-v1", engine="analytic")``).
+(``gymnasium.make("snake_mj/planar-track-v2", engine="analytic")``).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class SnakeGymEnv(gym.Env):
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, task_name: str = "planar-track-v1", engine: str = "mujoco", control_periods: int = 10,
+    def __init__(self, task_name: str = "planar-track-v2", engine: str = "mujoco", control_periods: int = 10,
                  duration_s: float | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None:
             raise ValueError(f"render_mode={render_mode!r}: this environment does not render")
@@ -86,7 +86,8 @@ class SnakeGymEnv(gym.Env):
         last = ts.last()
         terminated = bool(last and ts.discount == 0.0)
         truncated = bool(last and not terminated)
-        return ts.observation, float(ts.reward or 0.0), terminated, truncated, {"t_s": self._env.time_s}
+        return ts.observation, float(ts.reward or 0.0), terminated, truncated, {
+            "t_s": self._env.time_s, "reward_terms": dict(self._env.reward_terms)}
 
 
 def _register() -> None:

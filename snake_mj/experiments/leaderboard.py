@@ -30,15 +30,19 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from snake_mj.errors import ScenarioError
+from snake_mj.experiments.board_stats import iqm, mark_ties, performance_profile, probability_of_improvement, wilson
+from snake_mj.experiments.board_text import across_lines, failure_counts, task_lines
 from snake_mj.experiments.score import mean_ci95, rule_at, score, success
 from snake_mj.experiments.tasks import BenchTask, load_task, task_names
 from snake_mj.parallel.executor import check_settings, make_executor
 from snake_mj.parallel.progress import Progress
 
-BOARD_VERSION = 2
-"""Version of the leaderboard's format and scoring (bumped with any change to either): 2 judges
-a run by its task's rule scaled to the run's duration (the same verdicts at 60 s as version 1),
-records the rule applied, and records the gains and the first seed."""
+BOARD_VERSION = 3
+"""Version of the leaderboard's format and scoring (bumped with any change to either): 3 ranks by
+the IQM of the seeds' scores with rliable's stratified bootstrap intervals, marks ties, gives
+success rates with Wilson intervals, each row's mean score terms and the probability of
+improvement over the next row (the tasks' scores by their own version: 2 for the tasks of
+2026-12-23); 2 judged a run by its task's rule scaled to the run's duration."""
 
 BOOK_CONTROLLERS: dict[str, tuple[tuple[str, str], ...]] = {
     "planar": (("C1", "baseline"), ("C2 SMC", "smc"), ("C3 ASMC", "asmc"), ("C4 TDC", "tdc"), ("C5 ARTDC", "artdc"),
@@ -47,8 +51,9 @@ BOOK_CONTROLLERS: dict[str, tuple[tuple[str, str], ...]] = {
 }
 """The book's controllers entered by default, by the robot kind they drive."""
 
-METRIC_KEYS = ("distance_m", "mean_vt_mps", "rms_head_angle_error_rad", "mean_vt_error_mps", "rms_vhc_norm_rad",
-               "mean_torque_norm_nm", "torque_saturation_fraction", "controller_us_per_step")
+METRIC_KEYS = ("distance_m", "progress_m", "progress_speed_mps", "mean_vt_mps", "rms_head_angle_error_rad",
+               "mean_vt_error_mps", "rms_vhc_norm_rad", "min_vhc_norm_rad", "mean_torque_norm_nm",
+               "torque_saturation_fraction", "controller_us_per_step")
 
 
 class BoardJob(NamedTuple):
@@ -121,7 +126,8 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
         workers: worker processes (local) or Ray CPUs / jobs in flight (``--jobs`` / ``--workers``).
         executor: ``"local"`` or ``"ray"`` (:mod:`snake_mj.parallel.executor`).
         address: Ray cluster to join (``"auto"`` or ``HOST:PORT``); None starts a local Ray.
-        gains: ``"book"``, ``"tuned"``, ``"both"`` (two rows per controller, labelled) or a gains
+        gains: ``"book"``, ``"tuned"``, ``"hand"``, ``"both"`` (two rows per controller, labelled),
+            ``"all"`` (those and a hand-tune's row where one is documented) or a gains
             file (:mod:`snake_mj.scenarios.gains`; the board then enters the controller it names by default).
         seed_start: the first seed.
         figures: write every run's figures too.
@@ -131,7 +137,7 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
         ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds,
             executor or duration, a missing tuned file or a bad gains file (all before any run).
     """
-    from snake_mj.scenarios.gains import CHOICES, choice, file_kind, file_stem
+    from snake_mj.scenarios.gains import CHOICES, choice, file_kind, file_stem, specs
 
     check_settings(executor, workers, address)
     if seeds < 1:
@@ -151,9 +157,9 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
         for label, kind in resolve_controllers(controllers, t.robot_kind):
             entered.add(kind)
             for e in engines:
-                for spec in ("book", "tuned") if gains == "both" else (gains,):
+                for spec in specs(gains, t.name, kind, e):
                     tag, over = choice(spec, t.name, kind, e)
-                    tag = tag or ("book" if gains == "both" else "")
+                    tag = tag or ("book" if gains in ("both", "all") else "")
                     name, stem = (f"{label} [{tag}]", f"{file_stem(kind)}-{tag}") if tag else (label, file_stem(kind))
                     for s in range(seed_start, seed_start + seeds):
                         d = out / "runs" / t.name / f"{stem}-{e}-seed{s}"
@@ -170,38 +176,102 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
                      rule=at_duration[job.task.name], metrics={})
     board = aggregate(results)
     from snake_mj.outputs.provenance import record
+    from snake_mj.scenarios import load
 
-    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() | {"success_at_duration": at_duration[t.name]}
-                                                  for t in chosen], "engines": list(engines),
+    v_ref = {t.name: load(t.base, list(t.overrides))["reference"]["speed_mps"] for t in chosen}
+    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() | {"success_at_duration": at_duration[t.name],
+                                                                 "v_ref_mps": v_ref[t.name]} for t in chosen],
+              "across_tasks": across_tasks(results), "engines": list(engines),
               "seeds": seeds, "seed_start": seed_start, "gains": gains, "duration_s": duration_s,
               "wall_time_s": time.perf_counter() - t0,
               "provenance": record(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
     (out / "leaderboard.md").write_text(markdown(result))
-    from snake_mj.outputs.figures import leaderboard_figure
+    from snake_mj.outputs.figures import leaderboard_figure, profile_figure
 
     leaderboard_figure(board, out / "leaderboard.png")
+    if result["across_tasks"]:
+        profile_figure(result["across_tasks"], out / "performance_profile.png")
     return result
 
 
+PROFILE_TAUS = tuple(round(0.02 * i, 2) for i in range(51))
+"""The score thresholds τ of the performance profiles (0 to 1 in steps of 0.02)."""
+
+
+def across_tasks(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per engine and set of tasks a group of controllers entered (the planar laws on the planar
+    tasks, the channel laws in the channel): each controller's IQM over its seeds × tasks scores
+    with the bootstrap stratified by task, ranked with ties marked, P(above next), and rliable's
+    performance profile (the fraction of runs scoring above τ, with its 95 % band). Only groups of
+    two or more tasks, and controllers with the same seeds on every task of their group."""
+    by: dict[tuple[str, str], dict[str, dict[int, float]]] = {}
+    for r in results:
+        by.setdefault((r["engine"], r["controller"]), {}).setdefault(r["task"], {})[r["seed"]] = float(r["score"])
+    groups: dict[tuple[str, tuple[str, ...]], dict[str, np.ndarray]] = {}
+    for (engine, ctrl), per_task in by.items():
+        names = tuple(sorted(per_task))
+        seeds = sorted(next(iter(per_task.values())))
+        if len(names) < 2 or any(sorted(v) != seeds for v in per_task.values()):
+            continue
+        groups.setdefault((engine, names), {})[ctrl] = np.array([[per_task[t][s] for t in names] for s in seeds])
+    out = []
+    for (engine, names), mats in sorted(groups.items()):
+        tag = f"{engine}/{'+'.join(names)}"
+        rows = []
+        for ctrl, x in mats.items():
+            point, lo, hi = iqm(x, f"{tag}/{ctrl}")
+            rows.append({"controller": ctrl, "iqm": point, "iqm_lo": lo, "iqm_hi": hi})
+        rows.sort(key=lambda r: (-r["iqm"], r["controller"]))
+        mark_ties(rows)
+        for a, b in zip(rows, rows[1:], strict=False):
+            a["p_above_next"] = list(probability_of_improvement(mats[a["controller"]], mats[b["controller"]],
+                                                                f"{tag}/{a['controller']}>{b['controller']}"))
+        taus = np.array(PROFILE_TAUS)
+        curves, bands = performance_profile(mats, taus, tag)
+        out.append({"engine": engine, "tasks": list(names), "n_runs": int(next(iter(mats.values())).size),
+                    "rows": rows, "taus": list(PROFILE_TAUS),
+                    "profile": {c: [float(v) for v in curves[c]] for c in mats},
+                    "profile_band": {c: [[float(v) for v in bands[c][0]], [float(v) for v in bands[c][1]]]
+                                     for c in mats}})
+    return out
+
+
 def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per (controller, task, engine): mean score with its 95 % interval, success rate,
-    mean metrics over the completed seeds; ranked by success rate, then score."""
+    """One row per (controller, task, engine), ranked within each (task, engine) by the IQM of its
+    seeds' scores (:mod:`snake_mj.experiments.board_stats`): the IQM with its stratified bootstrap
+    95 % interval (``iqm``, ``iqm_lo``, ``iqm_hi``), the success rate with its Wilson interval, the
+    mean score, the mean of each score term over the successful seeds (``terms``), the mean metrics
+    over the completed seeds, the distinct reasons of the failed seeds, the ``rank`` and
+    ``tied_with_above`` (its interval overlaps the one above), and the probability that its seeds
+    score above the next row's (``p_above_next`` with its interval)."""
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in results:
         groups.setdefault((r["controller"], r["task"], r["engine"]), []).append(r)
     rows = []
     for (ctrl, task, engine), rs in groups.items():
-        mean, ci = mean_ci95([r["score"] for r in rs])
+        scores = [float(r["score"]) for r in rs]
+        point, lo, hi = iqm(scores, f"{task}/{ctrl}/{engine}")
+        mean, ci = mean_ci95(scores)
+        k = sum(bool(r.get("success")) for r in rs)
+        won = [r for r in rs if r.get("success") and r.get("terms")]
         done = [r["metrics"] for r in rs if r.get("status") == "completed"]
-        metrics = {k: _mean([m.get(k) for m in done]) for k in METRIC_KEYS}
-        fails = sorted({(r.get("why") or r.get("reason") or "").split(": distance")[0].split(": RMS")[0]
-                        for r in rs if not r.get("success")} - {""})
-        rows.append({"controller": ctrl, "task": task, "engine": engine, "n_seeds": len(rs),
-                     "success_rate": sum(bool(r.get("success")) for r in rs) / len(rs), "score_mean": mean,
-                     "score_ci95": ci, "metrics": metrics, "failures": fails[:3]})
-    rows.sort(key=lambda r: (r["task"], r["engine"], -r["success_rate"], -(r["score_mean"] or 0.0)))
+        metrics = {key: _mean([m.get(key) for m in done]) for key in METRIC_KEYS}
+        counts = failure_counts(rs)
+        rows.append({"controller": ctrl, "task": task, "engine": engine, "n_seeds": len(rs), "successes": k,
+                     "success_rate": k / len(rs), "success_wilson": list(wilson(k, len(rs))),
+                     "iqm": point, "iqm_lo": lo, "iqm_hi": hi, "score_mean": mean, "score_ci95": ci,
+                     "terms": {name: _mean([r["terms"].get(name) for r in won]) for name in
+                               dict.fromkeys(n for r in won for n in r["terms"])},
+                     "metrics": metrics, "failures": sorted(counts), "failure_counts": counts, "scores": scores})
+    rows.sort(key=lambda r: (r["task"], r["engine"], -r["iqm"], -r["success_rate"], r["controller"]))
+    for (task, engine) in dict.fromkeys((r["task"], r["engine"]) for r in rows):
+        panel = [r for r in rows if r["task"] == task and r["engine"] == engine]
+        mark_ties(panel)
+        for a, b in zip(panel, panel[1:], strict=False):
+            a["p_above_next"] = list(probability_of_improvement(a["scores"], b["scores"],
+                                                                f"{task}/{engine}/{a['controller']}>{b['controller']}"))
     return rows
 
 
@@ -211,49 +281,22 @@ def _mean(values: list[Any]) -> float | None:
     return sum(xs) / len(xs) if xs else None
 
 
-def _f(v: Any, fmt: str = ".3g") -> str:
-    return "–" if v is None else format(v, fmt)
-
-
 def markdown(result: dict[str, Any]) -> str:
+    """``leaderboard.md``: the settings, across tasks, then per task its formula and per engine the
+    ranked rows with their terms (:mod:`snake_mj.experiments.board_text`)."""
+    prov = result["provenance"]
     lines = [f"# snake_mj leaderboard (format v{result['version']})", "",
              f"{result['seeds']} seed(s) (from {result.get('seed_start', 0)}) × {result['duration_s']:g} s per run; "
              f"gains: {result.get('gains', 'book')}; engines: {', '.join(result['engines'])}; "
-             f"commit {result['provenance'].get('git_commit') or result['provenance'].get('source_sha256', '?')}; "
-             f"wall time {result['wall_time_s']:.0f} s. Score and success: `snake_mj/experiments/score.py`.", ""]
+             f"commit {prov.get('git_commit') or prov.get('source_sha256', '?')}; "
+             f"wall time {result['wall_time_s']:.0f} s. Rank by the IQM of the seeds' scores; `=` marks a row whose "
+             "95 % interval (rliable's stratified bootstrap, seeded) overlaps the one above: a tie.", ""]
+    if result.get("across_tasks"):
+        lines += ["## Across tasks", "", *across_lines(result["across_tasks"])]
     for t in result["tasks"]:
-        lines += [f"## {t['name']}", "", t["description"], ""]
-        rule = t.get("success_at_duration")
-        if rule:
-            settle = sorted({r["rule"]["settle_from_s"] for r in result["runs"] if r.get("task") == t["name"]
-                             and r.get("status") == "completed" and r.get("rule", {}).get("settle_from_s") is not None})
-            lines += [f"Success in {rule['duration_s']:g} s: distance ≥ {rule['min_distance_m']:.3g} m "
-                      f"({rule['released_min_distance_m']:g} m per {rule['reference_duration_s']:g} s), "
-                      f"RMS θ̃_n ≤ {rule['max_rms_head_angle_error_rad']:g} rad over t ≥ "
-                      f"{' / '.join(f'{x:g}' for x in settle) or '–'} s"
-                      + (", every link inside the channel" if rule.get("inside_channel") else "") + ".", ""]
-        for e in result["engines"]:
-            rows = [r for r in result["rows"] if r["task"] == t["name"] and r["engine"] == e]
-            if not rows:
-                continue
-            lines += [
-                f"### {e}",
-                "",
-                "| rank | controller | success | score (95 % CI) | RMS θ̃_n [rad] | mean v_t [m/s] | "
-                "mean ‖τ‖ [N m] | controller µs/step | why not |",
-                "|---|---|---|---|---|---|---|---|---|",
-            ]
-            for i, r in enumerate(rows, 1):
-                m = r["metrics"]
-                ci = f" ± {r['score_ci95']:.3f}" if r["score_ci95"] is not None else ""
-                why = "; ".join(r["failures"]).replace("|", "\\|")[:120]
-                lines.append(f"| {i} | {r['controller']} | {r['success_rate']:.0%} | "
-                             f"{_f(r['score_mean'], '.3f')}{ci} | {_f(m.get('rms_head_angle_error_rad'))} | "
-                             f"{_f(m.get('mean_vt_mps'))} | {_f(m.get('mean_torque_norm_nm'))} | "
-                             f"{_f(m.get('controller_us_per_step'), '.0f')} | {why} |")
-            lines.append("")
+        lines += [f"## {t['name']}", "", t["description"], "", *task_lines(result, t)]
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BOARD_VERSION", "BOOK_CONTROLLERS", "BenchTask", "BoardJob", "aggregate", "load_task", "markdown", "run",
-           "task_names"]
+__all__ = ["BOARD_VERSION", "BOOK_CONTROLLERS", "BenchTask", "BoardJob", "across_tasks", "aggregate", "load_task",
+           "markdown", "run", "task_names"]

@@ -10,6 +10,7 @@ explicitly (:data:`RETIRED`), still runnable with the pins of its release. The l
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,10 +22,16 @@ from snake_mj.scenarios import catalog_dir
 _TASK_KEYS = {"name", "description", "robot_kind", "base", "set", "success", "score"}
 
 
-_SUCCESS_KEYS = {"min_distance_m", "max_rms_head_angle_error_rad", "inside_channel"}
+_SUCCESS_KEYS = {"min_distance_m", "min_progress_m", "max_rms_head_angle_error_rad", "inside_channel"}
 
 
-_SCORE_KEYS = {"head_scale_rad", "torque_scale_nm"}
+_SCORE_KEYS = {"version", "head_scale_rad", "torque_scale_nm", "torque_price_per_nm"}
+
+_REQUIRED: dict[int, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    1: (("min_distance_m", "max_rms_head_angle_error_rad"), ("head_scale_rad", "torque_scale_nm")),
+    2: (("min_progress_m", "max_rms_head_angle_error_rad"), ("head_scale_rad", "torque_price_per_nm")),
+}
+"""Per score version (:mod:`snake_mj.experiments.score`): the ``[success]`` and ``[score]`` keys it needs."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +55,14 @@ def tasks_dir() -> Path:
     return catalog_dir() / "tasks"
 
 
+_V1_SCORE = ("its score (version 1) gave a snake that does not move 0.6 of 1 with its heading held, ranked by "
+             "torque more than by progress and let effort rank a slower law above a faster one; its success read "
+             "displacement, not progress along θ_ref (issue 33)")
+
 RETIRED: dict[str, tuple[str, tuple[str, ...]]] = {
+    "planar-track-v1": (f"superseded by planar-track-v2 (the same runs): {_V1_SCORE}", ()),
+    "planar-uncertain-v1": (f"superseded by planar-uncertain-v2 (the same runs): {_V1_SCORE}", ()),
+    "channel-v2": (f"superseded by channel-v3 (the same runs): {_V1_SCORE}", ()),
     "channel-v1": (
         "superseded by channel-v2: released with the joint form of the channel damping (a misreading of the "
         "book's eq. 6.22) and a MuJoCo plant whose friction cone could not realize the book's wall law",
@@ -78,9 +92,30 @@ def load_task(name: str) -> BenchTask:
                 raise ScenarioError(f"{name}: {where}{key}", f"unknown key (keys: {sorted(allowed)})")
     if d.get("name") != name:
         raise ScenarioError(f"{name}: name", f"{d.get('name')!r} differs from the file name")
+    _check_numbers(name, d.get("success", {}), d.get("score", {}))
     pins = RETIRED[name][1] if name in RETIRED else ()
     return BenchTask(name, d["description"], d["robot_kind"], d["base"], tuple(d.get("set", ())) + pins,
                      dict(d["success"]), dict(d["score"]))
+
+
+def _check_numbers(name: str, rule: dict[str, Any], scales: dict[str, Any]) -> None:
+    """The keys a task's score version needs are there, and each number is positive and finite."""
+    version = scales.get("version", 1)
+    if version not in _REQUIRED:
+        raise ScenarioError(f"{name}: score.version", f"{version!r}: not a score version ({sorted(_REQUIRED)})")
+    need_rule, need_score = _REQUIRED[version]
+    for table, where, need in ((rule, "success", need_rule), (scales, "score", need_score)):
+        for key in need:
+            if key not in table:
+                raise ScenarioError(f"{name}: {where}.{key}", f"missing (score version {version} needs {list(need)})")
+        for key, v in table.items():
+            if key in ("version", "inside_channel"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ScenarioError(f"{name}: {where}.{key}", f"{v!r}: must be a finite number >= 0")
+            if key.endswith("_scale_rad") or key.endswith("_scale_nm"):
+                if v == 0:
+                    raise ScenarioError(f"{name}: {where}.{key}", f"{v!r}: a scale must be > 0")
 
 
 __all__ = ["RETIRED", "BenchTask", "load_task", "task_names", "tasks_dir"]

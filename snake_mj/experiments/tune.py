@@ -15,9 +15,14 @@ One study per (task, controller, engine):
   condition checked before running (``stability_violations``: TDC's (3.9), (3.22), the joint PD's
   kd_t·Te·λmax < 2) scores 0 with its reason, unrun; a run that diverges, stalls or fails scores 0
   (the task's rule). The margins a controller logs (``stability_metrics``) are recorded per seed.
-- **Sampler**: TPE (multivariate, constant liar), seeded: the sampler of each batch is seeded with
-  (``--seed``, number of finished trials), so that the same seed gives the same trials, and a
-  resumed study the same ones as an uninterrupted run.
+- **Trials enqueued first**: the book's gains (trial 0), then a documented hand-tune where one
+  exists (:func:`snake_mj.scenarios.gains.hand_path`), each when it lies in the space.
+- **Sampler**: the first :data:`STARTUP_TRIALS` sampled trials are a scrambled Sobol sequence
+  (Optuna's QMC sampler), then TPE (multivariate, constant liar). Both are seeded from ``--seed``
+  and the study's name (task, controller, engine), TPE also with the number of finished trials:
+  the same seed gives the same trials, a resumed study the same ones as an uninterrupted run, and
+  two studies of one controller start from different points (with one seed sequence for all,
+  the same random start-up candidate won several studies).
 - **Pruner**: after each seed a trial reports its running mean; it is stopped (PRUNED) when that
   lies below the lower quartile of the finished trials at the same seed, or is 0 (its first seeds
   failed) where a finished trial scored above 0 (after :data:`PRUNE_STARTUP` finished trials).
@@ -59,8 +64,12 @@ from snake_mj.errors import ScenarioError
 from snake_mj.experiments.search_space import DEFAULT_FACTOR, Dimension
 from snake_mj.tunable import Tunable
 
-TUNE_VERSION = 1
-"""Version of ``tune.json``."""
+TUNE_VERSION = 2
+"""Version of ``tune.json`` and of how a study searches (2: Sobol start-up seeded per study, the
+hand-tunes enqueued; 1: TPE's random start-up from one seed sequence)."""
+STARTUP_TRIALS = 12
+"""Sampled trials drawn from the scrambled Sobol sequence before TPE takes over (TPE's own
+default start-up is 10 random trials; Sobol points cover the box more evenly)."""
 SEED_BASE = 1000
 """The first tuning seed (the board's seeds are 0…S−1)."""
 DEFAULT_DURATION_S = 30.0
@@ -143,6 +152,20 @@ class _Problem:
         self.book = {k: v for k, v in sc["controller"].items() if k != "kind"}
         self.space: dict[str, Dimension] = resolve(self.cls, build.make_context(sc), self.book,
                                                    s.space, s.factor)
+
+    def hand(self) -> dict[str, float] | None:
+        """The documented hand-tune of this (task, controller, engine) as a trial's params (the
+        book's value for a searched key it does not set), or None: none documented, or outside
+        the space."""
+        from snake_mj.scenarios.gains import hand_path, read
+
+        path = hand_path(self.task.name, self.kind, self.s.engine)
+        if not path.is_file():
+            return None
+        values = {**{k: self.book[k] for k in self.space}, **read(path, self.kind, "hand-tune")}
+        if not all(k in values and d.contains(values[k]) for k, d in self.space.items()):
+            return None
+        return {k: float(values[k]) for k in self.space}
 
     def scenario(self, seed: int, gains: list[str]):
         from snake_mj.scenarios import load
@@ -254,15 +277,35 @@ def _make_pruner(optuna):
     return _Pruner()
 
 
-def _sampler(optuna, seed: int, finished: int):
-    return optuna.samplers.TPESampler(seed=(seed * 1_000_003 + finished) % 2**32, multivariate=True,
-                                      constant_liar=True)
+def _sampled(study, optuna) -> int:
+    """Trials the samplers drew so far (not the enqueued ones: the book's and the hand-tune)."""
+    return sum(not (t.user_attrs.get("book") or t.user_attrs.get("hand") or t.system_attrs.get("fixed_params"))
+               for t in study.get_trials(deepcopy=False))
+
+
+def _study_seed(seed: int, name: str) -> int:
+    """The seed of one study's samplers: ``--seed`` and the study's name."""
+    import zlib
+
+    return (seed * 1_000_003 + zlib.crc32(name.encode())) % 2**32
+
+
+def _sampler(optuna, seed: int, name: str, sampled: int, finished: int):
+    """Sobol for the first :data:`STARTUP_TRIALS` sampled trials (the sequence continues across
+    batches: Optuna's QMC sampler numbers its points by the study's trials of its seed), then TPE."""
+    base = _study_seed(seed, name)
+    if sampled < STARTUP_TRIALS:
+        return optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True, seed=base, warn_independent_sampling=False)
+    return optuna.samplers.TPESampler(seed=(base + finished) % 2**32, multivariate=True, constant_liar=True,
+                                      n_startup_trials=0)
 
 
 def _method(s: TuneSettings) -> dict[str, str]:
     """How this tuner searches, as ``tune.json`` states it."""
     return {"version": TUNE_VERSION,
-            "sampler": f"TPE (multivariate, constant liar), seed {s.seed} with the number of finished trials",
+            "sampler": f"{STARTUP_TRIALS} scrambled Sobol points, then TPE (multivariate, constant liar); seeded with "
+                       f"--seed {s.seed} and the study's name (TPE also with the number of finished trials)",
+            "enqueued": "the book's gains, then a documented hand-tune where one exists",
             "pruner": f"below the {PRUNE_PERCENTILE:g}th percentile, or 0 where a finished trial scored > 0, after "
                       f"{PRUNE_STARTUP} finished trials"}
 
@@ -302,6 +345,9 @@ def run(s: TuneSettings, log: Callable[[str], None] = lambda line: None) -> dict
         book = {k: prob.book[k] for k in prob.space}
         if all(d.contains(book[k]) for k, d in prob.space.items()):
             study.enqueue_trial({k: float(v) for k, v in book.items()}, user_attrs={"book": True})
+        hand = prob.hand()
+        if hand is not None:
+            study.enqueue_trial(hand, user_attrs={"hand": True})
     elif have != json.loads(json.dumps(want)):
         was = {k: have.get(k) for k in want if have.get(k) != json.loads(json.dumps(want[k]))}
         raise ScenarioError(f"--study {name}", f"the study in {redact(url)} was made with other settings {was}; resume "
@@ -317,7 +363,7 @@ def run(s: TuneSettings, log: Callable[[str], None] = lambda line: None) -> dict
             batch_size = ex.workers
             while (n := len(study.get_trials(deepcopy=False, states=done))) < s.trials:
                 _retry_dead(optuna, study, storage, retry)
-                study.sampler = _sampler(optuna, s.seed, n)
+                study.sampler = _sampler(optuna, s.seed, name, _sampled(study, optuna), n)
                 batch = [study.ask() for _ in range(min(ex.workers, s.trials - n))]
                 runs += _evaluate(optuna, study, batch, prob, ex, beat, out, log)
                 write_json(study, prob, out, url, name, time.perf_counter() - t0, runs, batch_size, _method(s))

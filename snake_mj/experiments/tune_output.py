@@ -40,7 +40,7 @@ def write_json(study, prob: Any, out: Path, url: str, name: str, wall: float, ru
         "study": name, "storage": redact(url),
         "objective": "mean task score over the tuning seeds (snake_mj/experiments/score.py)",
         "tuning_seeds": prob.seeds, "board_seeds_default": "0..S-1 (disjoint)", "duration_s": s.duration_s,
-        "sampler": method["sampler"], "pruner": method["pruner"],
+        "sampler": method["sampler"], "pruner": method["pruner"], "enqueued": method.get("enqueued"),
         "space": {k: d.as_dict() for k, d in prob.space.items()},
         "budget": {"trials": s.trials, "seeds": s.seeds, "duration_s": s.duration_s,
                    "simulated_s_max": s.trials * s.seeds * s.duration_s, "runs_this_call": runs,

@@ -274,21 +274,50 @@ def _board_label(controller: str, width: int = 40) -> str:
 
 
 def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
-    """Mean score with its 95 % interval per controller, one panel per (task, engine)."""
+    """The IQM of the seeds' scores with its 95 % stratified bootstrap interval per controller, one
+    panel per (task, engine), ranked; a tie (interval overlapping the row above) is hatched."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    panels = sorted({(r["task"], r["engine"]) for r in rows})
+    panels = list(dict.fromkeys((r["task"], r["engine"]) for r in rows))
     with plt.rc_context(_STYLE):
         fig, axes = plt.subplots(len(panels), 1, figsize=(6.4, 1.0 + 0.32 * max(len(rows), 4)), squeeze=False)
         for ax, (task, engine) in zip(axes[:, 0], panels, strict=True):
             rs = [r for r in rows if r["task"] == task and r["engine"] == engine][::-1]
             y = np.arange(len(rs))
-            means = [r["score_mean"] or 0.0 for r in rs]
-            err = [r["score_ci95"] or 0.0 for r in rs]
-            ax.barh(y, means, xerr=err, color="tab:blue", alpha=0.8, capsize=3)
-            ax.set_yticks(y, [f"{_board_label(r['controller'])} ({r['success_rate']:.0%})" for r in rs])
+            mid = np.array([r["iqm"] for r in rs])
+            err = np.array([[r["iqm"] - r["iqm_lo"] for r in rs], [r["iqm_hi"] - r["iqm"] for r in rs]])
+            ax.barh(y, mid, xerr=err, color="tab:blue", alpha=0.8, capsize=3,
+                    hatch=["//" if r.get("tied_with_above") else "" for r in rs])
+            ax.set_yticks(y, [f"{'=' if r.get('tied_with_above') else ''}{r.get('rank', '')} "
+                              f"{_board_label(r['controller'])} ({r['success_rate']:.0%})" for r in rs])
             ax.set_xlim(0, 1)
             ax.set_title(f"{task} on {engine}", fontsize=9)
-        axes[-1, 0].set_xlabel("score [0, 1]: mean ± 95 % CI over seeds\n(success rate in brackets)")
+        axes[-1, 0].set_xlabel("score [0, 1]: IQM over seeds, 95 % stratified bootstrap CI\n"
+                               "(success rate in brackets; = and hatched: tied with the row above)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return path
+
+
+def profile_figure(groups: list[dict[str, Any]], path: Path) -> Path:
+    """rliable's performance profiles, one panel per (engine, task set): the fraction of a
+    controller's (seed, task) runs that score above τ, with its 95 % bootstrap band."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context(_STYLE):
+        fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.4), squeeze=False)
+        for ax, g in zip(axes[0], groups, strict=True):
+            taus = np.asarray(g["taus"])
+            for r in g["rows"]:
+                c = r["controller"]
+                (line,) = ax.plot(taus, g["profile"][c], label=_board_label(c), lw=1.4)
+                lo, hi = g["profile_band"][c]
+                ax.fill_between(taus, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
+            ax.set_xlim(0, 1)
+            ax.set_ylim(0, 1.02)
+            ax.set_xlabel("score threshold τ")
+            ax.set_title(f"{g['engine']}: {', '.join(g['tasks'])}", fontsize=8)
+            ax.legend(fontsize=6, loc="upper right")
+        axes[0, 0].set_ylabel("fraction of runs with score > τ")
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -9,11 +9,12 @@ so that a page renders offline.
 from __future__ import annotations
 
 import html
-import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from snake_mj.outputs.text import cell, fmt, table
 
 BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable": "na",
                  "depends on reading": "depends", "no measurable difference": "nmd", "stalled": "stalled",
@@ -23,36 +24,6 @@ BADGE_CLASSES = {"confirmed": "confirmed", "refuted": "refuted", "not applicable
                  "failed": "refuted", "unavailable": "na", "COMPLETE": "confirmed", "PRUNED": "na", "FAIL": "refuted",
                  "RUNNING": "na", "WAITING": "na"}
 """CSS class (``sm-<class>``) of each verdict or status word."""
-
-
-def fmt(v: Any, digits: int = 3) -> str:
-    """A number with ``digits`` significant digits, a list as ``(a, b)``, None as "–"."""
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, (list, tuple)):
-        return "(" + ", ".join(fmt(x, digits) for x in v) + ")"
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return str(v)
-        if not (v == 0 or 1e-3 <= abs(v) < 1e5):
-            return f"{v:.{max(digits - 1, 1)}e}"
-        g = f"{v:.{digits}g}"
-        return f"{v:.0f}" if "e" in g else g  # whole units, not g's "1.54e+03" from 10**digits up
-    return str(v)
-
-
-def cell(text: Any) -> str:
-    """A table cell: pipes escaped, newlines folded."""
-    return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-def table(header: list[str], rows: list[list[Any]]) -> list[str]:
-    """A Markdown table (cells already formatted; ``|`` escaped here)."""
-    out = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
-    return out + [""]
 
 
 def badge(word: str, value: str = "", prefix: str = "") -> str:

@@ -148,13 +148,16 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
 
 
 def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
-    """The board (``leaderboard.json``): one cell per controller, task and engine; the per-task tables."""
+    """The board (``leaderboard.json``): one cell per controller, task and engine, across tasks, then
+    per task what :mod:`snake_mj.experiments.board_text` says (formula, ranked rows with their terms,
+    ties, why not, what decided)."""
+    from snake_mj.experiments.board_text import across_lines, task_lines
+
     prov = d.get("provenance")
     _stamp(page, prov)
     page.add(f"{d.get('seeds', '?')} seed(s) × {fmt(d.get('duration_s'))} s per run; engines: "
              f"{', '.join(d.get('engines', []))}; wall time {fmt(d.get('wall_time_s'))} s; format "
-             f"v{d.get('version', '?')}. Score and success: `snake_mj/experiments/score.py` (see the benchmark "
-             "page).", "")
+             f"v{d.get('version', '?')}. The design of the score: the benchmark page.", "")
     page.add(*provenance_lines(prov))
     rows_in = d.get("rows", [])
     engines = list(d.get("engines", []))
@@ -167,38 +170,27 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
         line = [c]
         for t, e in cols:
             r = cells.get((c, t, e))
-            if r is None:
-                line.append("–")
-                continue
-            ci = f" ± {r['score_ci95']:.3f}" if r.get("score_ci95") is not None else ""
-            line.append(f"{fmt(r.get('score_mean'))}{ci} ({r.get('success_rate', 0):.0%})")
+            line.append("–" if r is None else
+                        f"{'=' if r.get('tied_with_above') else ''}{r.get('rank', '')}: {fmt(r.get('iqm'))} "
+                        f"[{fmt(r.get('iqm_lo'))}, {fmt(r.get('iqm_hi'))}] ({r.get('success_rate', 0):.0%})")
         for e in engines:  # the controller's own compute, mean over the tasks it entered
             us = [(cells[(c, t, e2)].get("metrics") or {}).get("controller_us_per_step") for t, e2 in cols
                   if e2 == e and (c, t, e2) in cells]
             us = [u for u in us if u is not None]
             line.append(f"{sum(us) / len(us):.0f}" if us else "–")
         out.append(line)
-    page.add("## The board", "", "Each cell: mean score ± the 95 % half-width over the seeds (success rate); last "
-             "columns: the controller's own compute per control step, mean over its tasks.", "")
+    page.add("## The board", "", "Each cell: rank (`=`: tied with the row above, the intervals overlap): the IQM "
+             "of the seeds' scores [its 95 % stratified bootstrap interval] (success rate); last columns: the "
+             "controller's own compute per control step, mean over its tasks.", "")
     page.add(*table(["controller", *(f"{t} {e}" for t, e in cols), *(f"µs/step {e}" for e in engines)], out))
     if (src / "leaderboard.png").exists():
         page.add(f"![leaderboard]({page.copy(src / 'leaderboard.png')})", "")
+    if d.get("across_tasks"):
+        page.add("## Across tasks", "", *across_lines(d["across_tasks"]))
+        if (src / "performance_profile.png").exists():
+            page.add(f"![performance profiles]({page.copy(src / 'performance_profile.png')})", "")
     for t in d.get("tasks", []):
-        page.add(f"## {t['name']}", "", t.get("description", ""), "")
-        for e in d.get("engines", []):
-            rows = [r for r in rows_in if r["task"] == t["name"] and r["engine"] == e]
-            if not rows:
-                continue
-            body = []
-            for i, r in enumerate(rows, 1):
-                m = r.get("metrics") or {}
-                ci = f" ± {r['score_ci95']:.3f}" if r.get("score_ci95") is not None else ""
-                body.append([i, r["controller"], f"{r.get('success_rate', 0):.0%}", f"{fmt(r.get('score_mean'))}{ci}",
-                             fmt(m.get("rms_head_angle_error_rad")), fmt(m.get("mean_vt_mps")),
-                             fmt(m.get("mean_torque_norm_nm")), fmt(m.get("controller_us_per_step"), 2),
-                             "; ".join(r.get("failures") or [])[:160]])
-            page.add(f"### {e}", "", *table(["rank", "controller", "success", "score (95 % CI)", "RMS θ̃_n [rad]",
-                                              "mean v_t [m/s]", "mean ‖τ‖ [N m]", "µs/step", "why not"], body))
+        page.add(f"## {t['name']}", "", t.get("description", ""), "", *task_lines(d, t))
 
 
 def crosscheck(src: Path, d: dict[str, Any], page: Page) -> None:

@@ -7,8 +7,10 @@
 - ``tuned``: the file ``snake_mj/scenarios/tuned/<task>/<controller>-<engine>.toml`` written by
   ``snake-mj tune --write-tuned`` (shipped in the wheel); no file for that task, controller and
   engine is an error naming the path;
+- ``hand``: a documented hand-tune, ``snake_mj/scenarios/hand/<task>/<controller>-<engine>.toml``
+  (its header names where it is documented); none there is an error naming the path;
 - ``both`` (leaderboard only): book and tuned rows side by side, labelled ``[book]`` and
-  ``[tuned]``;
+  ``[tuned]``; ``all``: those and a ``[hand]`` row where a hand-tune is documented;
 - ``FILE``: a TOML overrides file of the same form.
 
 A gains file holds one ``[controller]`` table: the keys it sets (an unknown key is an error naming
@@ -28,7 +30,7 @@ from typing import Any
 from snake_mj.errors import ScenarioError
 from snake_mj.scenarios import catalog_dir, controller_class
 
-CHOICES = ("book", "tuned", "both")
+CHOICES = ("book", "tuned", "hand", "both", "all")
 """The named ``--gains`` choices (anything else is a file)."""
 
 
@@ -45,6 +47,20 @@ def file_stem(kind: str) -> str:
 def tuned_path(task: str, kind: str, engine: str) -> Path:
     """The shipped tuned-gains file of (task, controller, engine)."""
     return tuned_dir() / task / f"{file_stem(kind)}-{engine}.toml"
+
+
+def hand_path(task: str, kind: str, engine: str) -> Path:
+    """The documented hand-tune of (task, controller, engine) (it may not exist)."""
+    return catalog_dir() / "hand" / task / f"{file_stem(kind)}-{engine}.toml"
+
+
+def specs(gains: str, task: str, kind: str, engine: str) -> tuple[str, ...]:
+    """The choices a board's ``--gains`` makes rows of, for one (task, controller, engine)."""
+    if gains == "both":
+        return ("book", "tuned")
+    if gains == "all":
+        return ("book", "tuned") + (("hand",) if hand_path(task, kind, engine).is_file() else ())
+    return (gains,)
 
 
 def _load(path: Path, flag: str) -> dict[str, Any]:
@@ -132,10 +148,17 @@ def choice(spec: str, task: str | None, kind: str, engine: str) -> tuple[str, li
             raise ScenarioError("--gains tuned", f"no tuned gains for {kind!r} on {task} ({engine}): {path} does not "
                                 "exist (snake-mj tune ... --write-tuned makes it)")
         return "tuned", overrides(read(path, kind, "--gains tuned"))
-    if spec == "both":
-        raise ScenarioError("--gains both", "only the leaderboard puts book and tuned rows side by side")
+    if spec == "hand":
+        if task is None:
+            raise ScenarioError("--gains hand", "the hand-tunes are per task: name it with --task")
+        path = hand_path(task, kind, engine)
+        if not path.is_file():
+            raise ScenarioError("--gains hand", f"no hand-tune documented for {kind!r} on {task} ({engine}): {path}")
+        return "hand", overrides(read(path, kind, "--gains hand"))
+    if spec in ("both", "all"):
+        raise ScenarioError(f"--gains {spec}", "only the leaderboard puts book and tuned rows side by side")
     return Path(spec).stem, overrides(read(spec, kind))
 
 
-__all__ = ["CHOICES", "choice", "file_kind", "file_stem", "overrides", "read", "toml_value", "tuned_dir", "tuned_path",
-           "write"]
+__all__ = ["CHOICES", "choice", "file_kind", "file_stem", "hand_path", "overrides", "read", "specs", "toml_value",
+           "tuned_dir", "tuned_path", "write"]

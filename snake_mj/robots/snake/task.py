@@ -35,6 +35,16 @@ WALL_PASS_HYSTERESIS_M = 0.001
 """The hysteresis of :func:`reversals_per_pass` in the channel: the Hertz layer r_rub (1 mm)."""
 
 
+def _progress_speed(t: np.ndarray, p: np.ndarray, window: np.ndarray, heading: float) -> float | None:
+    """The mean speed of progress along θ_ref over the settling window (m/s): the CM's displacement
+    along (cos θ_ref, sin θ_ref) from the window's first sample to the last, over its duration."""
+    idx = np.flatnonzero(window)
+    if idx.size < 2 or not (np.all(np.isfinite(p[idx[0]])) and np.all(np.isfinite(p[-1]))):
+        return None
+    d = (p[-1, 0] - p[idx[0], 0]) * math.cos(heading) + (p[-1, 1] - p[idx[0], 1]) * math.sin(heading)
+    return float(d / (t[-1] - t[idx[0]]))
+
+
 def _ratio(x: float | None, ref: float) -> float | None:
     return None if x is None or ref == 0 else x / ref
 
@@ -86,6 +96,7 @@ class SnakeTask(Task):
         - ``progress_m``: the CM's displacement along the reference direction θ_ref (the heading on
           flat ground, the channel's axis in the channel), (p(T) − p(0))·(cos θ_ref, sin θ_ref): what
           a task asks the snake to make, where ``distance_m`` counts any displacement;
+          ``progress_speed_mps`` the same over the settling window, per second;
         - ``vt_error_drift_mps``: the change of ṽ_t across the last third of the run by its
           least-squares line (:func:`snake_mj.stats.drift`; near 0 once ṽ_t has settled, however
           it oscillates), ``max_abs_vt_error_last_third_mps`` its largest magnitude there (bounded).
@@ -99,6 +110,7 @@ class SnakeTask(Task):
             "final_cm": [float(p[-1, 0]), float(p[-1, 1])],
             "distance_m": float(np.linalg.norm(p[-1] - p[0])),
             "progress_m": float((p[-1, 0] - p[0, 0]) * math.cos(heading) + (p[-1, 1] - p[0, 1]) * math.sin(heading)),
+            "progress_speed_mps": _progress_speed(t, p, win, heading),
             "vt_error_drift_mps": drift(t[last], ts["vt_error"][last]),
             "max_abs_vt_error_last_third_mps": finite_maxabs(ts["vt_error"][last]),
             "path_length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
@@ -161,6 +173,14 @@ class ChannelSnakeTask(SnakeTask):
     def __init__(self, initial: BookState, heading_ref: float, speed_ref: float, geometry: Any = None) -> None:
         super().__init__(initial, heading_ref, speed_ref)
         self.geometry = geometry
+
+    def inside(self, state: BookState) -> bool:
+        """Every link's CM between the walls (x across the channel in (0, width)), as
+        ``all_links_inside`` judges a run; True without a geometry (no walls to leave)."""
+        if self.geometry is None:
+            return True
+        X = -self.geometry.l * (self.geometry.ops.Nt @ np.cos(state.theta)) + state.p[0]
+        return bool(np.all((X > 0) & (X < self.geometry.channel.width)))
 
     def metrics(self, ts: dict[str, np.ndarray], window: np.ndarray) -> dict[str, Any]:
         """Adds, with x across the channel (walls at x = 0 and x = width):
