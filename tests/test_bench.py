@@ -4,36 +4,7 @@ assertions (rates are machine dependent)."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import pytest
-
-
-def test_a_case_with_an_empty_cache_compiles_only_in_its_warm_up(tmp_path) -> None:
-    """A MuJoCo case in a fresh process with an empty cache: the warm-up compiles the plant's and
-    the loop's kernels (precompile's jobs) and the floor recorder's (``record_step``, called by the
-    bench alone: its rehearsal), the timed loops nothing; the same case again, from the filled
-    cache, compiles nothing at all."""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    code = ("import json; from snake_mj.experiments.bench import Case, run_case\n"
-            "r = run_case(Case('t-mujoco', 'gait', 'mujoco', 10, 0.1))\n"
-            "print(json.dumps({k: r.get(k) for k in ('status', 'error', 'compile_s', 'compiled_kernels', "
-            "'rehearsal_compiled', 'compiled_while_timed', 'ratio_to_floor')}))\n")
-    rows = []
-    for _ in range(2):
-        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
-        assert r.returncode == 0, r.stderr
-        rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
-    cold, cached = rows
-    assert cold["status"] == "completed", cold["error"]
-    assert {"chain_read_checked", "step_totals"} <= set(cold["compiled_kernels"])  # precompile's jobs
-    assert "record_step" in cold["rehearsal_compiled"]  # the bench's own kernel: the rehearsal's
-    assert cold["compiled_while_timed"] == [] and cold["compile_s"] > 0 and cold["ratio_to_floor"] > 0
-    assert cached["status"] == "completed" and cached["compiled_while_timed"] == []
-    assert cached["compiled_kernels"] == [] and cached["rehearsal_compiled"] == []
 
 
 def test_a_bad_case_fails_in_its_warm_up_with_the_key() -> None:

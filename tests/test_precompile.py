@@ -4,11 +4,6 @@ No timing assertions (the start-up times are measured by ``snake-mj bench``)."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import pytest
 
 from snake_mj.cli import main
@@ -42,33 +37,6 @@ def test_a_failing_job_is_a_row_with_its_reason() -> None:
     assert r["status"] == "failed" and "no-such-scenario" in r["error"] and r["compiled"] == []
     with pytest.raises(ValueError, match="workers"):
         warm(["gait"], ["analytic"], workers=0)
-
-
-def test_a_run_after_warm_compiles_nothing(tmp_path) -> None:
-    """Warm ch2-baseline on both engines into an empty cache (two processes), then run it in a
-    fresh process: numba reports no compilation, so every kernel had the argument types of a real
-    run. The plant's kernels and the controller's were compiled by different jobs."""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    warm_code = ("import json; from snake_mj.parallel.precompile import warm; "
-                 "print(json.dumps(warm(['ch2-baseline'], ['analytic', 'mujoco'], workers=2)))")
-    r = subprocess.run([sys.executable, "-c", warm_code], capture_output=True, text=True, env=env, timeout=600)
-    assert r.returncode == 0, r.stderr
-    rows = json.loads(r.stdout.strip().splitlines()[-1])
-    assert [row["status"] for row in rows] == ["ok"] * 3
-    by_part = {(row["engine"], row["part"]): set(row["compiled"]) for row in rows}
-    assert "c1_kernel" in by_part["analytic", "loop"] and "advance_checked" not in by_part["analytic", "loop"]
-    assert "advance_checked" in by_part["analytic", "plant"] and "c1_kernel" not in by_part["analytic", "plant"]
-    assert "chain_read_checked" in by_part["mujoco", "plant"]
-    run_code = (
-        "import json; from numba.core import event\n"
-        "from snake_mj.api import simulate; from snake_mj.scenarios import load\n"
-        "with event.install_recorder('numba:compile') as rec:\n"
-        "    st = [simulate(load('ch2-baseline', ['duration_s=0.05']), e).status for e in ('analytic', 'mujoco')]\n"
-        "print(json.dumps([st, sorted({ev.data['dispatcher'].py_func.__qualname__ for _, ev in rec.buffer})]))\n")
-    r = subprocess.run([sys.executable, "-c", run_code], capture_output=True, text=True, env=env, timeout=600)
-    assert r.returncode == 0, r.stderr
-    status, compiled = json.loads(r.stdout.strip().splitlines()[-1])
-    assert status == ["completed", "completed"] and compiled == []
 
 
 def test_cli_compile(capsys) -> None:

@@ -2,11 +2,16 @@
 the pinned versions into a fresh virtual environment, lists every task and runs every robot kind
 on both engines from a folder outside the source tree.
 
-Budget (the CI machine has 2 cores): most runs use the reference numpy kernels
-(``--set kernels="numpy"``), because numba compiles from scratch in a fresh environment; the
-planar robot runs with the default numba kernels on both engines, so that the compiled path is
-exercised from the wheel too. The only skip is a Python that cannot create a virtual
-environment (no ``ensurepip``).
+Budget (the CI machine has 2 cores): the wheel is built once and installed without its
+dependencies; the fresh environment reaches the dependencies of this checkout's environment (which
+``scripts/setup.sh`` installs at the pinned versions of ``scripts/constraints.txt``) through a
+``.pth`` file, and ``pip check`` there confirms that they satisfy the wheel's requirements.
+Installing the pinned set again from the index took most of this module's minute, and is what
+the set-up itself does on CI. Most runs use the reference numpy kernels (``--set
+kernels="numpy"``), because numba compiles from scratch in a fresh environment; the planar robot
+on the analytic engine runs with the default numba kernels, so that the compiled path (its plant,
+the loop's kernels, the on-disk cache) is exercised from the wheel too. The only skip is a Python
+that cannot create a virtual environment (no ``ensurepip``).
 """
 
 from __future__ import annotations
@@ -31,8 +36,8 @@ ROOT = Path(__file__).resolve().parent.parent
 REPRESENTATIVE = {"planar": "gait", "channel": "ch6-channel", "double-pendulum": "ex-double-pendulum",
                   "wmr": "ex-wmr-circle"}
 """One catalog scenario per robot kind."""
-COMPILED = {"planar"}
-"""Robot kinds run with the default (numba) kernels; the others with ``kernels = "numpy"``."""
+COMPILED = {("planar", "analytic")}
+"""(robot kind, engine) run with the default (numba) kernels; the others with ``kernels = "numpy"``."""
 NOT_BUILT = shutil.ignore_patterns(".git", ".venv*", "venv", "build", "dist", "*.egg-info", "__pycache__",
                                    ".pytest_cache", "runs", "out")
 """What a checkout may hold besides its sources (never part of a build)."""
@@ -64,9 +69,14 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Pat
     assert r.returncode == 0, f"pip wheel failed:\n{r.stdout}\n{r.stderr}"
     (wheel,) = (tmp / "dist").glob("snake_mj-*.whl")
     py = venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
-    r = _run([str(py), "-m", "pip", "install", "-q", "--no-compile", "-c", str(ROOT / "scripts" / "constraints.txt"),
-              str(wheel)], tmp, env=_outside_env(tmp), timeout=900)
+    site = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], tmp).stdout.strip()
+    deps = [p for p in sys.path if p.endswith("site-packages") and Path(p).is_dir()]
+    (Path(site) / "_snake_mj_test_deps.pth").write_text("\n".join(deps) + "\n")  # plain paths: no editable finder
+    r = _run([str(py), "-m", "pip", "install", "-q", "--no-compile", "--no-deps", str(wheel)], tmp,
+             env=_outside_env(tmp), timeout=900)
     assert r.returncode == 0, f"pip install of the wheel failed:\n{r.stdout}\n{r.stderr}"
+    r = _run([str(py), "-m", "pip", "check"], tmp, env=_outside_env(tmp), timeout=300)
+    assert r.returncode == 0, f"the wheel's requirements are not met by the pinned set:\n{r.stdout}\n{r.stderr}"
     outside = tmp / "outside"
     outside.mkdir()
     if shutil.which("git"):  # the install inside someone's repository must not take that repository's commit
@@ -114,15 +124,15 @@ def test_every_robot_kind_runs_on_both_engines(installed: tuple[Path, Path, Path
         out = outside / f"{name}-{engine}"
         cmd = [str(py.parent / "snake-mj"), "run", name, "--engine", engine, "--duration", "1", "--no-rrd",
                "--quiet", "--out", str(out)]
-        if kind not in COMPILED:
+        if (kind, engine) not in COMPILED:
             cmd += ["--set", 'kernels="numpy"']
         return case, _run(cmd, outside, env=_outside_env(outside.parent)), out
 
     # the compiled cases first and one at a time (each fills the shared numba cache), then two at a time
-    compiled = [c for c in cases if c[0] in COMPILED]
+    compiled = [c for c in cases if (c[0], c[2]) in COMPILED]
     results = [run(c) for c in compiled]
     with ThreadPoolExecutor(2) as pool:
-        results += list(pool.map(run, [c for c in cases if c[0] not in COMPILED]))
+        results += list(pool.map(run, [c for c in cases if (c[0], c[2]) not in COMPILED]))
     for case, r, out in results:
         assert r.returncode == 0, f"{case}: exit {r.returncode}\n{r.stdout}\n{r.stderr[-3000:]}"
         m = json.loads((out / "metrics.json").read_text())

@@ -1,0 +1,76 @@
+"""The compiled kernels' cache, from empty (numba's compile events; no timing assertions): after
+``snake-mj compile``'s warm-up (:func:`snake_mj.parallel.precompile.warm`) a run in a fresh process
+compiles nothing, and ``snake-mj bench`` never times a compile.
+
+Both checks share one cache, emptied once per session and filled by the warm-up (the fixture): an
+empty cache costs a compile of the planar kernels (about 25 s on 2 cores), which the two checks paid
+each when each had its own."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def warmed(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, str], list[dict]]:
+    """(an environment whose numba cache was empty, the rows of the warm-up that filled it with
+    ch2-baseline's kernels on both engines, in two processes)."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path_factory.mktemp("numba") / "cache")}
+    code = ("import json; from snake_mj.parallel.precompile import warm; "
+            "print(json.dumps(warm(['ch2-baseline'], ['analytic', 'mujoco'], workers=2)))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return env, json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_a_run_after_warm_compiles_nothing(warmed) -> None:
+    """Warm ch2-baseline on both engines into an empty cache (two processes), then run it in a
+    fresh process: numba reports no compilation, so every kernel had the argument types of a real
+    run. The plant's kernels and the controller's were compiled by different jobs."""
+    env, rows = warmed
+    assert [row["status"] for row in rows] == ["ok"] * 3
+    by_part = {(row["engine"], row["part"]): set(row["compiled"]) for row in rows}
+    assert "c1_kernel" in by_part["analytic", "loop"] and "advance_checked" not in by_part["analytic", "loop"]
+    assert "advance_checked" in by_part["analytic", "plant"] and "c1_kernel" not in by_part["analytic", "plant"]
+    assert "chain_read_checked" in by_part["mujoco", "plant"]
+    run_code = (
+        "import json; from numba.core import event\n"
+        "from snake_mj.api import simulate; from snake_mj.scenarios import load\n"
+        "with event.install_recorder('numba:compile') as rec:\n"
+        "    st = [simulate(load('ch2-baseline', ['duration_s=0.05']), e).status for e in ('analytic', 'mujoco')]\n"
+        "print(json.dumps([st, sorted({ev.data['dispatcher'].py_func.__qualname__ for _, ev in rec.buffer})]))\n")
+    r = subprocess.run([sys.executable, "-c", run_code], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    status, compiled = json.loads(r.stdout.strip().splitlines()[-1])
+    assert status == ["completed", "completed"] and compiled == []
+
+
+def test_a_bench_case_compiles_only_in_its_warm_up(warmed) -> None:
+    """A MuJoCo bench case in a fresh process on that cache: the planar plant's kernels come from
+    the cache (the warm-up compiled them), the rest compiles in the case's warm-up, the floor recorder's
+    (``record_step``, called by the bench alone) compiles in its rehearsal, the timed loops
+    compile nothing; the same case again compiles nothing at all."""
+    env, _ = warmed
+    code = ("import json; from snake_mj.experiments.bench import Case, run_case\n"
+            "r = run_case(Case('t-mujoco', 'gait', 'mujoco', 10, 0.1))\n"
+            "print(json.dumps({k: r.get(k) for k in ('status', 'error', 'compile_s', 'compiled_kernels', "
+            "'rehearsal_compiled', 'compiled_while_timed', 'ratio_to_floor')}))\n")
+    rows = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+        assert r.returncode == 0, r.stderr
+        rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    first, again = rows
+    assert first["status"] == "completed", first["error"]
+    # the planar MuJoCo plant's read from the warm-up's cache; what gait needs of its own (its argument
+    # types of step_totals, weighted_bound) compiles in the case's warm-up, never while timed
+    assert "chain_read_checked" not in first["compiled_kernels"] and first["compile_s"] >= 0
+    assert "record_step" in first["rehearsal_compiled"]  # the bench's own kernel: the rehearsal's
+    assert first["compiled_while_timed"] == [] and first["ratio_to_floor"] > 0
+    assert again["status"] == "completed" and again["compiled_while_timed"] == []
+    assert again["compiled_kernels"] == [] and again["rehearsal_compiled"] == []
