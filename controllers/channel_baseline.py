@@ -107,6 +107,7 @@ class ChannelBaselineController(Controller):
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(ctx.control_dt), lambda: self._step_reference)
+        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
 
     def _bind_compiled(self, dt: float):
         from snake_mj.analytic.fast import ChannelLoads

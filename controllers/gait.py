@@ -25,6 +25,7 @@ import numpy as np
 from controllers.base import ControlContext, Controller, require, require_signs, warn
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
+from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
 from snake_mj.protocol import ControlOutput, Measurement, Signal
 from snake_mj.tunable import Bound, gains
@@ -78,6 +79,7 @@ class GaitController(Controller):
         Signal("lam_dot", "rad/s", "λ̇ [rad/s]", plot=True, figure="gait_frequency"),
     )
     robot_kinds = ("planar", "channel")
+    kernel_family = "gait_kernel"  # controllers/_gait_kernel.py (the PD mode)
     tunable = gains("kp_t", "kd_t")
     """The PD mode's gains (the computed-torque mode's kp, kd: give them with ``--space``)."""
 
@@ -103,6 +105,8 @@ class GaitController(Controller):
         if p.torque_mode == "computed":
             self.model = PlanarModel(ctx.robot, GroundFriction(ct=p.nominal_ct, cn=p.nominal_cn))
         lam_max = self._lam_max = self.fastest_joint_rate(ctx)
+        if p.torque_mode == "pd":
+            self.step = choose(ctx.kernels, lambda: self._bind_compiled(ctx), lambda: self._step_reference)
         if p.torque_mode == "pd" and p.kd_t * ctx.control_dt * lam_max >= 2.0:
             warn(f"controller.kd_t = {p.kd_t} N m s/rad: kd_t·Te·λmax(DM⁻¹Dᵀ) = "
                  f"{p.kd_t * ctx.control_dt * lam_max:.2f} >= 2, the sampled joint PD is unstable "
@@ -136,7 +140,27 @@ class GaitController(Controller):
         ref_ddot = -a * w * w * s + 2 * a_dot * w * c
         return ref, ref_dot, ref_ddot
 
+    def _bind_compiled(self, ctx: ControlContext):
+        from controllers._gait_kernel import gait_pd_kernel
+
+        p, g = self.params, ctx.gait
+        self._kernel = gait_pd_kernel
+        self._prm = np.array([p.omega_radps, g.delta, g.alpha, p.offset_rad, p.ramp_s, p.kp_t, p.kd_t], dtype=float)
+        self._nj = ctx.robot.n - 1
+        return self._step_compiled
+
+    def _step_compiled(self, meas: Measurement) -> ControlOutput:
+        """The PD mode in one compiled call (:mod:`controllers._gait_kernel`)."""
+        nj = self._nj
+        tau, h, ref = np.empty(nj), np.empty(nj), np.empty(nj)
+        self._kernel(meas.t, meas.theta, meas.theta_dot, self._prm, tau, h, ref)
+        w = self.params.omega_radps
+        return ControlOutput(tau, {"h": h, "phi_ref": ref, "lam": w * meas.t, "lam_dot": w})
+
     def step(self, meas: Measurement) -> ControlOutput:
+        return self._step_reference(meas)
+
+    def _step_reference(self, meas: Measurement) -> ControlOutput:
         p = self.params
         ref, ref_dot, ref_ddot = self.reference(meas.t)
         phi, phi_dot = -np.diff(meas.theta), -np.diff(meas.theta_dot)

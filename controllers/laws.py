@@ -150,7 +150,9 @@ class FusedC1:
 
     def __call__(self, meas: Measurement, c: Compensator, loads: np.ndarray, want_psi: bool,
                  manifold_f2: bool) -> ControlOutput:
-        ref = self._ref.fill(meas.reference)
+        r = meas.reference
+        rv = self._ref
+        ref = rv.array if r is rv._last else rv.fill(r)  # the same Reference object every step of a run
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         nj = self._nj
         tau, h = np.empty(nj), np.empty(nj)

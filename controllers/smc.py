@@ -170,6 +170,7 @@ class SMCController(Controller):
         self.comp = Compensator()
         self._manifold = p.f2_form == "manifold"
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(p, ctx.control_dt), lambda: self._step_reference)
+        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
         super().__init__(ctx, p)
 
     def _bind_compiled(self, p: SMCParams, dt: float):

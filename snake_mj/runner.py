@@ -246,8 +246,11 @@ def declared_signals(task: Task, controller: Controller, plant: Plant | None = N
     return sig, rename
 
 
-def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rename: dict[str, str]):
-    """Call the controller; check its torque and signals (raise :class:`ControllerFailed`)."""
+def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rename: dict[str, str],
+                     logged: bool = True):
+    """Call the controller; check its torque, and its signals on a ``logged`` step, the only steps
+    whose signals are read (raise :class:`ControllerFailed`; the first step is logged, so an
+    undeclared signal fails the run at t = 0)."""
     try:
         out = controller.step(meas)
         tau = np.asarray(out.tau, dtype=float)
@@ -260,7 +263,7 @@ def _controller_step(controller: Controller, meas: Measurement, n_tau: int, rena
     if bad >= 0:
         raise ControllerFailed(meas.t, type(controller).__name__,
                                f"non-finite torque {tau[bad]!r} at joint {bad + 1}")
-    if not out.signals.keys() <= rename.keys():  # one set comparison in C; the loop names the culprit
+    if logged and not out.signals.keys() <= rename.keys():  # one set comparison in C; the loop names the culprit
         name = type(controller).__name__
         for k in out.signals:
             if k not in rename:
@@ -320,7 +323,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     meas = perturbation.observe(meas)
                 c0 = clock()
                 try:
-                    out, tau_cmd = _controller_step(controller, meas, n_in, rename)
+                    out, tau_cmd = _controller_step(controller, meas, n_in, rename, logged)
                     if k:  # the controller's own compute time (the first step loads compiled code)
                         controller_s += clock() - c0
                 except ControllerFailed:

@@ -295,6 +295,27 @@ def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
         tau_applied = np.clip(b.tau, -7.0, 7.0)
 
 
+@pytest.mark.parametrize("overrides", [[], ["controller.ramp_s=2.0", "controller.offset_rad=0.1"]])
+def test_compiled_gait_pd_step_matches_numpy(overrides: list[str]) -> None:
+    """The fixed gait's PD mode (controllers/_gait_kernel.py) gives the numpy path's torque and
+    signals bit for bit, on the ramp and after it, from random states (its operations are the
+    numpy path's, in their order)."""
+    from controllers import Measurement, Reference
+    from snake_mj import build
+    from snake_mj.scenarios import load
+
+    rng = np.random.default_rng(13)
+    ctl = {k: build.make_controller(load("gait", [f"kernels={k}", *overrides])) for k in ("numba", "numpy")}
+    n = load("gait")["robot"]["n"]
+    for t in (0.0, 0.7, 1.9, 2.0, 35.3):
+        meas = Measurement(t, rng.normal(scale=0.5, size=n), rng.normal(scale=0.3, size=n), rng.normal(size=2),
+                           rng.normal(size=2), np.zeros(n - 1), Reference(heading=0.0, speed=0.05))
+        a, b = ctl["numba"].step(meas), ctl["numpy"].step(meas)
+        assert np.array_equal(a.tau, b.tau) and set(a.signals) == set(b.signals)
+        for key in b.signals:
+            assert np.array_equal(np.asarray(a.signals[key]), np.asarray(b.signals[key])), key
+
+
 def test_compiled_loop_helpers_match_numpy(rng) -> None:
     """The compiled helpers of the loop and the MuJoCo plant (snake_mj/_loop_kernels.py,
     snake_mj/plant/_kernels.py) against numpy:

@@ -27,7 +27,7 @@ def test_plan_has_one_job_per_kernel_set_and_groups_shared_kernels() -> None:
     assert as_sets[0] == {("ch2-baseline", "loop"), ("ch2-smc", "loop"), ("ch6-channel", "loop")}
     assert as_sets[1] == {("ch3-tdc", "loop"), ("ch4-artdc", "loop")}
     assert {("ch2-baseline", "plant"), ("ch6-channel", "plant")} in as_sets  # the analytic plants: one RK4 kernel
-    assert as_sets[-1] == {("gait", "loop")}  # no compiled controller kernel: last
+    assert {("gait", "loop")} in as_sets[:3]  # its own compiled PD kernel (controllers/_gait_kernel.py): early
     with pytest.raises(ValueError, match="warp"):
         plan(["gait"], ["warp"])
 

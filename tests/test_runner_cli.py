@@ -217,8 +217,9 @@ def test_override_parsing() -> None:
 
 
 def test_bench_case_rows_have_their_baselines() -> None:
-    """A bench case measures the closed loop and its baseline in the same process: MuJoCo against
-    the replayed physics floor, the analytic engine against the numpy path (no timing asserts)."""
+    """A bench case measures the closed loop and its baselines in the same process: both engines
+    against the replayed physics floor (MuJoCo: bare mj_step calls; analytic: the plant's own
+    step), the analytic engine also against the numpy path (no timing asserts)."""
     from snake_mj.experiments.bench import Case, run_case, scaling_ratios
 
     m = run_case(Case("t-mujoco", "ch2-baseline", "mujoco", 10, 0.2))
@@ -228,7 +229,8 @@ def test_bench_case_rows_have_their_baselines() -> None:
     assert m["floor_per_step_us"] > 0 and m["ratio_to_floor"] == pytest.approx(
         m["per_step_us"] / m["floor_per_step_us"]
     )
-    assert m["ratio_to_numpy"] is None and a["ratio_to_floor"] is None
+    assert m["ratio_to_numpy"] is None and a["floor_per_step_us"] > 0
+    assert a["ratio_to_floor"] == pytest.approx(a["per_step_us"] / a["floor_per_step_us"])
     # the replay's solver iterations: CG on 20 ground contacts iterates every step (about 2.5 for C1)
     assert 1.0 <= m["solver_iterations"] <= 100 and a["solver_iterations"] is None
     assert a["ratio_to_numpy"] == pytest.approx(a["numpy_per_step_us"] / a["per_step_us"])

@@ -14,11 +14,14 @@ case (a scenario on one engine at one link count n):
   rehearsal and ``rehearsal_compiled`` the kernels it compiled (those precompile's two control
   steps do not reach); ``compiled_while_timed`` the kernels compiled inside a timed loop (none:
   a non-empty list means the warm-up missed one, and the case's timings include its compile);
-- MuJoCo: ``floor_per_step_us``, the physics alone: the same model, the same ``mj_step`` calls
-  with the same pair friction, pair stiffness and applied-force writes before each physics step
-  (the channel's wall law and link damping are applied forces), driven by the run's recorded
-  torques; ``ratio_to_floor`` = per_step_us / floor_per_step_us; ``solver_iterations``, the
-  constraint solver's mean iterations per physics step in that replay;
+- ``floor_per_step_us``, the physics alone, driven by the torques of the same run recorded in an
+  untimed run before the timed ones (the run is deterministic; the timed loops carry no
+  recording): on MuJoCo the same model, the same ``mj_step`` calls with the same pair friction,
+  pair stiffness and applied-force writes before each physics step (the channel's wall law and
+  link damping are applied forces), ``solver_iterations`` the constraint solver's mean iterations
+  per physics step in that replay; on the analytic engine the plant's own compiled ``step``
+  called alone, with the frictions the task set; ``ratio_to_floor`` = per_step_us /
+  floor_per_step_us;
 - analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
   per step over per_step_us (the speed-up of the compiled kernels);
 - ``real_time_factor`` (simulated / wall time), ``peak_rss_mb`` and ``controller_us_per_step``
@@ -26,8 +29,8 @@ case (a scenario on one engine at one link count n):
 - controller cases: ``ratio_to_baseline`` (per step against C1, C8 in the channel, same engine)
   and, on MuJoCo, ``excess_ratio_to_baseline`` (the same for the cost above each run's floor).
 
-The recording for the floor costs the closed loop a wrapper call and a compiled copy per physics
-step (it is included in per_step_us: the ratio is conservative). ``--quick`` (CI) runs a small
+The floor replay has its own Python loop (a few array writes a step on MuJoCo): the ratio to it is
+slightly low, never high. ``--quick`` (CI) runs a small
 set of short cases; ``--memory`` adds 300 s and 3000 s runs of ``ch2-baseline`` on both engines.
 Rates are machine dependent; only ratios within one run compare across machines.
 """
@@ -45,7 +48,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from snake_mj.experiments.bench_floor import AnalyticRecording, Recording, analytic_floor, mujoco_floor
 
 
 @dataclass(frozen=True)
@@ -98,113 +101,24 @@ def _cases(quick: bool, memory: bool, repeats: int | None = None) -> list[Case]:
     return out
 
 
-class _Recording:
-    """Records what the physics steps of a MuJoCo run were given (for the floor replay): the
-    torque of each control step, and before every physics step, once the plant's own hook
-    (:meth:`MujocoPlant._before_physics_step`: the channel's wall stiffness, friction and applied
-    forces) has run, the pair friction, the pair stiffness and the applied body forces. One
-    wrapper and one compiled copy per physics step."""
-
-    def __init__(self, plant: Any, steps: int) -> None:
-        from snake_mj.robots.snake.plant._kernels import record_step
-
-        m, d = plant.model, plant.data
-        physics = steps * plant.n_sub
-        self.n_sub = plant.n_sub
-        self.tau = np.zeros((steps, plant.n_inputs))
-        self.friction = np.zeros((physics,) + m.pair_friction.shape)
-        self.solref = np.zeros((physics,) + m.pair_solref.shape)
-        self.xfrc = np.zeros((physics,) + d.xfrc_applied.shape)
-        self.k = 0  # control steps recorded
-        self.j = 0  # physics steps recorded
-        inner_step, inner_hook = plant.step, plant._before_physics_step
-        rec = self
-        pf, ps, xf = m.pair_friction, m.pair_solref, d.xfrc_applied  # views, looked up once
-        F, S, X, T = self.friction, self.solref, self.xfrc, self.tau
-
-        def hook(k: int) -> None:
-            inner_hook(k)
-            j = rec.j
-            if j < physics:
-                record_step(j, pf, ps, xf, F, S, X)
-                rec.j = j + 1
-
-        def step(tau: np.ndarray) -> np.ndarray:
-            out = inner_step(tau)
-            if rec.k < steps:
-                T[rec.k] = out
-                rec.k += 1
-            return out
-
-        plant._before_physics_step = hook
-        plant.step = step
-
-
-def _floor(sc: Any, engine: str, rec: _Recording, repeats: int = 1) -> tuple[list[float], float]:
-    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant
-    (``repeats`` timed replays, each), and the constraint solver's mean iteration count per
-    physics step (one more, untimed replay: what makes one run's physics costlier than another's
-    on the same model)."""
-    import mujoco
-
-    from snake_mj import build
-
-    steps, n_sub = rec.k, rec.n_sub
-    physics = steps * n_sub
-    F, S, X, tau = rec.friction[:physics], rec.solref[:physics], rec.xfrc[:physics], rec.tau[:steps]
-    # write the model and data inputs only in the physics steps where the plant changed them
-    new_f = [j == 0 or not np.array_equal(F[j], F[j - 1]) for j in range(physics)]
-    new_s = [j == 0 or not np.array_equal(S[j], S[j - 1]) for j in range(physics)]
-    new_x = [j == 0 or not np.array_equal(X[j], X[j - 1]) for j in range(physics)]
-
-    def replay(step) -> float:  # seconds per control step, ``step`` called for every mj_step
-        plant = build.make_plant(sc, engine)
-        plant.reset(build.make_task(sc).initial_state())
-        m, d = plant.model, plant.data
-        act = plant.act
-        pf, ps, xf = m.pair_friction, m.pair_solref, d.xfrc_applied
-        t0 = time.perf_counter()
-        j = 0
-        for k in range(steps):
-            d.ctrl[act] = plant._controls(tau[k])
-            for _ in range(n_sub):
-                if new_f[j]:
-                    pf[:] = F[j]
-                if new_s[j]:
-                    ps[:] = S[j]
-                if new_x[j]:
-                    xf[:] = X[j]
-                step(m, d)
-                j += 1
-        return (time.perf_counter() - t0) / max(steps, 1)
-
-    niter = [0, 0]  # iterations, physics steps
-
-    def counted(m, d) -> None:
-        mujoco.mj_step(m, d)
-        niter[0] += int(d.solver_niter[0])
-        niter[1] += 1
-
-    floors = [replay(mujoco.mj_step) for _ in range(max(repeats, 1))]
-    replay(counted)
-    return floors, niter[0] / max(niter[1], 1)
-
-
-def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, _Recording | None]:
+def _loop(sc: Any, engine: str, record: bool) -> tuple[Any, Any]:
     from snake_mj import build
     from snake_mj.runner import run_loop
 
     run = build.assemble(sc, engine)
     cfg = run.config
-    rec = _Recording(run.plant, int(round(cfg.duration_s / cfg.control_dt_s))) if record else None
+    steps = int(round(cfg.duration_s / cfg.control_dt_s))
+    rec = None
+    if record:
+        rec = (Recording if engine == "mujoco" else AnalyticRecording)(run.plant, steps)
     res = run_loop(run)
     return res, rec
 
 
 def _records(case: Case) -> bool:
-    """Whether the case records its run for the floor replay (MuJoCo; the memory cases measure
-    the run alone, since the per-step recording grows with the run)."""
-    return case.engine == "mujoco" and case.group != "memory"
+    """Whether the case records its run for the floor replay (the memory cases measure the run
+    alone, since the per-step recording grows with the run)."""
+    return case.group != "memory"
 
 
 REHEARSAL_MAX_S = 10.0
@@ -280,14 +194,17 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     from snake_mj.scenarios import load
 
     base = list(case.overrides)
-    # the same deterministic run each time: its fastest repeat is its least disturbed timing (only
-    # the fastest so far is kept, so that the peak memory is at most two runs')
+    # the floor's recording from one untimed run (the same deterministic run as the timed ones, so
+    # that the timed loops carry no recording wrapper), then the timed repeats: the fastest is the
+    # least disturbed timing (only the fastest so far is kept, so that the peak memory is at most
+    # two runs')
+    rec = _loop(sc, case.engine, True)[1] if _records(case) else None
     pers: list[float] = []
     for _ in range(max(case.repeats, 1)):
-        result, recording = _loop(sc, case.engine, _records(case))
+        result, _ = _loop(sc, case.engine, False)
         pers.append(result.wall_time_s / max(result.steps, 1))
         if pers[-1] == min(pers):
-            res, rec = result, recording
+            res = result
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
@@ -295,12 +212,17 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
                ratio_to_numpy=None)
-    if rec is not None:
-        floors, niter = _floor(sc, case.engine, rec, len(pers))
+    if isinstance(rec, Recording):
+        floors, niter = mujoco_floor(sc, case.engine, rec, len(pers))
         floor = min(floors)
         row.update(floor_per_step_us=floor * 1e6, floor_per_step_us_all=[f * 1e6 for f in floors],
                    ratio_to_floor=per / floor, solver_iterations=niter)
-    elif case.engine == "analytic" and case.numpy_duration_s > 0:
+    elif isinstance(rec, AnalyticRecording):
+        floors = analytic_floor(sc, rec, len(pers))
+        floor = min(floors)
+        row.update(floor_per_step_us=floor * 1e6, floor_per_step_us_all=[f * 1e6 for f in floors],
+                   ratio_to_floor=per / floor)
+    if case.engine == "analytic" and case.numpy_duration_s > 0:
         scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
         rn, _ = _loop(scn, case.engine, False)
         pn = rn.wall_time_s / max(rn.steps, 1)

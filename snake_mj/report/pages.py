@@ -239,8 +239,10 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
                  "replays), the same deterministic run each time; `slowest / fastest` says how much the "
                  "machine moved it." + (f" Timed once: {', '.join(f'`{n}`' for n in once)}." if once else ""), "")
     main = [r for r in rows if r.get("group") == "main"]
-    page.add("## Cost per control step", "", *table(
-        ["case", "per step [µs]", "MuJoCo floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",
+    page.add("## Cost per control step", "", "The floor: the physics alone, replaying the run's recorded inputs "
+             "(MuJoCo: bare `mj_step` calls; analytic: the plant's own compiled step, no controller, no loop). "
+             "The targets: every MuJoCo case within 1.5× its floor, analytic C1 within 2×.", "", *table(
+        ["case", "per step [µs]", "floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",
          "solver iterations", "real time ×", "peak RSS [MB]", "status"],
         [[f"`{r.get('name')}`", fmt(r.get("per_step_us")), fmt(r.get("floor_per_step_us")),
           fmt(r.get("ratio_to_floor")), fmt(r.get("numpy_per_step_us")), fmt(r.get("ratio_to_numpy")),

@@ -152,13 +152,21 @@ class PlanarSnakeTask(SnakeTask):
         super().__init__(initial, heading_ref, speed_ref)
         self.friction = friction
         self.kappa = float(kappa)
+        self._last: tuple[Any, Any, dict[str, float]] = (None, None, {})
 
     def before_step(self, plant: Any, t: float) -> dict[str, float]:
-        ct, cn = self.friction(t)
+        c = self.friction(t)
+        # the friction changes at most once a second (Table 4.1's draws), never on the constant
+        # schedule: the same plant at the same coefficients keeps them and gets the same logged row
+        # (set again at t = 0, where a run or an episode starts after the plant's reset)
+        if c == self._last[0] and plant is self._last[1] and t != 0.0:
+            return self._last[2]
+        ct, cn = c
         plant.set_ground_friction(ct, cn)
-        if plant.coulomb:
-            return {"mu_t": self.kappa * ct, "mu_n": self.kappa * cn, "ct": ct, "cn": cn}
-        return {"ct": ct, "cn": cn}
+        row = ({"mu_t": self.kappa * ct, "mu_n": self.kappa * cn, "ct": ct, "cn": cn} if plant.coulomb
+               else {"ct": ct, "cn": cn})
+        self._last = (c, plant, row)
+        return row
 
 
 class ChannelSnakeTask(SnakeTask):
