@@ -138,3 +138,21 @@ def test_the_flat_offsets_are_the_state_layout() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert head_rate(BookState.straight(4).to_vector() + np.arange(12.0)) == 9.0
+
+
+def test_provenance_names_this_checkouts_commit_and_hashes_real_sources() -> None:
+    """The provenance of a run from this checkout is its git commit (the packages' parent folder is
+    the work tree's top), and the source hash covers the package files: after the house moved the
+    provenance module one folder down, it looked one folder too high and recorded the sha256 of no
+    file at all (e3b0c442…) instead of the commit."""
+    import hashlib
+    import shutil
+    import subprocess
+
+    from snake_mj.outputs.provenance import _root, source_hash, source_revision
+
+    assert (_root() / "snake_mj" / "outputs" / "provenance.py").is_file() and (_root() / "controllers").is_dir()
+    assert source_hash() != hashlib.sha256(b"").hexdigest()
+    if shutil.which("git") and (_root() / ".git").exists():
+        head = subprocess.run(["git", "-C", str(_root()), "rev-parse", "HEAD"], capture_output=True, text=True).stdout
+        assert source_revision()["git_commit"] == head.strip()

@@ -42,6 +42,12 @@ def _cpu_model() -> str:
 
 
 @lru_cache(maxsize=1)
+def _root() -> Path:
+    """The folder that holds the ``snake_mj`` and ``controllers`` packages (this file is
+    ``snake_mj/outputs/provenance.py``)."""
+    return Path(__file__).resolve().parents[2]
+
+
 def source_revision() -> dict[str, Any]:
     """The git commit of the checkout (and whether it has local changes), else a hash of the
     package source files.
@@ -49,7 +55,7 @@ def source_revision() -> dict[str, Any]:
     The commit counts only when the packages' parent folder is the top of a git work tree: an
     installed copy (site-packages of a virtual environment that lies inside some other
     repository) is described by its source hash, not by that repository's commit."""
-    root = Path(__file__).resolve().parent.parent
+    root = _root()
     try:
         top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"], capture_output=True,
                              text=True, timeout=5, check=True).stdout.strip()
@@ -66,7 +72,7 @@ def source_revision() -> dict[str, Any]:
 
 def source_hash(patterns: tuple[str, ...] = ("*.py",)) -> str:
     """sha256 of the package source files (``snake_mj`` and ``controllers``) matching ``patterns``."""
-    root = Path(__file__).resolve().parent.parent
+    root = _root()
     h = hashlib.sha256()
     for pkg in ("snake_mj", "controllers"):
         for pat in patterns:
