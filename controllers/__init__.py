@@ -21,6 +21,7 @@ from controllers.channel_baseline import ChannelBaselineController
 from controllers.double_pendulum import DoublePendulumVHCController
 from controllers.flat import ChannelFlatARCController, FlatARCController, FlatController
 from controllers.gait import GaitController
+from controllers.policy import PolicyController
 from controllers.smc import ASMCController, SMCController
 from controllers.tdc import ARTDCController, TDCController
 from controllers.wmr import WMRFlatController
@@ -29,7 +30,7 @@ from snake_mj.protocol import ControlOutput, Measurement, Reference, Signal
 REGISTRY: dict[str, type[Controller]] = {
     c.kind: c for c in (GaitController, BaselineController, ChannelBaselineController, SMCController, ASMCController,
                    TDCController, ARTDCController, FlatController, FlatARCController, ChannelFlatARCController,
-                   DoublePendulumVHCController, WMRFlatController)
+                   DoublePendulumVHCController, WMRFlatController, PolicyController)
 }
 """Implemented controllers by scenario ``controller.kind``."""
 

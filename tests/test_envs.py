@@ -51,7 +51,8 @@ def _episode(seed: int) -> list[float]:
 def test_same_seed_same_episode_and_rewards_in_range() -> None:
     a, b, c = _episode(1), _episode(1), _episode(2)
     assert a == b and a != c
-    assert all(0.0 <= r <= 1.0 for r in a[1:]) and len(a) == 11  # 0.1 s / 10 ms
+    worst = 0.03 * 7.0 * 3.0  # planar-uncertain-v2's price × the largest torque norm
+    assert all(-worst <= r <= 1.0 for r in a[1:]) and len(a) == 11  # 0.1 s / 10 ms
 
 
 def test_time_out_is_a_truncation_and_divergence_a_termination(monkeypatch) -> None:
@@ -92,7 +93,9 @@ def test_docs_random_policy_runs(monkeypatch, capsys) -> None:
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.5}))
     exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
-    assert 0.0 <= ret <= 50.0  # 50 steps of 10 ms, each reward in [0, 1] (a random policy hardly moves: about 0)
+    # 50 steps of 10 ms, each reward at most 1 and at least minus the price of the largest torque (0.02 per N m
+    # × 7 N m × √9 joints): a random policy hardly moves and pays for its torque
+    assert -50 * 0.02 * 7 * 3 <= ret <= 50.0
 
 
 def _mean_reward(policy, duration_s: float = 12.0) -> tuple[float, dict]:

@@ -17,8 +17,9 @@ from snake_mj import envs  # noqa: E402
 from snake_mj.envs.gym import SnakeGymEnv  # noqa: E402
 from snake_mj.errors import SimulationDiverged  # noqa: E402
 
-ADVISORY = ("symmetric and normalized space", "is probably too low", "is probably too high")
-"""check_env's advice on torques in N m and unbounded angles/positions: the only warnings allowed."""
+ADVISORY = ("is probably too low", "is probably too high")
+"""check_env's advice on the unbounded angles, position and heading error (no bound to give): the
+only warnings allowed. The action space is normalized, so its advice on that has gone."""
 
 
 @pytest.mark.parametrize("task,engine", [("planar-uncertain-v2", "analytic"), ("planar-track-v2", "mujoco"),
@@ -33,7 +34,41 @@ def test_passes_gymnasiums_env_checker(task: str, engine: str) -> None:
     spec = envs.load(task, engine).action_spec()
     assert isinstance(env.observation_space, gym.spaces.Dict)
     assert set(env.observation_space) == set(envs.load(task, engine).observation_spec())
-    assert np.all(env.action_space.high == spec.maximum) and env.action_space.shape == spec.shape
+    assert np.all(env.action_space.high == 1.0) and np.all(env.action_space.low == -1.0)
+    assert env.action_space.shape == spec.shape and env.action_space.dtype == np.float32
+    assert np.all(env.observation_space["theta_dot"].high == 1e3) and np.isinf(env.observation_space["theta"].high).all()
+    # the warnings left name only the unbounded keys
+    lows = [str(w.message) for w in caught if "too low" in str(w.message)]
+    assert len(lows) <= 3
+
+
+def test_an_action_of_one_is_the_torque_bound() -> None:
+    """The normalized action × the bound is the torque the dm_env environment applies (7 N m)."""
+    env = SnakeGymEnv("planar-track-v2", "analytic", duration_s=0.02)
+    env.reset(seed=0)
+    env.step(np.full(9, 0.5, dtype=np.float32))
+    assert np.allclose(env.dm_env._tau_applied, 3.5)
+    env.step(np.full(9, 3.0, dtype=np.float32))  # clipped to 1: the bound
+    assert np.allclose(env.dm_env._tau_applied, 7.0)
+
+
+def test_rgb_array_renders_the_current_state_off_screen() -> None:
+    """render_mode="rgb_array": an RGB frame of the state through EGL, a new one after a step."""
+    from snake_mj.outputs.render import check_backend
+
+    try:
+        check_backend()
+    except Exception as e:  # no EGL on this machine: the rendering tests name the packages
+        pytest.skip(str(e))
+    env = gym.make("snake_mj/planar-track-v2", engine="analytic", duration_s=0.5, render_mode="rgb_array")
+    env.reset(seed=0)
+    a = env.render()
+    for _ in range(20):
+        env.step(np.ones(9, dtype=np.float32))
+    b = env.render()
+    env.close()
+    assert a.shape == (360, 480, 3) and a.dtype == np.uint8 and b.shape == a.shape
+    assert np.any(a != b) and a.std() > 0
 
 
 def _episode(env: SnakeGymEnv, seed: int | None) -> tuple[list[np.ndarray], list[float]]:
@@ -57,9 +92,9 @@ def test_same_seed_same_episode_the_dm_env_episode_of_that_seed() -> None:
     assert np.array_equal(ts.observation["theta"], a[0][0])
     rewards = []
     while not ts.last():
-        ts = dm.step(np.full(9, 0.05))
+        ts = dm.step(np.full(9, 0.05 * 7.0))  # the Gymnasium action 0.05 is 5 % of the 7 N m bound
         rewards.append(ts.reward)
-    assert rewards == a[1] and len(rewards) == 10 and all(0.0 <= r <= 1.0 for r in rewards)
+    assert rewards == a[1] and len(rewards) == 10 and all(-0.03 * 7 * 3 <= r <= 1.0 for r in rewards)
     env.reset(seed=7)  # unseeded resets after a seeded one: a reproducible sequence of episodes
     after_7 = [_episode(env, None)[0][0] for _ in range(2)]
     env.reset(seed=7)
@@ -95,4 +130,4 @@ def test_docs_gymnasium_example_runs(monkeypatch, capsys) -> None:
     monkeypatch.setattr(envs, "load", lambda *a, **k: real(*a, **{**k, "duration_s": 0.3}))
     exec(compile(code, "docs/environments.md", "exec"), {})
     ret = float(capsys.readouterr().out.split()[-1])
-    assert 0.0 <= ret <= 30.0  # 30 steps of 10 ms, each reward in [0, 1] (a random policy: about 0)
+    assert -30 * 0.02 * 7 * 3 <= ret <= 30.0  # 30 steps, each at most 1, at least minus the largest torque's price

@@ -2,7 +2,7 @@
 
 One module per family of commands, each command a parser (``add_*``) and a handler (``cmd_*``):
 :mod:`snake_mj.cli.runs` (list, run, compare, render, figures), :mod:`snake_mj.cli.experiments`
-(study, leaderboard, sweep, crosscheck, bench), :mod:`snake_mj.cli.tune` (tune) and
+(study, leaderboard, sweep, crosscheck, bench), :mod:`snake_mj.cli.tune` (tune), :mod:`snake_mj.cli.learn` (train) and
 :mod:`snake_mj.cli.tools` (compile, report); what they share (exit codes, the input error, the
 executor flags) is :mod:`snake_mj.cli.common`. A handler parses, calls the library and prints.
 """
@@ -14,13 +14,13 @@ import sys
 import warnings
 
 import snake_mj
-from snake_mj.cli import experiments, runs, tools, tune
+from snake_mj.cli import experiments, learn, runs, tools, tune
 from snake_mj.cli.common import EXIT_INPUT, InputError, fail
 from snake_mj.errors import ControlPeriodError, ParameterError, RenderUnavailable, ScenarioError
 
 COMMANDS = (runs.add_list, runs.add_run, runs.add_compare, experiments.add_study, experiments.add_leaderboard,
             experiments.add_sweep, experiments.add_crosscheck, runs.add_render, experiments.add_bench,
-            tools.add_compile, runs.add_figures, tune.add_parser, tools.add_report)
+            tools.add_compile, runs.add_figures, tune.add_parser, learn.add_parser, tools.add_report)
 """The subcommands' parsers, in the order ``snake-mj --help`` lists them."""
 
 

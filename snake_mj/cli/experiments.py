@@ -41,7 +41,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
                           workers=args.workers, executor=args.executor, address=args.address, gains=args.gains,
-                          seed_start=args.seed_start, figures=args.figures, quiet=args.quiet)
+                          seed_start=args.seed_start, figures=args.figures, quiet=args.quiet, learned=args.learned)
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
@@ -89,7 +89,8 @@ def add_leaderboard(sub: Any) -> None:
     p = sub.add_parser("leaderboard", help="every controller on the versioned benchmark tasks over seeds: "
                        "success rate, score with its 95 %% interval (leaderboard.md, .json, .png)")
     p.add_argument("--tasks", nargs="+", help="task names (default: all; see `snake-mj list --tasks`)")
-    p.add_argument("--controllers", nargs="+", help="controller kinds or module:Class (default: the book's)")
+    p.add_argument("--controllers", nargs="+", help="controller kinds or module:Class, or ppo / sac (the shipped "
+                   "policies; default: the book's laws and the shipped policies)")
     p.add_argument("--seeds", type=int, help="seeds per (task, controller, engine) (default 10)")
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
@@ -98,6 +99,9 @@ def add_leaderboard(sub: Any) -> None:
     p.add_argument("--gains", default="book", metavar="book|tuned|hand|both|all|FILE",
                    help="the book's gains (default), the shipped tuned ones, a documented hand-tune, book and tuned "
                         "side by side (both), those and the hand-tunes (all), or a TOML file")
+    p.add_argument("--learned", choices=("own", "transfer", "none"), default="own",
+                   help="the shipped PPO and SAC policies' rows: each engine's own (default), every engine's on "
+                        "each (the transfer gap), or none")
     _add_figures_flag(p)
     add_executor(p, jobs_alias=True)
     p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")

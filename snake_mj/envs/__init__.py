@@ -4,9 +4,10 @@
 :class:`dm_env.Environment` on one of :data:`TASKS` (the benchmark tasks of
 :mod:`snake_mj.experiments.leaderboard`, with their friction schedules and perturbations):
 
-- **observation**: a dict of float64 arrays: ``theta`` (n, rad), ``theta_dot`` (n, rad/s), ``p``
-  (2, m), ``p_dot`` (2, m/s) as measured (with the task's measurement noise), ``head_angle_error``
-  (1, rad: θ_n − θ_ref), ``vt_error`` (1, m/s: v_t − v_ref);
+- **observation**: a dict of float64 arrays (:mod:`snake_mj.observation`, the same a learned
+  policy sees in the control loop): ``theta`` (n, rad), ``theta_dot`` (n, rad/s), ``p`` (2, m),
+  ``p_dot`` (2, m/s) as measured (with the task's measurement noise), ``head_angle_error`` (1,
+  rad: θ_n − θ_ref), ``vt_error`` (1, m/s: v_t − v_ref), both from the measurement;
 - **action**: the n − 1 joint torques (N m), bounded by the robot's actuator limit (7 N m on flat
   ground; the channel robot has none, so the stated bound :data:`CHANNEL_TORQUE_BOUND` applies);
 - **one step** = ``control_periods`` control periods (default 10, i.e. 10 ms) with the action held;
@@ -14,14 +15,16 @@
   its terms in :attr:`SnakeEnv.reward_terms` (the Gymnasium wrapper's ``info["reward_terms"]``).
   On the version-2 tasks (planar-track-v2, planar-uncertain-v2, channel-v3)::
 
-      reward = max(0, P · H − c · mean ‖τ‖)        0 on a step that ends with a link outside the channel
+      reward = P · H − c · mean ‖τ‖                0 on a step that ends with a link outside the channel
       P = max(0, 1 − |s − 1|),  s = Δp·e_ref / (Δt · v_ref)   the CM's progress along θ_ref over the step
       H = exp(−|θ̃_n| / head_scale)                           the heading error at the step's end
       mean ‖τ‖ over the step's control periods; c, head_scale: the task's [score] table
 
   so an episode's mean reward is the score's formula on per-step values (its P is the mean of the
   steps' P: a law whose progress swings within the gait earns a little less than its settled
-  mean), a snake that stands still earns 0 whatever its heading, and effort has the task's price
+  mean), without the run's clip at 0 (a step that costs more effort than it earns progress is
+  negative: the signal that a flailing start needs), a snake that stands still earns 0 whatever
+  its heading, and effort has the task's price
   (see docs/benchmark.md, "The reward per task", for each task's numbers). The retired tasks keep
   their version-1 form (0.4 heading + 0.4 speed + 0.2 effort, on v_t);
 - **episode end**: the task's duration (a truncation, discount 1) or a divergence of the
@@ -41,6 +44,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
+from snake_mj import observation
 from snake_mj.errors import ScenarioError, SimulationDiverged
 from snake_mj.protocol import Measurement
 
@@ -125,7 +129,7 @@ class SnakeEnv(dm_env.Environment):
             return dm_env.termination(0.0, obs)
         self._k += 1
         obs = self._observe()
-        reward = self._reward(obs, torque)
+        reward = self._reward(torque)
         if self._k >= self.steps_per_episode:
             self._needs_reset = True
             return dm_env.truncation(reward, obs)
@@ -149,23 +153,25 @@ class SnakeEnv(dm_env.Environment):
         meas = Measurement(self._t, s.theta, s.theta_dot, s.p, s.p_dot, self._tau_applied, ref)
         if self._perturb is not None:
             meas = self._perturb.observe(meas)
-        err = self._task.errors(s, ref)
-        return {"theta": np.array(meas.theta), "theta_dot": np.array(meas.theta_dot), "p": np.array(meas.p),
-                "p_dot": np.array(meas.p_dot), "head_angle_error": np.array([err["head_angle_error"]]),
-                "vt_error": np.array([err["vt_error"]])}
+        return observation.observe(meas)  # the errors too from the measurement: what a controller knows
 
-    def _reward(self, obs: dict[str, np.ndarray], torque: float) -> float:
+    def state(self) -> Any:
+        """The plant's true state now (a :class:`snake_mj.state.BookState`; for rendering, not for agents)."""
+        return self._plant.observe()
+
+    def _reward(self, torque: float) -> float:
         """The step's reward (module docstring); its terms kept in :attr:`reward_terms`."""
         from snake_mj.experiments.score import step_reward
 
-        state = self._plant.observe()
+        state = self._plant.observe()  # the reward judges the true state, as the board's score does
         ref = self._task.reference(self._t)
+        err = self._task.errors(state, ref)
         e = np.array([math.cos(ref.heading), math.sin(ref.heading)])
         along = float((np.asarray(state.p) - self._p) @ e) / (self.dt * self.control_periods)
         self._p = np.array(state.p)
         if self.bench.scales.get("version", 1) == 1:  # the retired form: on v_t
-            along = float(obs["vt_error"][0]) + ref.speed
-        reward, terms = step_reward(self.bench.scales, ref.speed, float(obs["head_angle_error"][0]), along, torque)
+            along = err["vt"]
+        reward, terms = step_reward(self.bench.scales, ref.speed, err["head_angle_error"], along, torque)
         if not self._task.inside(state):
             reward, terms = 0.0, {**terms, "inside": 0.0}
         self.reward_terms = {**terms, "speed_along_mps": along, "torque_norm_nm": torque}

@@ -229,6 +229,80 @@ def across_lines(across: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+LEARNED_LABELS = ("PPO", "SAC")
+
+
+def _is_learned(label: str) -> bool:
+    return label.split(" [")[0] in LEARNED_LABELS
+
+
+def _reason(a: dict[str, Any], b: dict[str, Any], task: dict[str, Any]) -> str:
+    """Why row ``a`` scores above or below row ``b``, read from their runs: speed (P), heading (H),
+    torque (the cost) and saturation."""
+    ma, mb, ta, tb = a.get("metrics") or {}, b.get("metrics") or {}, a.get("terms") or {}, b.get("terms") or {}
+    v_ref = task.get("v_ref_mps") or 1.0
+    parts = []
+    sa, sb = ma.get("progress_speed_mps"), mb.get("progress_speed_mps")
+    if sa is not None and sb is not None:
+        parts.append(f"speed {fmt(sa / v_ref, 2)} against {fmt(sb / v_ref, 2)} of v_ref")
+    if ta.get("heading") is not None and tb.get("heading") is not None:
+        parts.append(f"H {fmt(ta['heading'], 2)} against {fmt(tb['heading'], 2)} (RMS θ̃_n "
+                     f"{fmt(ma.get('rms_head_angle_error_rad'), 2)} against {fmt(mb.get('rms_head_angle_error_rad'), 2)} "
+                     "rad)")
+    parts.append(f"mean ‖τ‖ {fmt(ma.get('mean_torque_norm_nm'), 2)} against {fmt(mb.get('mean_torque_norm_nm'), 2)} N m")
+    sat_a, sat_b = ma.get("torque_saturation_fraction"), mb.get("torque_saturation_fraction")
+    if sat_a is not None and sat_b is not None:
+        parts.append(f"saturated {sat_a:.0%} against {sat_b:.0%} of the steps")
+    if not a.get("successes"):
+        parts.insert(0, "it fails every seed (" + "; ".join(a.get("failure_counts") or {}) + ")")
+    return ", ".join(parts)
+
+
+def learned_lines(result: dict[str, Any]) -> list[str]:
+    """Where a learned policy beats the book's best law on a (task, engine) or loses to it, and
+    why, read from the runs (the board's rows "PPO" and "SAC")."""
+    out = []
+    tasks = {t["name"]: t for t in result.get("tasks", [])}
+    for (task, engine) in dict.fromkeys((r["task"], r["engine"]) for r in result.get("rows", [])):
+        rows = [r for r in result["rows"] if r["task"] == task and r["engine"] == engine]
+        learned = [r for r in rows if _is_learned(r["controller"])]
+        book = [r for r in rows if not _is_learned(r["controller"])]
+        if not learned or not book:
+            continue
+        best = book[0]  # ranked: the book's first row
+        for r in learned:
+            verb = "ties with" if _overlap(r, best) else ("beats" if r["iqm"] > best["iqm"] else "loses to")
+            out.append(f"- **{task}, {engine}**: {r['controller']} (IQM {fmt(r['iqm'])}) {verb} the book's best "
+                       f"{best['controller']} ({fmt(best['iqm'])}): {_reason(r, best, tasks[task])}.")
+    return out + [""] if out else []
+
+
+def _overlap(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    return not (a["iqm_hi"] < b["iqm_lo"] or b["iqm_hi"] < a["iqm_lo"])
+
+
+def transfer_lines(result: dict[str, Any]) -> list[str]:
+    """The sim-to-sim gap per task: each learned policy's IQM on the engine it was trained on and
+    on the other, and the book's laws' IQM on both engines (designed on the analytic model)."""
+    out = []
+    for t in result.get("tasks", []):
+        rows = {(r["controller"], r["engine"]): r for r in result.get("rows", []) if r["task"] == t["name"]}
+        body = []
+        for (ctrl, engine), r in rows.items():
+            if engine != "analytic":
+                continue
+            other = rows.get((ctrl, "mujoco"))
+            trained = ctrl.split("[trained on ")[1].rstrip("]") if "[trained on " in ctrl else "– (the book's model)"
+            a, m = r["iqm"], other["iqm"] if other else None
+            gap = None if m is None else (m - a if trained != "mujoco" else a - m)
+            body.append([ctrl, trained, fmt(a), fmt(m), fmt(gap)])
+        if body:
+            out += [f"**{t['name']}**: IQM on each engine; the gap is the score on the other engine minus the score on "
+                    "the engine a policy was trained on (the analytic model for the book's laws).", "",
+                    *table(["controller", "trained on", "analytic", "MuJoCo", "gap"], body)]
+    return out
+
+
 def task_lines(result: dict[str, Any], task: dict[str, Any], heading: str = "###") -> list[str]:
     """Everything the board says about one task: formula, then per engine the decided sentence,
     the ranked table and the legend of its "why not"."""
@@ -240,5 +314,5 @@ def task_lines(result: dict[str, Any], task: dict[str, Any], heading: str = "###
     return lines
 
 
-__all__ = ["TERM_NAMES", "WHY_NOT", "across_lines", "decided", "failure_counts", "formula_lines", "panel_lines",
-           "task_lines", "why_not_lines"]
+__all__ = ["LEARNED_LABELS", "TERM_NAMES", "WHY_NOT", "across_lines", "decided", "failure_counts", "formula_lines",
+           "learned_lines", "panel_lines", "task_lines", "transfer_lines", "why_not_lines"]

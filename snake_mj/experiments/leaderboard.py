@@ -31,11 +31,12 @@ import numpy as np
 
 from snake_mj.errors import ScenarioError
 from snake_mj.experiments.board_stats import iqm, mark_ties, performance_profile, probability_of_improvement, wilson
-from snake_mj.experiments.board_text import across_lines, failure_counts, task_lines
+from snake_mj.experiments.board_text import across_lines, failure_counts, learned_lines, task_lines, transfer_lines
 from snake_mj.experiments.score import mean_ci95, rule_at, score, success
 from snake_mj.experiments.tasks import BenchTask, load_task, task_names
 from snake_mj.parallel.executor import check_settings, make_executor
 from snake_mj.parallel.progress import Progress
+from snake_mj.scenarios.gains import LEARNED
 
 BOARD_VERSION = 3
 """Version of the leaderboard's format and scoring (bumped with any change to either): 3 ranks by
@@ -113,7 +114,7 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
 def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
         engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
         workers: int | None = 1, executor: str = "local", address: str | None = None, gains: str = "book",
-        seed_start: int = 0, figures: bool = False, quiet: bool = False) -> dict[str, Any]:
+        seed_start: int = 0, figures: bool = False, quiet: bool = False, learned: str = "own") -> dict[str, Any]:
     """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json.
 
     Args:
@@ -131,6 +132,11 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
             file (:mod:`snake_mj.scenarios.gains`; the board then enters the controller it names by default).
         seed_start: the first seed.
         figures: write every run's figures too.
+        learned: the shipped learned policies' rows (``snake_mj/scenarios/policies``, by
+            default PPO and SAC where they exist, or those named among ``controllers`` as
+            ``ppo``/``sac``): ``"own"``, each engine's row from the policy trained on that engine;
+            ``"transfer"``, on each engine the policies trained on every engine, labelled by the
+            engine they were trained on (the sim-to-sim gap); ``"none"``.
         quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.parallel.progress`).
 
     Raises:
@@ -152,8 +158,21 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     except ValueError as e:
         raise ScenarioError(f"--duration {duration_s}", str(e)) from None
     out = Path(out) if out else Path("runs") / f"leaderboard-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
+    learned_names = [c for c in (controllers or []) if c in LEARNED]
+    controllers = [c for c in controllers if c not in LEARNED] if controllers else controllers
+    if learned not in ("own", "transfer", "none"):
+        raise ScenarioError("--learned", f"{learned!r}: 'own', 'transfer' or 'none'")
     jobs, entered = [], set()
     for t in chosen:
+        for label, kind, e, over in _learned_rows(t.name, engines, learned_names or (
+                list(LEARNED) if not controllers else []), learned):
+            entered.add("policy")
+            stem = label.lower().replace(" ", "-").replace("[", "").replace("]", "")
+            for s in range(seed_start, seed_start + seeds):
+                d = out / "runs" / t.name / f"{stem}-{e}-seed{s}"
+                jobs.append(BoardJob(t, label, kind, e, s, float(duration_s), str(d), over, figures))
+        if controllers == []:
+            continue
         for label, kind in resolve_controllers(controllers, t.robot_kind):
             entered.add(kind)
             for e in engines:
@@ -164,8 +183,9 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
                     for s in range(seed_start, seed_start + seeds):
                         d = out / "runs" / t.name / f"{stem}-{e}-seed{s}"
                         jobs.append(BoardJob(t, name, kind, e, s, float(duration_s), str(d), tuple(over), figures))
-    if controllers and not entered:
-        raise ScenarioError("--controllers", f"{controllers} drive none of the tasks' robots")
+    if (controllers or learned_names) and not entered:
+        raise ScenarioError("--controllers", f"{controllers or learned_names} drive none of the tasks' robots (or no "
+                            "policy is shipped for them)")
     t0 = time.perf_counter()
     with make_executor(executor, workers, address, entered) as ex, Progress(len(jobs), "leaderboard", quiet) as tick:
         results = ex.map(run_job, jobs, [j.out_dir for j in jobs], on_result=tick)
@@ -179,8 +199,9 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     from snake_mj.scenarios import load
 
     v_ref = {t.name: load(t.base, list(t.overrides))["reference"]["speed_mps"] for t in chosen}
-    result = {"version": BOARD_VERSION, "tasks": [t.as_dict() | {"success_at_duration": at_duration[t.name],
-                                                                 "v_ref_mps": v_ref[t.name]} for t in chosen],
+    result = {"version": BOARD_VERSION, "learned": learned,
+              "tasks": [t.as_dict() | {"success_at_duration": at_duration[t.name], "v_ref_mps": v_ref[t.name]}
+                        for t in chosen],
               "across_tasks": across_tasks(results), "engines": list(engines),
               "seeds": seeds, "seed_start": seed_start, "gains": gains, "duration_s": duration_s,
               "wall_time_s": time.perf_counter() - t0,
@@ -238,6 +259,25 @@ def across_tasks(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _learned_rows(task: str, engines: tuple[str, ...], names: list[str], mode: str
+                  ) -> list[tuple[str, str, str, tuple[str, ...]]]:
+    """(label, kind, engine, overrides) of the learned policies' rows of one task."""
+    from snake_mj.scenarios.gains import policy_path, toml_value
+
+    rows = []
+    if mode == "none":
+        return rows
+    for name in names:
+        for e in engines:
+            for trained in (engines if mode == "transfer" else (e,)):
+                path = policy_path(task, name, trained)
+                if not path.is_file():
+                    continue
+                label = LEARNED[name] + (f" [trained on {trained}]" if mode == "transfer" else "")
+                rows.append((label, "policy", e, (f"controller.path={toml_value(str(path))}",)))
+    return rows
+
+
 def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (controller, task, engine), ranked within each (task, engine) by the IQM of its
     seeds' scores (:mod:`snake_mj.experiments.board_stats`): the IQM with its stratified bootstrap
@@ -293,6 +333,10 @@ def markdown(result: dict[str, Any]) -> str:
              "95 % interval (rliable's stratified bootstrap, seeded) overlaps the one above: a tie.", ""]
     if result.get("across_tasks"):
         lines += ["## Across tasks", "", *across_lines(result["across_tasks"])]
+    if result.get("learned") == "transfer":
+        lines += ["## Transfer between the engines", "", *transfer_lines(result)]
+    elif learned_lines(result):
+        lines += ["## The learned policies against the book's best law", "", *learned_lines(result)]
     for t in result["tasks"]:
         lines += [f"## {t['name']}", "", t["description"], "", *task_lines(result, t)]
     return "\n".join(lines) + "\n"

@@ -33,7 +33,8 @@ scaling; the window is the run's own (:func:`snake_mj.outputs.metrics.settling_w
 ``t_settle_s`` (20 s) when the run is at least twice that long, else its second half. The board
 records each run's rule as applied (with ``settle_from_s``) in ``leaderboard.json``.
 
-The environments' per-step reward is the same formula on the step's state (:func:`step_reward`).
+The environments' per-step reward is the same formula on the step's state, without the run's clip
+at 0 (:func:`step_reward`).
 """
 
 from __future__ import annotations
@@ -156,10 +157,14 @@ def progress_score(speed: float, v_ref: float, head_err: float, torque: float,
 def step_reward(scales: dict[str, float], v_ref: float, head_err: float, along_speed: float,
                 torque: float) -> tuple[float, dict[str, float]]:
     """The environments' reward for one step: the score's formula on the step's state (the CM's
-    velocity along θ_ref, the heading error, the torque norm); a version-1 task's its own
-    per-step form (:func:`combine`, with v_t)."""
+    velocity along θ_ref, the heading error, the torque norm) without the run's clip at 0, P · H
+    − c ‖τ‖: a step whose effort costs more than its progress earns is negative (with the clip,
+    an agent that starts by flailing saw 0 on every step and nothing to learn from: measured, a
+    random policy's steps on planar-track-v2 cost 0.24 and earn about 0.01); a version-1 task's
+    its own per-step form (:func:`combine`, with v_t)."""
     if scales.get("version", 1) == 2:
-        return progress_score(along_speed, v_ref, head_err, torque, scales)
+        _, terms = progress_score(along_speed, v_ref, head_err, torque, scales)
+        return terms["progress"] * terms["heading"] - terms["effort"], terms
     return combine(head_err, along_speed - v_ref, v_ref, torque, scales)
 
 

@@ -324,6 +324,30 @@ def profile_figure(groups: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
+def learning_curve_figure(curve: list[dict[str, Any]], reference: dict[str, Any], title: str, path: Path) -> Path:
+    """A training's learning curve: the evaluation score (mean over the evaluation seeds, each
+    seed a dot) against environment steps, and the book's best law on the same seeds as a line."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with plt.rc_context(_STYLE):
+        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        steps = np.array([p["steps"] for p in curve], dtype=float)
+        ax.plot(steps, [p["mean_score"] for p in curve], "o-", color="tab:blue", label="policy (mean over seeds)")
+        for p in curve:
+            ax.scatter([p["steps"]] * len(p.get("scores", [])), p.get("scores", []), s=8, color="tab:blue", alpha=0.4)
+        if reference.get("best_score") is not None:
+            ax.axhline(reference["best_score"], color="tab:green", ls="--",
+                       label=f"book's best: {reference['best']} ({reference['best_score']:.3f})")
+        ax.set_xlabel("environment steps (10 ms each)")
+        ax.set_ylabel("task score, 60 s runs [0, 1]")
+        ax.set_ylim(bottom=0)
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return path
+
+
 def tune_figures(plots: dict[str, Any], out: Path) -> dict[str, dict[str, Any]]:
     """Save the figures of a tuning study: ``{name: function returning matplotlib Axes}`` (Optuna's
     matplotlib visualizations, called here) → ``out/<name>.png``. Returns ``{name: {"file": path or

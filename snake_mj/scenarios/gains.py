@@ -54,6 +54,16 @@ def hand_path(task: str, kind: str, engine: str) -> Path:
     return catalog_dir() / "hand" / task / f"{file_stem(kind)}-{engine}.toml"
 
 
+LEARNED = {"ppo": "PPO", "sac": "SAC"}
+"""The learned policies a board can enter (``snake-mj train --algo``), by name and row label."""
+
+
+def policy_path(task: str, algo: str, engine: str) -> Path:
+    """The shipped policy of (task, algorithm, the engine it was trained on) (it may not exist):
+    ``snake_mj/scenarios/policies/<task>/<algo>-<engine>.npz``."""
+    return catalog_dir() / "policies" / task / f"{algo}-{engine}.npz"
+
+
 def specs(gains: str, task: str, kind: str, engine: str) -> tuple[str, ...]:
     """The choices a board's ``--gains`` makes rows of, for one (task, controller, engine)."""
     if gains == "both":
@@ -160,5 +170,5 @@ def choice(spec: str, task: str | None, kind: str, engine: str) -> tuple[str, li
     return Path(spec).stem, overrides(read(spec, kind))
 
 
-__all__ = ["CHOICES", "choice", "file_kind", "file_stem", "hand_path", "overrides", "read", "specs", "toml_value",
-           "tuned_dir", "tuned_path", "write"]
+__all__ = ["CHOICES", "LEARNED", "choice", "file_kind", "file_stem", "hand_path", "overrides", "policy_path", "read",
+           "specs", "toml_value", "tuned_dir", "tuned_path", "write"]
