@@ -246,10 +246,11 @@ def _reason(a: dict[str, Any], b: dict[str, Any], task: dict[str, Any]) -> str:
     if sa is not None and sb is not None:
         parts.append(f"speed {fmt(sa / v_ref, 2)} against {fmt(sb / v_ref, 2)} of v_ref")
     if ta.get("heading") is not None and tb.get("heading") is not None:
-        parts.append(f"H {fmt(ta['heading'], 2)} against {fmt(tb['heading'], 2)} (RMS θ̃_n "
-                     f"{fmt(ma.get('rms_head_angle_error_rad'), 2)} against {fmt(mb.get('rms_head_angle_error_rad'), 2)} "
-                     "rad)")
-    parts.append(f"mean ‖τ‖ {fmt(ma.get('mean_torque_norm_nm'), 2)} against {fmt(mb.get('mean_torque_norm_nm'), 2)} N m")
+        ha, hb = ma.get("rms_head_angle_error_rad"), mb.get("rms_head_angle_error_rad")
+        parts.append(f"H {fmt(ta['heading'], 2)} against {fmt(tb['heading'], 2)} (RMS θ̃_n {fmt(ha, 2)} against "
+                     f"{fmt(hb, 2)} rad)")
+    qa, qb = ma.get("mean_torque_norm_nm"), mb.get("mean_torque_norm_nm")
+    parts.append(f"mean ‖τ‖ {fmt(qa, 2)} against {fmt(qb, 2)} N m")
     sat_a, sat_b = ma.get("torque_saturation_fraction"), mb.get("torque_saturation_fraction")
     if sat_a is not None and sat_b is not None:
         parts.append(f"saturated {sat_a:.0%} against {sat_b:.0%} of the steps")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 import sys
 import time
@@ -136,7 +135,7 @@ def run(s: TrainSettings) -> dict[str, Any]:
 
     from snake_mj import envs as dm_envs
     from snake_mj.learn import evaluate
-    from snake_mj.outputs.provenance import provenance
+    from snake_mj.outputs.provenance import provenance, record
     from snake_mj.parallel.progress import is_terminal
 
     hp = hyperparameters(s.algo, s.task)
@@ -243,7 +242,7 @@ def run(s: TrainSettings) -> dict[str, Any]:
                                                 "checkpoint_every": s.checkpoint_every},
               "steps": int(model.num_timesteps), "wall_time_s": wall, "steps_per_s": model.num_timesteps / wall,
               "curve": state["curve"], "final": final, "book_reference": reference, "policy": str(path),
-              "threads": int(os.environ.get("OMP_NUM_THREADS", "1")), "provenance": provenance()}
+              "threads": 1, "provenance": record()}
     (out / "train.json").write_text(json.dumps(result, indent=2, default=str))
     venv.close()
     return result

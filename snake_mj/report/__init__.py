@@ -10,6 +10,7 @@ so a study's own run folders stay inside its page) it finds:
 - ``crosscheck.json`` (``snake-mj crosscheck``): ``crosscheck.md``;
 - ``bench.json`` (``snake-mj bench``: ``bench.md``; ``scripts/bench_executors.py``: ``executors.md``);
 - ``tune.json`` (``snake-mj tune``): ``tune-<task>-<controller>-<engine>.md``;
+- ``train.json`` (``snake-mj train``): ``train-<task>-<algo>-<engine>.md``, the learning curve;
 - ``sweep.json`` (``snake-mj sweep``): ``sweep-<scenario>.md``;
 - ``metrics.json`` (a run folder, ``snake-mj run``): ``run-<folder>.md`` with its figures, its
   video and a frame of it, and its ``run.rrd`` when small enough; the main job's
@@ -42,8 +43,8 @@ from snake_mj.errors import ScenarioError
 from snake_mj.report import pages as pages
 from snake_mj.report.markdown import Page, badge, fmt, provenance_lines, short_commit, table
 
-RESULT_FILES = ("claims.json", "leaderboard.json", "crosscheck.json", "bench.json", "tune.json", "sweep.json",
-                "metrics.json")
+RESULT_FILES = ("claims.json", "leaderboard.json", "crosscheck.json", "bench.json", "tune.json", "train.json",
+                "sweep.json", "metrics.json")
 """The files that make a folder a result (searched in this order; the first found decides)."""
 MANIFEST = "pages.json"
 SETTINGS = "report.json"
@@ -56,8 +57,8 @@ VERDICTS = "verdicts.json"
 MAX_RRD_MB = 50.0
 """A run's ``run.rrd`` is copied beside its page up to this size (larger: named, not copied)."""
 SECTIONS = {"main": "The main job", "study": "Chapter studies", "leaderboard": "Benchmark", "tune": "Tuning",
-            "crosscheck": "Model fidelity", "bench": "Performance", "executors": "Performance", "sweep": "Sweeps",
-            "run": "Runs"}
+            "train": "Learned baselines", "crosscheck": "Model fidelity", "bench": "Performance",
+            "executors": "Performance", "sweep": "Sweeps", "run": "Runs"}
 
 
 def find_results(dirs: list[Path]) -> list[tuple[str, Path]]:
@@ -292,6 +293,11 @@ def _page_for(fname: str, d: Path, data: Any, out: Path, taken: set[str]) -> Pag
         parts = [str(data.get(k)) for k in ("task", "controller", "engine") if isinstance(data, dict) and data.get(k)]
         title = "Tuning: " + (" · ".join(parts) if parts else d.name)
         return Page(out, _unique(_slug("tune-" + "-".join(parts or [d.name])), taken), title, "tune", str(d))
+    if fname == "train.json":
+        parts = [str(data.get(k)) for k in ("task", "algo", "engine") if isinstance(data, dict) and data.get(k)]
+        algo, task, engine = str(data.get("algo", "")).upper(), data.get("task", d.name), data.get("engine", "?")
+        title = f"Learning: {algo} on {task} ({engine})"
+        return Page(out, _unique(_slug("train-" + "-".join(parts or [d.name])), taken), title, "train", str(d))
     if fname == "sweep.json":
         name = Path(str(data.get("scenario") or d.name)).stem
         return Page(out, _unique(_slug(f"sweep-{name}"), taken), f"Sweep: {name}", "sweep", str(d))
@@ -313,6 +319,8 @@ def _render(fname: str, d: Path, data: Any, page: Page, max_rrd_mb: float, date:
         (pages.executors if page.kind == "executors" else pages.bench)(d, data, page, prov)
     elif fname == "tune.json":
         pages.tune(d, data, page)
+    elif fname == "train.json":
+        pages.training(d, data, page)
     elif fname == "sweep.json":
         pages.sweep(d, data, page)
     else:

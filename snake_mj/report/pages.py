@@ -357,6 +357,36 @@ def tune(src: Path, d: dict[str, Any], page: Page) -> None:
     page.figures(sorted(p for p in src.rglob("*.png")), "figures", "## Figures")
 
 
+def training(src: Path, d: dict[str, Any], page: Page) -> None:
+    """A training (``train.json``): budget and wall time, the learning curve against the book's best
+    law on the same evaluation seeds, the final evaluation, the hyperparameters."""
+    prov = d.get("provenance")
+    _stamp(page, prov)
+    b, ref, fin = d.get("budget") or {}, d.get("book_reference") or {}, d.get("final") or {}
+    page.add(f"{fmt(d.get('steps'))} environment steps of 10 ms (budget {fmt(b.get('steps'))}, {b.get('n_envs')} "
+             f"environments, episodes of {fmt(b.get('episode_s'))} s, learner seed {d.get('seed')}) in "
+             f"{fmt(d.get('wall_time_s'))} s of wall time ({fmt(d.get('steps_per_s'))} steps/s, evaluations "
+             f"included). Evaluated in the control loop on seeds {b.get('eval_seeds')} every "
+             f"{fmt(b.get('eval_every'))} steps, 60 s runs scored by the task's rule.", "")
+    page.add(*provenance_lines(prov))
+    best = ref.get("best")
+    page.add(f"**Final**: mean score {fmt(fin.get('mean_score'))} (success {fin.get('success_rate', 0):.0%}; "
+             f"progress {fmt(fin.get('progress_speed_mps'))} m/s, mean ‖τ‖ {fmt(fin.get('mean_torque_norm_nm'))} N m"
+             + (f"; why not: {'; '.join(fin['why'])}" if fin.get("why") else "") + f"). The book's best law on the "
+             f"same seeds: {best} at {fmt(ref.get('best_score'))}.", "")
+    if (src / "learning_curve.png").exists():
+        page.add(f"![learning curve]({page.copy(src / 'learning_curve.png')})", "")
+    page.add("## The curve", "", *table(["steps", "wall [s]", "mean score", "success", "progress [m/s]",
+                                         "mean ‖τ‖ [N m]"],
+                                        [[fmt(p.get("steps")), fmt(p.get("wall_s")), fmt(p.get("mean_score")),
+                                          f"{p.get('success_rate', 0):.0%}", fmt(p.get("progress_speed_mps")),
+                                          fmt(p.get("mean_torque_norm_nm"))] for p in d.get("curve") or []]))
+    page.add("## The book's laws on the evaluation seeds", "", *table(
+        ["law", "mean score"], [[k, fmt(v)] for k, v in (ref.get("mean_score") or {}).items()]))
+    page.add("## Hyperparameters", "", *table(["key", "value"], [[k, fmt(v)] for k, v in
+                                                                 (d.get("hyperparameters") or {}).items()]))
+
+
 def _value(t: dict[str, Any]) -> float | None:
     v = t.get("value")
     if v is None and isinstance(t.get("values"), list) and t["values"]:
@@ -406,5 +436,5 @@ def sweep(src: Path, d: dict[str, Any], page: Page) -> None:
     page.figures(sorted((src / "figures").glob("*.png")), "figures", "## Figures")
 
 
-__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "headline_counts", "leaderboard",
-           "measured_text", "study", "sweep", "tune"]
+__all__ = ["STUDY_COLUMNS", "bench", "crosscheck", "executors", "headline_counts", "leaderboard", "measured_text",
+           "study", "sweep", "training", "tune"]
