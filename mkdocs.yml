@@ -69,6 +69,7 @@ nav:
       - Tasks and score: benchmark.md
       - Leaderboard: leaderboard.md
       - Tuning: tuning.md
+      - Learned baselines (PPO, SAC): learning.md
   - Sweeps and executors: sweeps.md
   - Environments (dm_env, Gymnasium): environments.md
   - Recordings (rerun): recordings.md

@@ -275,6 +275,9 @@ def _page_for(fname: str, d: Path, data: Any, out: Path, taken: set[str]) -> Pag
         return Page(out, _unique(_slug(data.get("chapter") or d.name), taken), data.get("title") or d.name, "study",
                     str(d))
     if fname == "leaderboard.json":
+        if data.get("learned") == "transfer":  # the learned policies on both engines: the sim-to-sim page
+            return Page(out, _unique("transfer", taken), "Transfer: the learned policies and the book's laws across "
+                        "the engines", "leaderboard", str(d))
         if data.get("gains") in ("both", "all", "tuned"):  # a board of the tuned gains (snake-mj tune) has its own page
             names = [t["name"] for t in data.get("tasks") or [] if isinstance(t, dict) and t.get("name")]
             # one page per board: a board of one task is named by it, as the campaign runs one per task
