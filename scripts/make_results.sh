@@ -4,7 +4,8 @@
 # cross-check, the bench, the main job with its video, the side examples, the executor throughput, any tuning results
 # (runs/tune*/ or TUNE_DIRS), then `snake-mj report`. The run folders stay under $RESULTS_RUNS
 # (default runs/results/), out of the repository; docs/results/ is what gets committed, with the
-# commit that made it.
+# commit that made it. The learned policies' trainings (runs/train*/, scripts/train_all.sh) and the
+# tuning campaigns (runs/tune*/, scripts/tune_all.sh) are not rerun here: their pages come from their folders.
 #
 #   scripts/make_results.sh                              the real thing: long (see the docs' "Results"
 #                                                        page for its measured wall time)
@@ -25,12 +26,13 @@ OUT=${RESULTS_OUT:-docs/results}
 JOBS=${JOBS:-2}
 PY=${PYTHON:-.venv/bin/python}
 if [ "${SNAKE_MJ_RESULTS_QUICK:-0}" = "1" ]; then
-  STUDY=(--duration 2); BOARD=(--seeds 1 --duration 2); CROSS=(--duration 2); BENCH=(--quick)
+  STUDY=(--duration 2); BOARD=(--seeds 1 --duration 2); TRANSFER=(--seeds 1 --duration 2); CROSS=(--duration 2)
+  BENCH=(--quick)
   MAIN=(--duration 4); SIDE=(--duration 2); EXEC=(--runs 4 --rounds 1); SEEDS=(--seeds 2 --duration 2)
   SPEED=(--duration 2)
   NOTE="Quick form of scripts/make_results.sh (SNAKE_MJ_RESULTS_QUICK=1): every run shortened to a few seconds to check the pipeline. These are not the project's results: regenerate with scripts/make_results.sh."
 else
-  STUDY=(); BOARD=(); CROSS=(); BENCH=(); MAIN=(--duration 60); SIDE=(); EXEC=()
+  STUDY=(); BOARD=(); TRANSFER=(--seeds 5); CROSS=(); BENCH=(); MAIN=(--duration 60); SIDE=(); EXEC=()
   if [ "${BENCH_MEMORY:-1}" = "1" ]; then BENCH=(--memory); fi
   SEEDS=(--seeds 10 --duration 60); SPEED=()
   NOTE=""
@@ -57,6 +59,10 @@ done
 allow 0 "${SNAKE[@]}" sweep ch6-channel --grid perturb.initial_heading_sd_rad=0.02 --grid physics_dt_s=0.001,0.00025 \
   --engine mujoco --workers "$JOBS" --quiet --out "$RUNS/sweep-ch6-seeds" "${SEEDS[@]}"
 allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
+# the shipped PPO and SAC policies on both engines, each trained on one (the transfer page), beside the
+# book's laws on both; half the default board's seeds
+allow 0 "${SNAKE[@]}" leaderboard --engine both --learned transfer --jobs "$JOBS" --out "$RUNS/transfer" \
+  "${TRANSFER[@]}"
 allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
 allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
 allow 3 "${SNAKE[@]}" run ch6-channel --engine mujoco --video --quiet --out "$RUNS/main/ch6-channel-mujoco" "${MAIN[@]}"
@@ -71,6 +77,10 @@ fi
 tune=()
 if [ -n "${TUNE_DIRS:-}" ]; then read -r -a tune <<< "$TUNE_DIRS"; else
   for d in runs/tune*/; do [ -d "$d" ] && tune+=("$d"); done
+fi
+# the trainings of the shipped policies (snake-mj train; scripts/train_all.sh), or TRAIN_DIRS
+if [ -n "${TRAIN_DIRS:-}" ]; then read -r -a train <<< "$TRAIN_DIRS"; tune+=("${train[@]}"); else
+  for d in runs/train*/; do [ -d "$d" ] && tune+=("$d"); done
 fi
 # C8's speed map and the equilibria of its speed loop (chapter 6): its own page, copied in after the
 # report (which empties $OUT)

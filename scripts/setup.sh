@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One-shot set-up on a fresh Debian/Ubuntu machine: Mesa's EGL (off-screen rendering) and Chromium
 # (the documentation's browser test, tests/test_docs_site.py) when they are missing, then a virtual
-# environment in .venv with snake_mj and its test, ray, gym, tune and docs extras, at the
+# environment in .venv with snake_mj and its test, ray, gym, tune, docs and rl extras (rl: PyTorch's CPU build
+# and Stable-Baselines3, about 30 s), at the
 # pinned versions of scripts/constraints.txt (the ones the tests passed with; a fresh machine gets
 # the same numpy, scipy, mujoco and dm-control as CI). scripts/check_latest.sh tests the newest.
 set -euo pipefail
@@ -28,7 +29,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q -c scripts/constraints.txt --upgrade pip
-.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym,tune,docs]'
+.venv/bin/python -m pip install -q -c scripts/constraints.txt -e '.[test,ray,gym,tune,docs,rl]'
 # numba compiles each kernel on its first call; compile those of the whole catalogue now, one kernel
 # family per process (snake_mj/parallel/precompile.py: about 21 s on 2 cores against 37 s in one process), so
 # that the first run starts from a filled cache (about 1 s to the first control step)
