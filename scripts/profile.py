@@ -1,0 +1,122 @@
+"""Where a run's and a board's wall time goes: a sampling profile (py-spy) summarized by role.
+
+    python scripts/profile.py run ch2-baseline --engine mujoco --duration 60
+    python scripts/profile.py board --tasks planar-track-v2 --seeds 2 --duration 60
+    python scripts/profile.py run ch2-baseline --engine analytic --duration 60 --json out.json
+
+Runs the command under ``py-spy record`` (``--rate`` samples per second of wall time, the raw
+collapsed stacks; a board with ``--jobs 1``, in one process) and sorts every sample into one
+role by the frames on its stack, first match wins:
+
+- ``imports``: a module being imported (outside the loop);
+- ``numba``: compiling or loading a compiled kernel from the on-disk cache;
+- ``build``: assembling plant, controller and task (:func:`snake_mj.build.assemble`);
+- ``physics``: MuJoCo's ``mj_step`` (``MujocoPlant._advance_physics``) or the analytic plant's
+  compiled RK4 (its ``step``);
+- ``plant glue``: the rest of the plant's step and observation (saturation, state read-out, checks);
+- ``controller``: the controller's step, with the loop's checks of its output;
+- ``loop glue``: the rest of the control loop (measurement, perturbation, task, recorder, totals,
+  health);
+- ``metrics``, ``writing``: the run's metrics, and its files;
+- ``board``: the board's own work (statistics, pages, figures);
+- ``other``: interpreter start-up and the rest.
+
+py-spy installs as a wheel (``pip install py-spy``); it samples the process from outside, so the
+profile costs the run nothing measurable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROLES = ("imports", "numba", "build", "physics", "plant glue", "controller", "loop glue", "metrics", "writing",
+         "board", "other")
+
+
+def role(frames: list[str]) -> str:
+    """The role of one sample (its frames outermost first; module docstring)."""
+    text = ";".join(frames)
+    in_loop = "run_loop (snake_mj/runner.py" in text
+    if "numba/core/dispatcher.py" in text or "numba/core/caching.py" in text:
+        return "numba"
+    if "_find_and_load" in text and not in_loop:
+        return "imports"
+    if "assemble (snake_mj/build.py" in text:
+        return "build"
+    if in_loop:
+        if "_controller_step (snake_mj/runner.py" in text:
+            return "controller"
+        if "_advance_physics (snake_mj/plant/mujoco.py" in text:
+            return "physics"
+        last = frames[-1]
+        if re.search(r"Analytic\w*Plant\.(step|_step\w*|_period\w*) ", last):  # the compiled RK4 period, native
+            return "physics"
+        if re.search(r"Plant\.(step|_step\w*|observe|_observe\w*|saturate) ", text):
+            return "plant glue"
+        return "loop glue"
+    if "compute (snake_mj/outputs/metrics.py" in text:
+        return "metrics"
+    if "write_run (snake_mj/outputs/runfolder.py" in text:
+        return "writing"
+    if "snake_mj/experiments/" in text or "snake_mj/outputs/figures.py" in text:
+        return "board"
+    return "other"
+
+
+def summarize(raw: Path) -> dict[str, float]:
+    """Share of the samples per role (0-1), and the sample count."""
+    counts: collections.Counter[str] = collections.Counter()
+    for line in raw.read_text().splitlines():
+        if not line.strip():
+            continue
+        stack, n = line.rsplit(" ", 1)
+        counts[role([f.strip() for f in stack.split(";")])] += int(n)
+    total = sum(counts.values()) or 1
+    return {**{r: counts[r] / total for r in ROLES}, "samples": float(total)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("what", choices=("run", "board"))
+    ap.add_argument("scenario", nargs="?", default="ch2-baseline")
+    ap.add_argument("--engine", default="mujoco")
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--tasks", nargs="+", default=["planar-track-v2"])
+    ap.add_argument("--seeds", type=int, default=2)
+    ap.add_argument("--rate", type=int, default=200)
+    ap.add_argument("--json", help="also write the shares to this file")
+    args = ap.parse_args()
+    spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
+    snake = str(Path(sys.executable).parent / "snake-mj")
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.what == "run":
+            cmd = [snake, "run", args.scenario, "--engine", args.engine, "--duration", str(args.duration), "--quiet",
+                   "--no-rrd", "--out", f"{tmp}/run"]
+        else:
+            cmd = [snake, "leaderboard", "--tasks", *args.tasks, "--seeds", str(args.seeds), "--duration",
+                   str(args.duration), "--engine", args.engine, "--jobs", "1", "--quiet", "--out", f"{tmp}/board"]
+        raw = Path(tmp) / "profile.txt"
+        r = subprocess.run([spy, "record", "-r", str(args.rate), "-f", "raw", "-o", str(raw), "--", *cmd],
+                           capture_output=True, text=True)
+        if r.returncode != 0 or not raw.exists():
+            print(r.stderr[-2000:], file=sys.stderr)
+            return 1
+        shares = summarize(raw)
+    print(f"{' '.join(cmd[1:])}: {int(shares['samples'])} samples at {args.rate}/s")
+    for k in ROLES:
+        print(f"  {k:11s} {100 * shares[k]:5.1f} %")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"command": cmd[1:], **shares}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
