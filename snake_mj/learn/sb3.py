@@ -25,7 +25,7 @@ import numpy as np
 
 from snake_mj import observation
 from snake_mj.errors import ScenarioError
-from snake_mj.learn import EVAL_SEEDS, RL_INSTALL, TRAIN_SEED_BASE, TrainSettings, hyperparameters
+from snake_mj.learn.settings import EVAL_SEEDS, RL_INSTALL, TRAIN_SEED_BASE, TrainSettings, hyperparameters
 
 
 def _libs():
