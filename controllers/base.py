@@ -146,6 +146,14 @@ class Controller(ABC):
         """Compute τ for the coming period from the measurement; advance internal states."""
 
 
+def bind_step(controller: Controller, owner: type, step: Any) -> None:
+    """Make ``step`` (the chosen compiled or reference path) the instance's ``step``, one Python
+    frame a control step instead of two, unless a subclass overrides ``owner.step`` (a user's
+    controller derived from a book law keeps its own)."""
+    if type(controller).step is owner.step:
+        controller.step = step
+
+
 def require(name: str, ok: bool, value: Any, rule: str) -> None:
     """Raise ValueError naming the scenario key ``controller.<name>`` when ``ok`` is false (for the
     ``__post_init__`` of a controller's Params; the builder turns it into a scenario error)."""

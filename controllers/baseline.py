@@ -18,6 +18,7 @@ from controllers.base import (
     Compensator,
     ControlContext,
     Controller,
+    bind_step,
     require,
     require_signs,
 )
@@ -120,7 +121,7 @@ class BaselineController(Controller):
         self._want_psi = self.model.law == "viscous" and self.model.contact_s is None
         self._manifold = p.f2_form == "manifold"
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(p, ctx.control_dt), lambda: self._step_reference)
-        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
+        bind_step(self, BaselineController, self._step)
         super().__init__(ctx, p)
 
     def _bind_compiled(self, p: BaselineParams, dt: float):

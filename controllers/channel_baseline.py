@@ -20,7 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import COMPENSATOR_SIGNALS, Compensator, ControlContext, Controller, require, require_signs
+from controllers.base import (
+    COMPENSATOR_SIGNALS,
+    Compensator,
+    ControlContext,
+    Controller,
+    bind_step,
+    require,
+    require_signs,
+)
 from controllers.laws import BodyShapeGains, FusedC1, HeadingGains, VelocityGains, c1_step, loop_bounds
 from snake_mj.analytic import ChannelModel, Serpenoid
 from snake_mj.analytic.kernels import kernels
@@ -107,7 +115,7 @@ class ChannelBaselineController(Controller):
         p = self.params
         self._gains = (HeadingGains(p.eps, p.kN, p.k1, p.k2), VelocityGains(p.kz, p.klam), BodyShapeGains(p.KP, p.KD))
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(ctx.control_dt), lambda: self._step_reference)
-        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
+        bind_step(self, ChannelBaselineController, self._step)
 
     def _bind_compiled(self, dt: float):
         from snake_mj.analytic.fast import ChannelLoads

@@ -50,6 +50,7 @@ from controllers.base import (
     ControlContext,
     Controller,
     ReferenceVector,
+    bind_step,
     require,
     require_signs,
 )
@@ -263,7 +264,7 @@ class FlatController(Controller):
         self.gait = Serpenoid(ctx.gait.alpha, ctx.gait.delta, ctx.robot.n)
         self.kernel_set = kernels(ctx.kernels)
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(ctx, p), lambda: self._step_reference)
-        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
+        bind_step(self, FlatController, self._step)
         super().__init__(ctx, p)
 
     def _bind_compiled(self, ctx: ControlContext, p: FlatParams):

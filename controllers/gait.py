@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import ControlContext, Controller, require, require_signs, warn
+from controllers.base import ControlContext, Controller, bind_step, require, require_signs, warn
 from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.backend import choose
@@ -106,7 +106,8 @@ class GaitController(Controller):
             self.model = PlanarModel(ctx.robot, GroundFriction(ct=p.nominal_ct, cn=p.nominal_cn))
         lam_max = self._lam_max = self.fastest_joint_rate(ctx)
         if p.torque_mode == "pd":
-            self.step = choose(ctx.kernels, lambda: self._bind_compiled(ctx), lambda: self._step_reference)
+            bind_step(self, GaitController, choose(ctx.kernels, lambda: self._bind_compiled(ctx),
+                                                   lambda: self._step_reference))
         if p.torque_mode == "pd" and p.kd_t * ctx.control_dt * lam_max >= 2.0:
             warn(f"controller.kd_t = {p.kd_t} N m s/rad: kd_t·Te·λmax(DM⁻¹Dᵀ) = "
                  f"{p.kd_t * ctx.control_dt * lam_max:.2f} >= 2, the sampled joint PD is unstable "

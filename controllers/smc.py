@@ -33,6 +33,7 @@ from controllers.base import (
     Compensator,
     ControlContext,
     Controller,
+    bind_step,
     require,
     require_signs,
 )
@@ -170,7 +171,7 @@ class SMCController(Controller):
         self.comp = Compensator()
         self._manifold = p.f2_form == "manifold"
         self._step = choose(ctx.kernels, lambda: self._bind_compiled(p, ctx.control_dt), lambda: self._step_reference)
-        self.step = self._step  # the chosen path as the instance's step: one Python frame a control step, not two
+        bind_step(self, SMCController, self._step)
         super().__init__(ctx, p)
 
     def _bind_compiled(self, p: SMCParams, dt: float):

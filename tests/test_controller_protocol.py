@@ -169,3 +169,20 @@ def test_provenance_is_recorded() -> None:
     assert p["git_commit"] is None or len(p["git_commit"]) == 40
     assert (p["git_commit"] is None) == (p["source_sha256"] is not None)
     assert p["packages"]["numpy"] == np.__version__ and p["python"] and p["cpu"] and p["metrics_schema"] == 2
+
+
+@pytest.mark.parametrize("base,kind", [("controllers.baseline:BaselineController", "ch2-baseline"),
+                                       ("controllers.gait:GaitController", "gait"),
+                                       ("controllers.flat:FlatController", "ch5-flat"),
+                                       ("controllers.smc:SMCController", "ch2-smc")])
+def test_a_subclass_that_overrides_step_keeps_its_own(tmp_path: Path, base: str, kind: str) -> None:
+    """The book's compiled controllers bind their chosen path as the instance's step (one frame a
+    step), but not over a subclass's own ``step``: a user's controller derived from a book law runs."""
+    mod, cls = base.split(":")
+    f = tmp_path / f"mine_{cls.lower()}.py"
+    f.write_text(f"from {mod} import {cls}\nimport numpy as np\n\nclass Mine({cls}):\n    calls = 0\n\n"
+                 "    def step(self, meas):\n        type(self).calls += 1\n        return super().step(meas)\n")
+    from controllers import resolve
+
+    res = simulate(load(kind, [f"controller.kind={json.dumps(f'{f}:Mine')}", "duration_s=0.005"]), "analytic")
+    assert res.status == "completed" and resolve(f"{f}:Mine").calls == 5

@@ -1,8 +1,8 @@
 """Where a run's and a board's wall time goes: a sampling profile (py-spy) summarized by role.
 
-    python scripts/profile.py run ch2-baseline --engine mujoco --duration 60
-    python scripts/profile.py board --tasks planar-track-v2 --seeds 2 --duration 60
-    python scripts/profile.py run ch2-baseline --engine analytic --duration 60 --json out.json
+    python scripts/profile_roles.py run ch2-baseline --engine mujoco --duration 60
+    python scripts/profile_roles.py board --tasks planar-track-v2 --seeds 2 --duration 60
+    python scripts/profile_roles.py run ch2-baseline --engine analytic --duration 60 --json out.json
 
 Runs the command under ``py-spy record`` (``--rate`` samples per second of wall time, the raw
 collapsed stacks; a board with ``--jobs 1``, in one process) and sorts every sample into one
