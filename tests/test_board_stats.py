@@ -120,3 +120,16 @@ def test_the_decided_sentence_names_the_leader_the_ties_and_a_slower_law_above_a
     formula = "\n".join(board_text.formula_lines(TASK))
     assert "max(0, P · H − 0.005 · mean ‖τ‖)" in formula and "/ 0.07 m/s" in formula
     assert "more than Δs · H / 0.005 = 200 Δs · H N m" in formula
+
+
+def test_the_tuned_board_says_whether_each_tuned_row_is_at_least_the_books_and_the_hand_tunes() -> None:
+    def row(label, iqm, lo, hi):
+        return {"task": "t", "engine": "mujoco", "controller": label, "iqm": iqm, "iqm_lo": lo, "iqm_hi": hi}
+
+    result = {"tasks": [{"name": "t"}], "engines": ["mujoco"],
+              "rows": [row("C1 [tuned]", 0.40, 0.38, 0.42), row("C1 [book]", 0.0, 0.0, 0.0),
+                       row("C1 [hand]", 0.41, 0.39, 0.43), row("C4 TDC [tuned]", 0.30, 0.29, 0.31),
+                       row("C4 TDC [book]", 0.38, 0.37, 0.39)]}
+    text = "\n".join(board_text.tuned_lines(result))
+    assert "| C1 | mujoco | 0 | 0.4 | 0.41 | yes | tied |" in text
+    assert "| C4 TDC | mujoco | 0.38 | 0.3 | – | **no** | – |" in text

@@ -304,6 +304,36 @@ def transfer_lines(result: dict[str, Any]) -> list[str]:
     return out
 
 
+def tuned_lines(result: dict[str, Any]) -> list[str]:
+    """A board of book and tuned gains (``--gains both`` or ``all``): per task, engine and law, the
+    book's, the tuned and the hand-tuned rows' IQM, and whether the tuned row is at least the
+    book's and the hand-tune's (above it, or tied: the intervals overlap)."""
+    def base(label: str) -> tuple[str, str]:
+        return (label.rsplit(" [", 1)[0], label.rsplit(" [", 1)[1].rstrip("]")) if " [" in label else (label, "")
+
+    out = []
+    for t in result.get("tasks", []):
+        body = []
+        for e in result.get("engines", []):
+            rows = {base(r["controller"]): r for r in result.get("rows", []) if r["task"] == t["name"]
+                    and r["engine"] == e}
+            for law in dict.fromkeys(k[0] for k in rows if k[1] == "tuned"):
+                tuned, book, hand = rows.get((law, "tuned")), rows.get((law, "book")), rows.get((law, "hand"))
+
+                def at_least(a, b) -> str:
+                    if b is None:
+                        return "–"
+                    return "yes" if a["iqm"] >= b["iqm"] else ("tied" if _overlap(a, b) else "**no**")
+
+                body.append([law, e, fmt(book["iqm"]) if book else "–", fmt(tuned["iqm"]),
+                             fmt(hand["iqm"]) if hand else "–", at_least(tuned, book), at_least(tuned, hand)])
+        if body:
+            out += [f"**{t['name']}**: IQM on the held-out seeds; \"at least\" is the tuned row's IQM against the "
+                    "other's (tied: their intervals overlap).", "",
+                    *table(["law", "engine", "book", "tuned", "hand-tune", "tuned ≥ book", "tuned ≥ hand-tune"], body)]
+    return out
+
+
 def task_lines(result: dict[str, Any], task: dict[str, Any], heading: str = "###") -> list[str]:
     """Everything the board says about one task: formula, then per engine the decided sentence,
     the ranked table and the legend of its "why not"."""
@@ -316,4 +346,4 @@ def task_lines(result: dict[str, Any], task: dict[str, Any], heading: str = "###
 
 
 __all__ = ["LEARNED_LABELS", "TERM_NAMES", "WHY_NOT", "across_lines", "decided", "failure_counts", "formula_lines",
-           "learned_lines", "panel_lines", "task_lines", "transfer_lines", "why_not_lines"]
+           "learned_lines", "panel_lines", "task_lines", "transfer_lines", "tuned_lines", "why_not_lines"]

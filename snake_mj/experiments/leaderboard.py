@@ -31,7 +31,14 @@ import numpy as np
 
 from snake_mj.errors import ScenarioError
 from snake_mj.experiments.board_stats import iqm, mark_ties, performance_profile, probability_of_improvement, wilson
-from snake_mj.experiments.board_text import across_lines, failure_counts, learned_lines, task_lines, transfer_lines
+from snake_mj.experiments.board_text import (
+    across_lines,
+    failure_counts,
+    learned_lines,
+    task_lines,
+    transfer_lines,
+    tuned_lines,
+)
 from snake_mj.experiments.score import mean_ci95, rule_at, score, success
 from snake_mj.experiments.tasks import BenchTask, load_task, task_names
 from snake_mj.parallel.executor import check_settings, make_executor
@@ -333,6 +340,8 @@ def markdown(result: dict[str, Any]) -> str:
              "95 % interval (rliable's stratified bootstrap, seeded) overlaps the one above: a tie.", ""]
     if result.get("across_tasks"):
         lines += ["## Across tasks", "", *across_lines(result["across_tasks"])]
+    if result.get("gains") in ("both", "all"):
+        lines += ["## Tuned against the book's gains", "", *tuned_lines(result)]
     if result.get("learned") == "transfer":
         lines += ["## Transfer between the engines", "", *transfer_lines(result)]
     elif learned_lines(result):

@@ -151,7 +151,7 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
     """The board (``leaderboard.json``): one cell per controller, task and engine, across tasks, then
     per task what :mod:`snake_mj.experiments.board_text` says (formula, ranked rows with their terms,
     ties, why not, what decided)."""
-    from snake_mj.experiments.board_text import across_lines, learned_lines, task_lines, transfer_lines
+    from snake_mj.experiments.board_text import across_lines, learned_lines, task_lines, transfer_lines, tuned_lines
 
     prov = d.get("provenance")
     _stamp(page, prov)
@@ -189,6 +189,8 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
         page.add("## Across tasks", "", *across_lines(d["across_tasks"]))
         if (src / "performance_profile.png").exists():
             page.add(f"![performance profiles]({page.copy(src / 'performance_profile.png')})", "")
+    if d.get("gains") in ("both", "all"):
+        page.add("## Tuned against the book's gains", "", *tuned_lines(d))
     if d.get("learned") == "transfer":
         page.add("## Transfer between the engines", "", *transfer_lines(d))
     elif learned_lines(d):
