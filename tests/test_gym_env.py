@@ -36,7 +36,8 @@ def test_passes_gymnasiums_env_checker(task: str, engine: str) -> None:
     assert set(env.observation_space) == set(envs.load(task, engine).observation_spec())
     assert np.all(env.action_space.high == 1.0) and np.all(env.action_space.low == -1.0)
     assert env.action_space.shape == spec.shape and env.action_space.dtype == np.float32
-    assert np.all(env.observation_space["theta_dot"].high == 1e3) and np.isinf(env.observation_space["theta"].high).all()
+    assert np.all(env.observation_space["theta_dot"].high == 1e3)
+    assert np.isinf(env.observation_space["theta"].high).all()
     # the warnings left name only the unbounded keys
     lows = [str(w.message) for w in caught if "too low" in str(w.message)]
     assert len(lows) <= 3

@@ -6,7 +6,6 @@ policy's. The tests that train need the ``rl`` extra (Stable-Baselines3, PyTorch
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +20,9 @@ try:
     import torch  # noqa: F401
 except ImportError:
     stable_baselines3 = None
-needs_rl = pytest.mark.skipif(stable_baselines3 is None, reason="the rl extra is not installed (pip install -e '.[rl]')")
+needs_rl = pytest.mark.skipif(
+    stable_baselines3 is None, reason="the rl extra is not installed (pip install -e '.[rl]')"
+)
 
 
 def _policy(n: int = 10, seed: int = 0, squash: bool = False) -> Policy:
