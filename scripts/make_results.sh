@@ -14,7 +14,9 @@
 #
 # Settings (environment): SNAKE_MJ (the command, default .venv/bin/snake-mj), RESULTS_RUNS, JOBS
 # (parallel runs, default 2), RESULTS_OUT (default docs/results), TUNE_DIRS (tuning output folders),
-# EXECUTORS=0 (skip the executor throughput measurement), BENCH_MEMORY=0 (skip the bench's --memory cases:
+# EXECUTORS=0 (skip the executor throughput measurement), RESUME=1 (keep $RESULTS_RUNS: the studies reuse
+# their finished runs (--resume), the sweep resumes, and every other step whose result file is already
+# there is not run again; a step killed before writing its result file runs again whole), BENCH_MEMORY=0 (skip the bench's --memory cases:
 # 300 s and 3000 s runs of ch2-baseline on both engines, about 12 min at the bench's measured real-time
 # factors, 6.8 on MuJoCo and 14.9 on the analytic engine; without them the bench page has no memory rows).
 set -euo pipefail
@@ -48,31 +50,39 @@ allow() {
   if [ "$rc" != 0 ] && [ "$rc" != "$ok" ]; then echo "make_results: '$*' exited $rc" >&2; exit "$rc"; fi
 }
 
+# with RESUME=1, true (and a note) when a step's result file is already there
+have() {
+  if [ "${RESUME:-0}" = "1" ] && [ -f "$1" ]; then echo "make_results: $1 is there (RESUME=1), not rerun" >&2; return 0; fi
+  return 1
+}
+
 start=$SECONDS
-rm -rf "$RUNS"
+RESUMING=()
+if [ "${RESUME:-0}" = "1" ]; then RESUMING=(--resume); else rm -rf "$RUNS"; fi
 mkdir -p "$RUNS"
 for s in ch1 ch2 ch3 ch4 ch5 ch5-wmr ch6 ch6-native kappa; do
-  allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${STUDY[@]}"
+  allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${RESUMING[@]}" \
+    "${STUDY[@]}"
 done
 # C8 on MuJoCo from channel-v2's initial heading, ten seeds at both physics steps (the plant's fidelity
 # under feedback: chapter 6)
 allow 0 "${SNAKE[@]}" sweep ch6-channel --grid perturb.initial_heading_sd_rad=0.02 --grid physics_dt_s=0.001,0.00025 \
   --engine mujoco --workers "$JOBS" --quiet --out "$RUNS/sweep-ch6-seeds" "${SEEDS[@]}"
-allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
+have "$RUNS/leaderboard/leaderboard.json" || allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
 # the shipped PPO and SAC policies on both engines, each trained on one (the transfer page), beside the
 # book's laws on both; half the default board's seeds
-allow 0 "${SNAKE[@]}" leaderboard --engine both --learned transfer --jobs "$JOBS" --out "$RUNS/transfer" \
+have "$RUNS/transfer/leaderboard.json" || allow 0 "${SNAKE[@]}" leaderboard --engine both --learned transfer --jobs "$JOBS" --out "$RUNS/transfer" \
   "${TRANSFER[@]}"
-allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
-allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
-allow 3 "${SNAKE[@]}" run ch6-channel --engine mujoco --video --quiet --out "$RUNS/main/ch6-channel-mujoco" "${MAIN[@]}"
+have "$RUNS/crosscheck/crosscheck.json" || allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
+have "$RUNS/bench/bench.json" || allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
+have "$RUNS/main/ch6-channel-mujoco/metrics.json" || allow 3 "${SNAKE[@]}" run ch6-channel --engine mujoco --video --quiet --out "$RUNS/main/ch6-channel-mujoco" "${MAIN[@]}"
 for s in ex-double-pendulum ex-wmr-circle ex-wmr-cubic; do
   for e in analytic mujoco; do
-    allow 3 "${SNAKE[@]}" run "$s" --engine "$e" --quiet --no-rrd --out "$RUNS/side/$s-$e" "${SIDE[@]}"
+    have "$RUNS/side/$s-$e/metrics.json" || allow 3 "${SNAKE[@]}" run "$s" --engine "$e" --quiet --no-rrd --out "$RUNS/side/$s-$e" "${SIDE[@]}"
   done
 done
 if [ "${EXECUTORS:-1}" = "1" ]; then
-  allow 0 "$PY" scripts/bench_executors.py --out "$RUNS/executors" "${EXEC[@]}"
+  have "$RUNS/executors/bench.json" || allow 0 "$PY" scripts/bench_executors.py --out "$RUNS/executors" "${EXEC[@]}"
 fi
 tune=()
 if [ -n "${TUNE_DIRS:-}" ]; then read -r -a tune <<< "$TUNE_DIRS"; else
@@ -84,12 +94,14 @@ if [ -n "${TRAIN_DIRS:-}" ]; then read -r -a train <<< "$TRAIN_DIRS"; tune+=("${
 fi
 # C8's speed map and the equilibria of its speed loop (chapter 6): its own page, copied in after the
 # report (which empties $OUT)
-allow 0 "$PY" scripts/channel_speed_map.py --out "$RUNS/ch6-speed-map" "${SPEED[@]}"
+have "$RUNS/ch6-speed-map/speed_map.md" || allow 0 "$PY" scripts/channel_speed_map.py --out "$RUNS/ch6-speed-map" "${SPEED[@]}"
 took=$((SECONDS - start))
 cpus=$(nproc 2>/dev/null || echo "?")
 memory="without the bench's --memory cases (BENCH_MEMORY=0)"
 [ "${BENCH[*]:-}" = "--memory" ] && memory="with the bench's --memory cases"
-SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs, $memory, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
+resumed=""
+[ "${RESUME:-0}" = "1" ] && resumed=" (RESUME=1: this pass only, over runs made earlier where their result files were there)"
+SUMMARY="scripts/make_results.sh${NOTE:+ (quick form)} took $((took / 60)) min $((took % 60)) s of wall time for the runs$resumed, $memory, with JOBS=$JOBS on $cpus CPU cores, finished $(date -u +%Y-%m-%dT%H:%M:%SZ)."
 "${SNAKE[@]}" report "$RUNS" "${tune[@]}" --out "$OUT" --main "$RUNS/main/ch6-channel-mujoco" --summary "$SUMMARY" \
   ${NOTE:+--note "$NOTE"}
 cp -r "$RUNS/ch6-speed-map" "$OUT/"

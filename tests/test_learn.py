@@ -101,15 +101,22 @@ def test_the_hyperparameters_are_the_zoos_swimmer_settings_per_task() -> None:
 
 
 @needs_rl
-def test_a_training_exports_the_librarys_action_and_resumes_from_its_checkpoint(tmp_path) -> None:
+def test_a_training_exports_the_librarys_action_and_resumes_from_its_checkpoint(tmp_path, monkeypatch) -> None:
     """Train 1024 steps of PPO, then the same command with 2048: it goes on from the checkpoint (the
     step count continues, the curve keeps its first point); the exported policy's numpy action is
-    the library's ``predict(deterministic=True)`` within 1e-6 (float32 against float64)."""
+    the library's ``predict(deterministic=True)`` within 1e-6 (float32 against float64). The
+    learning curve's evaluations (the book's laws and the policy on the evaluation seeds) run 5 s
+    here instead of 60 s: what is checked is that they happen and are kept, not their length."""
+    import functools
+
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from snake_mj.learn import TrainSettings, train
+    from snake_mj.learn import TrainSettings, evaluate, train
     from snake_mj.learn.sb3 import _make_env
+
+    for name in ("book_reference", "policy_runs"):
+        monkeypatch.setattr(evaluate, name, functools.partial(getattr(evaluate, name), duration_s=5.0))
 
     out = tmp_path / "t"
     kw = dict(envs=1, out=out, checkpoint_every=512, eval_every=1024, quiet=True)
