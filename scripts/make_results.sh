@@ -14,9 +14,9 @@
 #
 # Settings (environment): SNAKE_MJ (the command, default .venv/bin/snake-mj), RESULTS_RUNS, JOBS
 # (parallel runs, default 2), RESULTS_OUT (default docs/results), TUNE_DIRS (tuning output folders),
-# EXECUTORS=0 (skip the executor throughput measurement), RESUME=1 (keep $RESULTS_RUNS: the studies reuse
-# their finished runs (--resume), the sweep resumes, and every other step whose result file is already
-# there is not run again; a step killed before writing its result file runs again whole), BENCH_MEMORY=0 (skip the bench's --memory cases:
+# EXECUTORS=0 (skip the executor throughput measurement), RESUME=1 (keep $RESULTS_RUNS: a step whose
+# result file is already there is not run again, a study without its claims.json reuses its finished
+# runs (--resume), the sweep resumes; a step killed before writing its result file runs again whole), BENCH_MEMORY=0 (skip the bench's --memory cases:
 # 300 s and 3000 s runs of ch2-baseline on both engines, about 12 min at the bench's measured real-time
 # factors, 6.8 on MuJoCo and 14.9 on the analytic engine; without them the bench page has no memory rows).
 set -euo pipefail
@@ -61,12 +61,12 @@ RESUMING=()
 if [ "${RESUME:-0}" = "1" ]; then RESUMING=(--resume); else rm -rf "$RUNS"; fi
 mkdir -p "$RUNS"
 for s in ch1 ch2 ch3 ch4 ch5 ch5-wmr ch6 ch6-native kappa; do
-  allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd --out "$RUNS/study-$s" "${RESUMING[@]}" \
-    "${STUDY[@]}"
+  have "$RUNS/study-$s/claims.json" || allow 3 "${SNAKE[@]}" study "$s" --engine both --jobs "$JOBS" --no-rrd \
+    --out "$RUNS/study-$s" "${RESUMING[@]}" "${STUDY[@]}"
 done
 # C8 on MuJoCo from channel-v2's initial heading, ten seeds at both physics steps (the plant's fidelity
 # under feedback: chapter 6)
-allow 0 "${SNAKE[@]}" sweep ch6-channel --grid perturb.initial_heading_sd_rad=0.02 --grid physics_dt_s=0.001,0.00025 \
+have "$RUNS/sweep-ch6-seeds/sweep.json" || allow 0 "${SNAKE[@]}" sweep ch6-channel --grid perturb.initial_heading_sd_rad=0.02 --grid physics_dt_s=0.001,0.00025 \
   --engine mujoco --workers "$JOBS" --quiet --out "$RUNS/sweep-ch6-seeds" "${SEEDS[@]}"
 have "$RUNS/leaderboard/leaderboard.json" || allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
 # the shipped PPO and SAC policies on both engines, each trained on one (the transfer page), beside the

@@ -362,8 +362,7 @@ def test_the_committed_pages_are_their_committed_data_s(tmp_path: Path) -> None:
     import shutil
 
     committed = Path(__file__).resolve().parent.parent / "docs" / "results"
-    if not (committed / "report.json").is_file():
-        pytest.skip("docs/results predates the data beside its pages (regenerate with scripts/make_results.sh)")
+    assert (committed / "report.json").is_file(), "docs/results has no data beside its pages: scripts/make_results.sh"
     copy = tmp_path / "results"
     shutil.copytree(committed, copy)
     report.rebuild(copy)
