@@ -1,4 +1,5 @@
-"""Statistics over a run's samples, shared by the tasks' metrics and the run metrics.
+"""Statistics over a run's samples, shared by the tasks' metrics and the run metrics, and the mean
+of a metric over runs.
 
 Each reads only the finite samples and returns None when there are none, so that a metric reports
 ``null``, never a 0 it did not measure.
@@ -6,12 +7,22 @@ Each reads only the finite samples and returns None when there are none, so that
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 import numpy as np
 
 
 def finite_rms(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
     return float(np.sqrt(np.mean(x**2))) if x.size else None
+
+
+def mean_of_present(values: Iterable[Any]) -> float | None:
+    """Mean of the values that are not None (None when there are none): a metric over runs, some of
+    which did not report it."""
+    xs = [v for v in values if v is not None]
+    return sum(xs) / len(xs) if xs else None
 
 
 def finite_mean(x: np.ndarray) -> float | None:
@@ -97,4 +108,4 @@ def drift(t: np.ndarray, y: np.ndarray) -> float | None:
 
 
 __all__ = ["drift", "finite_maxabs", "finite_mean", "finite_rms", "first_time_below", "growth_ratio", "last_fraction",
-           "reversals_per_pass", "settle_time"]
+           "mean_of_present", "reversals_per_pass", "settle_time"]

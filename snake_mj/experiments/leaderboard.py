@@ -44,6 +44,7 @@ from snake_mj.experiments.tasks import BenchTask, load_task, task_names
 from snake_mj.parallel.executor import check_settings, make_executor
 from snake_mj.parallel.progress import Progress
 from snake_mj.scenarios.gains import LEARNED
+from snake_mj.stats import mean_of_present
 
 BOARD_VERSION = 3
 """Version of the leaderboard's format and scoring (bumped with any change to either): 3 ranks by
@@ -304,12 +305,12 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
         k = sum(bool(r.get("success")) for r in rs)
         won = [r for r in rs if r.get("success") and r.get("terms")]
         done = [r["metrics"] for r in rs if r.get("status") == "completed"]
-        metrics = {key: _mean([m.get(key) for m in done]) for key in METRIC_KEYS}
+        metrics = {key: mean_of_present([m.get(key) for m in done]) for key in METRIC_KEYS}
         counts = failure_counts(rs)
         rows.append({"controller": ctrl, "task": task, "engine": engine, "n_seeds": len(rs), "successes": k,
                      "success_rate": k / len(rs), "success_wilson": list(wilson(k, len(rs))),
                      "iqm": point, "iqm_lo": lo, "iqm_hi": hi, "score_mean": mean, "score_ci95": ci,
-                     "terms": {name: _mean([r["terms"].get(name) for r in won]) for name in
+                     "terms": {name: mean_of_present([r["terms"].get(name) for r in won]) for name in
                                dict.fromkeys(n for r in won for n in r["terms"])},
                      "metrics": metrics, "failures": sorted(counts), "failure_counts": counts, "scores": scores})
     rows.sort(key=lambda r: (r["task"], r["engine"], -r["iqm"], -r["success_rate"], r["controller"]))
@@ -320,12 +321,6 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
             a["p_above_next"] = list(probability_of_improvement(a["scores"], b["scores"],
                                                                 f"{task}/{engine}/{a['controller']}>{b['controller']}"))
     return rows
-
-
-def _mean(values: list[Any]) -> float | None:
-    """Mean of the values that are not None (None when there are none)."""
-    xs = [v for v in values if v is not None]
-    return sum(xs) / len(xs) if xs else None
 
 
 def markdown(result: dict[str, Any]) -> str:

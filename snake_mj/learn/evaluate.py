@@ -12,6 +12,7 @@ from typing import Any
 from snake_mj.experiments.leaderboard import BOOK_CONTROLLERS, BoardJob, run_job
 from snake_mj.experiments.tasks import load_task
 from snake_mj.scenarios.gains import toml_value
+from snake_mj.stats import mean_of_present
 
 
 def policy_runs(policy: Path, task: str, engine: str, seeds: tuple[int, ...], duration_s: float = 60.0,
@@ -50,13 +51,8 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {"mean_score": sum(r["score"] for r in rows) / n, "success_rate": sum(bool(r["success"]) for r in rows) / n,
             "why": sorted({r["why"] for r in rows if r.get("why")}),
             "terms": {k: sum(t[k] for t in terms) / len(terms) for k in (terms[0] if terms else {})},
-            "progress_speed_mps": _mean([r["metrics"].get("progress_speed_mps") for r in rows]),
-            "mean_torque_norm_nm": _mean([r["metrics"].get("mean_torque_norm_nm") for r in rows])}
-
-
-def _mean(xs: list[Any]) -> float | None:
-    v = [x for x in xs if x is not None]
-    return sum(v) / len(v) if v else None
+            "progress_speed_mps": mean_of_present([r["metrics"].get("progress_speed_mps") for r in rows]),
+            "mean_torque_norm_nm": mean_of_present([r["metrics"].get("mean_torque_norm_nm") for r in rows])}
 
 
 __all__ = ["book_reference", "policy_runs", "summary"]
