@@ -46,7 +46,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from snake_mj.protocol import ControlContext, ControlOutput, Measurement, Reference, Signal
+from snake_mj.protocol import CompiledLaw, ControlContext, ControlOutput, Measurement, Reference, Signal
 from snake_mj.tunable import Bound, Tunable
 
 
@@ -144,6 +144,13 @@ class Controller(ABC):
     @abstractmethod
     def step(self, meas: Measurement) -> ControlOutput:
         """Compute τ for the coming period from the measurement; advance internal states."""
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """This controller's step as the loop's compiled blocks run it (:mod:`snake_mj.blocks`), or
+        None (the default: every period runs :meth:`step` in Python). A law offers it only when
+        its :meth:`step` is the compiled path of its own class, never for a subclass that may
+        change what a period does."""
+        return None
 
 
 def bind_step(controller: Controller, owner: type, step: Any) -> None:

@@ -28,6 +28,7 @@ from controllers.laws import (
     FusedC1,
     HeadingGains,
     VelocityGains,
+    c1_compiled_law,
     c1_step,
     f2_of,
     loop_bounds,
@@ -37,7 +38,7 @@ from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
-from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement
 from snake_mj.tunable import gains
 
 
@@ -138,6 +139,14 @@ class BaselineController(Controller):
 
     def step(self, meas: Measurement) -> ControlOutput:
         return self._step(meas)
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """The three laws of :meth:`_step_compiled` for the loop's compiled blocks (C1 itself, on
+        the numba kernels; None otherwise)."""
+        if type(self) is not BaselineController or vars(self).get("step") != getattr(self, "_step_compiled", None) \
+                or not hasattr(self, "_fused"):
+            return None
+        return c1_compiled_law(self, self._fused, self._want_psi, self._manifold)
 
     def _step_compiled(self, meas: Measurement) -> ControlOutput:
         """The three laws in one compiled call (:class:`controllers.laws.FusedC1`)."""

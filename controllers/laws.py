@@ -21,7 +21,7 @@ import numpy as np
 from controllers.base import Compensator, ReferenceVector, require
 from snake_mj.analytic.constraint import ConstraintTerms, Serpenoid, body_shape_torque
 from snake_mj.analytic.operators import Operators
-from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement
 from snake_mj.tunable import Bound, sampled_data_bound
 
 
@@ -168,5 +168,32 @@ class FusedC1:
         return ControlOutput(tau, signals)
 
 
-__all__ = ["EMPTY_LOADS", "BodyShapeGains", "FusedC1", "HeadingGains", "VelocityGains", "body_shape_law", "c1_step",
-           "f2_of", "head_angle_law", "loop_bounds", "velocity_law"]
+def c1_compiled_law(controller, fused: FusedC1, want_psi: bool, manifold_f2: bool,
+                    adaptive: tuple[float, float] | None = None) -> CompiledLaw:
+    """The law of ``fused`` (C1 in mode 0, C2/C3 in mode 1) as the loop's compiled blocks run it
+    (:class:`snake_mj.protocol.CompiledLaw`, family ``"c1"``): the state is the compensator of
+    ``controller.comp`` and, in mode 1, the switching gain ``controller.gain()``; ``adaptive`` =
+    (μ, η̄) for C3's η̇ of book eq. 2.34, whose η the block advances and stores as ``controller.eta``."""
+    state = np.zeros(5)
+    mu, eta_bar = adaptive if adaptive is not None else (0.0, 0.0)
+    opts = np.array([want_psi, manifold_f2, fused.mode, adaptive is not None, mu, eta_bar, fused.dt], dtype=float)
+    sliding = fused.mode == 1
+
+    def load() -> None:
+        c = controller.comp
+        state[0], state[1], state[2], state[3] = c.lam, c.lam_dot, c.phi0, c.phi0_dot
+        state[4] = controller.gain() if sliding else 0.0
+
+    def store() -> None:
+        c = controller.comp
+        c.lam, c.lam_dot, c.phi0, c.phi0_dot = state[:4].tolist()
+        if sliding:
+            fused.set_eta(float(fused.gains[2]))  # the η of the block's last period, as set_eta left it
+        if adaptive is not None:
+            controller.eta = float(state[4])
+
+    return CompiledLaw("c1", fused.prm, opts, state, load, store)
+
+
+__all__ = ["EMPTY_LOADS", "BodyShapeGains", "FusedC1", "HeadingGains", "VelocityGains", "body_shape_law",
+           "c1_compiled_law", "c1_step", "f2_of", "head_angle_law", "loop_bounds", "velocity_law"]

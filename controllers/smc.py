@@ -37,13 +37,21 @@ from controllers.base import (
     require,
     require_signs,
 )
-from controllers.laws import EMPTY_LOADS, BodyShapeGains, FusedC1, body_shape_law, f2_of, loop_bounds
+from controllers.laws import (
+    EMPTY_LOADS,
+    BodyShapeGains,
+    FusedC1,
+    body_shape_law,
+    c1_compiled_law,
+    f2_of,
+    loop_bounds,
+)
 from snake_mj.analytic import PlanarModel, Serpenoid
 from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
-from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement, Signal
 from snake_mj.tunable import gains
 
 
@@ -188,6 +196,16 @@ class SMCController(Controller):
 
     def step(self, meas: Measurement) -> ControlOutput:
         return self._step(meas)
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """The sliding-mode law of :meth:`_step_compiled` for the loop's compiled blocks (C2 and C3
+        themselves, on the numba kernels; None otherwise, a subclass included)."""
+        adaptive = type(self) is ASMCController
+        if not (adaptive or type(self) is SMCController) or not hasattr(self, "_fused") \
+                or vars(self).get("step") != self._step_compiled:
+            return None
+        p = self.params
+        return c1_compiled_law(self, self._fused, True, self._manifold, (p.mu, p.eta_bar) if adaptive else None)
 
     def _step_compiled(self, meas: Measurement) -> ControlOutput:
         """The same laws in one compiled call (:class:`controllers.laws.FusedC1`, its sliding-mode form)."""

@@ -11,6 +11,10 @@ reference. The controller returns a :class:`ControlOutput`: the command τ for t
 What a controller is told once, at construction, is the :class:`ControlContext`: the nominal
 robot, the gait, the control period and the kernels (never the plant's truth).
 
+A controller whose step is a compiled law may also describe it as a :class:`CompiledLaw`, so that
+the loop can run the control periods between two logged samples in one compiled call
+(:mod:`snake_mj.blocks`); the periods it runs there are the same operations on the same values.
+
 A :class:`Signal` declares one logged series (name, unit, label, how it is plotted and
 summarized); tasks, controllers and the loop each declare theirs, and the metrics, figures and
 the rerun writer iterate over these declarations. A signal a controller returns that it did not
@@ -80,6 +84,31 @@ class ControlOutput:
 
 
 @dataclass(frozen=True)
+class CompiledLaw:
+    """A controller's step as the compiled blocks of the loop run it (:mod:`snake_mj.blocks`): the
+    family names the compiled law (a registry key there), ``prm`` and ``opts`` its constants,
+    ``state`` its internal state as float64 values. ``load`` copies the controller's state into
+    ``state`` before a block, ``store`` copies it back after one, so that the next period the loop
+    runs in Python continues from it.
+
+    Attributes:
+        family: the compiled law's registry key (e.g. ``"c1"``: C1, C2, C3).
+        prm: the law's constant array (the compiled kernel's own argument).
+        opts: the law's switches and scalar constants (float64).
+        state: the law's state, read and written by a block.
+        load: controller → ``state``.
+        store: ``state`` → controller.
+    """
+
+    family: str
+    prm: np.ndarray
+    opts: np.ndarray
+    state: np.ndarray
+    load: Any
+    store: Any
+
+
+@dataclass(frozen=True)
 class Signal:
     """A logged signal: name (the time-series key), unit, label, and how it is summarized.
 
@@ -133,4 +162,4 @@ class ControlContext:
     model: Any = None
 
 
-__all__ = ["ControlContext", "ControlOutput", "Measurement", "Reference", "Signal"]
+__all__ = ["CompiledLaw", "ControlContext", "ControlOutput", "Measurement", "Reference", "Signal"]

@@ -11,6 +11,11 @@ time series, rerun, figures, video). Per control period k
 3. the plant saturates τ at the actuator limit and holds it for Te (a whole number of physics
    steps); it checks the state for NaN and explosions every step.
 
+The periods between two logged samples run in one compiled call (:mod:`snake_mj.blocks`) when
+the plant and the controller both offer a compiled form and the task needs nothing of them; they
+are the same operations on the same values (the series are the same bit for bit), so the steps
+above describe those periods too.
+
 Samples are logged every ``log_dt_s``; the plant's per-contact health (normal-force ratio,
 contact loss, lift, new warnings) is read at the same stride, so that the per-step Python work is
 O(1) calls. A run ends ``completed``, ``diverged`` (the state blew up:
@@ -28,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from snake_mj import series
+from snake_mj import blocks, series
 from snake_mj._loop_kernels import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
@@ -228,6 +233,14 @@ class Recorder:
         return self._done
 
 
+def controller_us_per_step(totals: Mapping[str, Any], steps: int) -> float:
+    """The controller's own time per period (µs), over the periods the loop ran and timed in
+    Python (the first excluded: it loads compiled code; the compiled blocks run the law inside one
+    call with the plant and time neither apart)."""
+    timed = totals.get("controller_steps")
+    return 1e6 * float(totals.get("controller_s", 0.0)) / max(int(timed) if timed is not None else steps - 1, 1)
+
+
 def declared_signals(task: Task, controller: Controller, plant: Plant | None = None
                      ) -> tuple[dict[str, Signal], dict[str, str]]:
     """All signal declarations of a run, and the controller's name → logged name map (a name
@@ -292,6 +305,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     n, n_in = plant.n, plant.n_inputs
     rate_map = plant.power_map
     signals, rename = declared_signals(task, controller, plant)
+    block = blocks.block_for(plant, controller, perturbation) if stride > 1 else None
     plant.reset(task.initial_state())
     controller.reset()
     if perturbation is not None:
@@ -300,16 +314,17 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                                               f"{config.duration_s:g} s)")
     tot = dict(energy=0.0, tau_sq=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
                ratio_max=-math.inf, contact_loss_samples=0, contact_samples=0, warnings=0, max_lift=-math.inf,
-               health_samples=0, controller_s=0.0, ground_health=isinstance(plant, GroundFrictionPlant))
+               health_samples=0, controller_s=0.0, controller_steps=0, block_steps=0,
+               ground_health=isinstance(plant, GroundFrictionPlant))
     clock = time.perf_counter
     # the per-step totals in locals (written into tot after the loop; a dict update is 4× slower)
-    energy, tau_sq, sat_steps, sat_joint, max_norm, controller_s = 0.0, 0.0, 0, 0, 0.0, 0.0
+    energy, tau_sq, sat_steps, sat_joint, max_norm, controller_s, timed = 0.0, 0.0, 0, 0, 0.0, 0.0, 0
     status, reason = "completed", ""
     t0 = time.perf_counter()
     k = 0
     tau_applied = np.zeros(n_in)
     try:
-        for k in range(steps + 1):
+        while k <= steps:
             t = k * dt
             plant_row = task.before_step(plant, t)
             s = plant.observe()
@@ -326,6 +341,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     out, tau_cmd = _controller_step(controller, meas, n_in, rename, logged)
                     if k:  # the controller's own compute time (the first step loads compiled code)
                         controller_s += clock() - c0
+                        timed += 1
                 except ControllerFailed:
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise
@@ -366,12 +382,30 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     raise SimulationDiverged(plant.time, "plant state", "NaN")
                 if progress is not None and k % 1000 < stride:
                     progress(k)
+            k += 1
+            if block is not None and k % stride and k < steps:  # the periods up to the next logged one
+                count, friction = task.block_inputs(plant, k, min(steps, (k // stride + 1) * stride) - k, dt)
+                if count:
+                    b = block.totals
+                    b[0], b[1], b[2], b[3], b[4] = energy, tau_sq, sat_steps, sat_joint, max_norm
+                    k0 = k
+                    try:
+                        block.run(count, plant.time, ref, friction)
+                    finally:  # a divergence keeps the totals of the periods before it
+                        energy, tau_sq, max_norm = float(b[0]), float(b[1]), float(b[4])
+                        sat_steps, sat_joint = int(b[2]), int(b[3])
+                        k += block.periods - tot["block_steps"]
+                        tot["block_steps"] = block.periods
+                        if friction is not None and k > k0:  # the task and the plant as after its last period
+                            task.before_step(plant, (k - 1) * dt)
+                    if k > k0:
+                        tau_applied = block.applied.copy()
     except SimulationDiverged as e:
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
     tot.update(energy=energy, tau_sq=tau_sq, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
-               controller_s=controller_s)
+               controller_s=controller_s, controller_steps=timed)
     tot["warnings"] += plant.health().warnings  # the steps after the last health() call
     wall = time.perf_counter() - t0
     ts = rec.arrays()
@@ -391,5 +425,5 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     )
 
 
-__all__ = ["Assembly", "ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS", "declared_signals",
-           "run_loop"]
+__all__ = ["Assembly", "ControllerFailed", "Recorder", "RunConfig", "RunResult", "STATE_SIGNALS",
+           "controller_us_per_step", "declared_signals", "run_loop"]

@@ -47,6 +47,17 @@ class Task(ABC):
         """Change the plant before the step at t (friction, disturbances); return logged values."""
         return {}
 
+    def block_inputs(self, plant: Any, k0: int, count: int, dt: float) -> tuple[int, np.ndarray | None]:
+        """How many of the control periods k0, …, k0 + count − 1 (t = k dt) the loop may run in a
+        compiled block (:mod:`snake_mj.blocks`) without calling :meth:`before_step` and
+        :meth:`reference`, and the ground friction (c_t, c_n) of each of them (N s/m; None: the
+        task changes nothing in them). A block requires :meth:`reference` to return the object
+        it returned last, and :meth:`before_step` to do nothing but set that friction; the loop
+        calls :meth:`before_step` at the block's last period afterwards, so the task and the
+        plant hold what they would hold after the Python loop. The default is (0, None): every
+        period asks the task."""
+        return 0, None
+
     @abstractmethod
     def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
         """The task's error signals at a state (declared in :attr:`signals`)."""

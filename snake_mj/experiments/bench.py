@@ -191,6 +191,7 @@ def run_case(case: Case) -> dict[str, Any]:
 def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     """The case's timed loops (the closed loop, then its floor replay or its numpy reference run),
     their numbers into ``row``."""
+    from snake_mj import runner
     from snake_mj.scenarios import load
 
     base = list(case.overrides)
@@ -208,7 +209,8 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
-               controller_us_per_step=1e6 * float(res.totals.get("controller_s", 0.0)) / max(res.steps - 1, 1),
+               controller_us_per_step=runner.controller_us_per_step(res.totals, res.steps),
+               block_fraction=float(res.totals.get("block_steps", 0)) / max(res.steps, 1),
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
                ratio_to_numpy=None)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from snake_mj.outputs.provenance import METRICS_SCHEMA_VERSION, provenance
-from snake_mj.runner import RunResult
+from snake_mj.runner import RunResult, controller_us_per_step
 from snake_mj.series import row_norm, rows_finite
 
 # one definition of the finite-sample statistics
@@ -178,7 +178,7 @@ def compute(res: RunResult) -> dict[str, Any]:
         "wall_time_s": res.wall_time_s,
         "real_time_factor": float(t[-1]) / res.wall_time_s if res.wall_time_s > 0 and t.size else None,
         "control_steps": res.steps,
-        "controller_us_per_step": 1e6 * float(tot.get("controller_s", 0.0)) / max(res.steps - 1, 1),
+        "controller_us_per_step": controller_us_per_step(tot, res.steps),
         "mujoco_warnings": int(tot["warnings"]) if res.engine == "mujoco" else None,
         "nan_detected": bool(res.status == "diverged" and "NaN" in res.reason),
         "signals": {name: s.as_dict() for name, s in res.signals.items() if name in ts},

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,6 +55,29 @@ class Health:
     warnings: int = 0
     nan: bool = False
     extra: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CompiledPlant:
+    """A plant's period as the loop's compiled blocks run it (:mod:`snake_mj.blocks`).
+
+    Attributes:
+        family: the compiled period's registry key (e.g. ``"mujoco-chain"``).
+        args: () → the block kernel's plant arguments now, in its order (they may change
+            between blocks: the analytic plant's friction coefficients and substep count).
+        state: () → a writable copy of the observed flat book state.
+        store: (time, x) → the plant's time and observed state after a block.
+        diverged: (nan, x) → raise as the plant's own step raises at the state ``x`` after a
+            period that failed the divergence check (``nan``: a non-finite engine state).
+        friction: whether the block can write the task's ground friction into the plant.
+    """
+
+    family: str
+    args: Callable[[], tuple]
+    state: Callable[[], np.ndarray]
+    store: Callable[[float, np.ndarray], None]
+    diverged: Callable[[bool, np.ndarray], None]
+    friction: bool = False
 
 
 class Plant(ABC):
@@ -108,6 +132,12 @@ class Plant(ABC):
         """Health of the last step (see :class:`Health`)."""
         return Health()
 
+    def compiled_plant(self) -> CompiledPlant | None:
+        """This plant's period as the loop's compiled blocks run it, or None (the default: every
+        period runs :meth:`step` in Python). A plant offers it only when :meth:`step` is its own
+        class's compiled path, unchanged on the instance (the bench's recording wraps it)."""
+        return None
+
     def physics_dt(self) -> float:
         """The internal integration step (s)."""
         return self.control_dt
@@ -153,4 +183,4 @@ class GroundFrictionPlant(ABC):
         """
 
 
-__all__ = ["MAX_RATE", "MAX_SPEED", "GroundFrictionPlant", "Health", "Plant"]
+__all__ = ["CompiledPlant", "MAX_RATE", "MAX_SPEED", "GroundFrictionPlant", "Health", "Plant"]

@@ -25,6 +25,11 @@ floating-point operations in the same order as the direct formulation (checked b
 
 from __future__ import annotations
 
+import ctypes
+import functools
+import glob
+import os
+
 import mujoco
 import numpy as np
 
@@ -40,6 +45,27 @@ def whole_multiple(control_dt: float, physics_dt: float) -> int:
     if k < 1 or abs(k * physics_dt - control_dt) > 1e-9 * control_dt:
         raise ControlPeriodError(control_dt, physics_dt)
     return int(k)
+
+
+@functools.cache
+def mj_step_function() -> ctypes._CFuncPtr | None:
+    """MuJoCo's ``mj_step(const mjModel*, mjData*)`` as a C function that compiled code calls with
+    the addresses ``model._address``, ``data._address`` (the library the bindings loaded, opened
+    again by its path: the same copy, so the same ``mj_step``); None when the wheel's library is
+    not found, and the plants then step through the bindings."""
+    folder = os.path.dirname(mujoco.__file__)
+    names = sorted(name for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
+                   for name in glob.glob(os.path.join(folder, pattern)))
+    if not names:
+        return None
+    try:
+        lib = ctypes.CDLL(names[0])
+    except OSError:
+        return None
+    fn = lib.mj_step
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn
 
 
 def index_or_slice(idx: np.ndarray) -> np.ndarray | slice:
@@ -164,4 +190,4 @@ class MujocoPlant(Plant):
         return Health(warnings=self._new_warnings(), nan=self._nan())
 
 
-__all__ = ["MujocoPlant", "index_or_slice", "whole_multiple"]
+__all__ = ["MujocoPlant", "index_or_slice", "mj_step_function", "whole_multiple"]

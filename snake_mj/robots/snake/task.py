@@ -75,6 +75,10 @@ class SnakeTask(Task):
     def reference(self, t: float) -> Reference:
         return self._ref
 
+    def block_inputs(self, plant: Any, k0: int, count: int, dt: float) -> tuple[int, np.ndarray | None]:
+        """Every period, when the task does nothing before a step (the reference is constant)."""
+        return (count if type(self).before_step is Task.before_step else 0), None
+
     def errors(self, state: BookState, ref: Reference) -> dict[str, float]:
         # Python floats: the same IEEE arithmetic as on numpy scalars, without their per-operation cost
         thn = float(state.theta[-1])
@@ -167,6 +171,17 @@ class PlanarSnakeTask(SnakeTask):
                else {"ct": ct, "cn": cn})
         self._last = (c, plant, row)
         return row
+
+    def block_inputs(self, plant: Any, k0: int, count: int, dt: float) -> tuple[int, np.ndarray | None]:
+        """Every period from k0 (on the plant the task last set; t = 0 always runs in Python), with
+        the friction of each: none when the schedule is constant, else c(t) at each t = k dt,
+        evaluated in time order as :meth:`before_step` evaluates it."""
+        if plant is not self._last[1] or k0 <= 0:
+            return 0, None
+        if self.friction.kind == "constant":
+            return count, None
+        f = self.friction
+        return count, np.array([f((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
 
 
 class ChannelSnakeTask(SnakeTask):

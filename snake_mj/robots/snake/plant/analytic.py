@@ -20,7 +20,7 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.backend import DEFAULT_KERNELS, KERNELS, choose
 from snake_mj.errors import ParameterError
 from snake_mj.integrate import SUBSTEPS_MAX, rk4_hold, stable_substeps
-from snake_mj.plant.base import MAX_RATE, MAX_SPEED, GroundFrictionPlant, Health, Plant
+from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant, GroundFrictionPlant, Health, Plant
 from snake_mj.robots.snake.plant._kernels import advance_checked
 from snake_mj.state import BookState, state_length
 
@@ -153,6 +153,39 @@ class AnalyticPlant(Plant):
         self._x = x
         return tau
 
+    def compiled_plant(self) -> CompiledPlant | None:
+        """The period of :meth:`_period_compiled` for the loop's compiled blocks (family
+        ``"analytic-chain"``; the friction coefficients and the substep count read at each block),
+        when :meth:`step` is this class's own (the channel re-picks its substeps every period
+        in Python, so it has none) and the instance's is unchanged."""
+        if (type(self).step is not AnalyticPlant.step or "step" in vars(self)
+                or self._period != self._period_compiled or self.power_map is not None):
+            return None
+
+        fr = self._block_friction
+
+        def args() -> tuple:
+            prm, c1, c2 = self._kernel_inputs()
+            return (*(fr() or (False, 0.0, -math.inf, math.inf)), prm, c1, c2, self._substeps, self.torque_limit,
+                    MAX_RATE, MAX_SPEED, self.control_dt)
+
+        def store(time: float, x: np.ndarray) -> None:
+            self.time = time
+            x.setflags(write=False)
+            self._x = x
+
+        def diverged(nan: bool, x: np.ndarray) -> None:
+            self._check(x)  # the state stays the one before the period, as when step() raises
+
+        return CompiledPlant("analytic-chain", args, lambda: np.array(self._x), store, diverged,
+                             friction=fr() is not None)
+
+    def _block_friction(self) -> tuple[bool, float, float, float] | None:
+        """(Coulomb law, κ, and the interval of the larger coefficient that keeps the substep
+        count) when a compiled block can set the ground friction as ``set_ground_friction``
+        does; None: this plant has no ground friction."""
+        return None
+
     def observe(self) -> BookState:
         x = self._x  # replaced, never written, by step()
         a, b, c, d = self._slices
@@ -235,6 +268,10 @@ class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
                                              f"friction (c_t, c_n) = ({ct:g}, {cn:g}) N s/m of friction.ct, "
                                              "friction.cn or friction.schedule") from None
                     self._same_substeps = self._substeps_interval(c, self._substeps)
+
+    def _block_friction(self) -> tuple[bool, float, float, float] | None:
+        lo, hi = self._same_substeps if self._substeps_opt == "auto" else (-math.inf, math.inf)
+        return self.coulomb, self.kappa, lo, hi
 
     def _substeps_interval(self, c: float, k: int) -> tuple[float, float]:
         """An interval [lo, hi] ∋ c of c_max on which the automatic substep count is k (as at c).

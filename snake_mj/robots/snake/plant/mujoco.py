@@ -32,8 +32,8 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.backend import DEFAULT_KERNELS, choose
 from snake_mj.errors import SimulationDiverged
 from snake_mj.params import RobotParams
-from snake_mj.plant.base import MAX_RATE, MAX_SPEED
-from snake_mj.plant.mujoco import MujocoPlant
+from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant
+from snake_mj.plant.mujoco import MujocoPlant, mj_step_function
 from snake_mj.robots.snake.plant._kernels import (
     chain_read,
     chain_read_checked,
@@ -195,7 +195,6 @@ class SnakeMujocoPlant(MujocoPlant):
         clip_write(tau, self.torque_limit, self._ctrl_buf, self.act, applied)  # = saturate, then ctrl[act] = τ
         tau = applied
         self._before_step()
-        d = self.data
         self._advance_physics()
         self.time += self.control_dt
         pose = self.pose
@@ -203,12 +202,60 @@ class SnakeMujocoPlant(MujocoPlant):
         code, _ = chain_read_checked(self._qpos, self._qvel, pose._read_adr, pose._lNt, MAX_RATE, MAX_SPEED, x)
         x.setflags(write=False)  # handed out as views
         self._x_obs = x
-        if code:  # raise exactly as _full_check does
-            if code < 0:
-                bad = "qpos" if not np.all(np.isfinite(d.qpos)) else "qvel"
-                raise SimulationDiverged(self.time, f"MuJoCo {bad}", "NaN/Inf")
-            self._check(x)
+        if code:
+            self._diverged(code < 0, x)
         return tau
+
+    def _diverged(self, nan: bool, x: np.ndarray) -> None:
+        """Raise as :meth:`_full_check` does at the state read after a period (``nan``: a qpos or
+        qvel entry is not finite; otherwise the book state ``x`` fails :meth:`_check`)."""
+        if nan:
+            d = self.data
+            bad = "qpos" if not np.all(np.isfinite(d.qpos)) else "qvel"
+            raise SimulationDiverged(self.time, f"MuJoCo {bad}", "NaN/Inf")
+        self._check(x)
+
+    def compiled_plant(self) -> CompiledPlant | None:
+        """The period of :meth:`_step_compiled` for the loop's compiled blocks (family
+        ``"mujoco-chain"``, ``mj_step`` through :func:`mj_step_function`), when the robot's plant
+        adds nothing to a period (no per-step hooks, controls equal to the torques: the planar
+        snake; the channel's walls change the model every physics step) and the instance's
+        ``step`` is its own."""
+        base, own = MujocoPlant, SnakeMujocoPlant
+        cls = type(self)
+        hooks_plain = all(getattr(cls, h) is getattr(base, h) for h in
+                          ("_before_step", "_before_physics_step", "_after_step", "_controls", "_advance_physics"))
+        patched = {"step", "_before_physics_step", "_before_step", "_advance_physics"} & vars(self).keys()
+        fn = mj_step_function()
+        if (not hooks_plain or patched or cls.step is not own.step or self._step != self._step_compiled
+                or fn is None or self.power_map is not None):
+            return None
+        pose = self.pose
+        fr = self._block_friction()
+        args = ((*fr, fn) if fr is not None else (np.zeros((0, 2)), 0, 0, 0.0, fn)) + (
+            self.model._address, self.data._address, self.n_sub, self._ctrl_buf, self.act, self._qpos, self._qvel,
+            pose._read_adr, pose._lNt, float(self.torque_limit), MAX_RATE, MAX_SPEED, self.control_dt)
+
+        def state() -> np.ndarray:
+            if self._x_obs is None:
+                self._observe_compiled()
+            return np.array(self._x_obs)
+
+        def store(time: float, x: np.ndarray) -> None:
+            self.time = time
+            x.setflags(write=False)
+            self._x_obs = x
+
+        def diverged(nan: bool, x: np.ndarray) -> None:
+            store(self.time, x)  # observe() reads the state the check failed at, as after step()
+            self._diverged(nan, x)
+
+        return CompiledPlant("mujoco-chain", lambda: args, state, store, diverged, friction=fr is not None)
+
+    def _block_friction(self) -> tuple[np.ndarray, int, int, float] | None:
+        """(``model.pair_friction``, first and end row of the ground pairs, κ) when a compiled block
+        can write the ground friction as ``set_ground_friction`` does; None: it cannot (none here)."""
+        return None
 
     def _state_bounded(self) -> bool:
         """Both divergence bounds under half their limit and Σ|qpos| finite (so are θ and p): then

@@ -118,6 +118,14 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
                 cols[1].fill(mu[1])
             self._last_fric = mu
 
+    def _block_friction(self) -> tuple[np.ndarray, int, int, float] | None:
+        """The pair block and κ when the ground pairs are one block of rows (they are in the built
+        models: :meth:`set_ground_friction` then fills its two columns)."""
+        rows = self._pair_rows
+        if self._mu_cols is None or not isinstance(rows, slice):
+            return None
+        return self._pair_friction, int(rows.start), int(rows.stop), self.kappa
+
     @property
     def ground_mu(self) -> tuple[float, float]:
         """The current ground pair friction (μ_t, μ_n)."""

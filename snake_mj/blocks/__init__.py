@@ -1,0 +1,106 @@
+"""The compiled blocks of the control loop: the control periods between two logged samples run
+in one compiled call, plant and law together, when both offer a compiled form.
+
+:func:`snake_mj.runner.run_loop` crosses from Python into compiled code about fifteen times a
+control period (measurement, task, controller, plant, totals); at n = 10 those crossings cost
+as much as the law's arithmetic and a third of MuJoCo's step. A logged period (every
+``log_dt_s``) still runs in Python, with everything it records; the periods between two of them
+run here when
+
+- the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, no
+  per-step hooks: the planar snake on MuJoCo and on the analytic engine),
+- the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
+  numba kernels, not a subclass: C1, C2, C3),
+- a kernel is registered for the pair (:data:`KERNELS`),
+- the run has no perturbation (noise and delay draw from numpy's generator in Python), and
+- the task needs nothing of those periods but their ground friction
+  (:meth:`snake_mj.task.Task.block_inputs`: a constant reference; the friction schedule evaluated
+  in Python and written by the block, when the plant can take it).
+
+Otherwise every period runs in Python, as before. The blocks run the kernels the Python path
+runs, with the same arguments in the same order: every series is the same bit for bit
+(``tests/test_blocks.py``; ``scripts/identity_check.py`` compares whole runs). A new plant or law
+family is a kernel in :mod:`snake_mj.blocks._kernels` and an entry in :data:`KERNELS`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controllers.base import ReferenceVector
+from snake_mj.blocks import _kernels
+from snake_mj.errors import SimulationDiverged
+from snake_mj.plant.base import CompiledPlant
+from snake_mj.protocol import CompiledLaw, Reference
+
+KERNELS: dict[tuple[str, str], Any] = {
+    ("mujoco-chain", "c1"): _kernels.mujoco_chain_c1,
+    ("analytic-chain", "c1"): _kernels.analytic_chain_c1,
+}
+"""(plant family, law family) → the block kernel that runs both."""
+
+
+class Block:
+    """The compiled periods of one run (made by :func:`block_for`).
+
+    Attributes:
+        totals: the loop's running totals [energy, ∫‖τ‖², saturated periods, saturated joint
+            samples, max ‖τ‖], written by the loop before :meth:`run` and read after it.
+        applied: the torque applied in the block's last period.
+        periods: periods run in blocks so far.
+    """
+
+    def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int) -> None:
+        self.plant, self.law, self.kernel = plant, law, kernel
+        self.totals = np.zeros(5)
+        self.applied = np.zeros(n_inputs)
+        self._tau, self._h = np.zeros(n_inputs), np.zeros(n_inputs)
+        self._ref = ReferenceVector()
+        self._loads = np.empty(0)
+        self.periods = 0
+
+    def run(self, count: int, time: float, reference: Reference, friction: np.ndarray | None = None) -> int:
+        """Run up to ``count`` periods from the plant's current state at plant time ``time``, with
+        the task's ground friction (c_t, c_n) of each period (None: unchanged); return the
+        periods completed (fewer when the next one needs the Python loop). A period whose state
+        diverges raises :class:`snake_mj.errors.SimulationDiverged` as the plant's step raises,
+        after the periods before it are stored; a friction the plant cannot take runs nothing."""
+        plant, law = self.plant, self.law
+        if friction is not None and not plant.friction:
+            return 0
+        x = plant.state()
+        x_fail = np.empty_like(x)
+        law.load()
+        ref = self._ref.fill(reference)
+        done, code, time = self.kernel(count, _NO_FRICTION if friction is None else friction, *plant.args(), time, x,
+                                       law.prm, law.opts, law.state, ref, self._loads, self._tau, self._h,
+                                       self.applied, self.totals, x_fail)
+        law.store()
+        self.periods += done
+        plant.store(time, x)
+        if code >= _kernels.DIVERGED:
+            plant.diverged(code == _kernels.DIVERGED_NAN, x_fail)
+            raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
+        return done
+
+
+_NO_FRICTION = np.zeros((0, 2))
+
+
+def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
+    """The compiled block of a run, or None when one of the conditions of the module docstring
+    does not hold."""
+    if perturbation is not None:
+        return None
+    compiled_plant, law = plant.compiled_plant(), controller.compiled_law()
+    if compiled_plant is None or law is None:
+        return None
+    kernel = KERNELS.get((compiled_plant.family, law.family))
+    if kernel is None:
+        return None
+    return Block(compiled_plant, law, kernel, plant.n_inputs)
+
+
+__all__ = ["KERNELS", "Block", "block_for"]

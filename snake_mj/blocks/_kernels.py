@@ -1,0 +1,144 @@
+"""The compiled blocks of the control loop (private; :mod:`snake_mj.blocks` is their API): the
+control periods between two logged samples, plant and law together, in one compiled call.
+
+A block runs, period after period, exactly what the Python loop of :func:`snake_mj.runner.run_loop`
+runs with the compiled kernels: the law's kernel on the observed state (with its own state
+advanced as its Python wrapper advances it), the non-finite torque check, the plant's period (the
+saturation, the actuator write, the physics steps, the state read and the divergence check) and
+the loop's totals. The kernels it calls are the ones the Python path calls, with the same
+arguments in the same order, so the series are the same bit for bit (``tests/test_blocks.py``).
+
+Each period first takes the task's ground friction of that period when the task changes it
+(``fric``, (c_t, c_n) per period; empty: unchanged), as the plant's ``set_ground_friction`` would.
+
+A block stops before a period whose torque is not finite, or whose friction would make the
+analytic plant pick another substep count, without committing anything of it (the Python loop
+then runs that period: it fails the run, or re-picks, as it always does), and after a period
+whose state fails the divergence check, with the plant's time advanced, ``x`` the state before
+that period and ``x_fail`` the state after it (the plant's Python side then raises as its own step
+does). It returns (periods completed, stop code, the plant's time).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from controllers._c1_kernel import GAINS, c1_kernel
+from snake_mj._loop_kernels import step_totals
+from snake_mj.analytic._layout import p_dot_index, theta_dot_index
+from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write
+
+COMPLETED, TO_PYTHON, DIVERGED, DIVERGED_NAN = 0, 1, 2, 3
+"""A block's stop codes (TO_PYTHON: the next period runs in the Python loop; DIVERGED_NAN: a MuJoCo
+qpos or qvel entry is not finite)."""
+ETA = GAINS.start + 2
+"""Where the sliding-mode switching gain η sits in the c1 law's ``prm`` (:meth:`FusedC1.set_eta`)."""
+# the c1 law's opts: [want_psi, manifold f2, mode, adaptive η, μ, η̄, Te]
+O_PSI, O_MANIFOLD, O_MODE, O_ADAPT, O_MU, O_ETA_BAR, O_DT = range(7)
+# the c1 law's state: [λ, λ̇, φ0, φ̇0, η]
+S_ETA = 4
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _c1_law(x, prm, opts, st, ref, loads, tau, h) -> bool:
+    """One period of the c1 law family (C1, C2, C3: :class:`controllers.laws.FusedC1` and, for
+    C3, :meth:`controllers.smc.ASMCController.after_step`) at the flat state ``x``: τ into ``tau``;
+    False, with ``st`` untouched, when τ is not finite."""
+    n = h.shape[0] + 1
+    td, pd = theta_dot_index(n), p_dot_index(n)
+    mode = int(opts[O_MODE])
+    if mode == 1:
+        prm[ETA] = st[S_ETA]  # FusedC1.set_eta(gain())
+    u_lam, u_phi0, psi3, s1, s2, lam, lam_dot, phi0, phi0_dot = c1_kernel(
+        x[0:n], x[td:td + n], x[pd:pd + 2], prm, st[0], st[1], st[2], st[3], ref, loads, opts[O_PSI] != 0.0,
+        opts[O_MANIFOLD] != 0.0, mode, tau, h)
+    for i in range(tau.shape[0]):
+        if not math.isfinite(tau[i]):
+            return False
+    st[0], st[1], st[2], st[3] = lam, lam_dot, phi0, phi0_dot
+    if opts[O_ADAPT] != 0.0:  # η += η̇ Te, η̇ of book eq. 2.34 (controllers.smc.asmc_rate)
+        eta, mu, dt = st[S_ETA], opts[O_MU], opts[O_DT]
+        norm = math.sqrt(s1 * s1 + s2 * s2)
+        if eta > mu:
+            v = norm - 4.0 * eta * dt
+            sign = 1.0 if v > 0 else (-1.0 if v < 0 else (0.0 if v == 0 else math.nan))
+            rate = opts[O_ETA_BAR] * norm * sign
+        else:
+            rate = mu
+        st[S_ETA] = eta + rate * dt
+    return True
+
+
+@numba.njit(cache=True)
+def _totals(applied, tau, x, limit, dt, totals) -> None:
+    """The loop's per-period totals (energy, ∫‖τ‖², saturated periods and joint samples, max ‖τ‖),
+    with θ̇ of the period's start, as :func:`snake_mj.runner.run_loop` adds them."""
+    n = applied.shape[0] + 1
+    td = theta_dot_index(n)
+    power, sat_any, sat_count, norm = step_totals(applied, tau, x[td:td + n], limit)
+    totals[0] += power * dt
+    totals[1] += norm * norm * dt
+    totals[2] += sat_any
+    totals[3] += sat_count
+    if norm > totals[4]:
+        totals[4] = norm
+
+
+@numba.njit(cache=True, error_model="numpy")
+def mujoco_chain_c1(count, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel, read_adr,
+                    lNt, limit, max_rate, max_speed, dt, time, x, prm, opts, st, ref, loads, tau, h, applied, totals,
+                    x_fail):
+    """``count`` periods of a c1 law on a MuJoCo snake without per-step hooks (the planar snake:
+    :meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through its C function); the friction
+    μ = κ c of the ground pairs ``r0:r1`` of ``pf`` (``model.pair_friction``) as
+    :meth:`MujocoPlanarPlant.set_ground_friction` writes it."""
+    xn = np.empty_like(x)
+    for j in range(count):
+        if not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+            return j, TO_PYTHON, time
+        if fric.shape[0]:
+            mu_t, mu_n = kappa * fric[j, 0], kappa * fric[j, 1]
+            for r in range(r0, r1):
+                pf[r, 0] = mu_t
+                pf[r, 1] = mu_n
+        clip_write(tau, limit, ctrl, act, applied)
+        for _ in range(n_sub):
+            mj_step(m_addr, d_addr)
+        time += dt
+        code, _ = chain_read_checked(qpos, qvel, read_adr, lNt, max_rate, max_speed, xn)
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED + (code < 0), time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def analytic_chain_c1(count, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate, max_speed,
+                      dt, time, x, prm, opts, st, ref, loads, tau, h, applied, totals, x_fail):
+    """``count`` periods of a c1 law on the analytic snake (:meth:`AnalyticPlant._period_compiled`);
+    the friction coefficients (c1, c2) = κ c (Coulomb) or c (viscous) as
+    :meth:`AnalyticPlanarPlant.set_ground_friction` sets them, while their larger one stays in
+    [lo, hi], where the substep count is the current one."""
+    xn = np.empty_like(x)
+    for j in range(count):
+        if fric.shape[0]:
+            a, b = (kappa * fric[j, 0], kappa * fric[j, 1]) if coulomb else (fric[j, 0], fric[j, 1])
+            c_max = b if b > a else a  # Python's max((a, b))
+            if not (lo <= c_max and c_max <= hi):
+                return j, TO_PYTHON, time
+            c1, c2 = a, b
+        if not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+            return j, TO_PYTHON, time
+        code, _ = advance_checked(x, tau, limit, plant_prm, c1, c2, dt, substeps, max_rate, max_speed, xn, applied)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED, time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time

@@ -1,0 +1,122 @@
+"""The loop's compiled blocks (:mod:`snake_mj.blocks`) run the same periods as the Python loop.
+
+Every run here is made twice, with the blocks and with :func:`snake_mj.blocks.block_for`
+returning None (every period in Python), and the two must agree bit for bit: every logged
+series, the totals (energy, ∫‖τ‖², saturation counts, max ‖τ‖), the status, the reason and the
+periods run. The cases cover each law the blocks run (C1; C2 and C3, the sliding-mode laws with
+C3's adaptive η of book eq. 2.34) on both engines and each friction schedule (the book's ch2
+polynomial, which changes every period, Table 4.1's random draws, a constant one; the analytic
+Coulomb law, whose substep count follows the friction), a divergence inside a block and a
+controller failure inside one. Durations are a few seconds: a block spans the 9 periods between
+two logged samples, so a 2 s run already holds about 180 of them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+
+from snake_mj import blocks, build, runner
+from snake_mj.scenarios import load
+
+
+def _digest(ts) -> str:
+    h = hashlib.sha256()
+    for k in sorted(ts):
+        h.update(k.encode())
+        h.update(np.ascontiguousarray(ts[k]).tobytes())
+    return h.hexdigest()
+
+
+def _run(name: str, engine: str, sets: list[str], duration: float, compiled: bool, monkeypatch,
+         prepare=None) -> runner.RunResult:
+    a = build.assemble(load(name, sets), engine, duration_s=duration)
+    if prepare is not None:
+        prepare(a)
+    with monkeypatch.context() as m:
+        if not compiled:
+            m.setattr(blocks, "block_for", lambda *args: None)
+        return runner.run_loop(a)
+
+
+TOTALS = ("energy", "tau_sq", "sat_steps", "sat_joint_samples", "max_tau_norm")
+
+
+def _same(a: runner.RunResult, b: runner.RunResult) -> None:
+    assert (a.status, a.reason, a.steps) == (b.status, b.reason, b.steps)
+    assert {k: a.totals[k] for k in TOTALS} == {k: b.totals[k] for k in TOTALS}
+    assert a.timeseries.keys() == b.timeseries.keys()
+    assert _digest(a.timeseries) == _digest(b.timeseries)
+
+
+CASES = [
+    ("ch2-baseline", "mujoco", []),
+    ("ch2-baseline", "analytic", []),
+    ("ch2-smc", "mujoco", []),
+    ("ch2-smc", "analytic", []),
+    ("ch2-asmc", "mujoco", ["friction.schedule='ch4-random'", "friction.resample_s=0.25"]),
+    ("ch2-asmc", "analytic", ["friction.schedule='ch4-random'", "friction.resample_s=0.25"]),
+    ("ch2-baseline", "mujoco", ["friction.schedule='constant'"]),
+    ("ch2-baseline", "analytic", ["analytic.friction_law='coulomb'"]),
+]
+
+
+@pytest.mark.parametrize("name,engine,sets", CASES, ids=[f"{c[0]}-{c[1]}-{i}" for i, c in enumerate(CASES)])
+def test_blocks_give_the_python_loops_run_bit_for_bit(name, engine, sets, monkeypatch) -> None:
+    python = _run(name, engine, sets, 2.0, False, monkeypatch)
+    compiled = _run(name, engine, sets, 2.0, True, monkeypatch)
+    _same(python, compiled)
+    assert python.totals["block_steps"] == 0
+    # every period but the logged ones (one in 10 at log_dt 10 ms) and t = 0 ran in a block
+    assert compiled.totals["block_steps"] == compiled.steps - compiled.steps // 10
+    assert compiled.totals["controller_steps"] == compiled.steps // 10 - 1  # the timed Python periods
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "analytic"])
+def test_a_divergence_inside_a_block_ends_the_run_as_the_plants_step_does(engine, monkeypatch) -> None:
+    # K_D Te = 2.2 > 2 (the sampled-data bound of controllers.laws.loop_bounds) with no actuator
+    # limit: the shape loop grows about 20 % a period and the state leaves its bounds at t = 0.07 s
+    sets = ["robot.torque_limit_nm=1e9", "controller.KD=2200"]
+    python = _run("ch2-baseline", engine, sets, 1.0, False, monkeypatch)
+    compiled = _run("ch2-baseline", engine, sets, 1.0, True, monkeypatch)
+    assert python.status == "diverged", python.reason
+    assert python.steps % 10 != 0  # it diverged in a period a block runs
+    _same(python, compiled)
+
+
+def test_a_controller_failure_inside_a_block_fails_the_run_as_the_python_loop_does(monkeypatch) -> None:
+    # C3's η̇ (eq. 2.34) with η̄ = NaN: once η passes μ = 2 (about 0.5 s at η̇ = μ) η is NaN and the
+    # next torque is not finite; the parameters are set past their validation, on purpose
+    def poison(a: runner.Assembly) -> None:
+        object.__setattr__(a.controller.params, "eta_bar", math.nan)
+        object.__setattr__(a.controller.params, "mu", 2.0)
+
+    python = _run("ch2-asmc", "analytic", [], 2.0, False, monkeypatch, poison)
+    compiled = _run("ch2-asmc", "analytic", [], 2.0, True, monkeypatch, poison)
+    assert python.status == "failed" and "non-finite torque" in python.reason, python.reason
+    assert python.steps % 10 != 0
+    _same(python, compiled)
+
+
+def test_only_the_book_laws_on_the_compiled_kernels_and_unperturbed_runs_get_blocks() -> None:
+    from controllers.baseline import BaselineController
+
+    def block(name: str, engine: str, sets: list[str] = ()) -> blocks.Block | None:
+        a = build.assemble(load(name, list(sets)), engine, duration_s=1.0)
+        return blocks.block_for(a.plant, a.controller, a.perturbation)
+
+    assert block("ch2-baseline", "mujoco") is not None and block("ch2-smc", "analytic") is not None
+    assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
+    assert block("ch2-baseline", "analytic", ["perturb.noise_theta_rad=0.001"]) is None
+    assert block("ch6-channel", "mujoco") is None  # the channel's walls change the model every physics step
+    assert block("ch3-tdc", "mujoco") is None  # no compiled block for TDC's law yet
+
+    class Mine(BaselineController):  # a user's law derived from C1 keeps every period in Python
+        pass
+
+    a = build.assemble(load("ch2-baseline"), "analytic", duration_s=1.0)
+    mine = Mine(a.controller.ctx, a.controller.params)
+    assert mine.compiled_law() is None and blocks.block_for(a.plant, mine, None) is None
