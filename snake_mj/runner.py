@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from snake_mj import blocks, series
+from snake_mj import series
 from snake_mj._loop_kernels import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
@@ -291,6 +291,17 @@ def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dic
     return row
 
 
+def _block(plant: Plant, controller: Controller, perturbation: Perturbation | None):
+    """The run's compiled block (:func:`snake_mj.blocks.block_for`), or None; the blocks' module (it
+    imports the laws' kernels from :mod:`controllers`) loads only for a run that may have one."""
+    offers = getattr(plant, "compiled_plant", None), getattr(controller, "compiled_law", None)  # duck-typed: none
+    if perturbation is not None or any(f is None or f() is None for f in offers):
+        return None
+    from snake_mj import blocks
+
+    return blocks.block_for(plant, controller, perturbation)
+
+
 def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> RunResult:
     """Run one assembled run to its end, to divergence or to a controller failure (module
     docstring); ``progress`` is called with the control step about every 1000 steps.
@@ -305,7 +316,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     n, n_in = plant.n, plant.n_inputs
     rate_map = plant.power_map
     signals, rename = declared_signals(task, controller, plant)
-    block = blocks.block_for(plant, controller, perturbation) if stride > 1 else None
+    block = _block(plant, controller, perturbation) if stride > 1 else None
     plant.reset(task.initial_state())
     controller.reset()
     if perturbation is not None:

@@ -31,10 +31,14 @@ def warmed(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, str], li
 def test_a_run_after_warm_compiles_nothing(warmed) -> None:
     """Warm ch2-baseline on both engines into an empty cache (two processes), then run it in a
     fresh process: numba reports no compilation, so every kernel had the argument types of a real
-    run. The plant's kernels and the controller's were compiled by different jobs."""
+    run. The plant's kernels and the controller's were compiled by different jobs, the loop's
+    compiled blocks by a third after both."""
     env, rows = warmed
-    assert [row["status"] for row in rows] == ["ok"] * 3
+    assert [row["status"] for row in rows] == ["ok"] * 5
     by_part = {(row["engine"], row["part"]): set(row["compiled"]) for row in rows}
+    # the blocks (snake_mj.blocks) after the rest, and only there
+    assert "analytic_chain_c1" in by_part["analytic", "block"] and "mujoco_chain_c1" in by_part["mujoco", "block"]
+    assert not {"analytic_chain_c1", "mujoco_chain_c1"} & (by_part["analytic", "loop"] | by_part["mujoco", "plant"])
     assert "c1_kernel" in by_part["analytic", "loop"] and "advance_checked" not in by_part["analytic", "loop"]
     assert "advance_checked" in by_part["analytic", "plant"] and "c1_kernel" not in by_part["analytic", "plant"]
     assert "chain_read_checked" in by_part["mujoco", "plant"]

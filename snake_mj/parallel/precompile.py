@@ -16,6 +16,11 @@ compiled twice at the same time: the plants by engine, the controllers by
 :attr:`controllers.base.Controller.kernel_family`. The families go to a pool of spawned
 processes. ``scripts/setup.sh`` runs ``snake-mj compile`` for the whole catalogue once, so that
 the README's first run starts from a filled cache.
+
+The loop's compiled blocks (:mod:`snake_mj.blocks`: plant and law in one kernel) compile in a
+third part, ``block``, after the other two: a run with both on their compiled kernels, long
+enough to reach a block (the periods between two logged samples); the plant's and the
+controller's own kernels are then in the cache already, so only the block kernel compiles.
 """
 
 from __future__ import annotations
@@ -30,9 +35,9 @@ from typing import Any
 
 from snake_mj.scenarios import ENGINES
 
-PARTS = ("plant", "loop")
+PARTS = ("plant", "loop", "block")
 """``plant``: the plant's kernels (controller on numpy); ``loop``: the controller's and the loop's
-(plant on numpy)."""
+(plant on numpy); ``block``: the compiled block of the two (both compiled, after the others)."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +60,8 @@ def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
 
     if part == "plant":
         return 1, f"plant:{engine}"
+    if part == "block":
+        return 3, f"block:{engine}"
     cls = build.controller_class(sc.controller_kind)
     return (0, f"controller:{cls.kernel_family}") if cls.kernel_family else (2, f"controller:{cls.kind}")
 
@@ -79,12 +86,24 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
             if engine not in sc["engines"]:
                 continue
             for part in PARTS:
-                key = (sc.robot_kind, engine, part) if part == "plant" else (sc.robot_kind, sc.controller_kind, part)
+                if part == "block" and not _may_block(sc):
+                    continue
+                key = ((sc.robot_kind, engine, part) if part != "loop"
+                       else (sc.robot_kind, sc.controller_kind, part))
                 if key in seen:
                     continue
                 seen.add(key)
                 families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
+
+
+def _may_block(sc: Any) -> bool:
+    """Whether the scenario's controller offers a compiled law at all (whether a block runs also
+    depends on its plant: the warm-up run finds out)."""
+    from controllers.base import Controller
+    from snake_mj import build
+
+    return build.controller_class(sc.controller_kind).compiled_law is not Controller.compiled_law
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -103,10 +122,12 @@ def run_job(job: Job) -> dict[str, Any]:
     try:
         with warnings.catch_warnings(), event.install_recorder("numba:compile") as rec:
             warnings.simplefilter("ignore")
-            dt = build.run_config(load(job.scenario, list(job.overrides))).control_dt_s
-            over = list(job.overrides) + [f"duration_s={2 * dt!r}"]
+            cfg = build.run_config(load(job.scenario, list(job.overrides)))
+            dt = cfg.control_dt_s
+            periods = round(cfg.log_dt_s / dt) + 2 if job.part == "block" else 2  # a block: past the first log
+            over = list(job.overrides) + [f"duration_s={periods * dt!r}"]
             sc, sc_np = load(job.scenario, over), load(job.scenario, over + ["kernels=numpy"])
-            compiled, reference = (sc, sc_np) if job.part == "plant" else (sc_np, sc)
+            compiled, reference = {"plant": (sc, sc_np), "loop": (sc_np, sc), "block": (sc, sc)}[job.part]
             # assembled by parts: the warmed part from the compiled scenario, the other from the numpy one
             # (build.assemble would build, and compile, both from one scenario)
             run_loop(Assembly(build.make_plant(compiled, job.engine), build.make_controller(reference),
@@ -139,16 +160,24 @@ def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
     families = plan(scenarios, engines)
     if not families:
         return []
-    workers = min(workers or os.cpu_count() or 1, len(families))
+    # the blocks after the rest: their runs then load the plants' and the controllers' kernels
+    phases = [[f for f in families if f[0].part != "block"], [f for f in families if f[0].part == "block"]]
+    rows: list[dict[str, Any]] = []
     with Progress(sum(len(f) for f in families), "compile", quiet) as tick:
-        if workers == 1:
-            return [tick(run_job(j)) for f in families for j in f]
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = [pool.submit(_run_family, f) for f in families]
-            for done in as_completed(futures):  # a family's rows as soon as it finishes
-                for r in done.result():
-                    tick(r)
-            return [r for f in futures for r in f.result()]
+        for phase in phases:
+            if not phase:
+                continue
+            n = min(workers or os.cpu_count() or 1, len(phase))
+            if n == 1:
+                rows += [tick(run_job(j)) for f in phase for j in f]
+                continue
+            with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+                futures = [pool.submit(_run_family, f) for f in phase]
+                for done in as_completed(futures):  # a family's rows as soon as it finishes
+                    for r in done.result():
+                        tick(r)
+                rows += [r for f in futures for r in f.result()]
+    return rows
 
 
 __all__ = ["Job", "PARTS", "plan", "run_job", "warm"]
