@@ -27,7 +27,7 @@ from snake_mj.analytic import PlanarModel
 from snake_mj.analytic.constraint import joint_acceleration_torque
 from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
-from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement, Signal
 from snake_mj.tunable import Bound, gains
 
 
@@ -160,6 +160,13 @@ class GaitController(Controller):
 
     def step(self, meas: Measurement) -> ControlOutput:
         return self._step_reference(meas)
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """The PD mode of :meth:`_step_compiled` for the loop's compiled blocks (this class itself,
+        on the numba kernels; None otherwise). It has no state: nothing to load or store."""
+        if type(self) is not GaitController or vars(self).get("step") != getattr(self, "_step_compiled", None):
+            return None
+        return CompiledLaw("gait", (self._prm, np.empty(self._nj)), lambda: None, lambda: None)
 
     def _step_reference(self, meas: Measurement) -> ControlOutput:
         p = self.params

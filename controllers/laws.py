@@ -192,7 +192,7 @@ def c1_compiled_law(controller, fused: FusedC1, want_psi: bool, manifold_f2: boo
         if adaptive is not None:
             controller.eta = float(state[4])
 
-    return CompiledLaw("c1", fused.prm, opts, state, load, store)
+    return CompiledLaw("c1", (fused.prm, opts, state, EMPTY_LOADS), load, store)
 
 
 __all__ = ["EMPTY_LOADS", "BodyShapeGains", "FusedC1", "HeadingGains", "VelocityGains", "body_shape_law",

@@ -64,7 +64,7 @@ from snake_mj.analytic.fast import prepare
 from snake_mj.analytic.kernels import kernels
 from snake_mj.backend import choose
 from snake_mj.params import GroundFriction
-from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement, Signal
 from snake_mj.tunable import Bound, gains
 
 BOOK_G1 = ((0.0, 0.6), (-0.6, 0.2))
@@ -333,6 +333,31 @@ class TDCController(Controller):
             float(meas.theta_dot[-1]), lam_dot, ref, self._prm, self.Mbar, self.g1, self._history, tau_applied,
             self.first, self.robust, self._margin_mode, self.ctx.control_dt)
         return tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """The step on its compiled core (:meth:`_core_compiled`, then the compensator's advance)
+        for the loop's compiled blocks (C4 and C5 themselves, on the numba kernels; None
+        otherwise). The state: the compensator, the first-period flag and the one-period history
+        (this run's array: the blocks are made after :meth:`reset`)."""
+        if type(self) not in (TDCController, ARTDCController) or "step" in vars(self) \
+                or self._core != getattr(self, "_core_compiled", None):
+            return None
+        nj = self.ctx.robot.n - 1
+        state = np.zeros(5)
+        opts = np.array([self.robust, self._margin_mode, self.ctx.control_dt], dtype=float)
+
+        def load() -> None:
+            c = self.comp
+            state[0], state[1], state[2], state[3], state[4] = c.lam, c.lam_dot, c.phi0, c.phi0_dot, self.first
+
+        def store() -> None:
+            c = self.comp
+            c.lam, c.lam_dot, c.phi0, c.phi0_dot = state[:4].tolist()
+            self.first = bool(state[4])
+
+        args = (self._cst, self._kernel_prm, self.Mbar, self.g1, state, self._history, np.empty_like(self._history),
+                opts, self._loads_vec, np.empty(4 * nj + 4), self._comp)
+        return CompiledLaw("tdc", args, load, store)
 
     def step(self, meas: Measurement) -> ControlOutput:
         c = self.comp

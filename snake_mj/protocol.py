@@ -86,24 +86,20 @@ class ControlOutput:
 @dataclass(frozen=True)
 class CompiledLaw:
     """A controller's step as the compiled blocks of the loop run it (:mod:`snake_mj.blocks`): the
-    family names the compiled law (a registry key there), ``prm`` and ``opts`` its constants,
-    ``state`` its internal state as float64 values. ``load`` copies the controller's state into
-    ``state`` before a block, ``store`` copies it back after one, so that the next period the loop
-    runs in Python continues from it.
+    family names the compiled law (a registry key there), ``args`` are the block kernel's law
+    arguments (constants, and the law's state as float64 arrays, read and written by a block).
+    ``load`` copies the controller's state into those arrays before a block, ``store`` copies it
+    back after one, so that the next period the loop runs in Python continues from it.
 
     Attributes:
-        family: the compiled law's registry key (e.g. ``"c1"``: C1, C2, C3).
-        prm: the law's constant array (the compiled kernel's own argument).
-        opts: the law's switches and scalar constants (float64).
-        state: the law's state, read and written by a block.
-        load: controller → ``state``.
-        store: ``state`` → controller.
+        family: the compiled law's registry key (``"c1"``: C1, C2, C3; ``"gait"``; ``"tdc"``: C4, C5).
+        args: the block kernel's law arguments, in its order.
+        load: controller → the state arrays.
+        store: the state arrays → controller.
     """
 
     family: str
-    prm: np.ndarray
-    opts: np.ndarray
-    state: np.ndarray
+    args: tuple
     load: Any
     store: Any
 

@@ -316,11 +316,11 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     n, n_in = plant.n, plant.n_inputs
     rate_map = plant.power_map
     signals, rename = declared_signals(task, controller, plant)
-    block = _block(plant, controller, perturbation) if stride > 1 else None
     plant.reset(task.initial_state())
     controller.reset()
     if perturbation is not None:
         perturbation.reset()
+    block = _block(plant, controller, perturbation) if stride > 1 else None  # after the resets: this run's state
     rec = Recorder(steps // stride + 2, context=f" (now log_dt_s = {config.log_dt_s:g} s, duration_s = "
                                               f"{config.duration_s:g} s)")
     tot = dict(energy=0.0, tau_sq=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
@@ -401,7 +401,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     b[0], b[1], b[2], b[3], b[4] = energy, tau_sq, sat_steps, sat_joint, max_norm
                     k0 = k
                     try:
-                        block.run(count, plant.time, ref, friction)
+                        block.run(count, k, dt, plant.time, ref, tau_applied, friction)
                     finally:  # a divergence keeps the totals of the periods before it
                         energy, tau_sq, max_norm = float(b[0]), float(b[1]), float(b[4])
                         sat_steps, sat_joint = int(b[2]), int(b[3])

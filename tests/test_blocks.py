@@ -4,7 +4,9 @@ Every run here is made twice, with the blocks and with :func:`snake_mj.blocks.bl
 returning None (every period in Python), and the two must agree bit for bit: every logged
 series, the totals (energy, ∫‖τ‖², saturation counts, max ‖τ‖), the status, the reason and the
 periods run. The cases cover each law the blocks run (C1; C2 and C3, the sliding-mode laws with
-C3's adaptive η of book eq. 2.34) on both engines and each friction schedule (the book's ch2
+C3's adaptive η of book eq. 2.34; C4 and C5, whose time-delay estimate reads the torque applied
+in the period before and whose history the kernel updates in place; the fixed gait's PD, which
+reads the time) on both engines and each friction schedule (the book's ch2
 polynomial, which changes every period, Table 4.1's random draws, a constant one; the analytic
 Coulomb law, whose substep count follows the friction), a divergence inside a block and a
 controller failure inside one. Durations are a few seconds: a block spans the 9 periods between
@@ -61,6 +63,12 @@ CASES = [
     ("ch2-asmc", "analytic", ["friction.schedule='ch4-random'", "friction.resample_s=0.25"]),
     ("ch2-baseline", "mujoco", ["friction.schedule='constant'"]),
     ("ch2-baseline", "analytic", ["analytic.friction_law='coulomb'"]),
+    ("gait", "mujoco", []),
+    ("gait", "analytic", []),
+    ("ch3-tdc", "mujoco", []),
+    ("ch3-tdc", "analytic", []),
+    ("ch4-artdc", "mujoco", []),
+    ("ch4-artdc", "analytic", []),
 ]
 
 
@@ -112,7 +120,7 @@ def test_only_the_book_laws_on_the_compiled_kernels_and_unperturbed_runs_get_blo
     assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
     assert block("ch2-baseline", "analytic", ["perturb.noise_theta_rad=0.001"]) is None
     assert block("ch6-channel", "mujoco") is None  # the channel's walls change the model every physics step
-    assert block("ch3-tdc", "mujoco") is None  # no compiled block for TDC's law yet
+    assert block("ch5-flat", "mujoco") is None  # no compiled block for the flat outputs' law yet
 
     class Mine(BaselineController):  # a user's law derived from C1 keeps every period in Python
         pass

@@ -10,7 +10,7 @@ run here when
 - the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, no
   per-step hooks: the planar snake on MuJoCo and on the analytic engine),
 - the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
-  numba kernels, not a subclass: C1, C2, C3),
+  numba kernels, not a subclass: C1, C2, C3, C4, C5 and the fixed gait's PD),
 - a kernel is registered for the pair (:data:`KERNELS`),
 - the run has no perturbation (noise and delay draw from numpy's generator in Python), and
 - the task needs nothing of those periods but their ground friction
@@ -37,7 +37,11 @@ from snake_mj.protocol import CompiledLaw, Reference
 
 KERNELS: dict[tuple[str, str], Any] = {
     ("mujoco-chain", "c1"): _kernels.mujoco_chain_c1,
+    ("mujoco-chain", "gait"): _kernels.mujoco_chain_gait,
+    ("mujoco-chain", "tdc"): _kernels.mujoco_chain_tdc,
     ("analytic-chain", "c1"): _kernels.analytic_chain_c1,
+    ("analytic-chain", "gait"): _kernels.analytic_chain_gait,
+    ("analytic-chain", "tdc"): _kernels.analytic_chain_tdc,
 }
 """(plant family, law family) → the block kernel that runs both."""
 
@@ -58,15 +62,16 @@ class Block:
         self.applied = np.zeros(n_inputs)
         self._tau, self._h = np.zeros(n_inputs), np.zeros(n_inputs)
         self._ref = ReferenceVector()
-        self._loads = np.empty(0)
         self.periods = 0
 
-    def run(self, count: int, time: float, reference: Reference, friction: np.ndarray | None = None) -> int:
-        """Run up to ``count`` periods from the plant's current state at plant time ``time``, with
-        the task's ground friction (c_t, c_n) of each period (None: unchanged); return the
-        periods completed (fewer when the next one needs the Python loop). A period whose state
-        diverges raises :class:`snake_mj.errors.SimulationDiverged` as the plant's step raises,
-        after the periods before it are stored; a friction the plant cannot take runs nothing."""
+    def run(self, count: int, k0: int, dt: float, time: float, reference: Reference, tau_applied: np.ndarray,
+            friction: np.ndarray | None = None) -> int:
+        """Run up to ``count`` periods from period ``k0`` (t = k dt) and the plant's current state at
+        plant time ``time``, with the torque applied in the period before, and the task's ground
+        friction (c_t, c_n) of each period (None: unchanged); return the periods completed (fewer
+        when the next one needs the Python loop). A period whose state diverges raises
+        :class:`snake_mj.errors.SimulationDiverged` as the plant's step raises, after the periods
+        before it are stored; a friction the plant cannot take runs nothing."""
         plant, law = self.plant, self.law
         if friction is not None and not plant.friction:
             return 0
@@ -74,9 +79,9 @@ class Block:
         x_fail = np.empty_like(x)
         law.load()
         ref = self._ref.fill(reference)
-        done, code, time = self.kernel(count, _NO_FRICTION if friction is None else friction, *plant.args(), time, x,
-                                       law.prm, law.opts, law.state, ref, self._loads, self._tau, self._h,
-                                       self.applied, self.totals, x_fail)
+        self.applied[:] = tau_applied
+        done, code, time = self.kernel(count, k0, dt, _NO_FRICTION if friction is None else friction, *plant.args(),
+                                       time, x, *law.args, ref, self.applied, self._tau, self._h, self.totals, x_fail)
         law.store()
         self.periods += done
         plant.store(time, x)

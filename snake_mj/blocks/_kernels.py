@@ -5,8 +5,11 @@ A block runs, period after period, exactly what the Python loop of :func:`snake_
 runs with the compiled kernels: the law's kernel on the observed state (with its own state
 advanced as its Python wrapper advances it), the non-finite torque check, the plant's period (the
 saturation, the actuator write, the physics steps, the state read and the divergence check) and
-the loop's totals. The kernels it calls are the ones the Python path calls, with the same
-arguments in the same order, so the series are the same bit for bit (``tests/test_blocks.py``).
+the loop's totals. One kernel per (plant, law) pair: the laws (``_c1_law``, ``_gait_law``,
+``_tdc_law``) and the plants' periods (``_mujoco_period``, ``_analytic_coef`` and
+``advance_checked``) are shared pieces, so a pair is a loop of a dozen lines. The kernels they
+call are the ones the Python path calls, with the same arguments in the same order, so the series
+are the same bit for bit (``tests/test_blocks.py``).
 
 Each period first takes the task's ground friction of that period when the task changes it
 (``fric``, (c_t, c_n) per period; empty: unchanged), as the plant's ``set_ground_friction`` would.
@@ -27,6 +30,8 @@ import numba
 import numpy as np
 
 from controllers._c1_kernel import GAINS, c1_kernel
+from controllers._gait_kernel import gait_pd_kernel
+from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
 from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write
@@ -72,6 +77,54 @@ def _c1_law(x, prm, opts, st, ref, loads, tau, h) -> bool:
     return True
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _gait_law(t, x, prm, ref_out, tau, h) -> bool:
+    """One period of the fixed gait's PD (:meth:`controllers.gait.GaitController._step_compiled`)
+    at time t; False when τ is not finite (the law has no state)."""
+    n = h.shape[0] + 1
+    td = theta_dot_index(n)
+    gait_pd_kernel(t, x[0:n], x[td:td + n], prm, tau, h, ref_out)
+    for i in range(tau.shape[0]):
+        if not math.isfinite(tau[i]):
+            return False
+    return True
+
+
+# the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, margin mode, Te]
+T_FIRST = 4
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, tau, h) -> bool:
+    """One period of C4/C5 (:meth:`controllers.tdc.TDCController.step` on its compiled core): the
+    kernel on the compensator of the period's start and the torque applied in the last period,
+    then the compensator advanced as :meth:`Compensator.advance` does; False, with the state and
+    the one-period history as they were, when τ is not finite."""
+    n = h.shape[0] + 1
+    nj = n - 1
+    td, pd = theta_dot_index(n), p_dot_index(n)
+    saved[:] = history
+    comp[0], comp[1], comp[2], comp[3] = st[0], st[1], st[2], st[3]
+    u_lam, u_phi0, _, _, _, _, _ = tdc_kernel(x[0:n], x[td:td + n], x[pd:pd + 2], cst, kprm, Mbar, g1, comp, ref,
+                                              history, tau_applied, st[T_FIRST] != 0.0, opts[0] != 0.0,
+                                              int(opts[1]), loads, buf)
+    for i in range(nj):
+        tau[i] = buf[i]
+        h[i] = buf[nj + i]
+    for i in range(nj):
+        if not math.isfinite(tau[i]):
+            history[:] = saved
+            return False
+    dt = opts[2]
+    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
+    st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
+    st[1] = lam_dot + u_lam * dt
+    st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
+    st[3] = phi0_dot + u_phi0 * dt
+    st[T_FIRST] = 0.0
+    return True
+
+
 @numba.njit(cache=True)
 def _totals(applied, tau, x, limit, dt, totals) -> None:
     """The loop's per-period totals (energy, ∫‖τ‖², saturated periods and joint samples, max ‖τ‖),
@@ -88,27 +141,53 @@ def _totals(applied, tau, x, limit, dt, totals) -> None:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_c1(count, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel, read_adr,
-                    lNt, limit, max_rate, max_speed, dt, time, x, prm, opts, st, ref, loads, tau, h, applied, totals,
-                    x_fail):
-    """``count`` periods of a c1 law on a MuJoCo snake without per-step hooks (the planar snake:
-    :meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through its C function); the friction
-    μ = κ c of the ground pairs ``r0:r1`` of ``pf`` (``model.pair_friction``) as
-    :meth:`MujocoPlanarPlant.set_ground_friction` writes it."""
+def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel, read_adr, lNt,
+                   limit, max_rate, max_speed, tau, applied, xn) -> int:
+    """One period of a MuJoCo snake without per-step hooks (the planar snake:
+    :meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through its C function), after the
+    friction μ = κ c of period ``j`` on the ground pairs ``r0:r1`` of ``pf``
+    (``model.pair_friction``) as :meth:`MujocoPlanarPlant.set_ground_friction` writes it. Returns
+    :func:`chain_read_checked`'s code (0: sound) and the state read into ``xn``."""
+    if fric.shape[0]:
+        mu_t, mu_n = kappa * fric[j, 0], kappa * fric[j, 1]
+        for r in range(r0, r1):
+            pf[r, 0] = mu_t
+            pf[r, 1] = mu_n
+    clip_write(tau, limit, ctrl, act, applied)
+    for _ in range(n_sub):
+        mj_step(m_addr, d_addr)
+    code, _ = chain_read_checked(qpos, qvel, read_adr, lNt, max_rate, max_speed, xn)
+    return code
+
+
+@numba.njit(cache=True)
+def _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2):
+    """(whether the period can run here, its friction coefficients): (c1, c2) = κ c (Coulomb) or c
+    (viscous) of period ``j`` as :meth:`AnalyticPlanarPlant.set_ground_friction` sets them, while
+    their larger one stays in [lo, hi], where the substep count is the current one."""
+    if not fric.shape[0]:
+        return True, c1, c2
+    a, b = (kappa * fric[j, 0], kappa * fric[j, 1]) if coulomb else (fric[j, 0], fric[j, 1])
+    c_max = b if b > a else a  # Python's max((a, b))
+    return (lo <= c_max and c_max <= hi), a, b
+
+
+# --------------------------------------------------------------------------------------------- the pairs
+# Each: (count, k0, t_dt, fric, *plant args, time, x, *law args, ref, applied, tau, h, totals, x_fail)
+# → (periods completed, stop code, plant time); ``applied`` holds the torque applied in the period
+# before the block on entry, and in the block's last period on exit.
+
+@numba.njit(cache=True, error_model="numpy")
+def mujoco_chain_c1(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, opts, st, loads, ref, applied, tau,
+                    h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
         if not _c1_law(x, prm, opts, st, ref, loads, tau, h):
             return j, TO_PYTHON, time
-        if fric.shape[0]:
-            mu_t, mu_n = kappa * fric[j, 0], kappa * fric[j, 1]
-            for r in range(r0, r1):
-                pf[r, 0] = mu_t
-                pf[r, 1] = mu_n
-        clip_write(tau, limit, ctrl, act, applied)
-        for _ in range(n_sub):
-            mj_step(m_addr, d_addr)
+        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
         time += dt
-        code, _ = chain_read_checked(qpos, qvel, read_adr, lNt, max_rate, max_speed, xn)
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
@@ -118,23 +197,90 @@ def mujoco_chain_c1(count, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_s
 
 
 @numba.njit(cache=True, error_model="numpy")
-def analytic_chain_c1(count, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate, max_speed,
-                      dt, time, x, prm, opts, st, ref, loads, tau, h, applied, totals, x_fail):
-    """``count`` periods of a c1 law on the analytic snake (:meth:`AnalyticPlant._period_compiled`);
-    the friction coefficients (c1, c2) = κ c (Coulomb) or c (viscous) as
-    :meth:`AnalyticPlanarPlant.set_ground_friction` sets them, while their larger one stays in
-    [lo, hi], where the substep count is the current one."""
+def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
+                      qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, ref_out, ref, applied, tau,
+                      h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if fric.shape[0]:
-            a, b = (kappa * fric[j, 0], kappa * fric[j, 1]) if coulomb else (fric[j, 0], fric[j, 1])
-            c_max = b if b > a else a  # Python's max((a, b))
-            if not (lo <= c_max and c_max <= hi):
-                return j, TO_PYTHON, time
-            c1, c2 = a, b
-        if not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+        if not _gait_law((k0 + j) * t_dt, x, prm, ref_out, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x, tau, limit, plant_prm, c1, c2, dt, substeps, max_rate, max_speed, xn, applied)
+        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED + (code < 0), time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
+                     qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, cst, kprm, Mbar, g1, st, history,
+                     saved, opts, loads, buf, comp, ref, applied, tau, h, totals, x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        if not _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
+            return j, TO_PYTHON, time
+        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED + (code < 0), time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def analytic_chain_c1(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+                      max_speed, dt, time, x, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
+        if not ok or not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+            return j, TO_PYTHON, time
+        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED, time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def analytic_chain_gait(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+                        max_speed, dt, time, x, prm, ref_out, ref, applied, tau, h, totals, x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
+        if not ok or not _gait_law((k0 + j) * t_dt, x, prm, ref_out, tau, h):
+            return j, TO_PYTHON, time
+        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED, time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def analytic_chain_tdc(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+                       max_speed, dt, time, x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref,
+                       applied, tau, h, totals, x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
+        if not ok or not _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
+                                  tau, h):
+            return j, TO_PYTHON, time
+        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
