@@ -61,7 +61,7 @@ from snake_mj.analytic.constraint import ConstraintTerms
 from snake_mj.analytic.kernels import kernels
 from snake_mj.backend import choose
 from snake_mj.params import ChannelParams, GroundFriction
-from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement, Signal
 from snake_mj.tunable import gains
 
 _GAINS = ("Ka1", "Ka2", "Kn1", "Kn2", "Kn_plus_1", "Kv")
@@ -327,6 +327,33 @@ class FlatController(Controller):
     def _loads_vector(self, meas: Measurement) -> np.ndarray:
         """The nominal loads [F_x; F_y; τ_e] of the fused step (empty: the model's ground friction)."""
         return _EMPTY
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:meth:`_step_compiled` for the loop's compiled blocks (C6 and C7 themselves, on the numba
+        kernels; None otherwise, C9 included: its nominal wall loads are computed per period in
+        Python). The state: the compensator, C7's η0 and F of the last period."""
+        if type(self) not in (FlatController, FlatARCController) or vars(self).get("step") != getattr(
+                self, "_step_compiled", None):
+            return None
+        n = self.ctx.robot.n
+        state, F_prev = np.zeros(6), np.zeros(n + 1)
+        opts = np.array([self.robust, self.ctx.control_dt, 2.0])
+
+        def load() -> None:
+            c = self.comp
+            state[0], state[1], state[2], state[3], state[4] = c.lam, c.lam_dot, c.phi0, c.phi0_dot, self.eta0
+            state[5] = self.F_prev is not None
+            F_prev[:] = 0.0 if self.F_prev is None else self.F_prev
+
+        def store() -> None:
+            c = self.comp
+            c.lam, c.lam_dot, c.phi0, c.phi0_dot = state[:4].tolist()
+            if self.robust:
+                self.eta0 = float(state[4])
+                self.F_prev = F_prev.copy() if state[5] else None
+
+        args = (self._prm, state, F_prev, opts, np.zeros(5), _EMPTY, np.empty(3 * (n - 1) + 2))
+        return CompiledLaw("flat", args, load, store)
 
     def step(self, meas: Measurement) -> ControlOutput:
         return self._step(meas)

@@ -5,8 +5,9 @@ returning None (every period in Python), and the two must agree bit for bit: eve
 series, the totals (energy, ∫‖τ‖², saturation counts, max ‖τ‖), the status, the reason and the
 periods run. The cases cover each law the blocks run (C1; C2 and C3, the sliding-mode laws with
 C3's adaptive η of book eq. 2.34; C4 and C5, whose time-delay estimate reads the torque applied
-in the period before and whose history the kernel updates in place; the fixed gait's PD, which
-reads the time) on both engines and each friction schedule (the book's ch2
+in the period before and whose history the kernel updates in place; C6 and C7, whose λ̇² is the
+C library's pow as in Python and whose C7 adaptation carries F of the last period; the fixed
+gait's PD, which reads the time) on both engines and each friction schedule (the book's ch2
 polynomial, which changes every period, Table 4.1's random draws, a constant one; the analytic
 Coulomb law, whose substep count follows the friction), a divergence inside a block and a
 controller failure inside one. Durations are a few seconds: a block spans the 9 periods between
@@ -69,6 +70,10 @@ CASES = [
     ("ch3-tdc", "analytic", []),
     ("ch4-artdc", "mujoco", []),
     ("ch4-artdc", "analytic", []),
+    ("ch5-flat", "mujoco", []),
+    ("ch5-flat", "analytic", []),
+    ("ch5-flat-arc", "mujoco", []),
+    ("ch5-flat-arc", "analytic", []),
 ]
 
 
@@ -120,7 +125,7 @@ def test_only_the_book_laws_on_the_compiled_kernels_and_unperturbed_runs_get_blo
     assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
     assert block("ch2-baseline", "analytic", ["perturb.noise_theta_rad=0.001"]) is None
     assert block("ch6-channel", "mujoco") is None  # the channel's walls change the model every physics step
-    assert block("ch5-flat", "mujoco") is None  # no compiled block for the flat outputs' law yet
+    assert block("ch6-channel-arc", "analytic") is None  # C9: its wall loads per period in Python
 
     class Mine(BaselineController):  # a user's law derived from C1 keeps every period in Python
         pass

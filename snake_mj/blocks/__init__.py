@@ -10,7 +10,7 @@ run here when
 - the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, no
   per-step hooks: the planar snake on MuJoCo and on the analytic engine),
 - the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
-  numba kernels, not a subclass: C1, C2, C3, C4, C5 and the fixed gait's PD),
+  numba kernels, not a subclass: C1-C7 and the fixed gait's PD),
 - a kernel is registered for the pair (:data:`KERNELS`),
 - the run has no perturbation (noise and delay draw from numpy's generator in Python), and
 - the task needs nothing of those periods but their ground friction
@@ -39,9 +39,11 @@ KERNELS: dict[tuple[str, str], Any] = {
     ("mujoco-chain", "c1"): _kernels.mujoco_chain_c1,
     ("mujoco-chain", "gait"): _kernels.mujoco_chain_gait,
     ("mujoco-chain", "tdc"): _kernels.mujoco_chain_tdc,
+    ("mujoco-chain", "flat"): _kernels.mujoco_chain_flat,
     ("analytic-chain", "c1"): _kernels.analytic_chain_c1,
     ("analytic-chain", "gait"): _kernels.analytic_chain_gait,
     ("analytic-chain", "tdc"): _kernels.analytic_chain_tdc,
+    ("analytic-chain", "flat"): _kernels.analytic_chain_flat,
 }
 """(plant family, law family) → the block kernel that runs both."""
 

@@ -6,7 +6,7 @@ runs with the compiled kernels: the law's kernel on the observed state (with its
 advanced as its Python wrapper advances it), the non-finite torque check, the plant's period (the
 saturation, the actuator write, the physics steps, the state read and the divergence check) and
 the loop's totals. One kernel per (plant, law) pair: the laws (``_c1_law``, ``_gait_law``,
-``_tdc_law``) and the plants' periods (``_mujoco_period``, ``_analytic_coef`` and
+``_tdc_law``, ``_flat_law``) and the plants' periods (``_mujoco_period``, ``_analytic_coef`` and
 ``advance_checked``) are shared pieces, so a pair is a loop of a dozen lines. The kernels they
 call are the ones the Python path calls, with the same arguments in the same order, so the series
 are the same bit for bit (``tests/test_blocks.py``).
@@ -30,6 +30,7 @@ import numba
 import numpy as np
 
 from controllers._c1_kernel import GAINS, c1_kernel
+from controllers._flat_kernel import flat_kernel
 from controllers._gait_kernel import gait_pd_kernel
 from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
@@ -122,6 +123,42 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
     st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
     st[3] = phi0_dot + u_phi0 * dt
     st[T_FIRST] = 0.0
+    return True
+
+
+# the flat law's state: [λ, λ̇, φ0, φ̇0, η0, F of the last period known]; opts: [robust, Te, 2.0]
+F_KNOWN = 5
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h) -> bool:
+    """One period of C6/C7 (:meth:`controllers.flat.FlatController._step_compiled`): the kernel on
+    the compensator with λ̇² as Python's ``**`` computes it (the C library's ``pow``, with the
+    exponent a run-time value so that it is not folded into a product), C7's η0 and F of the
+    last period advanced, then the compensator; False, with the state as it was, when τ is not
+    finite."""
+    n = h.shape[0] + 1
+    nj = n - 1
+    td, pd = theta_dot_index(n), p_dot_index(n)
+    comp[0], comp[1], comp[2], comp[3] = st[0], st[1], st[2], st[3]
+    comp[4] = math.pow(st[1], opts[2])
+    u_lam, u_phi0, _, _, eta_next = flat_kernel(x[0:n], x[td:td + n], x[pd:pd + 2], prm, comp, ref, st[4], F_prev,
+                                                st[F_KNOWN] != 0.0, loads, buf)
+    for i in range(nj):
+        tau[i] = buf[i]
+        h[i] = buf[nj + i]
+        if not math.isfinite(tau[i]):
+            return False
+    if opts[0] != 0.0:
+        st[4] = eta_next
+        F_prev[:] = buf[2 * nj:]
+        st[F_KNOWN] = 1.0
+    dt = opts[1]
+    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
+    st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
+    st[1] = lam_dot + u_lam * dt
+    st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
+    st[3] = phi0_dot + u_phi0 * dt
     return True
 
 
@@ -279,6 +316,44 @@ def analytic_chain_tdc(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm,
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
         if not ok or not _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
                                   tau, h):
+            return j, TO_PYTHON, time
+        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED, time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
+                      qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, st, F_prev, opts, comp, loads,
+                      buf, ref, applied, tau, h, totals, x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        if not _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
+            return j, TO_PYTHON, time
+        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+        time += dt
+        if code != 0:
+            x_fail[:] = xn
+            return j, DIVERGED + (code < 0), time
+        _totals(applied, tau, x, limit, dt, totals)
+        x[:] = xn
+    return count, COMPLETED, time
+
+
+@numba.njit(cache=True, error_model="numpy")
+def analytic_chain_flat(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+                        max_speed, dt, time, x, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h, totals,
+                        x_fail):
+    xn = np.empty_like(x)
+    for j in range(count):
+        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
+        if not ok or not _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
             return j, TO_PYTHON, time
         code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
