@@ -78,12 +78,15 @@ class Block:
         if friction is not None and not plant.friction:
             return 0
         x = plant.state()
+        x_ro = x.view()
+        x_ro.setflags(write=False)
         x_fail = np.empty_like(x)
         law.load()
         ref = self._ref.fill(reference)
         self.applied[:] = tau_applied
-        done, code, time = self.kernel(count, k0, dt, _NO_FRICTION if friction is None else friction, *plant.args(),
-                                       time, x, *law.args, ref, self.applied, self._tau, self._h, self.totals, x_fail)
+        fric = _NO_FRICTION if friction is None else friction
+        done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, *law.args, ref, self.applied,
+                                       self._tau, self._h, self.totals, x_fail)
         law.store()
         self.periods += done
         plant.store(time, x)

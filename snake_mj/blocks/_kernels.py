@@ -210,17 +210,20 @@ def _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2):
 
 
 # --------------------------------------------------------------------------------------------- the pairs
-# Each: (count, k0, t_dt, fric, *plant args, time, x, *law args, ref, applied, tau, h, totals, x_fail)
-# → (periods completed, stop code, plant time); ``applied`` holds the torque applied in the period
-# before the block on entry, and in the block's last period on exit.
+# Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, *law args, ref, applied, tau, h, totals,
+# x_fail) → (periods completed, stop code, plant time); ``applied`` holds the torque applied in the
+# period before the block on entry, and in the block's last period on exit. ``x_ro`` is a read-only
+# view of ``x``, the state the kernels read: the Python path hands them read-only views, so the
+# law's and the plant's kernels are called with the argument types they already have compiled and
+# cached, and a block kernel does not compile them again for new ones.
 
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain_c1(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, opts, st, loads, ref, applied, tau,
-                    h, totals, x_fail):
+                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, opts, st, loads, ref, applied,
+                    tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+        if not _c1_law(x_ro, prm, opts, st, ref, loads, tau, h):
             return j, TO_PYTHON, time
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
                               read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
@@ -228,18 +231,18 @@ def mujoco_chain_c1(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
-                      qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, ref_out, ref, applied, tau,
-                      h, totals, x_fail):
+def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, ref_out, ref, applied, tau, h,
+                      totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _gait_law((k0 + j) * t_dt, x, prm, ref_out, tau, h):
+        if not _gait_law((k0 + j) * t_dt, x_ro, prm, ref_out, tau, h):
             return j, TO_PYTHON, time
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
                               read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
@@ -247,18 +250,18 @@ def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr,
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
-                     qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, cst, kprm, Mbar, g1, st, history,
+def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                     read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, cst, kprm, Mbar, g1, st, history,
                      saved, opts, loads, buf, comp, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
+        if not _tdc_law(x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
             return j, TO_PYTHON, time
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
                               read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
@@ -266,74 +269,74 @@ def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, 
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_c1(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                      max_speed, dt, time, x, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
+                      max_speed, dt, time, x, x_ro, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _c1_law(x, prm, opts, st, ref, loads, tau, h):
+        if not ok or not _c1_law(x_ro, prm, opts, st, ref, loads, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_gait(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, prm, ref_out, ref, applied, tau, h, totals, x_fail):
+                        max_speed, dt, time, x, x_ro, prm, ref_out, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _gait_law((k0 + j) * t_dt, x, prm, ref_out, tau, h):
+        if not ok or not _gait_law((k0 + j) * t_dt, x_ro, prm, ref_out, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_tdc(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                       max_speed, dt, time, x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref,
-                       applied, tau, h, totals, x_fail):
+                       max_speed, dt, time, x, x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
+                       ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
+        if not ok or not _tdc_law(x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
                                   tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos,
-                      qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, prm, st, F_prev, opts, comp, loads,
+def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, st, F_prev, opts, comp, loads,
                       buf, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
+        if not _flat_law(x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
             return j, TO_PYTHON, time
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
                               read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
@@ -341,25 +344,25 @@ def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr,
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_flat(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h, totals,
-                        x_fail):
+                        max_speed, dt, time, x, x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h,
+                        totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
+        if not ok or not _flat_law(x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x, limit, dt, totals)
+        _totals(applied, tau, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time

@@ -247,21 +247,24 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     main = [r for r in rows if r.get("group") == "main"]
     page.add("## Cost per control step", "", "The floor: the physics alone, replaying the run's recorded inputs "
              "(MuJoCo: bare `mj_step` calls; analytic: the plant's own compiled step, no controller, no loop). "
-             "The targets: every MuJoCo case within 1.5× its floor, analytic C1 within 2×.", "", *table(
-        ["case", "per step [µs]", "floor [µs]", "× floor", "numpy [µs]", "× faster than numpy",
+             "The targets: every MuJoCo case within 1.5× its floor, analytic C1 within 2×. `in blocks`: the share "
+             "of the control periods run in the loop's compiled blocks (plant and law in one call; "
+             "[performance](../performance.md)).", "", *table(
+        ["case", "per step [µs]", "floor [µs]", "× floor", "in blocks", "numpy [µs]", "× faster than numpy",
          "solver iterations", "real time ×", "peak RSS [MB]", "status"],
         [[f"`{r.get('name')}`", fmt(r.get("per_step_us")), fmt(r.get("floor_per_step_us")),
-          fmt(r.get("ratio_to_floor")), fmt(r.get("numpy_per_step_us")), fmt(r.get("ratio_to_numpy")),
-          fmt(r.get("solver_iterations")), fmt(r.get("real_time_factor")),
+          fmt(r.get("ratio_to_floor")), fmt(r.get("block_fraction")), fmt(r.get("numpy_per_step_us")),
+          fmt(r.get("ratio_to_numpy")), fmt(r.get("solver_iterations")), fmt(r.get("real_time_factor")),
           fmt(r.get("peak_rss_mb")), _status(_bench_status(r))] for r in main]))
     ctrl = [r for r in rows if r.get("group") == "controllers" or r.get("baseline")]
     if ctrl:
         page.add("## Each controller against C1 (C8 in the channel), same engine, same run", "", *table(
-            ["case", "controller", "per step [µs]", "× baseline", "above the floor, × baseline", "own [µs]",
-             "solver iterations", "slowest / fastest"],
-            [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")),
+            ["case", "controller", "per step [µs]", "× floor", "× baseline", "above the floor, × baseline",
+             "own [µs]", "in blocks", "solver iterations", "slowest / fastest"],
+            [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")), fmt(r.get("ratio_to_floor")),
               fmt(r.get("ratio_to_baseline")), fmt(r.get("excess_ratio_to_baseline")),
-              fmt(r.get("controller_us_per_step")), fmt(r.get("solver_iterations")), _spread(r)] for r in ctrl]))
+              fmt(r.get("controller_us_per_step")), fmt(r.get("block_fraction")), fmt(r.get("solver_iterations")),
+              _spread(r)] for r in ctrl]))
     from snake_mj.experiments.bench import scaling_ratios
 
     scal = scaling_ratios(rows)
