@@ -329,9 +329,10 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
     page = (out / "bench.md").read_text()
     assert "the fastest of its 3 timed loops" in page and "| slowest / fastest |" in page
     assert "Timed once: `memory-ch2-baseline-mujoco-300s`." in page
-    assert "| `ch2-baseline-mujoco` | baseline | 100 | 1 | – | – | – | 1.2 |" in page
-    assert "| `ch2-smc-mujoco` | smc | 200 | 2 | – | – | – | 1.5 |" in page
-    assert "| `ch2-asmc-mujoco` | asmc | 150 | 1.5 | – | – | – | – |" in page
+    # case, controller, per step, × floor, × baseline, above the floor, own, in blocks, solver iterations, spread
+    assert "| `ch2-baseline-mujoco` | baseline | 100 | – | 1 | – | – | – | – | 1.2 |" in page
+    assert "| `ch2-smc-mujoco` | smc | 200 | – | 2 | – | – | – | – | 1.5 |" in page
+    assert "| `ch2-asmc-mujoco` | asmc | 150 | – | 1.5 | – | – | – | – | – |" in page
 
 
 def test_the_pages_are_rebuilt_from_the_data_beside_them(results: Path, tmp_path: Path) -> None:

@@ -248,8 +248,8 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     page.add("## Cost per control step", "", "The floor: the physics alone, replaying the run's recorded inputs "
              "(MuJoCo: bare `mj_step` calls; analytic: the plant's own compiled step, no controller, no loop). "
              "The targets: every MuJoCo case within 1.5× its floor, analytic C1 within 2×. `in blocks`: the share "
-             "of the control periods run in the loop's compiled blocks (plant and law in one call; "
-             "[performance](../performance.md)).", "", *table(
+             "of the control periods run in the loop's compiled blocks (plant and law in one call; the "
+             "Performance page says which runs have them).", "", *table(
         ["case", "per step [µs]", "floor [µs]", "× floor", "in blocks", "numpy [µs]", "× faster than numpy",
          "solver iterations", "real time ×", "peak RSS [MB]", "status"],
         [[f"`{r.get('name')}`", fmt(r.get("per_step_us")), fmt(r.get("floor_per_step_us")),
