@@ -127,8 +127,51 @@ class Perturbation:
         for name, sigma, rng in zip(fields_, self.params.noise, self.rngs, strict=True):
             if sigma > 0:
                 x = getattr(meas, name)
-                new[name] = x + sigma * rng.standard_normal(len(x))
+                noisy = x + sigma * rng.standard_normal(len(x))
+                noisy.setflags(write=False)  # read-only, as the noise-free measurement's views are
+                new[name] = noisy
         return meas._replace(**new)
+
+    def block_noise(self, count: int, n: int) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """The noise of ``count`` periods for the loop's compiled blocks (:mod:`snake_mj.blocks`), in
+        the flat state's layout (θ, p, θ̇, ṗ): (the standard normal draws, count × state length;
+        σ of each state entry, 0 where the channel is noise-free), and the generators' states
+        before the draws (for :meth:`rewind`). Each channel's draws for the periods at once are
+        its draws one period at a time (numpy's generators fill in order), and a noise-free
+        channel draws nothing, as in :meth:`observe`."""
+        from snake_mj.state import BookState
+
+        sl = BookState.slices(n)
+        order = (sl[0], sl[2], sl[1], sl[3])  # the streams' order: θ, θ̇, p, ṗ
+        z = np.zeros((count, sl[3].stop))
+        sig = np.zeros(sl[3].stop)
+        saved = [rng.bit_generator.state for rng in self.rngs]
+        for where, sigma, rng in zip(order, self.params.noise, self.rngs, strict=True):
+            if sigma > 0:
+                z[:, where] = rng.standard_normal((count, where.stop - where.start))
+                sig[where] = sigma
+        return z, sig, saved
+
+    def rewind(self, saved: list[dict[str, Any]], used: int, n: int) -> None:
+        """Put the generators where ``used`` periods of :meth:`block_noise` leave them (a block that
+        stopped early: the Python loop draws the next period's noise itself)."""
+        for rng, state in zip(self.rngs, saved, strict=True):
+            rng.bit_generator.state = state
+        if used:
+            self.block_noise(used, n)
+
+    def block_queue(self, nj: int) -> tuple[np.ndarray, int]:
+        """The commands waiting in the delay (oldest first) as a (delay + 1) × nj ring for the
+        compiled blocks, and how many there are."""
+        ring = np.zeros((self.params.delay_steps + 1, nj))
+        for i, tau in enumerate(self.queue):
+            ring[i] = tau
+        return ring, len(self.queue)
+
+    def store_queue(self, ring: np.ndarray, head: int, size: int) -> None:
+        """The delay's commands back from a block's ring (``size`` of them from ``head``)."""
+        m = ring.shape[0]
+        self.queue = collections.deque(ring[(head + i) % m].copy() for i in range(size))
 
     def actuate(self, tau: np.ndarray) -> np.ndarray:
         """The torque that reaches the actuators this period: the command of ``delay_steps`` periods

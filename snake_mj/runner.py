@@ -295,7 +295,7 @@ def _block(plant: Plant, controller: Controller, perturbation: Perturbation | No
     """The run's compiled block (:func:`snake_mj.blocks.block_for`), or None; the blocks' module (it
     imports the laws' kernels from :mod:`controllers`) loads only for a run that may have one."""
     offers = getattr(plant, "compiled_plant", None), getattr(controller, "compiled_law", None)  # duck-typed: none
-    if perturbation is not None or any(f is None or f() is None for f in offers):
+    if any(f is None or f() is None for f in offers):
         return None
     from snake_mj import blocks
 

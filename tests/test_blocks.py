@@ -7,7 +7,8 @@ periods run. The cases cover each law the blocks run (C1; C2 and C3, the sliding
 C3's adaptive η of book eq. 2.34; C4 and C5, whose time-delay estimate reads the torque applied
 in the period before and whose history the kernel updates in place; C6 and C7, whose λ̇² is the
 C library's pow as in Python and whose C7 adaptation carries F of the last period; the fixed
-gait's PD, which reads the time) on both engines and each friction schedule (the book's ch2
+gait's PD, which reads the time) on both engines, with and without the in-loop perturbations
+(measurement noise, whose draws a block makes at once, and a command delay) and each friction schedule (the book's ch2
 polynomial, which changes every period, Table 4.1's random draws, a constant one; the analytic
 Coulomb law, whose substep count follows the friction), a divergence inside a block and a
 controller failure inside one. Durations are a few seconds: a block spans the 9 periods between
@@ -55,6 +56,10 @@ def _same(a: runner.RunResult, b: runner.RunResult) -> None:
     assert _digest(a.timeseries) == _digest(b.timeseries)
 
 
+UNCERTAIN = ["friction.schedule='ch4-random'", "perturb.noise_theta_rad=0.002", "perturb.noise_theta_dot_radps=0.02",
+             "perturb.delay_steps=1", "perturb.nominal_friction_scale=2.0"]
+"""The in-loop perturbations of the planar-uncertain-v2 task: measurement noise and a one-period delay."""
+
 CASES = [
     ("ch2-baseline", "mujoco", []),
     ("ch2-baseline", "analytic", []),
@@ -74,6 +79,10 @@ CASES = [
     ("ch5-flat", "analytic", []),
     ("ch5-flat-arc", "mujoco", []),
     ("ch5-flat-arc", "analytic", []),
+    ("ch2-baseline", "mujoco", UNCERTAIN),
+    ("ch3-tdc", "analytic", UNCERTAIN),
+    ("ch5-flat-arc", "mujoco", UNCERTAIN),
+    ("gait", "analytic", ["perturb.noise_p_m=0.01", "perturb.noise_p_dot_mps=0.01", "perturb.delay_steps=3"]),
 ]
 
 
@@ -92,7 +101,7 @@ def test_blocks_give_the_python_loops_run_bit_for_bit(name, engine, sets, monkey
 def test_a_divergence_inside_a_block_ends_the_run_as_the_plants_step_does(engine, monkeypatch) -> None:
     # K_D Te = 2.2 > 2 (the sampled-data bound of controllers.laws.loop_bounds) with no actuator
     # limit: the shape loop grows about 20 % a period and the state leaves its bounds at t = 0.07 s
-    sets = ["robot.torque_limit_nm=1e9", "controller.KD=2200"]
+    sets = ["robot.torque_limit_nm=1e9", "controller.KD=2200", "perturb.delay_steps=2", "perturb.noise_theta_rad=1e-4"]
     python = _run("ch2-baseline", engine, sets, 1.0, False, monkeypatch)
     compiled = _run("ch2-baseline", engine, sets, 1.0, True, monkeypatch)
     assert python.status == "diverged", python.reason
@@ -100,21 +109,24 @@ def test_a_divergence_inside_a_block_ends_the_run_as_the_plants_step_does(engine
     _same(python, compiled)
 
 
-def test_a_controller_failure_inside_a_block_fails_the_run_as_the_python_loop_does(monkeypatch) -> None:
+@pytest.mark.parametrize("sets", [[], UNCERTAIN], ids=["plain", "noise-and-delay"])
+def test_a_controller_failure_inside_a_block_fails_the_run_as_the_python_loop_does(sets, monkeypatch) -> None:
+    # with noise, the block stops before the failing period and puts the generators back where the
+    # Python loop draws that period's noise
     # C3's η̇ (eq. 2.34) with η̄ = NaN: once η passes μ = 2 (about 0.5 s at η̇ = μ) η is NaN and the
     # next torque is not finite; the parameters are set past their validation, on purpose
     def poison(a: runner.Assembly) -> None:
         object.__setattr__(a.controller.params, "eta_bar", math.nan)
         object.__setattr__(a.controller.params, "mu", 2.0)
 
-    python = _run("ch2-asmc", "analytic", [], 2.0, False, monkeypatch, poison)
-    compiled = _run("ch2-asmc", "analytic", [], 2.0, True, monkeypatch, poison)
+    python = _run("ch2-asmc", "analytic", sets, 2.0, False, monkeypatch, poison)
+    compiled = _run("ch2-asmc", "analytic", sets, 2.0, True, monkeypatch, poison)
     assert python.status == "failed" and "non-finite torque" in python.reason, python.reason
     assert python.steps % 10 != 0
     _same(python, compiled)
 
 
-def test_only_the_book_laws_on_the_compiled_kernels_and_unperturbed_runs_get_blocks() -> None:
+def test_only_the_book_laws_on_the_compiled_kernels_get_blocks() -> None:
     from controllers.baseline import BaselineController
 
     def block(name: str, engine: str, sets: list[str] = ()) -> blocks.Block | None:
@@ -123,7 +135,6 @@ def test_only_the_book_laws_on_the_compiled_kernels_and_unperturbed_runs_get_blo
 
     assert block("ch2-baseline", "mujoco") is not None and block("ch2-smc", "analytic") is not None
     assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
-    assert block("ch2-baseline", "analytic", ["perturb.noise_theta_rad=0.001"]) is None
     assert block("ch6-channel", "mujoco") is None  # the channel's walls change the model every physics step
     assert block("ch6-channel-arc", "analytic") is None  # C9: its wall loads per period in Python
 

@@ -12,7 +12,9 @@ run here when
 - the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
   numba kernels, not a subclass: C1-C7 and the fixed gait's PD),
 - a kernel is registered for the pair (:data:`KERNELS`),
-- the run has no perturbation (noise and delay draw from numpy's generator in Python), and
+- the measurement noise and the command delay, when the run has them, are those of
+  :class:`snake_mj.perturb.Perturbation` (the noise of a block's periods drawn in Python at
+  once, the same draws as one period at a time; the delay a ring of commands), and
 - the task needs nothing of those periods but their ground friction
   (:meth:`snake_mj.task.Task.block_inputs`: a constant reference; the friction schedule evaluated
   in Python and written by the block, when the plant can take it).
@@ -32,6 +34,7 @@ import numpy as np
 from controllers.base import ReferenceVector
 from snake_mj.blocks import _kernels
 from snake_mj.errors import SimulationDiverged
+from snake_mj.perturb import Perturbation
 from snake_mj.plant.base import CompiledPlant
 from snake_mj.protocol import CompiledLaw, Reference
 
@@ -58,8 +61,11 @@ class Block:
         periods: periods run in blocks so far.
     """
 
-    def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int) -> None:
-        self.plant, self.law, self.kernel = plant, law, kernel
+    def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
+                 perturbation: Perturbation | None = None) -> None:
+        self.plant, self.law, self.kernel, self.perturbation = plant, law, kernel, perturbation
+        self._n = n_inputs + 1
+        self._sent = np.zeros(n_inputs)
         self.totals = np.zeros(5)
         self.applied = np.zeros(n_inputs)
         self._tau, self._h = np.zeros(n_inputs), np.zeros(n_inputs)
@@ -78,18 +84,38 @@ class Block:
         if friction is not None and not plant.friction:
             return 0
         x = plant.state()
-        x_ro = x.view()
-        x_ro.setflags(write=False)
+        x_ro = _read_only(x)
         x_fail = np.empty_like(x)
+        pert, n = self.perturbation, self._n
+        noisy = pert is not None and pert.noisy
+        if noisy:
+            z, sig, saved = pert.block_noise(count, n)
+            m = np.empty_like(x)
+            m_ro = _read_only(m)
+        else:
+            z, sig, m, m_ro = np.zeros((0, x.shape[0])), np.zeros(x.shape[0]), x, x_ro
+        delay = 0 if pert is None else pert.params.delay_steps
+        if delay:
+            ring, size = pert.block_queue(n - 1)
+            qi = np.array([0, size], dtype=np.int64)
+        else:
+            ring, qi = np.zeros((1, n - 1)), np.zeros(2, dtype=np.int64)
         law.load()
         ref = self._ref.fill(reference)
         self.applied[:] = tau_applied
         fric = _NO_FRICTION if friction is None else friction
-        done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, *law.args, ref, self.applied,
-                                       self._tau, self._h, self.totals, x_fail)
+        done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, z, sig, m, m_ro, ring, qi,
+                                       delay, self._sent, *law.args, ref, self.applied, self._tau, self._h,
+                                       self.totals, x_fail)
         law.store()
         self.periods += done
         plant.store(time, x)
+        if noisy:  # the periods measured: those completed, and the one that diverged
+            used = done + (code >= _kernels.DIVERGED)
+            if used < count:
+                pert.rewind(saved, used, n)
+        if delay:
+            pert.store_queue(ring, int(qi[0]), int(qi[1]))
         if code >= _kernels.DIVERGED:
             plant.diverged(code == _kernels.DIVERGED_NAN, x_fail)
             raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
@@ -99,10 +125,16 @@ class Block:
 _NO_FRICTION = np.zeros((0, 2))
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.setflags(write=False)
+    return v
+
+
 def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
     """The compiled block of a run, or None when one of the conditions of the module docstring
     does not hold."""
-    if perturbation is not None:
+    if perturbation is not None and not isinstance(perturbation, Perturbation):
         return None
     compiled_plant, law = plant.compiled_plant(), controller.compiled_law()
     if compiled_plant is None or law is None:
@@ -110,7 +142,7 @@ def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
     kernel = KERNELS.get((compiled_plant.family, law.family))
     if kernel is None:
         return None
-    return Block(compiled_plant, law, kernel, plant.n_inputs)
+    return Block(compiled_plant, law, kernel, plant.n_inputs, perturbation)
 
 
 __all__ = ["KERNELS", "Block", "block_for"]

@@ -163,6 +163,35 @@ def _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h) -> bool:
 
 
 @numba.njit(cache=True)
+def _measure(j, x, z, sig, m) -> None:
+    """The measurement of period ``j``: m = x + σ z on the noisy entries, x elsewhere (as
+    :meth:`snake_mj.perturb.Perturbation.observe` adds it); nothing when the run has no noise (then
+    ``m`` is ``x`` itself)."""
+    if z.shape[0]:
+        for i in range(x.shape[0]):
+            m[i] = x[i] + sig[i] * z[j, i] if sig[i] > 0 else x[i]
+
+
+@numba.njit(cache=True)
+def _delay(tau, ring, qi, k, sent) -> None:
+    """The command that reaches the actuators (:meth:`snake_mj.perturb.Perturbation.actuate`): τ
+    itself, or with a delay of k periods the command of k periods ago (zeros until then), from
+    the ring ``ring`` of k + 1 commands, ``qi`` = [head, size]."""
+    if k == 0:
+        sent[:] = tau
+        return
+    m = ring.shape[0]
+    ring[(qi[0] + qi[1]) % m] = tau
+    qi[1] += 1
+    if qi[1] > k:
+        sent[:] = ring[qi[0]]
+        qi[0] = (qi[0] + 1) % m
+        qi[1] -= 1
+    else:
+        sent[:] = 0.0
+
+
+@numba.njit(cache=True)
 def _totals(applied, tau, x, limit, dt, totals) -> None:
     """The loop's per-period totals (energy, ∫‖τ‖², saturated periods and joint samples, max ‖τ‖),
     with θ̇ of the period's start, as :func:`snake_mj.runner.run_loop` adds them."""
@@ -210,159 +239,181 @@ def _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2):
 
 
 # --------------------------------------------------------------------------------------------- the pairs
-# Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, *law args, ref, applied, tau, h, totals,
-# x_fail) → (periods completed, stop code, plant time); ``applied`` holds the torque applied in the
-# period before the block on entry, and in the block's last period on exit. ``x_ro`` is a read-only
-# view of ``x``, the state the kernels read: the Python path hands them read-only views, so the
-# law's and the plant's kernels are called with the argument types they already have compiled and
-# cached, and a block kernel does not compile them again for new ones.
+# Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
+# *law args, ref, applied, tau, h, totals, x_fail) → (periods completed, stop code, plant time).
+# ``applied`` holds the torque applied in the period before the block on entry, and in the
+# block's last period on exit. ``x_ro`` and ``m_ro`` are read-only views of the state ``x`` and of
+# the measurement ``m`` (``x`` itself without noise; ``z``, ``sig``: the noise, :func:`_measure`),
+# what the kernels read: the Python path hands them read-only arrays, so the law's and the
+# plant's kernels are called with the argument types they already have compiled and cached, and
+# a block kernel does not compile them again for new ones. ``ring``, ``qi``, ``k_delay``: the
+# command delay (:func:`_delay`); ``sent``: the command that reaches the actuators.
 
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain_c1(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, opts, st, loads, ref, applied,
-                    tau, h, totals, x_fail):
+                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
+                    sent, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _c1_law(x_ro, prm, opts, st, ref, loads, tau, h):
+        _measure(j, x, z, sig, m)
+        if not _c1_law(m_ro, prm, opts, st, ref, loads, tau, h):
             return j, TO_PYTHON, time
+        _delay(tau, ring, qi, k_delay, sent)
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, ref_out, ref, applied, tau, h,
-                      totals, x_fail):
+                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
+                      sent, prm, ref_out, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _gait_law((k0 + j) * t_dt, x_ro, prm, ref_out, tau, h):
+        _measure(j, x, z, sig, m)
+        if not _gait_law((k0 + j) * t_dt, m_ro, prm, ref_out, tau, h):
             return j, TO_PYTHON, time
+        _delay(tau, ring, qi, k_delay, sent)
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                     read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, cst, kprm, Mbar, g1, st, history,
-                     saved, opts, loads, buf, comp, ref, applied, tau, h, totals, x_fail):
+                     read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
+                     sent, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h,
+                     totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _tdc_law(x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
+        _measure(j, x, z, sig, m)
+        if not _tdc_law(m_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
             return j, TO_PYTHON, time
+        _delay(tau, ring, qi, k_delay, sent)
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_c1(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                      max_speed, dt, time, x, x_ro, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
+                      max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, opts, st, loads,
+                      ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
+        _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _c1_law(x_ro, prm, opts, st, ref, loads, tau, h):
+        if not ok or not _c1_law(m_ro, prm, opts, st, ref, loads, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        _delay(tau, ring, qi, k_delay, sent)
+        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_gait(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, x_ro, prm, ref_out, ref, applied, tau, h, totals, x_fail):
+                        max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, ref_out, ref,
+                        applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
+        _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _gait_law((k0 + j) * t_dt, x_ro, prm, ref_out, tau, h):
+        if not ok or not _gait_law((k0 + j) * t_dt, m_ro, prm, ref_out, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        _delay(tau, ring, qi, k_delay, sent)
+        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_tdc(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                       max_speed, dt, time, x, x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
-                       ref, applied, tau, h, totals, x_fail):
+                       max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, cst, kprm, Mbar, g1, st,
+                       history, saved, opts, loads, buf, comp, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
+        _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _tdc_law(x_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
+        if not ok or not _tdc_law(m_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
                                   tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        _delay(tau, ring, qi, k_delay, sent)
+        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, prm, st, F_prev, opts, comp, loads,
-                      buf, ref, applied, tau, h, totals, x_fail):
+                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
+                      sent, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
-        if not _flat_law(x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
+        _measure(j, x, z, sig, m)
+        if not _flat_law(m_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
             return j, TO_PYTHON, time
+        _delay(tau, ring, qi, k_delay, sent)
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, tau, applied, xn)
+                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED + (code < 0), time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain_flat(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h,
-                        totals, x_fail):
+                        max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, st, F_prev, opts,
+                        comp, loads, buf, ref, applied, tau, h, totals, x_fail):
     xn = np.empty_like(x)
     for j in range(count):
+        _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _flat_law(x_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
+        if not ok or not _flat_law(m_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
             return j, TO_PYTHON, time
-        code, _ = advance_checked(x_ro, tau, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
+        _delay(tau, ring, qi, k_delay, sent)
+        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
         if code != 0:
             x_fail[:] = xn
             return j, DIVERGED, time
-        _totals(applied, tau, x_ro, limit, dt, totals)
+        _totals(applied, sent, x_ro, limit, dt, totals)
         x[:] = xn
     return count, COMPLETED, time
