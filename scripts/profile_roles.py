@@ -15,6 +15,9 @@ role by the frames on its stack, first match wins:
   compiled RK4 (its ``step``);
 - ``plant glue``: the rest of the plant's step and observation (saturation, state read-out, checks);
 - ``controller``: the controller's step, with the loop's checks of its output;
+- ``block``: the loop's compiled blocks (:mod:`snake_mj.blocks`: physics, law and plant of the
+  periods between two logged samples in one native call, which a sampler outside the process
+  cannot split);
 - ``loop glue``: the rest of the control loop (measurement, perturbation, task, recorder, totals,
   health);
 - ``metrics``, ``writing``: the run's metrics, and its files;
@@ -37,8 +40,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROLES = ("imports", "numba", "build", "physics", "plant glue", "controller", "loop glue", "metrics", "writing",
-         "board", "other")
+ROLES = ("imports", "numba", "build", "physics", "plant glue", "controller", "block", "loop glue", "metrics",
+         "writing", "board", "other")
 
 
 def role(frames: list[str]) -> str:
@@ -54,6 +57,8 @@ def role(frames: list[str]) -> str:
     if in_loop:
         if "_controller_step (snake_mj/runner.py" in text:
             return "controller"
+        if re.search(r"Block\.run \(snake_mj/blocks/__init__\.py:\d+\)$", frames[-1]):  # the kernel, native
+            return "block"
         if "_advance_physics (snake_mj/plant/mujoco.py" in text:
             return "physics"
         last = frames[-1]

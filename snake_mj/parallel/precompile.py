@@ -160,18 +160,16 @@ def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
     families = plan(scenarios, engines)
     if not families:
         return []
-    # the blocks after the rest: their runs then load the plants' and the controllers' kernels
+    # the blocks after the rest: their runs then load the plants' and the controllers' kernels (one
+    # pool for both phases: a spawned worker's start-up, its imports, is paid once)
     phases = [[f for f in families if f[0].part != "block"], [f for f in families if f[0].part == "block"]]
     rows: list[dict[str, Any]] = []
+    n = min(workers or os.cpu_count() or 1, max(len(p) for p in phases))
     with Progress(sum(len(f) for f in families), "compile", quiet) as tick:
-        for phase in phases:
-            if not phase:
-                continue
-            n = min(workers or os.cpu_count() or 1, len(phase))
-            if n == 1:
-                rows += [tick(run_job(j)) for f in phase for j in f]
-                continue
-            with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+        if n == 1:
+            return [tick(run_job(j)) for phase in phases for f in phase for j in f]
+        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+            for phase in phases:
                 futures = [pool.submit(_run_family, f) for f in phase]
                 for done in as_completed(futures):  # a family's rows as soon as it finishes
                     for r in done.result():
