@@ -37,6 +37,7 @@ from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
 from snake_mj.plant.base import CompiledPlant
 from snake_mj.protocol import CompiledLaw, Reference
+from snake_mj.state import state_length
 
 KERNELS: dict[tuple[str, str], Any] = {
     ("mujoco-chain", "c1"): _kernels.mujoco_chain_c1,
@@ -71,6 +72,14 @@ class Block:
         self._tau, self._h = np.zeros(n_inputs), np.zeros(n_inputs)
         self._ref = ReferenceVector()
         self.periods = 0
+        # the arguments that do not change between blocks, allocated once (a block's Python side,
+        # about 20 µs a call, is 2 µs a period of a 9-period block)
+        nx = state_length(self._n)
+        self._x_fail = np.empty(nx)
+        self._no_noise = (np.zeros((0, nx)), np.zeros(nx))
+        self._no_delay = (np.zeros((1, n_inputs)), np.zeros(2, dtype=np.int64))
+        self._delay = 0 if perturbation is None else perturbation.params.delay_steps
+        self._noisy = perturbation is not None and perturbation.noisy
 
     def run(self, count: int, k0: int, dt: float, time: float, reference: Reference, tau_applied: np.ndarray,
             friction: np.ndarray | None = None) -> int:
@@ -85,21 +94,19 @@ class Block:
             return 0
         x = plant.state()
         x_ro = _read_only(x)
-        x_fail = np.empty_like(x)
-        pert, n = self.perturbation, self._n
-        noisy = pert is not None and pert.noisy
+        x_fail = self._x_fail
+        pert, n, noisy, delay = self.perturbation, self._n, self._noisy, self._delay
         if noisy:
             z, sig, saved = pert.block_noise(count, n)
             m = np.empty_like(x)
             m_ro = _read_only(m)
         else:
-            z, sig, m, m_ro = np.zeros((0, x.shape[0])), np.zeros(x.shape[0]), x, x_ro
-        delay = 0 if pert is None else pert.params.delay_steps
+            (z, sig), m, m_ro = self._no_noise, x, x_ro
         if delay:
             ring, size = pert.block_queue(n - 1)
             qi = np.array([0, size], dtype=np.int64)
         else:
-            ring, qi = np.zeros((1, n - 1)), np.zeros(2, dtype=np.int64)
+            ring, qi = self._no_delay
         law.load()
         ref = self._ref.fill(reference)
         self.applied[:] = tau_applied
@@ -117,7 +124,7 @@ class Block:
         if delay:
             pert.store_queue(ring, int(qi[0]), int(qi[1]))
         if code >= _kernels.DIVERGED:
-            plant.diverged(code == _kernels.DIVERGED_NAN, x_fail)
+            plant.diverged(code == _kernels.DIVERGED_NAN, x_fail.copy())
             raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
         return done
 
