@@ -24,8 +24,10 @@ case (a scenario on one engine at one link count n):
   floor_per_step_us;
 - analytic: ``ratio_to_numpy`` = the same case with ``kernels = "numpy"`` (the reference path)
   per step over per_step_us (the speed-up of the compiled kernels);
-- ``real_time_factor`` (simulated / wall time), ``peak_rss_mb`` and ``controller_us_per_step``
-  (the controller's own time, the run's metric);
+- ``real_time_factor`` (simulated / wall time), ``peak_rss_mb``, ``controller_us_per_step`` (the
+  controller's own time per period, the run's metric, from the untimed recording run, which runs
+  every period in Python) and ``block_fraction`` (the share of the timed run's periods that ran
+  in the loop's compiled blocks, :mod:`snake_mj.blocks`);
 - controller cases: ``ratio_to_baseline`` (per step against C1, C8 in the channel, same engine)
   and, on MuJoCo, ``excess_ratio_to_baseline`` (the same for the cost above each run's floor).
 
@@ -199,7 +201,7 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     # that the timed loops carry no recording wrapper), then the timed repeats: the fastest is the
     # least disturbed timing (only the fastest so far is kept, so that the peak memory is at most
     # two runs')
-    rec = _loop(sc, case.engine, True)[1] if _records(case) else None
+    recorded, rec = _loop(sc, case.engine, True) if _records(case) else (None, None)
     pers: list[float] = []
     for _ in range(max(case.repeats, 1)):
         result, _ = _loop(sc, case.engine, False)
@@ -209,7 +211,9 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
-               controller_us_per_step=runner.controller_us_per_step(res.totals, res.steps),
+               # the controller's own step on every period: the recording run's, which runs them all in
+               # Python (its wrapper of the plant's step leaves the plant no compiled block)
+               controller_us_per_step=runner.controller_us_per_step((recorded or res).totals, res.steps),
                block_fraction=float(res.totals.get("block_steps", 0)) / max(res.steps, 1),
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
