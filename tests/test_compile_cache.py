@@ -37,8 +37,8 @@ def test_a_run_after_warm_compiles_nothing(warmed) -> None:
     assert [row["status"] for row in rows] == ["ok"] * 5
     by_part = {(row["engine"], row["part"]): set(row["compiled"]) for row in rows}
     # the blocks (snake_mj.blocks) after the rest, and only there
-    assert "analytic_chain_c1" in by_part["analytic", "block"] and "mujoco_chain_c1" in by_part["mujoco", "block"]
-    assert not {"analytic_chain_c1", "mujoco_chain_c1"} & (by_part["analytic", "loop"] | by_part["mujoco", "plant"])
+    assert "analytic_chain" in by_part["analytic", "block"] and "mujoco_chain" in by_part["mujoco", "block"]
+    assert not {"analytic_chain", "mujoco_chain"} & (by_part["analytic", "loop"] | by_part["mujoco", "plant"])
     assert "c1_kernel" in by_part["analytic", "loop"] and "advance_checked" not in by_part["analytic", "loop"]
     assert "advance_checked" in by_part["analytic", "plant"] and "c1_kernel" not in by_part["analytic", "plant"]
     assert "chain_read_checked" in by_part["mujoco", "plant"]

@@ -11,7 +11,8 @@ run here when
   per-step hooks: the planar snake on MuJoCo and on the analytic engine),
 - the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
   numba kernels, not a subclass: C1-C7 and the fixed gait's PD),
-- a kernel is registered for the pair (:data:`KERNELS`),
+- a kernel is registered for the plant (:data:`KERNELS`) and the law is one it runs
+  (:data:`snake_mj.blocks._kernels.LAW_TAGS`),
 - the measurement noise and the command delay, when the run has them, are those of
   :class:`snake_mj.perturb.Perturbation` (the noise of a block's periods drawn in Python at
   once, the same draws as one period at a time; the delay a ring of commands), and
@@ -22,7 +23,8 @@ run here when
 Otherwise every period runs in Python, as before. The blocks run the kernels the Python path
 runs, with the same arguments in the same order: every series is the same bit for bit
 (``tests/test_blocks.py``; ``scripts/identity_check.py`` compares whole runs). A new plant or law
-family is a kernel in :mod:`snake_mj.blocks._kernels` and an entry in :data:`KERNELS`.
+family is a branch of the law switch in :mod:`snake_mj.blocks._kernels` (``_law`` and its tag),
+a new plant family a kernel there and an entry in :data:`KERNELS`.
 """
 
 from __future__ import annotations
@@ -39,17 +41,8 @@ from snake_mj.plant.base import CompiledPlant
 from snake_mj.protocol import CompiledLaw, Reference
 from snake_mj.state import state_length
 
-KERNELS: dict[tuple[str, str], Any] = {
-    ("mujoco-chain", "c1"): _kernels.mujoco_chain_c1,
-    ("mujoco-chain", "gait"): _kernels.mujoco_chain_gait,
-    ("mujoco-chain", "tdc"): _kernels.mujoco_chain_tdc,
-    ("mujoco-chain", "flat"): _kernels.mujoco_chain_flat,
-    ("analytic-chain", "c1"): _kernels.analytic_chain_c1,
-    ("analytic-chain", "gait"): _kernels.analytic_chain_gait,
-    ("analytic-chain", "tdc"): _kernels.analytic_chain_tdc,
-    ("analytic-chain", "flat"): _kernels.analytic_chain_flat,
-}
-"""(plant family, law family) → the block kernel that runs both."""
+KERNELS: dict[str, Any] = {"mujoco-chain": _kernels.mujoco_chain, "analytic-chain": _kernels.analytic_chain}
+"""Plant family → the block kernel of its period; it runs every law of :data:`_kernels.LAW_TAGS`."""
 
 
 class Block:
@@ -65,6 +58,7 @@ class Block:
     def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
                  perturbation: Perturbation | None = None) -> None:
         self.plant, self.law, self.kernel, self.perturbation = plant, law, kernel, perturbation
+        self._law_args = (np.empty(0, dtype=_kernels.LAW_TAGS[law.family]), *law.args)  # the kernel's law tuple
         self._n = n_inputs + 1
         self._sent = np.zeros(n_inputs)
         self.totals = np.zeros(5)
@@ -112,7 +106,7 @@ class Block:
         self.applied[:] = tau_applied
         fric = _NO_FRICTION if friction is None else friction
         done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, z, sig, m, m_ro, ring, qi,
-                                       delay, self._sent, *law.args, ref, self.applied, self._tau, self._h,
+                                       delay, self._sent, self._law_args, ref, self.applied, self._tau, self._h,
                                        self.totals, x_fail)
         law.store()
         self.periods += done
@@ -146,8 +140,8 @@ def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
     compiled_plant, law = plant.compiled_plant(), controller.compiled_law()
     if compiled_plant is None or law is None:
         return None
-    kernel = KERNELS.get((compiled_plant.family, law.family))
-    if kernel is None:
+    kernel = KERNELS.get(compiled_plant.family)
+    if kernel is None or law.family not in _kernels.LAW_TAGS:
         return None
     return Block(compiled_plant, law, kernel, plant.n_inputs, perturbation)
 

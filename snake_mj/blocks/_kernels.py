@@ -5,9 +5,9 @@ A block runs, period after period, exactly what the Python loop of :func:`snake_
 runs with the compiled kernels: the law's kernel on the observed state (with its own state
 advanced as its Python wrapper advances it), the non-finite torque check, the plant's period (the
 saturation, the actuator write, the physics steps, the state read and the divergence check) and
-the loop's totals. One kernel per (plant, law) pair: the laws (``_c1_law``, ``_gait_law``,
-``_tdc_law``, ``_flat_law``) and the plants' periods (``_mujoco_period``, ``_analytic_coef`` and
-``advance_checked``) are shared pieces, so a pair is a loop of a dozen lines. The kernels they
+the loop's totals. One kernel per plant (``mujoco_chain``, ``analytic_chain``); the law is
+chosen when the kernel compiles, from its argument tuple (:func:`_law`, :data:`LAW_TAGS`), so a
+(plant, law) pair is one compiled specialization and a new law is one more branch there. The kernels they
 call are the ones the Python path calls, with the same arguments in the same order, so the series
 are the same bit for bit (``tests/test_blocks.py``).
 
@@ -28,6 +28,8 @@ import math
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from controllers._c1_kernel import GAINS, c1_kernel
 from controllers._flat_kernel import flat_kernel
@@ -238,182 +240,95 @@ def _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2):
     return (lo <= c_max and c_max <= hi), a, b
 
 
-# --------------------------------------------------------------------------------------------- the pairs
+LAW_TAGS = {"c1": np.int8, "gait": np.int16, "tdc": np.int32, "flat": np.int64}
+"""The law family's tag: the dtype of an empty array ahead of the law's arguments in its tuple.
+A dtype is the part of a plain tuple's type that compiled code can branch on when it compiles and
+that numba's on-disk cache keeps (a named tuple's class is not, and is compiled again every
+process)."""
+
+
+def _law(la, t, m, ref, applied, tau, h):
+    """One period of the law of tuple ``la`` = (tag, *its arguments) at time t on the measurement
+    ``m``: τ into ``tau``, False (its state untouched) when τ is not finite. Compiled code only."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_law, jit_options={"error_model": "numpy"})
+def _law_of(la, t, m, ref, applied, tau, h):
+    tag = la[0].dtype if isinstance(la, types.BaseTuple) and isinstance(la[0], types.Array) else None
+    if tag == types.int8:
+        return lambda la, t, m, ref, applied, tau, h: _c1_law(m, la[1], la[2], la[3], ref, la[4], tau, h)
+    if tag == types.int16:
+        return lambda la, t, m, ref, applied, tau, h: _gait_law(t, m, la[1], la[2], tau, h)
+    if tag == types.int32:
+        return lambda la, t, m, ref, applied, tau, h: _tdc_law(m, la[1], la[2], la[3], la[4], la[5], la[6], la[7],
+                                                              la[8], la[9], la[10], la[11], ref, applied, tau, h)
+    if tag == types.int64:
+        return lambda la, t, m, ref, applied, tau, h: _flat_law(m, la[1], la[2], la[3], la[4], la[5], la[6], la[7],
+                                                               ref, tau, h)
+    return None
+
+
+# --------------------------------------------------------------------------------------------- the kernels
 # Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
-# *law args, ref, applied, tau, h, totals, x_fail) → (periods completed, stop code, plant time).
-# ``applied`` holds the torque applied in the period before the block on entry, and in the
-# block's last period on exit. ``x_ro`` and ``m_ro`` are read-only views of the state ``x`` and of
-# the measurement ``m`` (``x`` itself without noise; ``z``, ``sig``: the noise, :func:`_measure`),
-# what the kernels read: the Python path hands them read-only arrays, so the law's and the
-# plant's kernels are called with the argument types they already have compiled and cached, and
-# a block kernel does not compile them again for new ones. ``ring``, ``qi``, ``k_delay``: the
-# command delay (:func:`_delay`); ``sent``: the command that reaches the actuators.
+# la, ref, applied, tau, h, totals, x_fail) → (periods completed, stop code, plant time).
+# ``la``: the law's tuple (:func:`_law`). ``applied`` holds the torque applied in the period before
+# the block on entry, and in the block's last period on exit. ``x_ro`` and ``m_ro`` are read-only
+# views of the state ``x`` and of the measurement ``m`` (``x`` itself without noise; ``z``, ``sig``:
+# the noise, :func:`_measure`), what the kernels read: the Python path hands them read-only arrays,
+# so the law's and the plant's kernels are called with the argument types they already have
+# compiled and cached, and a block kernel does not compile them again for new ones. ``ring``,
+# ``qi``, ``k_delay``: the command delay (:func:`_delay`); ``sent``: the command that reaches the
+# actuators.
+
+@numba.njit(cache=True)
+def _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals) -> int:
+    """The end of a period after the plant's check ``code``: the state that failed into
+    ``x_fail`` (:data:`DIVERGED`, or :data:`DIVERGED_NAN` for a non-finite MuJoCo state), or the
+    period's totals and its state into ``x`` (:data:`COMPLETED`)."""
+    if code != 0:
+        x_fail[:] = xn
+        return DIVERGED_NAN if code < 0 else DIVERGED
+    _totals(applied, sent, x_ro, limit, dt, totals)
+    x[:] = xn
+    return COMPLETED
+
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_c1(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                    read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
-                    sent, prm, opts, st, loads, ref, applied, tau, h, totals, x_fail):
+def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
+                 read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
+                 la, ref, applied, tau, h, totals, x_fail):
+    """``count`` periods of a law on a MuJoCo snake without per-step hooks (:func:`_mujoco_period`)."""
     xn = np.empty_like(x)
     for j in range(count):
         _measure(j, x, z, sig, m)
-        if not _c1_law(m_ro, prm, opts, st, ref, loads, tau, h):
+        if not _law(la, (k0 + j) * t_dt, m_ro, ref, applied, tau, h):
             return j, TO_PYTHON, time
         _delay(tau, ring, qi, k_delay, sent)
         code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
                               read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED + (code < 0), time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
+        stop = _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals)
+        if stop != COMPLETED:
+            return j, stop, time
     return count, COMPLETED, time
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_gait(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
-                      sent, prm, ref_out, ref, applied, tau, h, totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        if not _gait_law((k0 + j) * t_dt, m_ro, prm, ref_out, tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED + (code < 0), time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_tdc(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                     read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
-                     sent, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h,
-                     totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        if not _tdc_law(m_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied, tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED + (code < 0), time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def analytic_chain_c1(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                      max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, opts, st, loads,
-                      ref, applied, tau, h, totals, x_fail):
+def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+                   max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, la, ref, applied, tau, h,
+                   totals, x_fail):
+    """``count`` periods of a law on the analytic snake (:meth:`AnalyticPlant._period_compiled`)."""
     xn = np.empty_like(x)
     for j in range(count):
         _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _c1_law(m_ro, prm, opts, st, ref, loads, tau, h):
+        if not ok or not _law(la, (k0 + j) * t_dt, m_ro, ref, applied, tau, h):
             return j, TO_PYTHON, time
         _delay(tau, ring, qi, k_delay, sent)
         code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED, time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def analytic_chain_gait(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, ref_out, ref,
-                        applied, tau, h, totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _gait_law((k0 + j) * t_dt, m_ro, prm, ref_out, tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED, time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def analytic_chain_tdc(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                       max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, cst, kprm, Mbar, g1, st,
-                       history, saved, opts, loads, buf, comp, ref, applied, tau, h, totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _tdc_law(m_ro, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, applied,
-                                  tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED, time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def mujoco_chain_flat(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                      read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
-                      sent, prm, st, F_prev, opts, comp, loads, buf, ref, applied, tau, h, totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        if not _flat_law(m_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED + (code < 0), time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
-    return count, COMPLETED, time
-
-
-@numba.njit(cache=True, error_model="numpy")
-def analytic_chain_flat(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
-                        max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, prm, st, F_prev, opts,
-                        comp, loads, buf, ref, applied, tau, h, totals, x_fail):
-    xn = np.empty_like(x)
-    for j in range(count):
-        _measure(j, x, z, sig, m)
-        ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)
-        if not ok or not _flat_law(m_ro, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h):
-            return j, TO_PYTHON, time
-        _delay(tau, ring, qi, k_delay, sent)
-        code, _ = advance_checked(x_ro, sent, limit, plant_prm, a, b, dt, substeps, max_rate, max_speed, xn, applied)
-        time += dt
-        if code != 0:
-            x_fail[:] = xn
-            return j, DIVERGED, time
-        _totals(applied, sent, x_ro, limit, dt, totals)
-        x[:] = xn
+        stop = _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals)
+        if stop != COMPLETED:
+            return j, stop, time
     return count, COMPLETED, time
