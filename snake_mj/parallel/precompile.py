@@ -88,13 +88,22 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
             for part in PARTS:
                 if part == "block" and not _may_block(sc):
                     continue
-                key = ((sc.robot_kind, engine, part) if part != "loop"
-                       else (sc.robot_kind, sc.controller_kind, part))
+                key = {"plant": (sc.robot_kind, engine, part), "loop": (sc.robot_kind, sc.controller_kind, part),
+                       # the block kernel compiles once per law family (C1-C3 share theirs) on each engine
+                       "block": (sc.robot_kind, engine, _law_family(sc), part)}[part]
                 if key in seen:
                     continue
                 seen.add(key)
                 families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
+
+
+def _law_family(sc: Any) -> str:
+    """The scenario's controller's compiled-kernel family (its own kind when it has none)."""
+    from snake_mj import build
+
+    cls = build.controller_class(sc.controller_kind)
+    return cls.kernel_family or cls.kind
 
 
 def _may_block(sc: Any) -> bool:
