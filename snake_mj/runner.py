@@ -293,10 +293,9 @@ def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dic
 
 def _block(plant: Plant, controller: Controller, perturbation: Perturbation | None):
     """The run's compiled block (:func:`snake_mj.blocks.block_for`), or None; the blocks' module (it
-    imports the laws' kernels from :mod:`controllers`) loads only for a run that may have one."""
-    offers = getattr(plant, "compiled_plant", None), getattr(controller, "compiled_law", None)  # duck-typed: none
-    if any(f is None or f() is None for f in offers):
-        return None
+    imports the laws' kernels from :mod:`controllers`) loads only when both parts can offer one."""
+    if getattr(plant, "compiled_plant", None) is None or getattr(controller, "compiled_law", None) is None:
+        return None  # a duck-typed plant or controller
     from snake_mj import blocks
 
     return blocks.block_for(plant, controller, perturbation)

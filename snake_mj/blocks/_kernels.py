@@ -7,9 +7,9 @@ advanced as its Python wrapper advances it), the non-finite torque check, the pl
 saturation, the actuator write, the physics steps, the state read and the divergence check) and
 the loop's totals. One kernel per plant (``mujoco_chain``, ``analytic_chain``); the law is
 chosen when the kernel compiles, from its argument tuple (:func:`_law`, :data:`LAW_TAGS`), so a
-(plant, law) pair is one compiled specialization and a new law is one more branch there. The kernels they
-call are the ones the Python path calls, with the same arguments in the same order, so the series
-are the same bit for bit (``tests/test_blocks.py``).
+(plant, law) pair is one compiled specialization and a new law is one more branch there. The
+kernels they call are the ones the Python path calls, with the same arguments in the same order,
+so the series are the same bit for bit (``tests/test_blocks.py``).
 
 Each period first takes the task's ground friction of that period when the task changes it
 (``fric``, (c_t, c_n) per period; empty: unchanged), as the plant's ``set_ground_friction`` would.
