@@ -29,12 +29,12 @@ from controllers.base import (
     require,
     require_signs,
 )
-from controllers.laws import BodyShapeGains, FusedC1, HeadingGains, VelocityGains, c1_step, loop_bounds
+from controllers.laws import BodyShapeGains, FusedC1, HeadingGains, VelocityGains, c1_compiled_law, c1_step, loop_bounds
 from snake_mj.analytic import ChannelModel, Serpenoid
 from snake_mj.analytic.kernels import kernels
 from snake_mj.backend import choose
 from snake_mj.params import ChannelParams
-from snake_mj.protocol import ControlOutput, Measurement
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement
 from snake_mj.tunable import gains
 
 
@@ -135,6 +135,15 @@ class ChannelBaselineController(Controller):
         loads (the state form)."""
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])
         return self._fused(meas, self.comp, self._loads(x), False, False)
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:meth:`_step_compiled` for the loop's compiled blocks (family ``"c8"``: the nominal wall
+        loads computed in the block at each period's measurement); C8 itself on the numba kernels
+        only, None otherwise."""
+        if type(self) is not ChannelBaselineController or vars(self).get("step") != getattr(
+                self, "_step_compiled", None) or not hasattr(self, "_fused"):
+            return None
+        return c1_compiled_law(self, self._fused, False, False, loads=self._loads)
 
     def _step_reference(self, meas: Measurement) -> ControlOutput:
         c, m = self.comp, self.model

@@ -329,11 +329,11 @@ class FlatController(Controller):
         return _EMPTY
 
     def compiled_law(self) -> CompiledLaw | None:
-        """:meth:`_step_compiled` for the loop's compiled blocks (C6 and C7 themselves, on the numba
-        kernels; None otherwise, C9 included: its nominal wall loads are computed per period in
-        Python). The state: the compensator, C7's η0 and F of the last period."""
-        if type(self) not in (FlatController, FlatARCController) or vars(self).get("step") != getattr(
-                self, "_step_compiled", None):
+        """:meth:`_step_compiled` for the loop's compiled blocks (C6, C7 and C9 themselves, on the
+        numba kernels; None otherwise). The state: the compensator, C7's and C9's η0 and F of the
+        last period; C9's nominal wall loads are computed in the block (:meth:`_block_loads`)."""
+        if type(self) not in (FlatController, FlatARCController, ChannelFlatARCController) or vars(self).get(
+                "step") != getattr(self, "_step_compiled", None):
             return None
         n = self.ctx.robot.n
         state, F_prev = np.zeros(6), np.zeros(n + 1)
@@ -352,8 +352,15 @@ class FlatController(Controller):
                 self.eta0 = float(state[4])
                 self.F_prev = F_prev.copy() if state[5] else None
 
-        args = (self._prm, state, F_prev, opts, np.zeros(5), _EMPTY, np.empty(3 * (n - 1) + 2))
-        return CompiledLaw("flat", args, load, store)
+        family, loads, compute = self._block_loads()
+        args = (self._prm, state, F_prev, opts, np.zeros(5), loads, np.empty(3 * (n - 1) + 2), *compute)
+        return CompiledLaw(family, args, load, store)
+
+    def _block_loads(self) -> tuple[str, np.ndarray, tuple]:
+        """(the block law's family, the nominal loads array its kernel reads, what the block
+        computes them from at each measurement): ``"flat"`` and none here (the model's ground
+        friction)."""
+        return "flat", _EMPTY, ()
 
     def step(self, meas: Measurement) -> ControlOutput:
         return self._step(meas)
@@ -423,6 +430,12 @@ class ChannelFlatARCController(FlatController):
 
     def _loads_vector(self, meas: Measurement) -> np.ndarray:
         return self._loads(np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot]))
+
+    def _block_loads(self) -> tuple[str, np.ndarray, tuple]:
+        """Family ``"c9"``: the block computes the nominal wall loads at each period's measurement
+        into the array :meth:`_loads_vector` returns (:meth:`ChannelLoads.kernel_args`)."""
+        prm, mu, out = self._loads.kernel_args()
+        return "c9", out, (np.empty(2 * self.ctx.robot.n + 4), prm, mu)
 
     def _terms(self, meas: Measurement, c: Compensator) -> ConstraintTerms:
         x = np.concatenate([meas.theta, meas.p, meas.theta_dot, meas.p_dot])

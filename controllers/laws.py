@@ -169,11 +169,13 @@ class FusedC1:
 
 
 def c1_compiled_law(controller, fused: FusedC1, want_psi: bool, manifold_f2: bool,
-                    adaptive: tuple[float, float] | None = None) -> CompiledLaw:
+                    adaptive: tuple[float, float] | None = None, loads=None) -> CompiledLaw:
     """The law of ``fused`` (C1 in mode 0, C2/C3 in mode 1) as the loop's compiled blocks run it
     (:class:`snake_mj.protocol.CompiledLaw`, family ``"c1"``): the state is the compensator of
     ``controller.comp`` and, in mode 1, the switching gain ``controller.gain()``; ``adaptive`` =
-    (μ, η̄) for C3's η̇ of book eq. 2.34, whose η the block advances and stores as ``controller.eta``."""
+    (μ, η̄) for C3's η̇ of book eq. 2.34, whose η the block advances and stores as ``controller.eta``.
+    With ``loads`` (C8's :class:`snake_mj.analytic.fast.ChannelLoads`) the family is ``"c8"``: the
+    block computes the nominal wall loads at each period's measurement, as C8's step does."""
     state = np.zeros(5)
     mu, eta_bar = adaptive if adaptive is not None else (0.0, 0.0)
     opts = np.array([want_psi, manifold_f2, fused.mode, adaptive is not None, mu, eta_bar, fused.dt], dtype=float)
@@ -192,7 +194,10 @@ def c1_compiled_law(controller, fused: FusedC1, want_psi: bool, manifold_f2: boo
         if adaptive is not None:
             controller.eta = float(state[4])
 
-    return CompiledLaw("c1", (fused.prm, opts, state, EMPTY_LOADS), load, store)
+    if loads is None:
+        return CompiledLaw("c1", (fused.prm, opts, state, EMPTY_LOADS), load, store)
+    prm, mu, out = loads.kernel_args()
+    return CompiledLaw("c8", (fused.prm, opts, state, out, np.empty(2 * fused._nj + 6), prm, mu), load, store)
 
 
 __all__ = ["EMPTY_LOADS", "BodyShapeGains", "FusedC1", "HeadingGains", "VelocityGains", "body_shape_law",

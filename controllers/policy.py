@@ -5,7 +5,8 @@ Each control period the controller builds the observation the policy was trained
 measurement (:mod:`snake_mj.observation`: what a controller sees, with the task's noise), and
 every ``control_periods`` periods (the environment's step, 10 ms by default) it evaluates the
 network and holds the torque until the next evaluation, as the environment held the action in
-training. ``controller.path`` names the file; a missing or corrupt file, or one trained for
+training (the loop's compiled blocks run the periods that hold it: :meth:`PolicyController.compiled_law`).
+``controller.path`` names the file; a missing or corrupt file, or one trained for
 another link count, is an error naming the key.
 """
 
@@ -18,7 +19,7 @@ import numpy as np
 from controllers.base import ControlContext, Controller, require
 from snake_mj import observation
 from snake_mj.policy import load
-from snake_mj.protocol import ControlOutput, Measurement, Signal
+from snake_mj.protocol import CompiledLaw, ControlOutput, Measurement, Signal
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,23 @@ class PolicyController(Controller):
         self._k = 0
         self._tau = np.zeros(self.ctx.robot.n - 1)
         self._norm = 0.0
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """The periods that hold the torque, for the loop's compiled blocks (family ``"held"``: the
+        held torque and the period count; a period that evaluates the network stops the block and
+        runs here). The policy controller itself only, None for a subclass or a patched step."""
+        if type(self) is not PolicyController or "step" in vars(self):
+            return None
+        state, held = np.zeros(2, dtype=np.int64), np.zeros(self.ctx.robot.n - 1)
+
+        def load() -> None:
+            state[0], state[1] = self._k, self.hold
+            held[:] = self._tau
+
+        def store() -> None:
+            self._k = int(state[0])
+
+        return CompiledLaw("held", (state, held), load, store)
 
     def step(self, meas: Measurement) -> ControlOutput:
         if self._k % self.hold == 0:

@@ -11,7 +11,9 @@ gait's PD, which reads the time) on both engines, with and without the in-loop p
 (measurement noise, whose draws a block makes at once, and a command delay) and each friction schedule (the book's ch2
 polynomial, which changes every period, Table 4.1's random draws, a constant one; the analytic
 Coulomb law, whose substep count follows the friction), a divergence inside a block and a
-controller failure inside one. Durations are a few seconds: a block spans the 9 periods between
+controller failure inside one; C8 and C9 on the MuJoCo channel, whose walls change the model
+before every physics step from the contacts of the step before; the learned policies' held
+torques. Durations are a few seconds: a block spans the 9 periods between
 two logged samples, so a 2 s run already holds about 180 of them.
 """
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -60,6 +63,14 @@ UNCERTAIN = ["friction.schedule='ch4-random'", "perturb.noise_theta_rad=0.002", 
              "perturb.delay_steps=1", "perturb.nominal_friction_scale=2.0"]
 """The in-loop perturbations of the planar-uncertain-v2 task: measurement noise and a one-period delay."""
 
+POLICIES = Path(__file__).resolve().parent.parent / "snake_mj" / "scenarios" / "policies"
+
+
+def _policy(task: str, name: str) -> list[str]:
+    """The shipped policy ``name`` of ``task`` as the controller (its torque held between evaluations)."""
+    return ['controller.kind="policy"', f'controller.path="{POLICIES / task / name}.npz"']
+
+
 CASES = [
     ("ch2-baseline", "mujoco", []),
     ("ch2-baseline", "analytic", []),
@@ -83,6 +94,20 @@ CASES = [
     ("ch3-tdc", "analytic", UNCERTAIN),
     ("ch5-flat-arc", "mujoco", UNCERTAIN),
     ("gait", "analytic", ["perturb.noise_p_m=0.01", "perturb.noise_p_dot_mps=0.01", "perturb.delay_steps=3"]),
+    # the channel on MuJoCo: the walls' update before every physics step reads the contacts and
+    # constraint forces from the mjData (snake_mj.plant._mjdata); C8 and C9 compute their nominal
+    # wall loads in the block
+    ("ch6-channel", "mujoco", []),
+    ("ch6-channel-arc", "mujoco", []),
+    ("ch6-channel", "mujoco", ["mujoco.wall_friction='native'"]),  # the cone's μ from the slip, per physics step
+    ("ch6-channel-mismatch", "mujoco", ["channel.damping='joint'", "perturb.noise_theta_rad=0.002",
+                                        "perturb.delay_steps=1"]),
+    # the shipped learned policies: the blocks run the periods that hold the torque; a period that
+    # evaluates the network (every 10th, which is every logged one) runs in Python
+    ("ch5-baseline", "analytic", ["friction.schedule='constant'", "friction.ct=0.5", "friction.cn=3.0",
+                                  *_policy("planar-track-v2", "ppo-analytic")]),  # planar-track-v2's ground
+    ("ch5-baseline", "analytic", UNCERTAIN + _policy("planar-uncertain-v2", "sac-analytic")),
+    ("ch6-channel", "mujoco", _policy("channel-v3", "ppo-mujoco")),
 ]
 
 
@@ -135,8 +160,10 @@ def test_only_the_book_laws_on_the_compiled_kernels_get_blocks() -> None:
 
     assert block("ch2-baseline", "mujoco") is not None and block("ch2-smc", "analytic") is not None
     assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
-    assert block("ch6-channel", "mujoco") is None  # the channel's walls change the model every physics step
-    assert block("ch6-channel-arc", "analytic") is None  # C9: its wall loads per period in Python
+    assert block("ch6-channel", "mujoco") is not None and block("ch6-channel-arc", "mujoco") is not None
+    assert block("ch6-channel", "mujoco", ['kernels="numpy"']) is None
+    assert block("ch6-channel-arc", "analytic") is None  # the analytic channel's plant has no compiled period
+    assert block("ch5-baseline", "analytic", _policy("planar-track-v2", "ppo-analytic")) is not None
 
     class Mine(BaselineController):  # a user's law derived from C1 keeps every period in Python
         pass

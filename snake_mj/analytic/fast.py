@@ -198,6 +198,11 @@ class ChannelLoads:
         channel_loads_kernel(x, self._prm, self._mu, self._out)
         return self._out
 
+    def kernel_args(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """(prm, μ, out): the arguments of :func:`channel_loads_kernel` after the state, for a
+        compiled caller (the loop's compiled blocks); ``out`` is the array ``loads(x)`` returns."""
+        return self._prm, self._mu, self._out
+
 
 def rk4_channel(model: ChannelModel, x: np.ndarray, tau: np.ndarray, dt: float, *, substeps: int = 1,
                 mu: float | None = None) -> np.ndarray:

@@ -7,10 +7,13 @@ as much as the law's arithmetic and a third of MuJoCo's step. A logged period (e
 ``log_dt_s``) still runs in Python, with everything it records; the periods between two of them
 run here when
 
-- the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, no
-  per-step hooks: the planar snake on MuJoCo and on the analytic engine),
+- the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, and
+  per-step hooks only of a kind a block runs: the planar snake on MuJoCo and on the analytic
+  engine; the MuJoCo channel, whose walls' update before every physics step reads the contacts of
+  the step before from the mjData itself, :mod:`snake_mj.plant._mjdata`),
 - the controller offers a :class:`snake_mj.protocol.CompiledLaw` (the book law itself on the
-  numba kernels, not a subclass: C1-C7 and the fixed gait's PD),
+  numba kernels, not a subclass: C1-C9 and the fixed gait's PD; C8's and C9's nominal wall
+  loads computed in the block at each period's measurement),
 - a kernel is registered for the plant (:data:`KERNELS`) and the law is one it runs
   (:data:`snake_mj.blocks._kernels.LAW_TAGS`),
 - the measurement noise and the command delay, when the run has them, are those of

@@ -5,7 +5,8 @@ A block runs, period after period, exactly what the Python loop of :func:`snake_
 runs with the compiled kernels: the law's kernel on the observed state (with its own state
 advanced as its Python wrapper advances it), the non-finite torque check, the plant's period (the
 saturation, the actuator write, the physics steps, the state read and the divergence check) and
-the loop's totals. One kernel per plant (``mujoco_chain``, ``analytic_chain``); the law is
+the loop's totals. One kernel per plant engine (``mujoco_chain``, planar or in the channel, the
+channel's walls updated before every physics step; ``analytic_chain``); the law is
 chosen when the kernel compiles, from its argument tuple (:func:`_law`, :data:`LAW_TAGS`), so a
 (plant, law) pair is one compiled specialization and a new law is one more branch there. The
 kernels they call are the ones the Python path calls, with the same arguments in the same order,
@@ -36,7 +37,9 @@ from controllers._flat_kernel import flat_kernel
 from controllers._gait_kernel import gait_pd_kernel
 from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
+from snake_mj.analytic._channel_kernels import channel_loads_kernel
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
+from snake_mj.robots.snake.plant._channel_kernel import update_walls_at
 from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write
 
 COMPLETED, TO_PYTHON, DIVERGED, DIVERGED_NAN = 0, 1, 2, 3
@@ -165,6 +168,27 @@ def _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h) -> bool:
 
 
 @numba.njit(cache=True)
+def _held_law(st, held, tau) -> bool:
+    """A period of a learned policy that holds its torque (:meth:`controllers.policy.PolicyController.step`
+    between two evaluations of its network, ``st`` = [period count, periods held]): the held
+    torque into ``tau``; False, with nothing changed, at a period whose network is evaluated
+    (that period runs in the Python loop, as every logged one does)."""
+    if st[0] % st[1] == 0:
+        return False
+    tau[:] = held
+    st[0] += 1
+    return True
+
+
+@numba.njit(cache=True)
+def _channel_loads(m, x_buf, lprm, mu, out) -> None:
+    """The nominal wall loads [F̂_x; F̂_y; τ̂_e] of C8 and C9 at the measurement ``m``
+    (:class:`snake_mj.analytic.fast.ChannelLoads` on the concatenated measurement: a writable copy)."""
+    x_buf[:] = m
+    channel_loads_kernel(x_buf, lprm, mu, out)
+
+
+@numba.njit(cache=True)
 def _measure(j, x, z, sig, m) -> None:
     """The measurement of period ``j``: m = x + σ z on the noisy entries, x elsewhere (as
     :meth:`snake_mj.perturb.Perturbation.observe` adds it); nothing when the run has no noise (then
@@ -208,14 +232,31 @@ def _totals(applied, tau, x, limit, dt, totals) -> None:
         totals[4] = norm
 
 
+def _walls(walls, d_addr):
+    """The plant's work before each physics step: nothing (``walls`` empty: the planar snake), or
+    the channel's wall update (``walls``: the arguments of :func:`update_walls_at` after the
+    mjData's address). Compiled code only."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_walls, jit_options={"error_model": "numpy"})
+def _walls_of(walls, d_addr):
+    if isinstance(walls, types.BaseTuple) and len(walls) == 0:
+        return lambda walls, d_addr: None
+    return lambda walls, d_addr: update_walls_at(d_addr, walls[0], walls[1], walls[2], walls[3], walls[4], walls[5],
+                                                 walls[6], walls[7])
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel, read_adr, lNt,
-                   limit, max_rate, max_speed, tau, applied, xn) -> int:
-    """One period of a MuJoCo snake without per-step hooks (the planar snake:
-    :meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through its C function), after the
-    friction μ = κ c of period ``j`` on the ground pairs ``r0:r1`` of ``pf``
-    (``model.pair_friction``) as :meth:`MujocoPlanarPlant.set_ground_friction` writes it. Returns
-    :func:`chain_read_checked`'s code (0: sound) and the state read into ``xn``."""
+def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos, qvel, read_adr,
+                   lNt, limit, max_rate, max_speed, tau, applied, xn) -> int:
+    """One period of a MuJoCo snake (:meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through
+    its C function), after the friction μ = κ c of period ``j`` on the ground pairs ``r0:r1`` of
+    ``pf`` (``model.pair_friction``) as :meth:`MujocoPlanarPlant.set_ground_friction` writes it,
+    with the plant's ``walls`` work before each physics step (:func:`_walls`: the channel's
+    :meth:`MujocoChannelPlant._update_walls`, which its ``_before_step`` and
+    ``_before_physics_step`` run). Returns :func:`chain_read_checked`'s code (0: sound) and the
+    state read into ``xn``."""
     if fric.shape[0]:
         mu_t, mu_n = kappa * fric[j, 0], kappa * fric[j, 1]
         for r in range(r0, r1):
@@ -223,6 +264,7 @@ def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, c
             pf[r, 1] = mu_n
     clip_write(tau, limit, ctrl, act, applied)
     for _ in range(n_sub):
+        _walls(walls, d_addr)
         mj_step(m_addr, d_addr)
     code, _ = chain_read_checked(qpos, qvel, read_adr, lNt, max_rate, max_speed, xn)
     return code
@@ -240,7 +282,8 @@ def _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2):
     return (lo <= c_max and c_max <= hi), a, b
 
 
-LAW_TAGS = {"c1": np.int8, "gait": np.int16, "tdc": np.int32, "flat": np.int64}
+LAW_TAGS = {"c1": np.int8, "gait": np.int16, "tdc": np.int32, "flat": np.int64, "c8": np.uint8, "c9": np.uint16,
+            "held": np.uint32}
 """The law family's tag: the dtype of an empty array ahead of the law's arguments in its tuple.
 A dtype is the part of a plain tuple's type that compiled code can branch on when it compiles and
 that numba's on-disk cache keeps (a named tuple's class is not, and is compiled again every
@@ -266,6 +309,18 @@ def _law_of(la, t, m, ref, applied, tau, h):
     if tag == types.int64:
         return lambda la, t, m, ref, applied, tau, h: _flat_law(m, la[1], la[2], la[3], la[4], la[5], la[6], la[7],
                                                                ref, tau, h)
+    if tag == types.uint8:  # C8: the c1 law on the channel's nominal loads (la[4]) at the measurement
+        def c8(la, t, m, ref, applied, tau, h):
+            _channel_loads(m, la[5], la[6], la[7], la[4])
+            return _c1_law(m, la[1], la[2], la[3], ref, la[4], tau, h)
+        return c8
+    if tag == types.uint16:  # C9: the flat law on the channel's nominal loads (la[6])
+        def c9(la, t, m, ref, applied, tau, h):
+            _channel_loads(m, la[8], la[9], la[10], la[6])
+            return _flat_law(m, la[1], la[2], la[3], la[4], la[5], la[6], la[7], ref, tau, h)
+        return c9
+    if tag == types.uint32:
+        return lambda la, t, m, ref, applied, tau, h: _held_law(la[1], la[2], tau)
     return None
 
 
@@ -295,18 +350,18 @@ def _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals) -> int:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                 read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
-                 la, ref, applied, tau, h, totals, x_fail):
-    """``count`` periods of a law on a MuJoCo snake without per-step hooks (:func:`_mujoco_period`)."""
+def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos,
+                 qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
+                 sent, la, ref, applied, tau, h, totals, x_fail):
+    """``count`` periods of a law on a MuJoCo snake, planar or in the channel (:func:`_mujoco_period`)."""
     xn = np.empty_like(x)
     for j in range(count):
         _measure(j, x, z, sig, m)
         if not _law(la, (k0 + j) * t_dt, m_ro, ref, applied, tau, h):
             return j, TO_PYTHON, time
         _delay(tau, ring, qi, k_delay, sent)
-        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, n_sub, ctrl, act, qpos, qvel,
-                              read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
+        code = _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos,
+                              qvel, read_adr, lNt, limit, max_rate, max_speed, sent, applied, xn)
         time += dt
         stop = _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals)
         if stop != COMPLETED:

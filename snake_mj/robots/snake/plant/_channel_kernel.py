@@ -19,6 +19,17 @@ import numpy as np
 
 from snake_mj.analytic._chain_kernels import nt_apply
 from snake_mj.analytic._layout import p_dot_index, p_index, theta_dot_index
+from snake_mj.plant._mjdata import (
+    CONTACT,
+    CONTACT_EFC_ADDRESS,
+    CONTACT_GEOM,
+    CONTACT_SIZE,
+    EFC_FORCE,
+    NCON,
+    load_double,
+    load_int,
+    load_pointer,
+)
 from snake_mj.robots.snake.plant._kernels import chain_read
 
 # wall prm layout (one array, built once per plant by wall_parameters)
@@ -88,6 +99,19 @@ def pack(prm: np.ndarray, lNt: np.ndarray, neg_inv: np.ndarray, read_adr: np.nda
     return cst, idx
 
 
+@numba.njit(cache=True, inline="always")
+def _add_normal(normals: np.ndarray, idx: np.ndarray, g1: int, g2: int, adr: int, force: float) -> None:
+    """Add one contact's normal force to its (wall side, link) entry when it is a link-wall
+    contact with a constraint row (``force``: ``efc_force[adr]``, read only then)."""
+    n = normals.shape[1]
+    ngeom = (idx.shape[0] - 5 * n - 4) // 2
+    _, _, _, i_g2l, i_side, _, _, _ = layout(n, ngeom)
+    link = idx[i_g2l + g1] if idx[i_g2l + g1] >= 0 else idx[i_g2l + g2]
+    side = idx[i_side + g1] if idx[i_side + g1] >= 0 else idx[i_side + g2]
+    if link >= 0 and side >= 0 and adr >= 0:
+        normals[side, link] += force
+
+
 @numba.njit(cache=True, error_model="numpy")
 def update_walls(qpos: np.ndarray, qvel: np.ndarray, con_geom: np.ndarray, con_adr: np.ndarray,
                  efc_force: np.ndarray, xfrc: np.ndarray, pair_solref: np.ndarray, pair_friction: np.ndarray,
@@ -103,20 +127,44 @@ def update_walls(qpos: np.ndarray, qvel: np.ndarray, con_geom: np.ndarray, con_a
         cst, idx: the constants of :func:`pack` (:func:`layout`).
     """
     n = (cst.shape[0] - 18) // 3
+    normals = np.zeros((2, n))
+    if cst[_W_APPLIED] != 0.0:
+        for k in range(con_adr.shape[0]):
+            adr = con_adr[k]
+            _add_normal(normals, idx, con_geom[k, 0], con_geom[k, 1], adr, efc_force[adr] if adr >= 0 else 0.0)
+    _walls_from_normals(qpos, qvel, normals, xfrc, pair_solref, pair_friction, cst, idx)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def update_walls_at(d_addr: int, lay: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, xfrc: np.ndarray,
+                    pair_solref: np.ndarray, pair_friction: np.ndarray, cst: np.ndarray, idx: np.ndarray) -> None:
+    """:func:`update_walls` with the contacts and constraint forces read from the mjData at
+    ``d_addr`` itself (``lay``: :func:`snake_mj.plant._mjdata.contact_layout`): the same contacts in
+    the same order, so the same sums; what the loop's compiled blocks call before every physics step."""
+    n = (cst.shape[0] - 18) // 3
+    normals = np.zeros((2, n))
+    if cst[_W_APPLIED] != 0.0:
+        ncon = load_int(d_addr + lay[NCON])
+        first, efc = load_pointer(d_addr + lay[CONTACT]), load_pointer(d_addr + lay[EFC_FORCE])
+        for k in range(ncon):
+            con = first + k * lay[CONTACT_SIZE]
+            adr = load_int(con + lay[CONTACT_EFC_ADDRESS])
+            g1, g2 = load_int(con + lay[CONTACT_GEOM]), load_int(con + lay[CONTACT_GEOM] + 4)
+            _add_normal(normals, idx, g1, g2, adr, load_double(efc + 8 * adr) if adr >= 0 else 0.0)
+    _walls_from_normals(qpos, qvel, normals, xfrc, pair_solref, pair_friction, cst, idx)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _walls_from_normals(qpos: np.ndarray, qvel: np.ndarray, normals: np.ndarray, xfrc: np.ndarray,
+                        pair_solref: np.ndarray, pair_friction: np.ndarray, cst: np.ndarray, idx: np.ndarray) -> None:
+    """The update of :func:`update_walls` given the normal force of each (wall side, link) contact."""
+    n = (cst.shape[0] - 18) // 3
     ngeom = (idx.shape[0] - 5 * n - 4) // 2
     c_lnt, c_inv, i_read, i_g2l, i_side, i_body, i_pairs, _ = layout(n, ngeom)
     x = chain_read(qpos, qvel, idx[i_read:i_g2l], cst[c_lnt:c_inv])
     prm = cst
     l = prm[_W_L]
     applied = prm[_W_APPLIED] != 0.0
-    normals = np.zeros((2, n))
-    if applied:
-        for k in range(con_adr.shape[0]):
-            g1, g2 = con_geom[k, 0], con_geom[k, 1]
-            link = idx[i_g2l + g1] if idx[i_g2l + g1] >= 0 else idx[i_g2l + g2]
-            side = idx[i_side + g1] if idx[i_side + g1] >= 0 else idx[i_side + g2]
-            if link >= 0 and side >= 0 and con_adr[k] >= 0:
-                normals[side, link] += efc_force[con_adr[k]]
     # link CM abscissae and ordinate rates, X = −l Nᵀ cos θ + p_x, Ẏ = −l Nᵀ (cos θ ∘ θ̇) + ṗ_y (book
     # eqs. 1.3-1.4), by the O(n) product with Nᵀ
     p0, td, pd = p_index(n), theta_dot_index(n), p_dot_index(n)
@@ -160,4 +208,4 @@ def update_walls(qpos: np.ndarray, qvel: np.ndarray, con_geom: np.ndarray, con_a
         xfrc[b, 5] = mz
 
 
-__all__ = ["WALL_LAW_CODES", "layout", "pack", "update_walls", "wall_parameters"]
+__all__ = ["WALL_LAW_CODES", "layout", "pack", "update_walls", "update_walls_at", "wall_parameters"]

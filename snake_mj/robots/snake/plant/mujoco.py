@@ -218,23 +218,20 @@ class SnakeMujocoPlant(MujocoPlant):
     def compiled_plant(self) -> CompiledPlant | None:
         """The period of :meth:`_step_compiled` for the loop's compiled blocks (family
         ``"mujoco-chain"``, ``mj_step`` through :func:`mj_step_function`), when the robot's plant
-        adds nothing to a period (no per-step hooks, controls equal to the torques: the planar
-        snake; the channel's walls change the model every physics step) and the instance's
-        ``step`` is its own."""
-        base, own = MujocoPlant, SnakeMujocoPlant
+        adds to a period only what a block runs (:meth:`_block_walls`; controls equal to the
+        torques) and the instance's ``step`` is its own."""
         cls = type(self)
-        hooks_plain = all(getattr(cls, h) is getattr(base, h) for h in
-                          ("_before_step", "_before_physics_step", "_after_step", "_controls", "_advance_physics"))
         patched = {"step", "_before_physics_step", "_before_step", "_advance_physics"} & vars(self).keys()
         fn = mj_step_function()
-        if (not hooks_plain or patched or cls.step is not own.step or self._step != self._step_compiled
+        walls = self._block_walls()
+        if (walls is None or patched or cls.step is not SnakeMujocoPlant.step or self._step != self._step_compiled
                 or fn is None or self.power_map is not None):
             return None
         pose = self.pose
         fr = self._block_friction()
         args = ((*fr, fn) if fr is not None else (np.zeros((0, 2)), 0, 0, 0.0, fn)) + (
-            self.model._address, self.data._address, self.n_sub, self._ctrl_buf, self.act, self._qpos, self._qvel,
-            pose._read_adr, pose._lNt, float(self.torque_limit), MAX_RATE, MAX_SPEED, self.control_dt)
+            self.model._address, self.data._address, walls, self.n_sub, self._ctrl_buf, self.act, self._qpos,
+            self._qvel, pose._read_adr, pose._lNt, float(self.torque_limit), MAX_RATE, MAX_SPEED, self.control_dt)
 
         def state() -> np.ndarray:
             if self._x_obs is None:
@@ -251,6 +248,15 @@ class SnakeMujocoPlant(MujocoPlant):
             self._diverged(nan, x)
 
         return CompiledPlant("mujoco-chain", lambda: args, state, store, diverged, friction=fr is not None)
+
+    def _block_walls(self) -> tuple | None:
+        """What a compiled block runs before each physics step of this plant: () nothing, when the
+        plant has no per-step hooks (the planar snake); None: a block cannot run its hooks. The
+        channel overrides it with its walls' update."""
+        base = MujocoPlant
+        hooks_plain = all(getattr(type(self), h) is getattr(base, h) for h in
+                          ("_before_step", "_before_physics_step", "_after_step", "_controls", "_advance_physics"))
+        return () if hooks_plain else None
 
     def _block_friction(self) -> tuple[np.ndarray, int, int, float] | None:
         """(``model.pair_friction``, first and end row of the ground pairs, κ) when a compiled block

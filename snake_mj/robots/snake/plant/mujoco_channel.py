@@ -99,6 +99,7 @@ class MujocoChannelPlant(SnakeMujocoPlant):
         self._update_walls = choose(kernels, self._bind_compiled_walls, lambda: self._update_walls)
         if not self._acts_per_physics_step:
             self._update_walls = lambda: None
+        self._walls_bound = self._update_walls  # what _block_walls recognizes as the plant's own
 
     def _bind_compiled_walls(self):
         from snake_mj.robots.snake.plant._channel_kernel import pack, wall_parameters
@@ -218,6 +219,29 @@ class MujocoChannelPlant(SnakeMujocoPlant):
                 update_walls(qpos, qvel, no_geom, no_adr, no_force, xfrc, solref, friction, cst, idx)
 
         return walls
+
+    def _block_walls(self) -> tuple | None:
+        """The walls' update of a compiled block, before each physics step: the arguments of
+        :func:`snake_mj.robots.snake.plant._channel_kernel.update_walls_at` after the mjData's address,
+        which reads the contacts and constraint forces of the step before from the mjData itself
+        (:mod:`snake_mj.plant._mjdata`); () when nothing acts per physics step. None (no block)
+        with the numpy walls, hooks of a subclass, a patched update, or an mjData layout that the
+        live data does not confirm."""
+        from snake_mj.plant._mjdata import contact_layout
+
+        cls, own = type(self), MujocoChannelPlant
+        hooks = ("_before_step", "_before_physics_step", "_after_step", "_controls", "_advance_physics")
+        if any(getattr(cls, h) is not getattr(own, h) for h in hooks) or self._update_walls is not self._walls_bound:
+            return None
+        if not self._acts_per_physics_step:
+            return ()
+        if self.kernels != "numba" or not hasattr(self, "_wall_cst"):
+            return None
+        lay = contact_layout(self.data)
+        if lay is None:
+            return None
+        return (lay, self._qpos, self._qvel, self._xfrc, self._pair_solref, self._pair_friction, self._wall_cst,
+                self._wall_idx)
 
     def health(self) -> Health:
         normals = self.contact_normals()
