@@ -46,7 +46,11 @@ def rk4_hold(f: Rhs, x: np.ndarray, dt: float, substeps: int = 1) -> np.ndarray:
     return x
 
 
-def stable_substeps(rate: float, dt: float, safety: float = 0.7) -> int:
+STABLE_SAFETY = 0.7
+"""The default safety factor of :func:`stable_substeps` (a fraction of RK4's real-axis limit)."""
+
+
+def stable_substeps(rate: float, dt: float, safety: float = STABLE_SAFETY) -> int:
     """Smallest substep count with h·rate ≤ safety × 2.785 (RK4's real-axis stability limit).
 
     The Coulomb friction law is stiff when its regularization ε_v is small (rate ≈ μ_n² g/ε_v,

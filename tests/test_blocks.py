@@ -102,6 +102,11 @@ CASES = [
     ("ch6-channel", "mujoco", ["mujoco.wall_friction='native'"]),  # the cone's μ from the slip, per physics step
     ("ch6-channel-mismatch", "mujoco", ["channel.damping='joint'", "perturb.noise_theta_rad=0.002",
                                         "perturb.delay_steps=1"]),
+    # the analytic channel: the block re-picks the substep count after every period, as its step does
+    # (the ratchet wall law needs 61-67 substeps, changing with the state)
+    ("ch6-channel", "analytic", []),
+    ("ch6-channel-arc", "analytic", []),
+    ("ch6-channel", "analytic", ["friction.wall='ratchet'"]),
     # the shipped learned policies: the blocks run the periods that hold the torque; a period that
     # evaluates the network (every 10th, which is every logged one) runs in Python
     ("ch5-baseline", "analytic", ["friction.schedule='constant'", "friction.ct=0.5", "friction.cn=3.0",
@@ -162,7 +167,7 @@ def test_only_the_book_laws_on_the_compiled_kernels_get_blocks() -> None:
     assert block("ch2-baseline", "mujoco", ['kernels="numpy"']) is None
     assert block("ch6-channel", "mujoco") is not None and block("ch6-channel-arc", "mujoco") is not None
     assert block("ch6-channel", "mujoco", ['kernels="numpy"']) is None
-    assert block("ch6-channel-arc", "analytic") is None  # the analytic channel's plant has no compiled period
+    assert block("ch6-channel-arc", "analytic") is not None
     assert block("ch5-baseline", "analytic", _policy("planar-track-v2", "ppo-analytic")) is not None
 
     class Mine(BaselineController):  # a user's law derived from C1 keeps every period in Python

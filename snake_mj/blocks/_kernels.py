@@ -37,7 +37,7 @@ from controllers._flat_kernel import flat_kernel
 from controllers._gait_kernel import gait_pd_kernel
 from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
-from snake_mj.analytic._channel_kernels import channel_loads_kernel
+from snake_mj.analytic._channel_kernels import channel_loads_kernel, channel_rate_kernel
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
 from snake_mj.robots.snake.plant._channel_kernel import update_walls_at
 from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write
@@ -369,11 +369,35 @@ def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_ad
     return count, COMPLETED, time
 
 
+def _substeps(resub, x, plant_prm, dt, substeps):
+    """The substep count of the next period: ``substeps`` (``resub`` empty: fixed), or the analytic
+    channel's count at the state ``x`` a period ends at (:meth:`AnalyticChannelPlant._substeps_at`:
+    ``resub`` = (floor force, fewest substeps, safety, RK4's real-axis limit), the arithmetic of
+    :func:`snake_mj.integrate.stable_substeps`), or 0 when its stiffness rate is not a finite
+    non-negative number (which the plant's Python side refuses). Compiled code only."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_substeps)
+def _substeps_of(resub, x, plant_prm, dt, substeps):
+    if isinstance(resub, types.BaseTuple) and len(resub) == 0:
+        return lambda resub, x, plant_prm, dt, substeps: substeps
+
+    def channel(resub, x, plant_prm, dt, substeps):
+        rate = channel_rate_kernel(x, plant_prm, resub[0])
+        if not (rate >= 0) or not math.isfinite(rate):
+            return 0
+        k = max(1, math.ceil(dt * rate / (resub[2] * resub[3])))
+        return max(resub[1], k)
+    return channel
+
+
 @numba.njit(cache=True, error_model="numpy")
-def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, limit, max_rate,
+def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, resub, limit, max_rate,
                    max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, la, ref, applied, tau, h,
                    totals, x_fail):
-    """``count`` periods of a law on the analytic snake (:meth:`AnalyticPlant._period_compiled`)."""
+    """``count`` periods of a law on the analytic snake (:meth:`AnalyticPlant._period_compiled`),
+    planar or in the channel (its substep count re-picked after every period: :func:`_substeps`)."""
     xn = np.empty_like(x)
     for j in range(count):
         _measure(j, x, z, sig, m)
@@ -386,4 +410,7 @@ def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1,
         stop = _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals)
         if stop != COMPLETED:
             return j, stop, time
+        substeps = _substeps(resub, x_ro, plant_prm, dt, substeps)
+        if substeps == 0:  # the plant's Python side raises, at the state of this period's end
+            return j + 1, TO_PYTHON, time
     return count, COMPLETED, time

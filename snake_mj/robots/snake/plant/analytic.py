@@ -19,7 +19,7 @@ from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
 from snake_mj.backend import DEFAULT_KERNELS, KERNELS, choose
 from snake_mj.errors import ParameterError
-from snake_mj.integrate import SUBSTEPS_MAX, rk4_hold, stable_substeps
+from snake_mj.integrate import RK4_REAL_AXIS_LIMIT, STABLE_SAFETY, SUBSTEPS_MAX, rk4_hold, stable_substeps
 from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant, GroundFrictionPlant, Health, Plant
 from snake_mj.robots.snake.plant._kernels import advance_checked
 from snake_mj.state import BookState, state_length
@@ -156,23 +156,24 @@ class AnalyticPlant(Plant):
     def compiled_plant(self) -> CompiledPlant | None:
         """The period of :meth:`_period_compiled` for the loop's compiled blocks (family
         ``"analytic-chain"``; the friction coefficients and the substep count read at each block),
-        when :meth:`step` is this class's own (the channel re-picks its substeps every period
-        in Python, so it has none) and the instance's is unchanged."""
-        if (type(self).step is not AnalyticPlant.step or "step" in vars(self)
-                or self._period != self._period_compiled or self.power_map is not None):
+        when :meth:`step` is one a block runs (:meth:`_block_substeps`) and the instance's is
+        unchanged."""
+        resub = self._block_substeps()
+        if resub is None or "step" in vars(self) or self._period != self._period_compiled or self.power_map is not None:
             return None
 
         fr = self._block_friction
 
         def args() -> tuple:
             prm, c1, c2 = self._kernel_inputs()
-            return (*(fr() or (False, 0.0, -math.inf, math.inf)), prm, c1, c2, self._substeps, self.torque_limit,
-                    MAX_RATE, MAX_SPEED, self.control_dt)
+            return (*(fr() or (False, 0.0, -math.inf, math.inf)), prm, c1, c2, self._substeps, resub,
+                    self.torque_limit, MAX_RATE, MAX_SPEED, self.control_dt)
 
         def store(time: float, x: np.ndarray) -> None:
             self.time = time
             x.setflags(write=False)
             self._x = x
+            self._after_block()
 
         def diverged(nan: bool, x: np.ndarray) -> None:
             self._check(x)  # the state stays the one before the period, as when step() raises
@@ -185,6 +186,14 @@ class AnalyticPlant(Plant):
         count) when a compiled block can set the ground friction as ``set_ground_friction``
         does; None: this plant has no ground friction."""
         return None
+
+    def _block_substeps(self) -> tuple | None:
+        """How a compiled block picks each period's substep count: () the current one throughout
+        (this class's :meth:`step`); None: a block cannot run this plant's step (a subclass's)."""
+        return () if type(self).step is AnalyticPlant.step else None
+
+    def _after_block(self) -> None:
+        """What :meth:`step` does after a period that a block does not (nothing here)."""
 
     def observe(self) -> BookState:
         x = self._x  # replaced, never written, by step()
@@ -363,6 +372,23 @@ class AnalyticChannelPlant(AnalyticPlant):
         if self._substeps_opt == "auto":  # the next period's count, from the state it starts at
             self._substeps = self._substeps_at(self._x)
         return applied
+
+    def _block_substeps(self) -> tuple | None:
+        """A fixed count throughout (()), or, with ``substeps = "auto"``, the count re-picked after
+        every period in the block as :meth:`step` re-picks it (:func:`snake_mj.blocks._kernels._substeps`:
+        the floor force, :data:`MIN_CHANNEL_SUBSTEPS`, the safety and the limit of
+        :func:`stable_substeps`; on the compiled stiffness rate only)."""
+        if type(self).step is not AnalyticChannelPlant.step:
+            return None
+        if self._substeps_opt != "auto":
+            return ()
+        if self.kernels != "numba":
+            return None
+        return (self._floor_force, MIN_CHANNEL_SUBSTEPS, STABLE_SAFETY, RK4_REAL_AXIS_LIMIT)
+
+    def _after_block(self) -> None:
+        if self._substeps_opt == "auto":  # the next period's count, as step() picks it (and refuses a bad rate)
+            self._substeps = self._substeps_at(self._x)
 
     def _rhs(self, tau: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         model = self.model
