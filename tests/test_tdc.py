@@ -131,15 +131,23 @@ def test_exact_inertia_cancels_the_tde_error() -> None:
     assert np.linalg.norm(xi) < 1e-8 * np.linalg.norm(r["hdd_p"] + ctrl.params.KP * t.h + ctrl.params.KD * t.h_dot)
 
 
+@pytest.fixture(scope="module")
+def jitted():
+    """(outer_law's own body compiled, a compiled caller of outer_law: which resolves to
+    _outer_law_fast), made once for the module: each compile costs seconds, and the margin forms
+    share the argument types."""
+    return numba.njit(outer_law), numba.njit(lambda *a: outer_law(*a))
+
+
 @pytest.mark.parametrize("margin", [0, 1, 2])
-def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
+def test_outer_law_numba_equals_numpy(margin: int, rng, jitted) -> None:
     """The compiled outer law is the numpy one; both margin forms are the spectral norm."""
     n = 10
     X = rng.normal(size=(n, n))
     M = X @ X.T + n * np.eye(n)
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
     args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-    a, b = outer_law(*args), numba.njit(outer_law)(*args)
+    a, b = outer_law(*args), jitted[0](*args)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
@@ -148,11 +156,11 @@ def test_outer_law_numba_equals_numpy(margin: int, rng) -> None:
 
 
 @pytest.mark.parametrize("margin", [0, 1, 2])
-def test_compiled_outer_law_matches_numpy(margin: int, rng) -> None:
+def test_compiled_outer_law_matches_numpy(margin: int, rng, jitted) -> None:
     """Book eq. 3.10 and condition (3.9) as tdc_kernel runs them (Cholesky solves, extreme
     eigenvalues by Sturm bisection: _outer_law_fast, what compiled callers of outer_law get) against the
     numpy reference (LAPACK solves and eigenvalues): 1e-9 relative, on random M and states."""
-    call = numba.njit(lambda *a: outer_law(*a))  # a compiled caller: resolves to the compiled outer law
+    call = jitted[1]  # a compiled caller: resolves to the compiled outer law
     for _ in range(20):
         n = 10
         X = rng.normal(size=(n, n))
