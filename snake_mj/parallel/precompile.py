@@ -20,7 +20,8 @@ the README's first run starts from a filled cache.
 The loop's compiled blocks (:mod:`snake_mj.blocks`: plant and law in one kernel) compile in a
 third part, ``block``, after the other two: a run with both on their compiled kernels, long
 enough to reach a block (the periods between two logged samples); the plant's and the
-controller's own kernels are then in the cache already, so only the block kernel compiles.
+controller's own kernels are then in the cache already, so only the block kernel compiles. The
+learned policies' blocks, which no catalogue scenario runs, are warmed on a shipped policy file.
 """
 
 from __future__ import annotations
@@ -95,7 +96,32 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
                     continue
                 seen.add(key)
                 families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
+    if scenarios is None:
+        for job in _policy_jobs(names, engines):
+            families.setdefault((3, f"block:{job.engine}"), []).append(job)
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
+
+
+def _policy_jobs(names: list[str], engines: list[str]) -> list[Job]:
+    """The learned policies' blocks (their held torques, law family ``"held"``), which no catalogue
+    scenario runs: one warm-up per robot kind a policy runs on and engine, on the first catalogue
+    scenario of that kind, with any shipped policy file (a block never evaluates the network, and
+    the shipped policies share one observation size at n = 10); none without a shipped policy."""
+    from snake_mj import build
+    from snake_mj.scenarios import catalog_dir, load
+    from snake_mj.scenarios.gains import toml_value
+
+    files = sorted((catalog_dir() / "policies").glob("*/*.npz"))
+    if not files:
+        return []
+    over = ('controller.kind="policy"', f"controller.path={toml_value(str(files[0]))}")
+    jobs = []
+    for kind in build.controller_class("policy").robot_kinds:
+        sc = next((load(n) for n in names if load(n).robot_kind == kind), None)
+        if sc is None:
+            continue
+        jobs += [Job(sc.name, e, "block", over) for e in engines if e in sc["engines"]]
+    return jobs
 
 
 def _law_family(sc: Any) -> str:
