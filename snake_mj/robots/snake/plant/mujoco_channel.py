@@ -6,7 +6,8 @@ contact point (wall laws ``book`` and ``ratchet`` of
 force (``mujoco.wall_friction = "applied"``) and, with ``hertz_schedule``, each pair's stiffness
 follows the Hertz law at its penetration. With ``kernels = "numba"`` that work is one compiled
 call (:mod:`snake_mj.robots.snake.plant._channel_kernel`); :meth:`MujocoChannelPlant._update_walls` is its
-numpy reference.
+numpy reference. The loop's compiled blocks run the same call before every physics step, reading the
+contacts from the mjData itself (:meth:`MujocoChannelPlant._block_walls`).
 """
 
 from __future__ import annotations
