@@ -115,13 +115,11 @@ def _policy_jobs(names: list[str], engines: list[str]) -> list[Job]:
     if not files:
         return []
     over = ('controller.kind="policy"', f"controller.path={toml_value(str(files[0]))}")
-    jobs = []
-    for kind in build.controller_class("policy").robot_kinds:
-        sc = next((load(n) for n in names if load(n).robot_kind == kind), None)
-        if sc is None:
-            continue
-        jobs += [Job(sc.name, e, "block", over) for e in engines if e in sc["engines"]]
-    return jobs
+    first: dict[str, Any] = {}  # robot kind → its first catalogue scenario
+    for sc in map(load, names):
+        first.setdefault(sc.robot_kind, sc)
+    return [Job(first[kind].name, e, "block", over) for kind in build.controller_class("policy").robot_kinds
+            if kind in first for e in engines if e in first[kind]["engines"]]
 
 
 def _law_family(sc: Any) -> str:

@@ -236,7 +236,7 @@ class MujocoChannelPlant(SnakeMujocoPlant):
             return None
         if not self._acts_per_physics_step:
             return ()
-        if self.kernels != "numba" or not hasattr(self, "_wall_cst"):
+        if not hasattr(self, "_wall_cst"):  # the numpy walls (kernels = "numpy")
             return None
         lay = contact_layout(self.data)
         if lay is None:
