@@ -70,9 +70,10 @@ have "$RUNS/sweep-ch6-seeds/sweep.json" || allow 0 "${SNAKE[@]}" sweep ch6-chann
   --engine mujoco --workers "$JOBS" --quiet --out "$RUNS/sweep-ch6-seeds" "${SEEDS[@]}"
 have "$RUNS/leaderboard/leaderboard.json" || allow 0 "${SNAKE[@]}" leaderboard --engine both --jobs "$JOBS" --out "$RUNS/leaderboard" "${BOARD[@]}"
 # the shipped PPO and SAC policies on both engines, each trained on one (the transfer page), beside the
-# book's laws on both; half the default board's seeds
+# book's laws on both; half the default board's seeds, whose runs of the book's laws and of each engine's
+# own policies it takes from the default board (the same runs of the same code: docs/leaderboard.md)
 have "$RUNS/transfer/leaderboard.json" || allow 0 "${SNAKE[@]}" leaderboard --engine both --learned transfer --jobs "$JOBS" --out "$RUNS/transfer" \
-  "${TRANSFER[@]}"
+  --reuse "$RUNS/leaderboard" "${TRANSFER[@]}"
 have "$RUNS/crosscheck/crosscheck.json" || allow 1 "${SNAKE[@]}" crosscheck --workers "$JOBS" --out "$RUNS/crosscheck" "${CROSS[@]}"
 have "$RUNS/bench/bench.json" || allow 0 "${SNAKE[@]}" bench --out "$RUNS/bench" "${BENCH[@]}"
 have "$RUNS/main/ch6-channel-mujoco/metrics.json" || allow 3 "${SNAKE[@]}" run ch6-channel --engine mujoco --video --quiet --out "$RUNS/main/ch6-channel-mujoco" "${MAIN[@]}"

@@ -41,7 +41,8 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     engines = ENGINES if args.engine == "both" else (args.engine,)
     res = leaderboard.run(args.tasks, args.controllers, seeds, engines, duration, Path(args.out) if args.out else None,
                           workers=args.workers, executor=args.executor, address=args.address, gains=args.gains,
-                          seed_start=args.seed_start, figures=args.figures, quiet=args.quiet, learned=args.learned)
+                          seed_start=args.seed_start, figures=args.figures, quiet=args.quiet, learned=args.learned,
+                          reuse=tuple(Path(d) for d in args.reuse or ()))
     print((Path(res["out"]) / "leaderboard.md").read_text())
     print(f"output: {res['out']}")
     return EXIT_OK
@@ -89,8 +90,8 @@ def add_leaderboard(sub: Any) -> None:
     p = sub.add_parser("leaderboard", help="every controller on the versioned benchmark tasks over seeds: "
                        "success rate, score with its 95 %% interval (leaderboard.md, .json, .png)")
     p.add_argument("--tasks", nargs="+", help="task names (default: all; see `snake-mj list --tasks`)")
-    p.add_argument("--controllers", nargs="+", help="controller kinds or module:Class, or ppo / sac (the shipped "
-                   "policies; default: the book's laws and the shipped policies)")
+    p.add_argument("--controllers", nargs="+", help="controller kinds or module:Class, book (the book's laws), or "
+                   "ppo / sac (the shipped policies; default: the book's laws and the shipped policies)")
     p.add_argument("--seeds", type=int, help="seeds per (task, controller, engine) (default 10)")
     p.add_argument("--engine", choices=("analytic", "mujoco", "both"), default="both")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default 60)")
@@ -104,7 +105,12 @@ def add_leaderboard(sub: Any) -> None:
                         "each (the transfer gap), or none")
     _add_figures_flag(p)
     add_executor(p, jobs_alias=True)
-    p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/)")
+    p.add_argument("--out", help="output folder (default runs/leaderboard-<UTC stamp>/); a board run again into "
+                   "it runs only what changed: the runs of the book's laws and the shipped policies it holds, of "
+                   "the same code, are reused")
+    p.add_argument("--reuse", nargs="+", metavar="BOARD_DIR", help="earlier boards whose runs of the book's laws and "
+                   "the shipped policies are reused where they are the same run of the same code (a user's "
+                   "controller is always run)")
     p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.set_defaults(func=cmd_leaderboard)
 

@@ -30,6 +30,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from snake_mj.errors import ScenarioError
+from snake_mj.experiments import board_reuse
 from snake_mj.experiments.board_stats import iqm, mark_ties, performance_profile, probability_of_improvement, wilson
 from snake_mj.experiments.board_text import (
     across_lines,
@@ -81,17 +82,30 @@ class BoardJob(NamedTuple):
     """Also write the run's figures (off in bulk runs: most of a short run's cost)."""
 
 
+def job_scenario(job: BoardJob) -> Any:
+    """The resolved scenario of one board run: the task's, with the controller, seed, duration and gains."""
+    from snake_mj.scenarios import load
+
+    return load(job.task.base, list(job.task.overrides) + [f"controller.kind={job.kind!r}", f"seed={job.seed}",
+                                                           f"duration_s={job.duration_s!r}", *job.gains])
+
+
+def job_key(job: BoardJob, sc: Any = None) -> str:
+    """The key a run of the package's own controllers is filed under (:mod:`snake_mj.experiments.board_reuse`)."""
+    return board_reuse.job_key(job.task.as_dict(), rule_at(job.task.success, job.duration_s),
+                               job_scenario(job) if sc is None else sc, job.engine, job.figures, BOARD_VERSION)
+
+
 def run_job(job: BoardJob, folder: Path) -> dict[str, Any]:
-    """One (task, controller, engine, seed) run written into ``folder`` (put in place as ``out_dir``)."""
+    """One (task, controller, engine, seed) run written into ``folder`` (put in place as ``out_dir``);
+    a run of the package's own controllers files its row there for a later board to reuse."""
     task, label, kind, engine, seed, duration, out_dir, gains, figures = job
     from snake_mj import api
     from snake_mj.outputs.metrics import settling_window
-    from snake_mj.scenarios import load
 
     row: dict[str, Any] = {"task": task.name, "controller": label, "kind": kind, "engine": engine, "seed": seed,
                            "dir": out_dir}
-    sc = load(task.base, list(task.overrides) + [f"controller.kind={kind!r}", f"seed={seed}",
-                                                 f"duration_s={duration!r}", *gains])
+    sc = job_scenario(job)
     res = api.simulate(sc, engine)
     m = api.write_run(res, folder, rrd=False, figures=figures).metrics
     t = res.timeseries.get("t", np.zeros(0))
@@ -101,11 +115,13 @@ def run_job(job: BoardJob, folder: Path) -> dict[str, Any]:
     s, terms = score(m, rule, task.scales, sc["reference"]["speed_mps"])
     row.update(status=m["status"], reason=m.get("reason") or "", success=ok, why=why, score=s, terms=terms,
                rule=rule, metrics={k: m.get(k) for k in METRIC_KEYS})
+    if board_reuse.reusable(kind):
+        board_reuse.store(folder, job_key(job, sc), row)
     return row
 
 
 def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[str, str]]:
-    """(label, kind) of the controllers to enter on a task of ``robot_kind``."""
+    """(label, kind) of the controllers to enter on a task of ``robot_kind`` (``book``: the book's)."""
     from snake_mj.build import controller_class
 
     if not names:
@@ -113,6 +129,9 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
     labels = {kind: label for label, kind in sum(BOOK_CONTROLLERS.values(), ())}
     out = []
     for n in names:
+        if n == "book":
+            out.extend(BOOK_CONTROLLERS.get(robot_kind, ()))
+            continue
         cls = controller_class(n)  # an unknown kind is an error naming it
         if robot_kind in cls.robot_kinds:
             out.append((labels.get(n, n), n))
@@ -122,12 +141,14 @@ def resolve_controllers(names: list[str] | None, robot_kind: str) -> list[tuple[
 def run(tasks: list[str] | None = None, controllers: list[str] | None = None, seeds: int = 10,
         engines: tuple[str, ...] = ("analytic", "mujoco"), duration_s: float = 60.0, out: Path | None = None,
         workers: int | None = 1, executor: str = "local", address: str | None = None, gains: str = "book",
-        seed_start: int = 0, figures: bool = False, quiet: bool = False, learned: str = "own") -> dict[str, Any]:
+        seed_start: int = 0, figures: bool = False, quiet: bool = False, learned: str = "own",
+        reuse: tuple[Path, ...] = ()) -> dict[str, Any]:
     """Run the board; write ``leaderboard.json``, ``leaderboard.md`` and ``leaderboard.png``; return the json.
 
     Args:
         tasks: task names (default: all released tasks).
-        controllers: controller kinds or ``module:Class`` / ``file.py:Class`` (default: the book's).
+        controllers: controller kinds or ``module:Class`` / ``file.py:Class``, ``book`` for the
+            book's controllers of each task's robot (default: the book's and the shipped policies).
         seeds: seeds ``seed_start..seed_start+seeds-1`` per (task, controller, engine).
         engines: the engines.
         duration_s: simulated seconds per run.
@@ -146,6 +167,10 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
             ``"transfer"``, on each engine the policies trained on every engine, labelled by the
             engine they were trained on (the sim-to-sim gap); ``"none"``.
         quiet: no progress bar (shown on a terminal only: :mod:`snake_mj.parallel.progress`).
+        reuse: earlier boards' folders whose runs of the package's own controllers are taken where
+            they are the same run of the same code (:mod:`snake_mj.experiments.board_reuse`); the
+            board's own ``out`` is always searched, so a board run again into its folder runs only
+            what changed (a user's controller is always run).
 
     Raises:
         ScenarioError: an unknown task or controller, no controller for the tasks, bad seeds,
@@ -194,9 +219,16 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
     if (controllers or learned_names) and not entered:
         raise ScenarioError("--controllers", f"{controllers or learned_names} drive none of the tasks' robots (or no "
                             "policy is shipped for them)")
+    missing = [str(d) for d in reuse if not (Path(d) / "leaderboard.json").is_file()]
+    if missing:
+        raise ScenarioError("--reuse", f"{missing}: not a board's folder (no leaderboard.json)")
     t0 = time.perf_counter()
-    with make_executor(executor, workers, address, entered) as ex, Progress(len(jobs), "leaderboard", quiet) as tick:
-        results = ex.map(run_job, jobs, [j.out_dir for j in jobs], on_result=tick)
+    results, todo = _reused(jobs, [out, *map(Path, reuse)])
+    desc = f"leaderboard ({len(jobs) - len(todo)} reused)" if len(todo) < len(jobs) else "leaderboard"
+    with make_executor(executor, workers, address, entered) as ex, Progress(len(todo), desc, quiet) as tick:
+        ran = ex.map(run_job, [jobs[i] for i in todo], [jobs[i].out_dir for i in todo], on_result=tick)
+    for i, r in zip(todo, ran, strict=True):
+        results[i] = r
     for job, r in zip(jobs, results, strict=True):  # a job that raised: its row with the reason
         if "task" not in r:
             r.update(task=job.task.name, controller=job.label, kind=job.kind, engine=job.engine, seed=job.seed,
@@ -212,7 +244,7 @@ def run(tasks: list[str] | None = None, controllers: list[str] | None = None, se
                         for t in chosen],
               "across_tasks": across_tasks(results), "engines": list(engines),
               "seeds": seeds, "seed_start": seed_start, "gains": gains, "duration_s": duration_s,
-              "wall_time_s": time.perf_counter() - t0,
+              "wall_time_s": time.perf_counter() - t0, "reused_runs": len(jobs) - len(todo),
               "provenance": record(), "out": str(out), "rows": board, "runs": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "leaderboard.json").write_text(json.dumps(result, indent=2, ensure_ascii=False, default=str))
@@ -265,6 +297,25 @@ def across_tasks(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     "profile_band": {c: [[float(v) for v in bands[c][0]], [float(v) for v in bands[c][1]]]
                                      for c in mats}})
     return out
+
+
+def _reused(jobs: list[BoardJob], boards: list[Path]) -> tuple[list[dict[str, Any]], list[int]]:
+    """The rows of the jobs whose run the given boards hold (put in place), and the indices of the
+    jobs to run (:mod:`snake_mj.experiments.board_reuse`)."""
+    results: list[dict[str, Any]] = [{} for _ in jobs]
+    found = board_reuse.index(boards)
+    hits: list[tuple[int, Path]] = []
+    todo: list[int] = []
+    for i, j in enumerate(jobs):
+        src = found.get(job_key(j)) if found and board_reuse.reusable(j.kind) else None
+        if src is None:
+            todo.append(i)
+        else:
+            hits.append((i, src))
+    for (i, _), row in zip(hits, board_reuse.take([(src, Path(jobs[i].out_dir), jobs[i].label) for i, src in hits]),
+                           strict=True):
+        results[i] = row
+    return results, todo
 
 
 def _learned_rows(task: str, engines: tuple[str, ...], names: list[str], mode: str
@@ -323,6 +374,11 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def _reused_note(result: dict[str, Any]) -> str:
+    n = result.get("reused_runs") or 0
+    return f" ({n} of {len(result['runs'])} runs reused from earlier boards of the same code)" if n else ""
+
+
 def markdown(result: dict[str, Any]) -> str:
     """``leaderboard.md``: the settings, across tasks, then per task its formula and per engine the
     ranked rows with their terms (:mod:`snake_mj.experiments.board_text`)."""
@@ -331,7 +387,8 @@ def markdown(result: dict[str, Any]) -> str:
              f"{result['seeds']} seed(s) (from {result.get('seed_start', 0)}) × {result['duration_s']:g} s per run; "
              f"gains: {result.get('gains', 'book')}; engines: {', '.join(result['engines'])}; "
              f"commit {prov.get('git_commit') or prov.get('source_sha256', '?')}; "
-             f"wall time {result['wall_time_s']:.0f} s. Rank by the IQM of the seeds' scores; `=` marks a row whose "
+             f"wall time {result['wall_time_s']:.0f} s{_reused_note(result)}. "
+             "Rank by the IQM of the seeds' scores; `=` marks a row whose "
              "95 % interval (rliable's stratified bootstrap, seeded) overlaps the one above: a tie.", ""]
     if result.get("across_tasks"):
         lines += ["## Across tasks", "", *across_lines(result["across_tasks"])]

@@ -19,7 +19,6 @@ fails its run with that reason instead of filing a result under the wrong id.
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import itertools
 import json
@@ -70,16 +69,11 @@ def parse_random(items: list[str]) -> dict[str, tuple[float, float]]:
     return out
 
 
-@functools.lru_cache(maxsize=1)
 def _code_revision() -> str:
-    """The code revision of this process (computed once: a dirty checkout hashes its source)."""
-    from snake_mj.outputs.provenance import METRICS_SCHEMA_VERSION, source_hash, source_revision
+    """The code revision of this process (:func:`snake_mj.outputs.provenance.code_revision`)."""
+    from snake_mj.outputs.provenance import code_revision
 
-    rev = source_revision()
-    code = rev.get("git_commit") or rev.get("source_sha256") or "unknown"
-    if rev.get("git_dirty"):  # local changes: hash the package source (code and scenario data) too
-        code += "+" + source_hash(("*.py", "*.toml"))[:16]
-    return f"{code}/schema{METRICS_SCHEMA_VERSION}"
+    return code_revision()
 
 
 def run_id(scenario_toml: str, engine: str, revision: str) -> str:

@@ -82,6 +82,19 @@ def source_hash(patterns: tuple[str, ...] = ("*.py",)) -> str:
 
 
 @lru_cache(maxsize=1)
+def code_revision() -> str:
+    """The code revision of this process, computed once: the git commit (a checkout with local
+    changes adds a hash of the package's code and scenario data), else the source hash, with the
+    metrics schema. A result filed under a revision is reused only by a process of the same one
+    (a sweep's run ids, a board's reused runs)."""
+    rev = source_revision()
+    code = rev.get("git_commit") or rev.get("source_sha256") or "unknown"
+    if rev.get("git_dirty"):
+        code += "+" + source_hash(("*.py", "*.toml"))[:16]
+    return f"{code}/schema{METRICS_SCHEMA_VERSION}"
+
+
+@lru_cache(maxsize=1)
 def provenance() -> dict[str, Any]:
     """The provenance record of this process (cached)."""
     import snake_mj
@@ -120,5 +133,5 @@ def record() -> dict[str, Any]:
             "command": command_line()}
 
 
-__all__ = ["METRICS_SCHEMA_VERSION", "command_line", "provenance", "record", "set_command", "source_hash",
-           "source_revision"]
+__all__ = ["METRICS_SCHEMA_VERSION", "code_revision", "command_line", "provenance", "record", "set_command",
+           "source_hash", "source_revision"]
