@@ -240,6 +240,39 @@ def test_bench_case_rows_have_their_baselines() -> None:
     assert bad["status"] == "failed" and "robot.n" in bad["error"]
 
 
+def test_bench_times_each_floor_replay_right_after_its_loop(monkeypatch) -> None:
+    """The timed repeats alternate loop and floor replay, so that the fastest of each comes from the
+    same stretch of the machine's load; the case's numbers are the fastest of each."""
+    from snake_mj.experiments import bench
+
+    calls: list[str] = []
+    loop, floor = bench._loop, bench._floor
+
+    def spy_loop(sc, engine, record):
+        calls.append("recorded run" if record else "loop")
+        return loop(sc, engine, record)
+
+    def spy_floor(sc, engine, rec):
+        once, iterations = floor(sc, engine, rec)
+
+        def timed() -> float:
+            calls.append("floor")
+            return once()
+
+        return timed, iterations
+
+    monkeypatch.setattr(bench, "_loop", spy_loop)
+    monkeypatch.setattr(bench, "_floor", spy_floor)
+    for engine in ("mujoco", "analytic"):
+        calls.clear()
+        r = bench.run_case(bench.Case(f"t-{engine}", "ch2-baseline", engine, 10, 0.1, repeats=3))
+        timed = len(calls) - calls[::-1].index("recorded run")  # after the floor's recording
+        assert calls[timed:timed + 6] == ["loop", "floor"] * 3, calls
+        assert len(r["per_step_us_all"]) == 3 == len(r["floor_per_step_us_all"])
+        assert r["per_step_us"] == min(r["per_step_us_all"])
+        assert r["floor_per_step_us"] == min(r["floor_per_step_us_all"])
+
+
 def test_controller_cost_ratio_is_against_c1_or_c8_on_the_same_engine() -> None:
     from snake_mj.experiments.bench import add_ratio_to_baseline
 

@@ -5,7 +5,7 @@ case (a scenario on one engine at one link count n):
 
 - ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
   control step, the fastest of the case's ``repeats`` timed loops (``per_step_us_all``: each;
-  the floor likewise), after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
+  the floor likewise, each floor replay timed right after its loop), after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
   the same run), so that no timed loop compiles: with an empty numba cache the first case of a
   run, and the first MuJoCo channel case, would otherwise time kernels' compilation;
 - ``compile_s``: the seconds of precompile's jobs in that warm-up (compiling the case's kernels
@@ -45,6 +45,7 @@ import multiprocessing as mp
 import os
 import resource
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -198,16 +199,23 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
 
     base = list(case.overrides)
     # the floor's recording from one untimed run (the same deterministic run as the timed ones, so
-    # that the timed loops carry no recording wrapper), then the timed repeats: the fastest is the
-    # least disturbed timing (only the fastest so far is kept, so that the peak memory is at most
-    # two runs')
+    # that the timed loops carry no recording wrapper), then the timed repeats, each a loop and then
+    # its floor's replay: the fastest of each is the least disturbed timing, and taking loop and floor
+    # in turn puts both fastest in the same stretch of the machine's load (timed one after the other,
+    # a case's ratio moved by up to ±0.4 between runs on this shared 2-core VM). Only the fastest
+    # loop so far is kept, so that the peak memory is at most two runs'.
     recorded, rec = _loop(sc, case.engine, True) if _records(case) else (None, None)
+    floor_once, iterations = _floor(sc, case.engine, rec)
     pers: list[float] = []
+    floors: list[float] = []
     for _ in range(max(case.repeats, 1)):
         result, _ = _loop(sc, case.engine, False)
         pers.append(result.wall_time_s / max(result.steps, 1))
         if pers[-1] == min(pers):
             res = result
+        del result
+        if floor_once is not None:
+            floors.append(floor_once())
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
@@ -218,21 +226,25 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
                ratio_to_numpy=None)
-    if isinstance(rec, Recording):
-        floors, niter = mujoco_floor(sc, case.engine, rec, len(pers))
+    if floors:
         floor = min(floors)
         row.update(floor_per_step_us=floor * 1e6, floor_per_step_us_all=[f * 1e6 for f in floors],
-                   ratio_to_floor=per / floor, solver_iterations=niter)
-    elif isinstance(rec, AnalyticRecording):
-        floors = analytic_floor(sc, rec, len(pers))
-        floor = min(floors)
-        row.update(floor_per_step_us=floor * 1e6, floor_per_step_us_all=[f * 1e6 for f in floors],
-                   ratio_to_floor=per / floor)
+                   ratio_to_floor=per / floor, solver_iterations=iterations() if iterations else None)
     if case.engine == "analytic" and case.numpy_duration_s > 0:
         scn = load(case.scenario, base + [f"duration_s={case.numpy_duration_s!r}", "kernels=numpy"])
         rn, _ = _loop(scn, case.engine, False)
         pn = rn.wall_time_s / max(rn.steps, 1)
         row.update(numpy_per_step_us=pn * 1e6, ratio_to_numpy=pn / per)
+
+
+def _floor(sc: Any, engine: str, rec: Any) -> tuple[Callable[[], float] | None, Callable[[], float] | None]:
+    """The case's floor: one timed replay per call, and the MuJoCo solver's mean iteration count
+    (None where the case has no floor)."""
+    if isinstance(rec, Recording):
+        return mujoco_floor(sc, engine, rec)
+    if isinstance(rec, AnalyticRecording):
+        return analytic_floor(sc, rec), None
+    return None, None
 
 
 def _in_fresh_process(fn, arg):

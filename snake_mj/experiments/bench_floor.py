@@ -5,6 +5,7 @@ recorded from an untimed run, replayed on a fresh plant without the control loop
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -80,10 +81,10 @@ class AnalyticRecording:
             plant.set_ground_friction = set_friction
 
 
-def analytic_floor(sc: Any, rec: AnalyticRecording, repeats: int = 1) -> list[float]:
-    """Seconds per control step of the analytic plant's own compiled step alone, replaying ``rec``
-    on a fresh plant (its torques, and the frictions where the task set them): the analytic
-    counterpart of the MuJoCo floor (``repeats`` timed replays)."""
+def analytic_floor(sc: Any, rec: AnalyticRecording) -> Callable[[], float]:
+    """One timed replay per call: seconds per control step of the analytic plant's own compiled
+    step alone, replaying ``rec`` on a fresh plant (its torques, and the frictions where the task
+    set them): the analytic counterpart of the MuJoCo floor."""
     from snake_mj import build
 
     steps = rec.k
@@ -103,14 +104,13 @@ def analytic_floor(sc: Any, rec: AnalyticRecording, repeats: int = 1) -> list[fl
             step(tau[k])
         return (time.perf_counter() - t0) / max(steps, 1)
 
-    return [replay() for _ in range(max(repeats, 1))]
+    return replay
 
 
-def mujoco_floor(sc: Any, engine: str, rec: Recording, repeats: int = 1) -> tuple[list[float], float]:
-    """Seconds per control step of the physics alone, replaying ``rec`` on a fresh plant
-    (``repeats`` timed replays, each), and the constraint solver's mean iteration count per
-    physics step (one more, untimed replay: what makes one run's physics costlier than another's
-    on the same model)."""
+def mujoco_floor(sc: Any, engine: str, rec: Recording) -> tuple[Callable[[], float], Callable[[], float]]:
+    """Two replays of ``rec`` on a fresh plant each call: the timed one (seconds per control step
+    of the physics alone) and an untimed one that gives the constraint solver's mean iteration
+    count per physics step (what makes one run's physics costlier than another's on the same model)."""
     import mujoco
 
     from snake_mj import build
@@ -144,16 +144,18 @@ def mujoco_floor(sc: Any, engine: str, rec: Recording, repeats: int = 1) -> tupl
                 j += 1
         return (time.perf_counter() - t0) / max(steps, 1)
 
-    niter = [0, 0]  # iterations, physics steps
+    def iterations() -> float:
+        niter = [0, 0]  # iterations, physics steps
 
-    def counted(m, d) -> None:
-        mujoco.mj_step(m, d)
-        niter[0] += int(d.solver_niter[0])
-        niter[1] += 1
+        def counted(m, d) -> None:
+            mujoco.mj_step(m, d)
+            niter[0] += int(d.solver_niter[0])
+            niter[1] += 1
 
-    floors = [replay(mujoco.mj_step) for _ in range(max(repeats, 1))]
-    replay(counted)
-    return floors, niter[0] / max(niter[1], 1)
+        replay(counted)
+        return niter[0] / max(niter[1], 1)
+
+    return (lambda: replay(mujoco.mj_step)), iterations
 
 
 __all__ = ["AnalyticRecording", "Recording", "analytic_floor", "mujoco_floor"]
