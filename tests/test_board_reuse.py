@@ -67,15 +67,26 @@ def test_reuse_takes_the_same_runs_from_another_board_and_makes_the_rest(tmp_pat
                 assert open(here, "rb").read() == open(there, "rb").read()
 
 
-def test_other_code_or_another_duration_reuses_nothing(tmp_path, monkeypatch) -> None:
+def test_other_code_packages_or_duration_reuse_nothing(tmp_path, monkeypatch) -> None:
     leaderboard.run(TASK, ["baseline"], 1, ("analytic",), DUR, tmp_path / "a", quiet=True)
     longer = leaderboard.run(TASK, ["baseline"], 1, ("analytic",), 0.4, tmp_path / "b", quiet=True,
                              reuse=(tmp_path / "a",))
     assert longer["reused_runs"] == 0
+    same = provenance.provenance()
+    newer = same | {"packages": same["packages"] | {"mujoco": "99.0.0"}}
+    monkeypatch.setattr(provenance, "provenance", lambda: newer)  # another MuJoCo, the same commit
+    upgraded = leaderboard.run(TASK, ["baseline"], 1, ("analytic",), DUR, tmp_path / "c", quiet=True,
+                               reuse=(tmp_path / "a",))
+    assert upgraded["reused_runs"] == 0
+    monkeypatch.setattr(provenance, "provenance", lambda: same)
     monkeypatch.setattr(provenance, "code_revision", lambda: "other-commit/schema2")
-    other = leaderboard.run(TASK, ["baseline"], 1, ("analytic",), DUR, tmp_path / "c", quiet=True,
+    other = leaderboard.run(TASK, ["baseline"], 1, ("analytic",), DUR, tmp_path / "d", quiet=True,
                             reuse=(tmp_path / "a",))
     assert other["reused_runs"] == 0
+    monkeypatch.undo()  # and the same code and machine again: the run is reused
+    again = leaderboard.run(TASK, ["baseline"], 1, ("analytic",), DUR, tmp_path / "e", quiet=True,
+                            reuse=(tmp_path / "a",))
+    assert again["reused_runs"] == 1
 
 
 def test_the_key_holds_the_task_rule_and_the_policy_files_bytes(tmp_path) -> None:

@@ -5,9 +5,10 @@ case (a scenario on one engine at one link count n):
 
 - ``per_step_us``: wall time of the closed loop (the one control loop, logging on, no rrd) per
   control step, the fastest of the case's ``repeats`` timed loops (``per_step_us_all``: each;
-  the floor likewise, each floor replay timed right after its loop), after the warm-up (:func:`_warm`: precompile's jobs and an untimed rehearsal of
-  the same run), so that no timed loop compiles: with an empty numba cache the first case of a
-  run, and the first MuJoCo channel case, would otherwise time kernels' compilation;
+  the floor likewise, each floor replay timed right after its loop), after the warm-up
+  (:func:`_warm`: precompile's jobs and an untimed rehearsal of the same run), so that no timed
+  loop compiles: with an empty numba cache the first case of a run, and the first MuJoCo channel
+  case, would otherwise time kernels' compilation;
 - ``compile_s``: the seconds of precompile's jobs in that warm-up (compiling the case's kernels
   into an empty cache, or loading them from a filled one) and ``compiled_kernels`` the kernels
   numba compiled in them (none with a filled cache); ``rehearsal_s`` the seconds of the

@@ -9,8 +9,10 @@ everything the row depends on: the task's definition (base scenario, overrides, 
 score scales), the rule at the run's duration, the resolved scenario (seed, duration, controller
 kind, gains overrides, the policy's path), the engine, whether figures were written, the board's
 version, the code revision (:func:`snake_mj.outputs.provenance.code_revision`: the git commit, plus
-a hash of the package's code and scenario data where the checkout has local changes) and the bytes
-of the policy file a learned row runs. A user's controller (``module:Class``, ``file.py:Class``) is
+a hash of the package's code and scenario data where the checkout has local changes), the
+versions of Python and of the packages the runs use (MuJoCo, numpy, numba, …), the CPU and the
+platform (where floating-point results could differ), and the bytes of the policy file a learned
+row runs. A user's controller (``module:Class``, ``file.py:Class``) is
 always run again: its code lies outside the package, where the revision does not see it.
 
 A reused run is the earlier run folder, hard-linked (copied across file systems) into this board's
@@ -50,11 +52,12 @@ def job_key(task: dict[str, Any], rule: dict[str, Any], scenario: Any, engine: s
         figures: whether the run writes its figures.
         version: the board's version (:data:`snake_mj.experiments.leaderboard.BOARD_VERSION`).
     """
-    from snake_mj.outputs.provenance import code_revision
+    from snake_mj.outputs.provenance import code_revision, provenance
 
     policy = scenario["controller"].get("path") if scenario["controller"].get("kind") == "policy" else None
+    machine = {k: v for k, v in provenance().items() if k in ("python", "packages", "cpu", "platform")}
     blob = json.dumps({"task": task, "rule": rule, "scenario": scenario.to_toml(), "engine": engine,
-                       "figures": bool(figures), "version": version, "code": code_revision(),
+                       "figures": bool(figures), "version": version, "code": code_revision(), "machine": machine,
                        "policy": _file_hash(Path(policy)) if policy else None}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
