@@ -58,6 +58,12 @@ def test_reuse_takes_the_same_runs_from_another_board_and_makes_the_rest(tmp_pat
     assert b["reused_runs"] == 2
     fresh = leaderboard.run(TASK, ["baseline", "smc"], 3, ("analytic",), DUR, tmp_path / "c", quiet=True)
     assert [_same(r) for r in b["runs"]] == [_same(r) for r in fresh["runs"]]  # as if every run were made
+    from snake_mj.report import pages
+    from snake_mj.report.markdown import Page
+
+    page = Page(tmp_path / "pages", "b", "board", "leaderboard", "b/leaderboard.json")
+    pages.leaderboard(tmp_path / "b", b, page)  # the results page says what it took, and from which board
+    assert "2 of 6 runs taken from the same runs of the board `a`" in "\n".join(page.lines)
     src = {r["seed"]: r["dir"] for r in a["runs"]}
     for r in b["runs"]:
         if "reused_from" in r:

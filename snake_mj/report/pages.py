@@ -147,6 +147,16 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
         page.figures(sorted((src / e / "figures").glob("*.png")), e, f"### Figures on {e}, runs overlaid")
 
 
+def _reused(d: dict[str, Any]) -> str:
+    """Where a board took runs from earlier boards of the same code (:mod:`snake_mj.experiments.board_reuse`)."""
+    n = d.get("reused_runs") or 0
+    if not n:
+        return ""
+    boards = sorted({Path(r["reused_from"]).parents[2].name for r in d.get("runs", []) if r.get("reused_from")})
+    return (f" ({n} of {len(d.get('runs', []))} runs taken from the same runs of the board"
+            f"{'s' if len(boards) > 1 else ''} {', '.join(f'`{b}`' for b in boards)})")
+
+
 def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
     """The board (``leaderboard.json``): one cell per controller, task and engine, across tasks, then
     per task what :mod:`snake_mj.experiments.board_text` says (formula, ranked rows with their terms,
@@ -156,7 +166,7 @@ def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
     prov = d.get("provenance")
     _stamp(page, prov)
     page.add(f"{d.get('seeds', '?')} seed(s) × {fmt(d.get('duration_s'))} s per run; engines: "
-             f"{', '.join(d.get('engines', []))}; wall time {fmt(d.get('wall_time_s'))} s; format "
+             f"{', '.join(d.get('engines', []))}; wall time {fmt(d.get('wall_time_s'))} s{_reused(d)}; format "
              f"v{d.get('version', '?')}. The design of the score: the benchmark page.", "")
     page.add(*provenance_lines(prov))
     rows_in = d.get("rows", [])
