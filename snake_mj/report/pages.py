@@ -148,13 +148,10 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
 
 
 def _reused(d: dict[str, Any]) -> str:
-    """Where a board took runs from earlier boards of the same code (:mod:`snake_mj.experiments.board_reuse`)."""
+    """How many of a board's runs it took from earlier boards of the same code
+    (:mod:`snake_mj.experiments.board_reuse`; each run's ``reused_from`` names its folder)."""
     n = d.get("reused_runs") or 0
-    if not n:
-        return ""
-    boards = sorted({Path(r["reused_from"]).parents[2].name for r in d.get("runs", []) if r.get("reused_from")})
-    return (f" ({n} of {len(d.get('runs', []))} runs taken from the same runs of the board"
-            f"{'s' if len(boards) > 1 else ''} {', '.join(f'`{b}`' for b in boards)})")
+    return f" ({n} of {len(d.get('runs', []))} runs taken from an earlier board of the same code)" if n else ""
 
 
 def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
