@@ -63,7 +63,7 @@ def test_reuse_takes_the_same_runs_from_another_board_and_makes_the_rest(tmp_pat
 
     page = Page(tmp_path / "pages", "b", "board", "leaderboard", "b/leaderboard.json")
     pages.leaderboard(tmp_path / "b", b, page)  # the results page says what it took, and from which board
-    assert "2 of 6 runs taken from an earlier board of the same code" in "\n".join(page.lines)
+    assert "2 of 6 runs reused from earlier boards of the same code" in "\n".join(page.lines)
     src = {r["seed"]: r["dir"] for r in a["runs"]}
     for r in b["runs"]:
         if "reused_from" in r:

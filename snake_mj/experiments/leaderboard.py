@@ -36,6 +36,7 @@ from snake_mj.experiments.board_text import (
     across_lines,
     failure_counts,
     learned_lines,
+    reused_note,
     task_lines,
     transfer_lines,
     tuned_lines,
@@ -374,11 +375,6 @@ def aggregate(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def _reused_note(result: dict[str, Any]) -> str:
-    n = result.get("reused_runs") or 0
-    return f" ({n} of {len(result['runs'])} runs reused from earlier boards of the same code)" if n else ""
-
-
 def markdown(result: dict[str, Any]) -> str:
     """``leaderboard.md``: the settings, across tasks, then per task its formula and per engine the
     ranked rows with their terms (:mod:`snake_mj.experiments.board_text`)."""
@@ -387,7 +383,7 @@ def markdown(result: dict[str, Any]) -> str:
              f"{result['seeds']} seed(s) (from {result.get('seed_start', 0)}) × {result['duration_s']:g} s per run; "
              f"gains: {result.get('gains', 'book')}; engines: {', '.join(result['engines'])}; "
              f"commit {prov.get('git_commit') or prov.get('source_sha256', '?')}; "
-             f"wall time {result['wall_time_s']:.0f} s{_reused_note(result)}. "
+             f"wall time {result['wall_time_s']:.0f} s{reused_note(result)}. "
              "Rank by the IQM of the seeds' scores; `=` marks a row whose "
              "95 % interval (rliable's stratified bootstrap, seeded) overlaps the one above: a tie.", ""]
     if result.get("across_tasks"):

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from snake_mj.errors import ScenarioError
+from snake_mj.outputs.provenance import code_revision as _code_revision
 from snake_mj.outputs.provenance import record
 from snake_mj.parallel.executor import check_settings, make_executor
 from snake_mj.parallel.progress import Progress
@@ -67,13 +68,6 @@ def parse_random(items: list[str]) -> dict[str, tuple[float, float]]:
             raise ScenarioError(f"--random {item}", "needs finite lo <= hi")
         out[key.strip()] = (lo, hi)
     return out
-
-
-def _code_revision() -> str:
-    """The code revision of this process (:func:`snake_mj.outputs.provenance.code_revision`)."""
-    from snake_mj.outputs.provenance import code_revision
-
-    return code_revision()
 
 
 def run_id(scenario_toml: str, engine: str, revision: str) -> str:

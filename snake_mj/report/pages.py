@@ -147,23 +147,23 @@ def study(src: Path, d: dict[str, Any], page: Page) -> None:
         page.figures(sorted((src / e / "figures").glob("*.png")), e, f"### Figures on {e}, runs overlaid")
 
 
-def _reused(d: dict[str, Any]) -> str:
-    """How many of a board's runs it took from earlier boards of the same code
-    (:mod:`snake_mj.experiments.board_reuse`; each run's ``reused_from`` names its folder)."""
-    n = d.get("reused_runs") or 0
-    return f" ({n} of {len(d.get('runs', []))} runs taken from an earlier board of the same code)" if n else ""
-
-
 def leaderboard(src: Path, d: dict[str, Any], page: Page) -> None:
     """The board (``leaderboard.json``): one cell per controller, task and engine, across tasks, then
     per task what :mod:`snake_mj.experiments.board_text` says (formula, ranked rows with their terms,
     ties, why not, what decided)."""
-    from snake_mj.experiments.board_text import across_lines, learned_lines, task_lines, transfer_lines, tuned_lines
+    from snake_mj.experiments.board_text import (
+        across_lines,
+        learned_lines,
+        reused_note,
+        task_lines,
+        transfer_lines,
+        tuned_lines,
+    )
 
     prov = d.get("provenance")
     _stamp(page, prov)
     page.add(f"{d.get('seeds', '?')} seed(s) × {fmt(d.get('duration_s'))} s per run; engines: "
-             f"{', '.join(d.get('engines', []))}; wall time {fmt(d.get('wall_time_s'))} s{_reused(d)}; format "
+             f"{', '.join(d.get('engines', []))}; wall time {fmt(d.get('wall_time_s'))} s{reused_note(d)}; format "
              f"v{d.get('version', '?')}. The design of the score: the benchmark page.", "")
     page.add(*provenance_lines(prov))
     rows_in = d.get("rows", [])
