@@ -344,7 +344,7 @@ class TDCController(Controller):
             return None
         nj = self.ctx.robot.n - 1
         state = np.zeros(5)
-        opts = np.array([self.robust, self._margin_mode, self.ctx.control_dt], dtype=float)
+        opts = np.array([self.robust, self.ctx.control_dt], dtype=float)  # the block logs no margin
 
         def load() -> None:
             c = self.comp

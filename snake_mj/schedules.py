@@ -11,6 +11,7 @@ MuJoCo and the Coulomb analytic law use μ = κ c(t) (the plant applies κ).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -31,6 +32,18 @@ def ch2_polynomial(t: float) -> tuple[float, float]:
     if t <= 200.0:
         return (0.5, 3.0)
     return (8e-7 * t**3 - 6e-4 * t**2 + 0.144 * t - 10.7, 4.8e-6 * t**3 - 0.0036 * t**2 + 0.864 * t - 64.2)
+
+
+_CH2_EXPONENTS = np.array([2.0, 3.0])
+
+
+@functools.cache
+def _ch2_periods():
+    """The compiled ch2 profile (imported on first use: a schedule is also made where numba is not
+    loaded, e.g. to check a scenario; an import statement per block costs 1 µs)."""
+    from snake_mj._schedule_kernels import ch2_periods
+
+    return ch2_periods
 
 
 class FrictionSchedule:
@@ -59,6 +72,15 @@ class FrictionSchedule:
 
     def __call__(self, t: float) -> tuple[float, float]:
         return self._at(t)
+
+    def periods(self, k0: int, count: int, dt: float) -> np.ndarray:
+        """c(t) at t = k dt for k = k0, …, k0 + count − 1, as a (count, 2) array: what ``count`` calls
+        in time order return, bit for bit (a compiled block's friction input)."""
+        if self.kind == "ch2":
+            out = np.empty((count, 2))
+            _ch2_periods()(k0, dt, _CH2_EXPONENTS, out)
+            return out
+        return np.array([self._at((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
 
     def _constant(self, t: float) -> tuple[float, float]:
         return (self.ct, self.cn)

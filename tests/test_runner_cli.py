@@ -61,6 +61,23 @@ def test_ch2_schedule_is_continuous_and_bounded() -> None:
     assert ch2_polynomial(400.0) == ch2_polynomial(300.0)
 
 
+@pytest.mark.parametrize("kind", ["ch2", "ch4-random", "constant"])
+def test_a_blocks_friction_is_the_schedules_calls_bit_for_bit(kind) -> None:
+    """FrictionSchedule.periods (a compiled block's friction input; ch2 compiled) returns what the
+    calls in time order return, to the bit: every period of 0-330 s at Te = 1 ms in blocks of 9,
+    and for ch2 the branches' edges at 100 s and 200 s, the clamp beyond 300 s, t < 0, −0.0 and NaN."""
+    dt, count = 1e-3, 9
+    a, b = (FrictionSchedule(kind, resample_s=0.25, seed=3) for _ in range(2))
+    for k0 in range(1, 330_000, 10):
+        want = np.array([a((k0 + j) * dt) for j in range(count)])
+        got = b.periods(k0, count, dt)
+        assert got.shape == (count, 2) and got.tobytes() == want.tobytes(), (kind, k0)
+    edges = (-1.0, -0.0, 0.0, 99.99999999999999, 100.0, 100.00000000000001, 200.0, 200.00000000000003, 300.0,
+             1e9, float("nan"))
+    for t in edges if kind == "ch2" else ():  # the polynomial's branches (the others hold values)
+        assert np.array([a(t)]).tobytes() == b.periods(1, 1, t).tobytes(), (kind, t)
+
+
 def test_ch4_random_is_seeded_and_in_range() -> None:
     a = FrictionSchedule("ch4-random", resample_s=1.0, seed=7)
     b = FrictionSchedule("ch4-random", resample_s=1.0, seed=7)

@@ -133,26 +133,29 @@ def test_exact_inertia_cancels_the_tde_error() -> None:
 
 @pytest.fixture(scope="module")
 def jitted():
-    """(outer_law's own body compiled, a compiled caller of outer_law: which resolves to
-    _outer_law_fast), made once for the module: each compile costs seconds, and the margin forms
-    share the argument types."""
-    return numba.njit(outer_law), numba.njit(lambda *a: outer_law(*a))
+    """A compiled caller of outer_law (which resolves to _outer_law_fast), made once for the
+    module: its compile costs seconds, and the margin forms share the argument types."""
+    return numba.njit(lambda *a: outer_law(*a))
 
 
 @pytest.mark.parametrize("margin", [0, 1, 2])
-def test_outer_law_numba_equals_numpy(margin: int, rng, jitted) -> None:
-    """The compiled outer law is the numpy one; both margin forms are the spectral norm."""
+def test_outer_law_is_eq_3_10_and_both_margin_forms_are_the_spectral_norm(margin: int, rng) -> None:
+    """The numpy reference against eq. 3.10 written out with explicit inverses, M_h⁻¹ = D M⁻¹ Dᵀ:
+    f_φ = M_h w, τ = τ(t−γ) + f_φ(t−γ) − M̄ ḧ(t−γ) − f_φ − M̄ v; both margin forms are
+    1 − ‖I − M_h⁻¹ M̄_h‖₂. (The compiled path, _outer_law_fast, is checked against it below.)"""
     n = 10
     X = rng.normal(size=(n, n))
     M = X @ X.T + n * np.eye(n)
     Mbar = 7e-4 * np.eye(n - 1) if margin == 1 else np.diag(rng.uniform(1e-4, 1e-3, n - 1))
-    args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
-    a, b = outer_law(*args), jitted[0](*args)
-    for x, y in zip(a, b, strict=True):
-        np.testing.assert_allclose(x, y, rtol=1e-10, equal_nan=True)
+    w, h_dot, hdd_prev, tau_prev, fphi_prev, v = (rng.normal(size=n - 1) for _ in range(6))
+    tau, fphi, m = outer_law(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin)
     A = -np.diff(-np.diff(np.linalg.inv(M), axis=0), axis=1)
+    np.testing.assert_allclose(fphi, np.linalg.inv(A) @ w, rtol=1e-10)
+    np.testing.assert_allclose(tau, tau_prev + fphi_prev - Mbar @ hdd_prev - fphi - Mbar @ v, rtol=1e-10)
     if margin:
-        assert a[2] == pytest.approx(1 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2), rel=1e-10)
+        assert m == pytest.approx(1 - np.linalg.norm(np.eye(n - 1) - A @ Mbar, 2), rel=1e-10)
+    else:
+        assert np.isnan(m)
 
 
 @pytest.mark.parametrize("margin", [0, 1, 2])
@@ -160,7 +163,7 @@ def test_compiled_outer_law_matches_numpy(margin: int, rng, jitted) -> None:
     """Book eq. 3.10 and condition (3.9) as tdc_kernel runs them (Cholesky solves, extreme
     eigenvalues by Sturm bisection: _outer_law_fast, what compiled callers of outer_law get) against the
     numpy reference (LAPACK solves and eigenvalues): 1e-9 relative, on random M and states."""
-    call = jitted[1]  # a compiled caller: resolves to the compiled outer law
+    call = jitted  # a compiled caller: resolves to the compiled outer law
     for _ in range(20):
         n = 10
         X = rng.normal(size=(n, n))

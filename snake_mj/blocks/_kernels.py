@@ -96,7 +96,7 @@ def _gait_law(t, x, prm, ref_out, tau, h) -> bool:
     return True
 
 
-# the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, margin mode, Te]
+# the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, Te]
 T_FIRST = 4
 
 
@@ -105,15 +105,18 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
     """One period of C4/C5 (:meth:`controllers.tdc.TDCController.step` on its compiled core): the
     kernel on the compensator of the period's start and the torque applied in the last period,
     then the compensator advanced as :meth:`Compensator.advance` does; False, with the state and
-    the one-period history as they were, when τ is not finite."""
+    the one-period history as they were, when τ is not finite. The margins of conditions (3.9) and
+    (3.22) are logged signals only (no law or state reads them) and a block's periods log nothing,
+    so the kernel runs with margin mode 0: τ and the history are the same bits, and (3.9)'s 9 × 9
+    extreme eigenvalues, about 5 of the step's 11 µs, are not computed."""
     n = h.shape[0] + 1
     nj = n - 1
     td, pd = theta_dot_index(n), p_dot_index(n)
     saved[:] = history
     comp[0], comp[1], comp[2], comp[3] = st[0], st[1], st[2], st[3]
     u_lam, u_phi0, _, _, _, _, _ = tdc_kernel(x[0:n], x[td:td + n], x[pd:pd + 2], cst, kprm, Mbar, g1, comp, ref,
-                                              history, tau_applied, st[T_FIRST] != 0.0, opts[0] != 0.0,
-                                              int(opts[1]), loads, buf)
+                                              history, tau_applied, st[T_FIRST] != 0.0, opts[0] != 0.0, 0,
+                                              loads, buf)
     for i in range(nj):
         tau[i] = buf[i]
         h[i] = buf[nj + i]
@@ -121,7 +124,7 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
         if not math.isfinite(tau[i]):
             history[:] = saved
             return False
-    dt = opts[2]
+    dt = opts[1]
     lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
     st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
     st[1] = lam_dot + u_lam * dt

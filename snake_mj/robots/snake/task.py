@@ -180,8 +180,7 @@ class PlanarSnakeTask(SnakeTask):
             return 0, None
         if self.friction.kind == "constant":
             return count, None
-        f = self.friction
-        return count, np.array([f((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
+        return count, self.friction.periods(k0, count, dt)
 
 
 class ChannelSnakeTask(SnakeTask):

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from snake_mj._loop_kernels import first_nonfinite
 from snake_mj.analytic import ChannelModel, PlanarModel
 from snake_mj.analytic.chain import ChainModel
 from snake_mj.backend import DEFAULT_KERNELS, KERNELS, choose
@@ -203,7 +204,7 @@ class AnalyticPlant(Plant):
     def health(self) -> Health:
         """The analytic planar model carries exactly m g per link; only NaN can go wrong here
         (an exploding state raises in :meth:`step`)."""
-        return Health(nan=not bool(np.all(np.isfinite(self._x))))
+        return Health(nan=first_nonfinite(self._x) >= 0)  # compiled: np.all(np.isfinite(x)) is 3-5 µs a logged period
 
 
 class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
