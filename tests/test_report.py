@@ -317,7 +317,7 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
              "ratio_to_baseline": 1.0, "status": "completed"},
             {"name": "ch2-smc-mujoco", "group": "controllers", "engine": "mujoco", "controller": "smc",
              "per_step_us": 200.0, "per_step_us_all": [300.0, 200.0, 250.0], "repeats": 3,
-             "ratio_to_baseline": 2.0, "status": "completed"},
+             "ratio_to_baseline": 2.0, "law_us_per_step": 2.25, "status": "completed"},
             {"name": "ch2-asmc-mujoco", "group": "controllers", "engine": "mujoco", "controller": "asmc",
              "per_step_us": 150.0, "ratio_to_baseline": 1.5, "status": "completed"},  # a row from before repeats
             {"name": "memory-ch2-baseline-mujoco-300s", "group": "memory", "engine": "mujoco", "per_step_us": 150.0,
@@ -329,10 +329,11 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
     page = (out / "bench.md").read_text()
     assert "the fastest of its 3 timed loops" in page and "| slowest / fastest |" in page
     assert "Timed once: `memory-ch2-baseline-mujoco-300s`." in page
-    # case, controller, per step, × floor, × baseline, above the floor, own, in blocks, solver iterations, spread
-    assert "| `ch2-baseline-mujoco` | baseline | 100 | – | 1 | – | – | – | – | 1.2 |" in page
-    assert "| `ch2-smc-mujoco` | smc | 200 | – | 2 | – | – | – | – | 1.5 |" in page
-    assert "| `ch2-asmc-mujoco` | asmc | 150 | – | 1.5 | – | – | – | – | – |" in page
+    # case, controller, per step, × floor, × baseline, above the floor, own, law in block, in blocks, solver
+    # iterations, spread
+    assert "| `ch2-baseline-mujoco` | baseline | 100 | – | 1 | – | – | – | – | – | 1.2 |" in page
+    assert "| `ch2-smc-mujoco` | smc | 200 | – | 2 | – | – | 2.25 | – | – | 1.5 |" in page
+    assert "| `ch2-asmc-mujoco` | asmc | 150 | – | 1.5 | – | – | – | – | – | – |" in page
 
 
 def test_the_pages_are_rebuilt_from_the_data_beside_them(results: Path, tmp_path: Path) -> None:

@@ -32,6 +32,7 @@ a new plant family a kernel there and an entry in :data:`KERNELS`.
 
 from __future__ import annotations
 
+from time import perf_counter
 from typing import Any
 
 import numpy as np
@@ -126,6 +127,26 @@ class Block:
         return done
 
 
+def law_seconds(controller: Any, times: np.ndarray, states: np.ndarray, reference: Reference,
+                n_inputs: int) -> float | None:
+    """Seconds per period of the controller's block law alone (:func:`_kernels.law_periods`): one
+    period at each row of ``states`` (flat states, ``snake_mj.state``'s layout, at ``times``), from
+    the controller's state as it is; None when it offers no block law. Its state arrays are
+    advanced and not stored back (measure on a controller no run continues with)."""
+    law = controller.compiled_law()
+    if law is None or law.family not in _kernels.LAW_TAGS:
+        return None
+    law.load()
+    la = (np.empty(0, dtype=_kernels.LAW_TAGS[law.family]), *law.args)
+    ref = ReferenceVector().fill(reference)
+    tau, h, applied = np.zeros(n_inputs), np.zeros(n_inputs), np.zeros(n_inputs)
+    # read-only, as a block hands the law its measurement: the law kernels' cached argument types
+    xs, ts = _read_only(np.array(states, dtype=float)), _read_only(np.array(times, dtype=float))
+    t0 = perf_counter()
+    _kernels.law_periods(ts, xs, la, ref, applied, tau, h)
+    return (perf_counter() - t0) / max(xs.shape[0], 1)
+
+
 _NO_FRICTION = np.zeros((0, 2))
 
 
@@ -149,4 +170,4 @@ def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
     return Block(compiled_plant, law, kernel, plant.n_inputs, perturbation)
 
 
-__all__ = ["KERNELS", "Block", "block_for"]
+__all__ = ["KERNELS", "Block", "block_for", "law_seconds"]

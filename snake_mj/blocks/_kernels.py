@@ -327,6 +327,17 @@ def _law_of(la, t, m, ref, applied, tau, h):
     return None
 
 
+@numba.njit(cache=True, error_model="numpy")
+def law_periods(ts, xs, la, ref, applied, tau, h) -> int:
+    """The law of ``la`` alone, one period at each row of ``xs`` (flat states, at the times ``ts``),
+    as a block runs it: its compiled cost without the plant (the bench's ``law in block`` column).
+    Returns how many periods gave a finite τ."""
+    ok = 0
+    for j in range(xs.shape[0]):
+        ok += _law(la, ts[j], xs[j], ref, applied, tau, h)
+    return ok
+
+
 # --------------------------------------------------------------------------------------------- the kernels
 # Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
 # la, ref, applied, tau, h, totals, x_fail) → (periods completed, stop code, plant time).

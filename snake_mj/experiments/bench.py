@@ -27,8 +27,10 @@ case (a scenario on one engine at one link count n):
   per step over per_step_us (the speed-up of the compiled kernels);
 - ``real_time_factor`` (simulated / wall time), ``peak_rss_mb``, ``controller_us_per_step`` (the
   controller's own time per period, the run's metric, from the untimed recording run, which runs
-  every period in Python) and ``block_fraction`` (the share of the timed run's periods that ran
-  in the loop's compiled blocks, :mod:`snake_mj.blocks`);
+  every period in Python), ``law_us_per_step`` (the law alone as a compiled block runs it, timed
+  over the recording run's logged states, the fastest of the repeats like the loop; None where the
+  controller has no block law) and ``block_fraction`` (the share of the timed run's periods that
+  ran in the loop's compiled blocks, :mod:`snake_mj.blocks`);
 - controller cases: ``ratio_to_baseline`` (per step against C1, C8 in the channel, same engine)
   and, on MuJoCo, ``excess_ratio_to_baseline`` (the same for the cost above each run's floor).
 
@@ -157,7 +159,10 @@ def _warm(case: Case) -> dict[str, Any]:
     rehearsal = load(case.scenario, list(case.overrides) + [f"duration_s={min(case.duration_s, REHEARSAL_MAX_S)!r}"])
     t0 = time.perf_counter()
     with event.install_recorder("numba:compile") as rec:
-        _loop(rehearsal, case.engine, _records(case))
+        res, _ = _loop(rehearsal, case.engine, _records(case))
+        law_once = _law_timer(rehearsal, case.engine, res if _records(case) else None)
+        if law_once is not None:  # its kernel compiles here, not in a timed repeat
+            law_once()
     return out | {"rehearsal_s": time.perf_counter() - t0, "rehearsal_compiled": _kernels(rec)}
 
 
@@ -207,8 +212,10 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
     # loop so far is kept, so that the peak memory is at most two runs'.
     recorded, rec = _loop(sc, case.engine, True) if _records(case) else (None, None)
     floor_once, iterations = _floor(sc, case.engine, rec)
+    law_once = _law_timer(sc, case.engine, recorded)
     pers: list[float] = []
     floors: list[float] = []
+    laws: list[float] = []
     for _ in range(max(case.repeats, 1)):
         result, _ = _loop(sc, case.engine, False)
         pers.append(result.wall_time_s / max(result.steps, 1))
@@ -217,12 +224,16 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
         del result
         if floor_once is not None:
             floors.append(floor_once())
+        if law_once is not None:
+            laws.append(law_once())
     per = min(pers)
     row.update(status=res.status, steps=res.steps, per_step_us=per * 1e6, repeats=len(pers),
                per_step_us_all=[p * 1e6 for p in pers],
                # the controller's own step on every period: the recording run's, which runs them all in
                # Python (its wrapper of the plant's step leaves the plant no compiled block)
                controller_us_per_step=runner.controller_us_per_step((recorded or res).totals, res.steps),
+               # the law alone as a block runs it (compiled, preallocated), on the recorded run's states
+               law_us_per_step=min(laws) * 1e6 if laws else None,
                block_fraction=float(res.totals.get("block_steps", 0)) / max(res.steps, 1),
                real_time_factor=res.steps * res.config.control_dt_s / res.wall_time_s,
                floor_per_step_us=None, ratio_to_floor=None, solver_iterations=None, numpy_per_step_us=None,
@@ -236,6 +247,26 @@ def _timed(case: Case, sc: Any, row: dict[str, Any]) -> None:
         rn, _ = _loop(scn, case.engine, False)
         pn = rn.wall_time_s / max(rn.steps, 1)
         row.update(numpy_per_step_us=pn * 1e6, ratio_to_numpy=pn / per)
+
+
+def _law_timer(sc: Any, engine: str, recorded: Any) -> Callable[[], float] | None:
+    """One timing per call of the case's block law alone (:func:`snake_mj.blocks.law_seconds`:
+    seconds per period) on the logged states of the recorded run, on a controller of a fresh
+    assembly; None when the case has no recording or its controller no block law."""
+    if recorded is None or recorded.status != "completed":
+        return None
+    import numpy as np
+
+    from snake_mj import blocks, build
+
+    ts = recorded.timeseries
+    states = np.concatenate([np.asarray(ts[k], dtype=float) for k in ("theta", "p", "theta_dot", "p_dot")], axis=1)
+    run = build.assemble(sc, engine)
+    run.controller.reset()
+    if run.controller.compiled_law() is None:
+        return None
+    times, ref, n_in = np.asarray(ts["t"], dtype=float), run.task.reference(0.0), run.plant.n_inputs
+    return lambda: blocks.law_seconds(run.controller, times, states, ref, n_in)
 
 
 def _floor(sc: Any, engine: str, rec: Any) -> tuple[Callable[[], float] | None, Callable[[], float] | None]:
@@ -353,6 +384,7 @@ def table(result: dict[str, Any]) -> str:
         "ratio_to_baseline",
         "excess_ratio_to_baseline",
         "controller_us_per_step",
+        "law_us_per_step",
         "real_time_factor",
         "peak_rss_mb",
         "compile_s",

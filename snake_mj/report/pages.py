@@ -265,13 +265,17 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
           fmt(r.get("peak_rss_mb")), _status(_bench_status(r))] for r in main]))
     ctrl = [r for r in rows if r.get("group") == "controllers" or r.get("baseline")]
     if ctrl:
-        page.add("## Each controller against C1 (C8 in the channel), same engine, same run", "", *table(
+        page.add("## Each controller against C1 (C8 in the channel), same engine, same run", "",
+                 "`own`: the controller's `step()` in Python, on every period of an untimed run; `law in block`: "
+                 "the law alone as the loop's compiled blocks run it (one compiled call into preallocated "
+                 "outputs), on that run's logged states, the fastest of the repeats (target: 5 µs at n = 10).",
+                 "", *table(
             ["case", "controller", "per step [µs]", "× floor", "× baseline", "above the floor, × baseline",
-             "own [µs]", "in blocks", "solver iterations", "slowest / fastest"],
+             "own [µs]", "law in block [µs]", "in blocks", "solver iterations", "slowest / fastest"],
             [[f"`{r.get('name')}`", r.get("controller", "–"), fmt(r.get("per_step_us")), fmt(r.get("ratio_to_floor")),
               fmt(r.get("ratio_to_baseline")), fmt(r.get("excess_ratio_to_baseline")),
-              fmt(r.get("controller_us_per_step")), fmt(r.get("block_fraction")), fmt(r.get("solver_iterations")),
-              _spread(r)] for r in ctrl]))
+              fmt(r.get("controller_us_per_step")), fmt(r.get("law_us_per_step")), fmt(r.get("block_fraction")),
+              fmt(r.get("solver_iterations")), _spread(r)] for r in ctrl]))
     from snake_mj.experiments.bench import scaling_ratios
 
     scal = scaling_ratios(rows)
