@@ -266,7 +266,12 @@ def _law_timer(sc: Any, engine: str, recorded: Any) -> Callable[[], float] | Non
     if run.controller.compiled_law() is None:
         return None
     times, ref, n_in = np.asarray(ts["t"], dtype=float), run.task.reference(0.0), run.plant.n_inputs
-    return lambda: blocks.law_seconds(run.controller, times, states, ref, n_in)
+
+    def once() -> float:  # from the reset state each time: a law's state (C5's η) grows over the states
+        run.controller.reset()
+        return blocks.law_seconds(run.controller, times, states, ref, n_in)
+
+    return once
 
 
 def _floor(sc: Any, engine: str, rec: Any) -> tuple[Callable[[], float] | None, Callable[[], float] | None]:
