@@ -11,7 +11,6 @@ MuJoCo and the Coulomb analytic law use μ = κ c(t) (the plant applies κ).
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -23,27 +22,25 @@ SCHEDULES = ("ch2", "ch4-random", "constant")
 
 def ch2_polynomial(t: float) -> tuple[float, float]:
     """Book §2.5.1 friction profile (N s/m) at time t (s)."""
+    return ch2_profile(t, 2.0, 3.0)
+
+
+def ch2_profile(t: float, e2: float, e3: float) -> tuple[float, float]:
+    """:func:`ch2_polynomial` with t² and t³ as ``math.pow(t, e2)``, ``math.pow(t, e3)`` (e2 = 2,
+    e3 = 3): the C library's ``pow``, as Python's ``t**k`` is. Written once for Python and for
+    compiled code (:mod:`snake_mj.robots.snake._friction_kernel`), where exponents passed at run
+    time keep ``pow`` (constant ones would be folded into products, rounded differently)."""
     if t < 0.0:  # = min(max(t, 0), 300), NaN and −0.0 included, without two builtin calls
         t = 0.0
     elif t > 300.0:
         t = 300.0
     if t <= 100.0:
-        return (-8e-7 * t**3 + 1.2e-4 * t**2 + 0.1, -4.8e-6 * t**3 + 7.2e-4 * t**2 + 0.6)
+        t3, t2 = math.pow(t, e3), math.pow(t, e2)
+        return (-8e-7 * t3 + 1.2e-4 * t2 + 0.1, -4.8e-6 * t3 + 7.2e-4 * t2 + 0.6)
     if t <= 200.0:
         return (0.5, 3.0)
-    return (8e-7 * t**3 - 6e-4 * t**2 + 0.144 * t - 10.7, 4.8e-6 * t**3 - 0.0036 * t**2 + 0.864 * t - 64.2)
-
-
-_CH2_EXPONENTS = np.array([2.0, 3.0])
-
-
-@functools.cache
-def _ch2_periods():
-    """The compiled ch2 profile (imported on first use: a schedule is also made where numba is not
-    loaded, e.g. to check a scenario; an import statement per block costs 1 µs)."""
-    from snake_mj._schedule_kernels import ch2_periods
-
-    return ch2_periods
+    t3, t2 = math.pow(t, e3), math.pow(t, e2)
+    return (8e-7 * t3 - 6e-4 * t2 + 0.144 * t - 10.7, 4.8e-6 * t3 - 0.0036 * t2 + 0.864 * t - 64.2)
 
 
 class FrictionSchedule:
@@ -72,15 +69,6 @@ class FrictionSchedule:
 
     def __call__(self, t: float) -> tuple[float, float]:
         return self._at(t)
-
-    def periods(self, k0: int, count: int, dt: float) -> np.ndarray:
-        """c(t) at t = k dt for k = k0, …, k0 + count − 1, as a (count, 2) array: what ``count`` calls
-        in time order return, bit for bit (a compiled block's friction input)."""
-        if self.kind == "ch2":
-            out = np.empty((count, 2))
-            _ch2_periods()(k0, dt, _CH2_EXPONENTS, out)
-            return out
-        return np.array([self._at((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
 
     def _constant(self, t: float) -> tuple[float, float]:
         return (self.ct, self.cn)

@@ -63,19 +63,33 @@ def test_ch2_schedule_is_continuous_and_bounded() -> None:
 
 @pytest.mark.parametrize("kind", ["ch2", "ch4-random", "constant"])
 def test_a_blocks_friction_is_the_schedules_calls_bit_for_bit(kind) -> None:
-    """FrictionSchedule.periods (a compiled block's friction input; ch2 compiled) returns what the
-    calls in time order return, to the bit: every period of 0-330 s at Te = 1 ms in blocks of 9,
-    and for ch2 the branches' edges at 100 s and 200 s, the clamp beyond 300 s, t < 0, −0.0 and NaN."""
+    """A compiled block's friction input (block_friction; the ch2 profile compiled) is what the
+    schedule's calls in time order return, to the bit: every period of 0-330 s at Te = 1 ms in
+    blocks of 9, and for ch2 the branches' edges at 100 s and 200 s, the clamp beyond 300 s, t < 0,
+    −0.0 and NaN."""
+    from snake_mj.robots.snake._friction_kernel import block_friction
+
     dt, count = 1e-3, 9
     a, b = (FrictionSchedule(kind, resample_s=0.25, seed=3) for _ in range(2))
     for k0 in range(1, 330_000, 10):
         want = np.array([a((k0 + j) * dt) for j in range(count)])
-        got = b.periods(k0, count, dt)
+        got = block_friction(b, k0, count, dt)
         assert got.shape == (count, 2) and got.tobytes() == want.tobytes(), (kind, k0)
     edges = (-1.0, -0.0, 0.0, 99.99999999999999, 100.0, 100.00000000000001, 200.0, 200.00000000000003, 300.0,
              1e9, float("nan"))
     for t in edges if kind == "ch2" else ():  # the polynomial's branches (the others hold values)
-        assert np.array([a(t)]).tobytes() == b.periods(1, 1, t).tobytes(), (kind, t)
+        assert np.array([a(t)]).tobytes() == block_friction(b, 1, 1, t).tobytes(), (kind, t)
+
+
+def test_ch2_profile_is_the_printed_polynomial_with_pythons_power_bit_for_bit() -> None:
+    """ch2_polynomial (math.pow with the exponents as arguments, so that compiled code keeps the
+    same pow) against book §2.5.1's polynomials written with Python's ``**``, every 1 ms of 0-300 s."""
+    for t in np.arange(300_001) * 1e-3:
+        t = float(t)
+        book = ((-8e-7 * t**3 + 1.2e-4 * t**2 + 0.1, -4.8e-6 * t**3 + 7.2e-4 * t**2 + 0.6) if t <= 100 else
+                (0.5, 3.0) if t <= 200 else
+                (8e-7 * t**3 - 6e-4 * t**2 + 0.144 * t - 10.7, 4.8e-6 * t**3 - 0.0036 * t**2 + 0.864 * t - 64.2))
+        assert book == ch2_polynomial(t), t
 
 
 def test_ch4_random_is_seeded_and_in_range() -> None:

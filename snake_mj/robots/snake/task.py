@@ -8,6 +8,7 @@ The contract they implement is :class:`snake_mj.task.Task`; the statistics are
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -135,6 +136,16 @@ class SnakeTask(Task):
         }
 
 
+@functools.cache
+def _block_friction():
+    """:func:`snake_mj.robots.snake._friction_kernel.block_friction`, imported with numba on a
+    block's first call (a task is also made where no block runs; an import statement per block
+    costs 1 µs)."""
+    from snake_mj.robots.snake._friction_kernel import block_friction
+
+    return block_friction
+
+
 class PlanarSnakeTask(SnakeTask):
     """The snake on flat ground under a true friction schedule c(t) (book §2.5.1, Table 4.1).
 
@@ -180,7 +191,7 @@ class PlanarSnakeTask(SnakeTask):
             return 0, None
         if self.friction.kind == "constant":
             return count, None
-        return count, self.friction.periods(k0, count, dt)
+        return count, _block_friction()(self.friction, k0, count, dt)
 
 
 class ChannelSnakeTask(SnakeTask):

@@ -1,0 +1,33 @@
+"""The ground friction of a compiled block's periods (private; numba, on-disk cache).
+
+A block (:mod:`snake_mj.blocks`) takes the friction (c_t, c_n) of each of its periods. Evaluated
+in Python, the book's ch2 profile is a call a period (9 calls and an array, 10-15 µs a logged
+period of C1 on the analytic engine); compiled, :func:`snake_mj.schedules.ch2_profile` gives the
+same bits (``tests/test_runner_cli.py`` compares every period of 0-330 s).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from snake_mj.schedules import FrictionSchedule, ch2_profile
+
+_profile = numba.njit(cache=True)(ch2_profile)
+_EXPONENTS = np.array([2.0, 3.0])  # read at run time: see ch2_profile
+
+
+@numba.njit(cache=True)
+def _ch2_periods(k0: int, dt: float, exps: np.ndarray, out: np.ndarray) -> None:
+    for j in range(out.shape[0]):
+        out[j, 0], out[j, 1] = _profile((k0 + j) * dt, exps[0], exps[1])
+
+
+def block_friction(schedule: FrictionSchedule, k0: int, count: int, dt: float) -> np.ndarray:
+    """c(t) at t = k dt for k = k0, …, k0 + count − 1, as a (count, 2) array: what ``count`` calls of
+    the schedule in time order return, bit for bit (the ch2 profile compiled, the others called)."""
+    if schedule.kind == "ch2":
+        out = np.empty((count, 2))
+        _ch2_periods(k0, dt, _EXPONENTS, out)
+        return out
+    return np.array([schedule((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
