@@ -62,7 +62,7 @@ def test_reuse_takes_the_same_runs_from_another_board_and_makes_the_rest(tmp_pat
     from snake_mj.report.markdown import Page
 
     page = Page(tmp_path / "pages", "b", "board", "leaderboard", "b/leaderboard.json")
-    pages.leaderboard(tmp_path / "b", b, page)  # the results page says what it took, and from which board
+    pages.leaderboard(tmp_path / "b", b, page)  # the results page says how many runs it took
     assert "2 of 6 runs reused from earlier boards of the same code" in "\n".join(page.lines)
     src = {r["seed"]: r["dir"] for r in a["runs"]}
     for r in b["runs"]:

@@ -140,8 +140,9 @@ def law_seconds(controller: Any, times: np.ndarray, states: np.ndarray, referenc
     la = (np.empty(0, dtype=_kernels.LAW_TAGS[law.family]), *law.args)
     ref = ReferenceVector().fill(reference)
     tau, h, applied = np.zeros(n_inputs), np.zeros(n_inputs), np.zeros(n_inputs)
-    # read-only, as a block hands the law its measurement: the law kernels' cached argument types
-    xs, ts = _read_only(np.array(states, dtype=float)), _read_only(np.array(times, dtype=float))
+    # read-only views, as a block hands the law its measurement: the law kernels' cached argument types
+    xs = _read_only(np.ascontiguousarray(states, dtype=float))
+    ts = _read_only(np.ascontiguousarray(times, dtype=float))
     t0 = perf_counter()
     _kernels.law_periods(ts, xs, la, ref, applied, tau, h)
     return (perf_counter() - t0) / max(xs.shape[0], 1)

@@ -345,13 +345,13 @@ def task_lines(result: dict[str, Any], task: dict[str, Any], heading: str = "###
     return lines
 
 
-__all__ = ["LEARNED_LABELS", "TERM_NAMES", "WHY_NOT", "across_lines", "decided", "failure_counts", "formula_lines",
-           "learned_lines", "panel_lines", "task_lines", "transfer_lines", "tuned_lines", "why_not_lines"]
-
-
 def reused_note(result: dict[str, Any]) -> str:
     """How many of a board's runs it took from earlier boards of the same code, for its page's
     settings line (:mod:`snake_mj.experiments.board_reuse`), or nothing."""
     n = result.get("reused_runs") or 0
     return f" ({n} of {len(result.get('runs', []))} runs reused from earlier boards of the same code)" if n else ""
 
+
+__all__ = ["LEARNED_LABELS", "TERM_NAMES", "WHY_NOT", "across_lines", "decided", "failure_counts", "formula_lines",
+           "learned_lines", "panel_lines", "reused_note", "task_lines", "transfer_lines", "tuned_lines",
+           "why_not_lines"]
