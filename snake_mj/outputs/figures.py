@@ -28,6 +28,22 @@ _STYLE = {"figure.figsize": (6.4, 3.6), "axes.grid": True, "grid.alpha": 0.3, "f
           "axes.spines.top": False, "axes.spines.right": False, "savefig.dpi": 130}
 
 
+def _save(fig, path: Path, **savefig_kw: Any) -> Path:
+    """Lay ``fig`` out (``tight_layout``), write it to ``path`` and close it.
+
+    ``tight_layout`` leaves a placeholder layout engine on the figure, and ``savefig`` draws a figure
+    that has an engine twice: once without rendering, for an engine that moves artists at draw time,
+    then for real. After ``tight_layout`` nothing moves, so the engine is dropped and the figure is
+    drawn once: the same PNG bytes (``tests/test_figures.py``) in about 10 % less time a figure,
+    most of which is matplotlib's text layout and the PNG encoder.
+    """
+    fig.tight_layout()
+    fig.set_layout_engine(None)
+    fig.savefig(path, **savefig_kw)
+    plt.close(fig)
+    return path
+
+
 def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, legend: bool = True) -> Path:
     """Label, add the legend, save and close one figure."""
     ax.set_xlabel(xlabel)
@@ -35,10 +51,7 @@ def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, legend: b
     ax.set_title(title)
     if legend:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _time_plot(runs, key: str, ylabel: str, title: str, path: Path, transform=None, logy=False,
@@ -110,11 +123,7 @@ def _pendulum_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
         ax.set_title(title)
         ax.legend(fontsize=8)
     axes[-1].set_xlabel("time t [s]")
-    fig.tight_layout()
-    path = out / "double_pendulum.png"
-    fig.savefig(path)
-    plt.close(fig)
-    return [path]
+    return [_save(fig, out / "double_pendulum.png")]
 
 
 def _wmr_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
@@ -153,10 +162,7 @@ def _wmr_figures(runs, meta: dict[str, Any], out: Path) -> list[Path]:
         ax.legend(fontsize=8)
     axes[0].set_title("Inputs applied (after the wheel-speed limit)")
     axes[1].set_xlabel("time t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "inputs.png")
-    plt.close(fig)
-    made.append(out / "inputs.png")
+    made.append(_save(fig, out / "inputs.png"))
     return made
 
 
@@ -293,9 +299,7 @@ def leaderboard_figure(rows: list[dict[str, Any]], path: Path) -> Path:
             ax.set_title(f"{task} on {engine}", fontsize=9)
         axes[-1, 0].set_xlabel("score [0, 1]: IQM over seeds, 95 % stratified bootstrap CI\n"
                                "(success rate in brackets; = and hatched: tied with the row above)")
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        _save(fig, path, dpi=110)
     return path
 
 
@@ -318,9 +322,7 @@ def profile_figure(groups: list[dict[str, Any]], path: Path) -> Path:
             ax.set_title(f"{g['engine']}: {', '.join(g['tasks'])}", fontsize=8)
             ax.legend(fontsize=6, loc="upper right")
         axes[0, 0].set_ylabel("fraction of runs with score > τ")
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        _save(fig, path, dpi=110)
     return path
 
 
@@ -342,9 +344,7 @@ def learning_curve_figure(curve: list[dict[str, Any]], reference: dict[str, Any]
         ax.set_ylim(bottom=0)
         ax.set_title(title, fontsize=9)
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        _save(fig, path, dpi=110)
     return path
 
 
@@ -400,11 +400,7 @@ def sweep_figures(rows: list[dict[str, Any]], keys: list[str], metrics: tuple[st
                 ax.set_ylabel(mk, fontsize=8)
             axes[0, 0].legend(fontsize=8)
             axes[-1, 0].set_xlabel(key)
-            fig.tight_layout()
-            path = out / f"{key.replace('.', '_')}.png"
-            fig.savefig(path, dpi=100)
-            plt.close(fig)
-            made.append(path)
+            made.append(_save(fig, out / f"{key.replace('.', '_')}.png", dpi=100))
     return made
 
 
