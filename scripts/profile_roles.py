@@ -3,6 +3,8 @@
     python scripts/profile_roles.py run ch2-baseline --engine mujoco --duration 60
     python scripts/profile_roles.py board --tasks planar-track-v2 --seeds 2 --duration 60
     python scripts/profile_roles.py run ch2-baseline --engine analytic --duration 60 --json out.json
+    python scripts/profile_roles.py tests                  the test command's tests (pytest), every process
+    python scripts/profile_roles.py tests --raw FILE       summarize a profile recorded before
 
 Runs the command under ``py-spy record`` (``--rate`` samples per second of wall time, the raw
 collapsed stacks; a board with ``--jobs 1``, in one process) and sorts every sample into one
@@ -24,8 +26,15 @@ role by the frames on its stack, first match wins:
 - ``board``: the board's own work (statistics, pages, figures);
 - ``other``: interpreter start-up and the rest.
 
+``tests`` records the test suite (``python -m pytest -q``: its xdist workers and every process they
+start, ``py-spy --subprocesses``) and sorts its samples by :data:`TEST_ROLES` (:func:`test_role`),
+then by test module: a sample inside a test's own process goes to the module on its stack, one in a
+process a test started (a ``snake-mj`` command, a fresh virtual environment, a Ray worker, a spawned
+job) to that process's command line, whose stack cannot name the test. Samples are CPU seconds of all
+processes together (the suite runs on every core), at ``--rate`` per second and process.
+
 py-spy installs as a wheel (``pip install py-spy``); it samples the process from outside, so the
-profile costs the run nothing measurable.
+profile costs the run nothing measurable (the suite's many processes slow it a little).
 """
 
 from __future__ import annotations
@@ -76,21 +85,82 @@ def role(frames: list[str]) -> str:
     return "other"
 
 
+def stacks(raw: Path) -> list[tuple[str, int]]:
+    """(collapsed stack, samples) of a py-spy raw profile. A process's name is its command line,
+    which may hold newlines (``python -c`` code): a record ends at the line ending in its count."""
+    out, buf = [], ""
+    for line in raw.read_text().splitlines():
+        buf += line
+        head, _, n = buf.rpartition(" ")
+        if n.isdigit() and head:
+            out.append((head, int(n)))
+            buf = ""
+        else:
+            buf += "\\n"
+    return out
+
+
 def summarize(raw: Path) -> dict[str, float]:
     """Share of the samples per role (0-1), and the sample count."""
     counts: collections.Counter[str] = collections.Counter()
-    for line in raw.read_text().splitlines():
-        if not line.strip():
-            continue
-        stack, n = line.rsplit(" ", 1)
-        counts[role([f.strip() for f in stack.split(";")])] += int(n)
+    for stack, n in stacks(raw):
+        counts[role([f.strip() for f in stack.split(";")])] += n
     total = sum(counts.values()) or 1
     return {**{r: counts[r] / total for r in ROLES}, "samples": float(total)}
 
 
+TEST_ROLES = (
+    ("run figures", ("write_figures (snake_mj/outputs/figures.py",)),
+    ("other figures", ("snake_mj/outputs/figures.py", "matplotlib/")),
+    ("numba compile", ("numba/core/compiler", "numba/core/typed_passes", "numba/core/dispatcher.py")),
+    ("numba (cache, dispatch)", ("numba/",)),
+    ("imports", ("_find_and_load",)),
+    ("control loop", ("run_loop (snake_mj/runner.py",)),
+    ("reference integrators (scipy)", ("scipy/integrate",)),
+    ("Ray", ("/ray/",)),
+    ("learning (torch, SB3)", ("torch/", "stable_baselines3/")),
+    ("docs site (mkdocs)", ("mkdocs",)),
+    ("pip (the wheel's install)", ("pip/_internal",)),
+    ("hypothesis", ("hypothesis/",)),
+)
+"""The test suite's roles: first match wins (a figure drawn while a module imports is a figure)."""
+
+
+def test_role(stack: str) -> str:
+    """The role of one sample of the test suite (:data:`TEST_ROLES`), ``other`` for the rest."""
+    for name, marks in TEST_ROLES:
+        if any(m in stack for m in marks):
+            return name
+    return "other"
+
+
+def test_owner(stack: str) -> str:
+    """The test module on the sample's stack, or the command line of the process it ran in."""
+    mods = re.findall(r"\((?:tests/)?(test_\w+\.py):\d+\)", stack)
+    if mods:
+        return mods[0]
+    procs = re.findall(r'process \d+:"([^"]*)', stack)
+    if not procs:
+        return "process: ?"
+    cmd = re.sub(r"/tmp/pytest-of-[^/]+/pytest-\d+/popen-gw\d+/", "<tmp>/", procs[-1])  # pytest's tmp_path
+    cmd = re.sub(r"\S*/bin/(python|snake-mj)\b", r"\1", cmd)
+    cmd = re.sub(r"\S*/site-packages/", "", cmd)
+    return "process: " + cmd[:110]
+
+
+def summarize_tests(raw: Path) -> dict[str, dict[str, float]]:
+    """CPU seconds (samples / rate is done by the caller: here samples) per role and per owner."""
+    roles: collections.Counter[str] = collections.Counter()
+    owners: collections.Counter[str] = collections.Counter()
+    for stack, n in stacks(raw):
+        roles[test_role(stack)] += n
+        owners[test_owner(stack)] += n
+    return {"roles": dict(roles.most_common()), "owners": dict(owners.most_common())}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("what", choices=("run", "board"))
+    ap.add_argument("what", choices=("run", "board", "tests"))
     ap.add_argument("scenario", nargs="?", default="ch2-baseline")
     ap.add_argument("--engine", default="mujoco")
     ap.add_argument("--duration", type=float, default=60.0)
@@ -98,8 +168,14 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--rate", type=int, default=200)
     ap.add_argument("--json", help="also write the shares to this file")
-    args = ap.parse_args()
+    ap.add_argument("--raw", help="tests: summarize this raw profile instead of recording one")
+    ap.add_argument("--top", type=int, default=20, help="tests: the owners listed")
+    args, extra = ap.parse_known_args()
     spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
+    if args.what == "tests":
+        return _tests(spy, args, extra)
+    if extra:
+        ap.error(f"unrecognized arguments: {' '.join(extra)}")
     snake = str(Path(sys.executable).parent / "snake-mj")
     with tempfile.TemporaryDirectory() as tmp:
         if args.what == "run":
@@ -120,6 +196,30 @@ def main() -> int:
         print(f"  {k:11s} {100 * shares[k]:5.1f} %")
     if args.json:
         Path(args.json).write_text(json.dumps({"command": cmd[1:], **shares}, indent=2))
+    return 0
+
+
+def _tests(spy: str, args: argparse.Namespace, pytest_args: list[str]) -> int:
+    """Record (or read, ``--raw``) the test suite's profile and print its roles and owners."""
+    with tempfile.TemporaryDirectory() as tmp:
+        raw = Path(args.raw) if args.raw else Path(tmp) / "profile.txt"
+        if not args.raw:
+            cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *pytest_args]
+            r = subprocess.run([spy, "record", "--subprocesses", "-r", str(args.rate), "-f", "raw", "-o", str(raw),
+                                "--", *cmd], capture_output=True, text=True)
+            if not raw.exists():
+                print(r.stderr[-2000:], file=sys.stderr)
+                return 1
+        doc = summarize_tests(raw)
+    total = sum(doc["roles"].values()) or 1
+    print(f"the test suite: {total / args.rate:.0f} CPU s sampled at {args.rate}/s per process")
+    for k, v in doc["roles"].items():
+        print(f"  {k:31s} {v / args.rate:7.1f} s  {100 * v / total:5.1f} %")
+    print("by test module, or the process a test started:")
+    for k, v in list(doc["owners"].items())[: args.top]:
+        print(f"  {v / args.rate:7.1f} s  {k}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"rate": args.rate, **doc}, indent=2))
     return 0
 
 
