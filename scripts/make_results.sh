@@ -17,8 +17,8 @@
 # EXECUTORS=0 (skip the executor throughput measurement), RESUME=1 (keep $RESULTS_RUNS: a step whose
 # result file is already there is not run again, a study without its claims.json reuses its finished
 # runs (--resume), the sweep resumes; a step killed before writing its result file runs again whole), BENCH_MEMORY=0 (skip the bench's --memory cases:
-# 300 s and 3000 s runs of ch2-baseline on both engines, about 12 min at the bench's measured real-time
-# factors, 6.8 on MuJoCo and 14.9 on the analytic engine; without them the bench page has no memory rows).
+# 300 s and 3000 s runs of ch2-baseline on both engines, two at a time, about as long as the
+# 3000 s MuJoCo run, 3 min at the real-time factor 19 of the committed bench page; without them the bench page has no memory rows).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -41,3 +41,33 @@ def test_repeats_below_one_is_an_error_naming_it(capsys) -> None:
 
     assert main(["bench", "--repeats", "0", "--out", "unused"]) == 2
     assert "repeats = 0: must be >= 1" in capsys.readouterr().err
+
+
+def _timed_row(case) -> dict:
+    """A stand-in for run_case in a spawned process: its pid and when it ran; "dies" exits hard."""
+    import os
+    import time
+
+    if case.name == "dies":
+        os._exit(3)
+    t0 = time.time()
+    time.sleep(2.0)
+    return {"name": case.name, "pid": os.getpid(), "start": t0, "end": time.time()}
+
+
+def test_the_memory_cases_run_two_at_a_time_each_in_a_process_of_its_own() -> None:
+    """The longest two start together, in two fresh processes; a process that dies is its case's
+    failed row, the others are kept; the rows keep the cases' order."""
+    import os
+
+    from snake_mj.experiments.bench import MEMORY_WORKERS, Case, _in_fresh_processes
+
+    cases = [Case("dies", "gait", "mujoco", duration_s=300.0), Case("long", "gait", "mujoco", duration_s=3000.0),
+             Case("longer", "gait", "analytic", duration_s=3000.5)]
+    rows = _in_fresh_processes(_timed_row, cases, MEMORY_WORKERS)
+    assert [r["name"] for r in rows] == ["dies", "long", "longer"] and MEMORY_WORKERS == 2
+    dead, a, b = rows
+    assert dead["status"] == "failed" and "BrokenProcessPool" in dead["error"] and dead["engine"] == "mujoco"
+    assert len({a["pid"], b["pid"], os.getpid()}) == 3
+    assert a["start"] < b["end"] and b["start"] < a["end"]  # the two longest overlapped
+    assert {r["concurrent_cases"] for r in rows} == {2}

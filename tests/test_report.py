@@ -334,6 +334,12 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
     assert "| `ch2-baseline-mujoco` | baseline | 100 | – | 1 | – | – | – | – | – | 1.2 |" in page
     assert "| `ch2-smc-mujoco` | smc | 200 | – | 2 | – | – | 2.25 | – | – | 1.5 |" in page
     assert "| `ch2-asmc-mujoco` | asmc | 150 | – | 1.5 | – | – | – | – | – | – |" in page
+    assert "at a time" not in page  # a bench from before the memory cases ran together says nothing of it
+    rows[-1]["concurrent_cases"] = 2
+    (tmp_path / "b" / "bench.json").write_text(json.dumps(rows))
+    report.build([tmp_path / "b"], out)
+    assert ("## Memory\n\nThe memory cases ran 2 at a time, each in a fresh process of its own: a process's peak "
+            "memory is its own, and its time, with a neighbour, is not shown.") in (out / "bench.md").read_text()
 
 
 def test_the_pages_are_rebuilt_from_the_data_beside_them(results: Path, tmp_path: Path) -> None:

@@ -36,7 +36,8 @@ case (a scenario on one engine at one link count n):
 
 The floor replay has its own Python loop (a few array writes a step on MuJoCo): the ratio to it is
 slightly low, never high. ``--quick`` (CI) runs a small
-set of short cases; ``--memory`` adds 300 s and 3000 s runs of ``ch2-baseline`` on both engines.
+set of short cases; ``--memory`` adds 300 s and 3000 s runs of ``ch2-baseline`` on both engines, for
+their peak memory, after the timed cases and :data:`MEMORY_WORKERS` at a time (``concurrent_cases``).
 Rates are machine dependent; only ratios within one run compare across machines.
 """
 
@@ -49,7 +50,7 @@ import os
 import resource
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -289,6 +290,36 @@ def _in_fresh_process(fn, arg):
         return pool.submit(fn, arg).result()
 
 
+MEMORY_WORKERS = 2
+"""The memory cases run this many at a time, each in a fresh process of its own. What they measure
+is each process's peak resident memory, which a neighbouring process does not change, and one
+alone (3000 s of ``ch2-baseline`` on MuJoCo) runs for minutes, which the bench spent with a core
+idle. Their single timing has a neighbour, so no ratio or page reads it."""
+
+
+def _in_fresh_processes(fn: Callable[[Case], dict[str, Any]], cases: list[Case], workers: int
+                        ) -> list[dict[str, Any]]:
+    """``fn(case)`` for every case, ``workers`` at a time, each in a fresh (spawned) process of its
+    own (:func:`_in_fresh_process`), the longest first; the rows in the order of ``cases``. A process
+    that dies is that case's failed row: the others, in processes of their own, are kept."""
+
+    def one(case: Case) -> dict[str, Any]:
+        try:
+            return _in_fresh_process(fn, case)
+        except Exception as e:  # the process died (killed, out of memory): the case's row says so
+            return {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
+                    "scenario": case.scenario, "overrides": list(case.overrides), "status": "failed",
+                    "error": f"{type(e).__name__}: {e}"}
+
+    order = sorted(range(len(cases)), key=lambda i: -cases[i].duration_s)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as threads:
+        futures = {i: threads.submit(one, cases[i]) for i in order}
+        rows = [futures[i].result() for i in range(len(cases))]
+    for r in rows:
+        r["concurrent_cases"] = workers
+    return rows
+
+
 def startup_times() -> dict[str, float]:
     """Seconds to the first control steps of ``ch2-baseline`` and ``ch6-channel`` (analytic, numba)
     from a fresh process: with an empty numba cache, compiling every kernel on its first call
@@ -319,12 +350,14 @@ def run(quick: bool = False, out: Path | None = None, memory: bool = False,
         repeats: int | None = None) -> dict[str, Any]:
     """Measure every case; write ``bench.json`` (one row per case), ``startup.json`` and the scaling
     figure into ``out``. ``repeats``: timed loops per case (default :data:`REPEATS`, 1 with
-    ``quick``; the memory cases run once). Returns {"rows": [...], "startup": {...}}."""
+    ``quick``; the memory cases run once, two at a time). Returns {"rows": [...], "startup": {...}}."""
     if repeats is not None and repeats < 1:
         from snake_mj.errors import ParameterError
 
         raise ParameterError("repeats", repeats, "must be >= 1")
-    rows = [_in_fresh_process(run_case, c) for c in _cases(quick, memory, repeats)]
+    cases = _cases(quick, memory, repeats)
+    rows = [_in_fresh_process(run_case, c) for c in cases if c.group != "memory"]
+    rows += _in_fresh_processes(run_case, [c for c in cases if c.group == "memory"], MEMORY_WORKERS)
     add_ratio_to_baseline(rows)
     startup = startup_times()
     if out is not None:
@@ -410,4 +443,5 @@ def table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BASELINES", "Case", "add_ratio_to_baseline", "run", "run_case", "scaling_ratios", "startup_times", "table"]
+__all__ = ["BASELINES", "MEMORY_WORKERS", "Case", "add_ratio_to_baseline", "run", "run_case", "scaling_ratios",
+           "startup_times", "table"]

@@ -288,7 +288,11 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
         page.add(f"![scaling]({page.copy(src / 'scaling.png')})", "")
     mem = [r for r in rows if r.get("group") == "memory"]
     if mem:
-        page.add("## Memory", "", *table(["case", "peak RSS [MB]", "status"],
+        together = max((int(r.get("concurrent_cases") or 1) for r in mem), default=1)
+        page.add("## Memory", "", *([f"The memory cases ran {together} at a time, each in a fresh process of its "
+                                     "own: a process's peak memory is its own, and its time, with a neighbour, "
+                                     "is not shown.", ""] if together > 1 else []),
+                 *table(["case", "peak RSS [MB]", "status"],
                                          [[f"`{r['name']}`", fmt(r.get("peak_rss_mb")), _status(_bench_status(r))]
                                           for r in mem]))
     if startup:
