@@ -3,7 +3,7 @@
     python scripts/profile_roles.py run ch2-baseline --engine mujoco --duration 60
     python scripts/profile_roles.py board --tasks planar-track-v2 --seeds 2 --duration 60
     python scripts/profile_roles.py run ch2-baseline --engine analytic --duration 60 --json out.json
-    python scripts/profile_roles.py tests                  the test command's tests (pytest), every process
+    python scripts/profile_roles.py tests [PYTEST_ARGS]    the test command's tests (pytest), every process
     python scripts/profile_roles.py tests --raw FILE       summarize a profile recorded before
 
 Runs the command under ``py-spy record`` (``--rate`` samples per second of wall time, the raw
@@ -27,7 +27,7 @@ role by the frames on its stack, first match wins:
 - ``other``: interpreter start-up and the rest.
 
 ``tests`` records the test suite (``python -m pytest -q``: its xdist workers and every process they
-start, ``py-spy --subprocesses``) and sorts its samples by :data:`TEST_ROLES` (:func:`test_role`),
+start, ``py-spy --subprocesses``) and sorts its samples by :data:`TEST_ROLES` (:func:`suite_role`),
 then by test module: a sample inside a test's own process goes to the module on its stack, one in a
 process a test started (a ``snake-mj`` command, a fresh virtual environment, a Ray worker, a spawned
 job) to that process's command line, whose stack cannot name the test. Samples are CPU seconds of all
@@ -87,16 +87,22 @@ def role(frames: list[str]) -> str:
 
 def stacks(raw: Path) -> list[tuple[str, int]]:
     """(collapsed stack, samples) of a py-spy raw profile. A process's name is its command line,
-    which may hold newlines (``python -c`` code): a record ends at the line ending in its count."""
+    which may hold newlines (``python -c`` code): a record ends at a line whose last frame closes
+    (``... (file.py:12)`` or a process name's quote) before its count; a record left open at the end
+    of the file (a truncated profile) is reported on stderr and not counted."""
     out, buf = [], ""
     for line in raw.read_text().splitlines():
+        if not buf and not line.strip():
+            continue
         buf += line
         head, _, n = buf.rpartition(" ")
-        if n.isdigit() and head:
+        if n.isdigit() and head.endswith((")", '"')):
             out.append((head, int(n)))
             buf = ""
         else:
             buf += "\\n"
+    if buf.strip():
+        print(f"profile_roles: an unfinished record at the end of {raw} is not counted: {buf[:200]!r}", file=sys.stderr)
     return out
 
 
@@ -126,7 +132,7 @@ TEST_ROLES = (
 """The test suite's roles: first match wins (a figure drawn while a module imports is a figure)."""
 
 
-def test_role(stack: str) -> str:
+def suite_role(stack: str) -> str:
     """The role of one sample of the test suite (:data:`TEST_ROLES`), ``other`` for the rest."""
     for name, marks in TEST_ROLES:
         if any(m in stack for m in marks):
@@ -134,7 +140,7 @@ def test_role(stack: str) -> str:
     return "other"
 
 
-def test_owner(stack: str) -> str:
+def suite_owner(stack: str) -> str:
     """The test module on the sample's stack, or the command line of the process it ran in."""
     mods = re.findall(r"\((?:tests/)?(test_\w+\.py):\d+\)", stack)
     if mods:
@@ -148,17 +154,26 @@ def test_owner(stack: str) -> str:
     return "process: " + cmd[:110]
 
 
-def summarize_tests(raw: Path) -> dict[str, dict[str, float]]:
-    """CPU seconds (samples / rate is done by the caller: here samples) per role and per owner."""
+def summarize_tests(raw: Path) -> dict[str, dict[str, int]]:
+    """Samples per role and per owner (:func:`suite_owner`), most first; seconds are samples / rate."""
     roles: collections.Counter[str] = collections.Counter()
     owners: collections.Counter[str] = collections.Counter()
     for stack, n in stacks(raw):
-        roles[test_role(stack)] += n
-        owners[test_owner(stack)] += n
+        roles[suite_role(stack)] += n
+        owners[suite_owner(stack)] += n
     return {"roles": dict(roles.most_common()), "owners": dict(owners.most_common())}
 
 
 def main() -> int:
+    spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
+    if sys.argv[1:2] == ["tests"]:  # its own options; every other argument goes to pytest
+        tp = argparse.ArgumentParser(prog="profile_roles.py tests", description="the test suite's profile")
+        tp.add_argument("--rate", type=int, default=40, help="samples per second and process")
+        tp.add_argument("--raw", help="summarize this raw profile instead of recording one")
+        tp.add_argument("--top", type=int, default=20, help="the owners listed")
+        tp.add_argument("--json", help="also write the samples per role and owner to this file")
+        args, pytest_args = tp.parse_known_args(sys.argv[2:])
+        return _tests(spy, args, [a for a in pytest_args if a != "--"])
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("what", choices=("run", "board", "tests"))
     ap.add_argument("scenario", nargs="?", default="ch2-baseline")
@@ -168,14 +183,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--rate", type=int, default=200)
     ap.add_argument("--json", help="also write the shares to this file")
-    ap.add_argument("--raw", help="tests: summarize this raw profile instead of recording one")
-    ap.add_argument("--top", type=int, default=20, help="tests: the owners listed")
-    args, extra = ap.parse_known_args()
-    spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
-    if args.what == "tests":
-        return _tests(spy, args, extra)
-    if extra:
-        ap.error(f"unrecognized arguments: {' '.join(extra)}")
+    args = ap.parse_args()
     snake = str(Path(sys.executable).parent / "snake-mj")
     with tempfile.TemporaryDirectory() as tmp:
         if args.what == "run":

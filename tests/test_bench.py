@@ -55,19 +55,21 @@ def _timed_row(case) -> dict:
     return {"name": case.name, "pid": os.getpid(), "start": t0, "end": time.time()}
 
 
-def test_the_memory_cases_run_two_at_a_time_each_in_a_process_of_its_own() -> None:
-    """The longest two start together, in two fresh processes; a process that dies is its case's
-    failed row, the others are kept; the rows keep the cases' order."""
+def test_the_memory_cases_run_two_at_a_time_longest_first_each_in_a_process_of_its_own() -> None:
+    """The longest two start together, in two fresh processes, and the short one after one of them
+    ends (in the cases' order it would have started first); a process that dies is its case's failed
+    row and the others are kept; the rows keep the cases' order."""
     import os
 
     from snake_mj.experiments.bench import MEMORY_WORKERS, Case, _in_fresh_processes
 
-    cases = [Case("dies", "gait", "mujoco", duration_s=300.0), Case("long", "gait", "mujoco", duration_s=3000.0),
-             Case("longer", "gait", "analytic", duration_s=3000.5)]
+    cases = [Case("short", "gait", "mujoco", duration_s=1.0), Case("long", "gait", "mujoco", duration_s=3000.0),
+             Case("dies", "gait", "mujoco", duration_s=300.0), Case("longer", "gait", "analytic", duration_s=3000.5)]
     rows = _in_fresh_processes(_timed_row, cases, MEMORY_WORKERS)
-    assert [r["name"] for r in rows] == ["dies", "long", "longer"] and MEMORY_WORKERS == 2
-    dead, a, b = rows
+    assert [r["name"] for r in rows] == ["short", "long", "dies", "longer"] and MEMORY_WORKERS == 2
+    short, a, dead, b = rows
     assert dead["status"] == "failed" and "BrokenProcessPool" in dead["error"] and dead["engine"] == "mujoco"
-    assert len({a["pid"], b["pid"], os.getpid()}) == 3
+    assert len({short["pid"], a["pid"], b["pid"], os.getpid()}) == 4
     assert a["start"] < b["end"] and b["start"] < a["end"]  # the two longest overlapped
+    assert short["start"] >= min(a["end"], b["end"])  # and the shortest waited for one of them
     assert {r["concurrent_cases"] for r in rows} == {2}

@@ -56,3 +56,21 @@ def test_one_draw_save_writes_matplotlibs_two_draw_bytes(tmp_path: Path, monkeyp
                                                               "torque_norm.png"]
     for a, b in zip(one, two, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
+
+
+@pytest.mark.parametrize("user_rc", [{"figure.autolayout": True}, {"figure.constrained_layout.use": True}])
+def test_a_users_automatic_layout_does_not_lay_the_figures_out_again(tmp_path: Path, monkeypatch, user_rc) -> None:
+    """A matplotlibrc asking for an automatic layout engine: the figures are still drawn once, with
+    the bytes they have without it (the style turns the engines off)."""
+    run = _pendulum_run()
+    signals = {"tau": {"plot": True, "label": "‖τ‖ [N m]", "unit": "N m", "figure": "torque_norm"}}
+    meta = {"style": "pendulum"}
+    plain = figures.write_figures([("", run)], tmp_path / "plain", meta, signals)
+    draws = []
+    real_draw = matplotlib.figure.Figure.draw
+    monkeypatch.setattr(matplotlib.figure.Figure, "draw", lambda fig, r: (draws.append(1), real_draw(fig, r))[1])
+    with plt.rc_context(user_rc):
+        made = figures.write_figures([("", run)], tmp_path / "user", meta, signals)
+    assert len(draws) == len(made) == 2
+    for a, b in zip(plain, made, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name

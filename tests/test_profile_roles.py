@@ -19,13 +19,17 @@ RAW = "\n".join([
     "write_figures (snake_mj/outputs/figures.py:200);savefig (matplotlib/figure.py:1) 7",
     # a process a test started, whose command line spans two lines (python -c code)
     f'{WORKER};process 12:"/work/x/.venv/bin/python -c import json',
+    "n = 5",  # a line of the code that ends in a number is not the end of the record
     "from snake_mj import bench\";run_loop (snake_mj/runner.py:300);step (snake_mj/plant/mujoco.py:9) 5",
+    "",  # blank lines between records
     # the wheel's fresh environment, under pytest's tmp_path; numba compiling
     f'{WORKER};process 13:"/tmp/pytest-of-root/pytest-145/popen-gw0/wheel0/venv/bin/python '
     '/tmp/pytest-of-root/pytest-145/popen-gw0/wheel0/venv/bin/snake-mj run gait";'
     "compile (numba/core/dispatcher.py:900) 3",
     "",
 ])
+TRUNCATED = f"{WORKER};test_y (tests/test_bench.py:3);write_figures (snake_mj/outputs/figures.py:200)"
+"""A last record without its count (a profile cut short)."""
 
 
 def test_a_record_spanning_lines_is_one_and_every_sample_is_counted(tmp_path: Path) -> None:
@@ -33,8 +37,15 @@ def test_a_record_spanning_lines_is_one_and_every_sample_is_counted(tmp_path: Pa
     raw.write_text(RAW)
     recs = profile_roles.stacks(raw)
     assert [n for _, n in recs] == [7, 5, 3]
-    assert "import json\\nfrom snake_mj import bench" in recs[1][0]
+    assert "import json\\nn = 5\\nfrom snake_mj import bench" in recs[1][0]
     assert profile_roles.summarize(raw)["samples"] == 15.0
+
+
+def test_a_truncated_last_record_is_reported_and_not_counted(tmp_path: Path, capsys) -> None:
+    raw = tmp_path / "profile.txt"
+    raw.write_text(RAW + TRUNCATED)
+    assert [n for _, n in profile_roles.stacks(raw)] == [7, 5, 3]
+    assert "an unfinished record" in capsys.readouterr().err
 
 
 def test_the_suites_samples_go_to_their_role_and_owner(tmp_path: Path) -> None:
@@ -43,5 +54,5 @@ def test_the_suites_samples_go_to_their_role_and_owner(tmp_path: Path) -> None:
     doc = profile_roles.summarize_tests(raw)
     assert doc["roles"] == {"run figures": 7, "control loop": 5, "numba compile": 3}
     assert doc["owners"] == {"test_runner_cli.py": 7,
-                             "process: python -c import json\\nfrom snake_mj import bench": 5,
+                             "process: python -c import json\\nn = 5\\nfrom snake_mj import bench": 5,
                              "process: python snake-mj run gait": 3}

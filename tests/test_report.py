@@ -338,8 +338,10 @@ def test_bench_page_says_how_much_the_machine_moved_each_controller_case(tmp_pat
     rows[-1]["concurrent_cases"] = 2
     (tmp_path / "b" / "bench.json").write_text(json.dumps(rows))
     report.build([tmp_path / "b"], out)
+    page = (out / "bench.md").read_text()
     assert ("## Memory\n\nThe memory cases ran 2 at a time, each in a fresh process of its own: a process's peak "
-            "memory is its own, and its time, with a neighbour, is not shown.") in (out / "bench.md").read_text()
+            "memory is its own, and its time, with a neighbour, is not shown.") in page
+    assert "Timed once" not in page  # its time is not shown, so not called timed either
 
 
 def test_the_pages_are_rebuilt_from_the_data_beside_them(results: Path, tmp_path: Path) -> None:

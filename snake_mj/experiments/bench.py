@@ -173,6 +173,12 @@ def _kernels(recorder: Any) -> list[str]:
     return sorted({ev.data["dispatcher"].py_func.__qualname__ for _, ev in recorder.buffer if ev.is_start})
 
 
+def _row_head(case: Case) -> dict[str, Any]:
+    """The case's identity, the first columns of its row."""
+    return {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n, "scenario": case.scenario,
+            "overrides": list(case.overrides)}
+
+
 def run_case(case: Case) -> dict[str, Any]:
     """Measure one case (meant to run in a fresh process; see the module docstring)."""
     import warnings
@@ -182,8 +188,7 @@ def run_case(case: Case) -> dict[str, Any]:
     from snake_mj.scenarios import load
 
     warnings.simplefilter("ignore")
-    row: dict[str, Any] = {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
-                           "scenario": case.scenario, "overrides": list(case.overrides)}
+    row = _row_head(case)
     try:
         row.update(_warm(case))
         base = list(case.overrides)
@@ -285,9 +290,14 @@ def _floor(sc: Any, engine: str, rec: Any) -> tuple[Callable[[], float] | None, 
     return None, None
 
 
-def _in_fresh_process(fn, arg):
-    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
-        return pool.submit(fn, arg).result()
+def _in_fresh_process(fn: Callable[[Case], dict[str, Any]], case: Case) -> dict[str, Any]:
+    """``fn(case)`` in a fresh (spawned) process of its own; a process that dies (killed, out of
+    memory) or a row that cannot come back is the case's failed row, never a lost table."""
+    try:
+        with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
+            return pool.submit(fn, case).result()
+    except Exception as e:  # run_case catches its own errors: this is the process or the transport
+        return {**_row_head(case), "status": "failed", "error": f"{type(e).__name__}: {e}"}
 
 
 MEMORY_WORKERS = 2
@@ -299,24 +309,16 @@ idle. Their single timing has a neighbour, so no ratio or page reads it."""
 
 def _in_fresh_processes(fn: Callable[[Case], dict[str, Any]], cases: list[Case], workers: int
                         ) -> list[dict[str, Any]]:
-    """``fn(case)`` for every case, ``workers`` at a time, each in a fresh (spawned) process of its
-    own (:func:`_in_fresh_process`), the longest first; the rows in the order of ``cases``. A process
-    that dies is that case's failed row: the others, in processes of their own, are kept."""
-
-    def one(case: Case) -> dict[str, Any]:
-        try:
-            return _in_fresh_process(fn, case)
-        except Exception as e:  # the process died (killed, out of memory): the case's row says so
-            return {"name": case.name, "group": case.group, "engine": case.engine, "n": case.n,
-                    "scenario": case.scenario, "overrides": list(case.overrides), "status": "failed",
-                    "error": f"{type(e).__name__}: {e}"}
-
+    """``fn(case)`` for every case, ``workers`` at a time, each in a fresh process of its own
+    (:func:`_in_fresh_process`), the longest first; the rows in the order of ``cases``, each with
+    ``concurrent_cases``, how many ran at a time."""
+    together = max(1, min(workers, len(cases)))
     order = sorted(range(len(cases)), key=lambda i: -cases[i].duration_s)
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as threads:
-        futures = {i: threads.submit(one, cases[i]) for i in order}
+    with ThreadPoolExecutor(max_workers=together) as threads:
+        futures = {i: threads.submit(_in_fresh_process, fn, cases[i]) for i in order}
         rows = [futures[i].result() for i in range(len(cases))]
     for r in rows:
-        r["concurrent_cases"] = workers
+        r["concurrent_cases"] = together
     return rows
 
 
@@ -432,6 +434,8 @@ def table(result: dict[str, Any]) -> str:
     for r in rows:
         lines.append(f"{r['name']:<{width}}  " + "  ".join(fmt(r.get(c)) for c in cols) + f"  {r.get('status')}"
                      + (f" ({r['error']})" if r.get("error") else "")
+                     + (f" (ran {r['concurrent_cases']} at a time: its times had a neighbour)"
+                        if (r.get("concurrent_cases") or 1) > 1 else "")
                      + (f" (compiled while timed: {', '.join(r['compiled_while_timed'])})"
                         if r.get("compiled_while_timed") else ""))
     for k, d in scaling_ratios(rows).items():

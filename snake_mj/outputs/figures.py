@@ -25,7 +25,10 @@ from snake_mj.series import envelope_index, row_norm, stride_index  # noqa: E402
 GAIT_FREQUENCY_LIMIT = 2.0  # rad/s, book §2.5.4
 
 _STYLE = {"figure.figsize": (6.4, 3.6), "axes.grid": True, "grid.alpha": 0.3, "font.size": 10,
-          "axes.spines.top": False, "axes.spines.right": False, "savefig.dpi": 130}
+          "axes.spines.top": False, "axes.spines.right": False, "savefig.dpi": 130,
+          # the layout is tight_layout's, once (_save): a user's matplotlibrc asking for an automatic
+          # layout engine would lay every figure out again at each draw
+          "figure.autolayout": False, "figure.constrained_layout.use": False}
 
 
 def _save(fig, path: Path, **savefig_kw: Any) -> Path:
@@ -34,8 +37,9 @@ def _save(fig, path: Path, **savefig_kw: Any) -> Path:
     ``tight_layout`` leaves a placeholder layout engine on the figure, and ``savefig`` draws a figure
     that has an engine twice: once without rendering, for an engine that moves artists at draw time,
     then for real. After ``tight_layout`` nothing moves, so the engine is dropped and the figure is
-    drawn once: the same PNG bytes (``tests/test_figures.py``) in about 10 % less time a figure,
-    most of which is matplotlib's text layout and the PNG encoder.
+    drawn once: the same PNG bytes (``tests/test_figures.py``), 134 against 157 ms a figure
+    (docs/performance.md). ``set_layout_engine(None)`` leaves no engine only while the rcParams ask
+    for none, which :data:`_STYLE` sees to.
     """
     fig.tight_layout()
     fig.set_layout_engine(None)

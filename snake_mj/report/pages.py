@@ -247,7 +247,8 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     page.add(*provenance_lines(prov))
     reps = sorted({r["repeats"] for r in rows if (r.get("repeats") or 0) > 1})
     if reps:
-        once = sorted(r["name"] for r in rows if r.get("repeats") == 1)
+        # the memory cases run together show no time (their Memory section says so)
+        once = sorted(r["name"] for r in rows if r.get("repeats") == 1 and (r.get("concurrent_cases") or 1) == 1)
         page.add(f"A case's cost is the fastest of its {' or '.join(map(str, reps))} timed loops (and floor "
                  "replays), the same deterministic run each time; `slowest / fastest` says how much the "
                  "machine moved it." + (f" Timed once: {', '.join(f'`{n}`' for n in once)}." if once else ""), "")
@@ -289,12 +290,11 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
     mem = [r for r in rows if r.get("group") == "memory"]
     if mem:
         together = max((int(r.get("concurrent_cases") or 1) for r in mem), default=1)
-        page.add("## Memory", "", *([f"The memory cases ran {together} at a time, each in a fresh process of its "
-                                     "own: a process's peak memory is its own, and its time, with a neighbour, "
-                                     "is not shown.", ""] if together > 1 else []),
-                 *table(["case", "peak RSS [MB]", "status"],
-                                         [[f"`{r['name']}`", fmt(r.get("peak_rss_mb")), _status(_bench_status(r))]
-                                          for r in mem]))
+        note = [f"The memory cases ran {together} at a time, each in a fresh process of its own: a process's "
+                "peak memory is its own, and its time, with a neighbour, is not shown.", ""] if together > 1 else []
+        page.add("## Memory", "", *note, *table(
+            ["case", "peak RSS [MB]", "status"],
+            [[f"`{r['name']}`", fmt(r.get("peak_rss_mb")), _status(_bench_status(r))] for r in mem]))
     if startup:
         page.add("## Start-up (fresh process to the first control steps)", "",
                  *table(["numba cache", "seconds"], [[k, fmt(v)] for k, v in startup.items() if k != "provenance"]))
