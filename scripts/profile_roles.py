@@ -27,7 +27,7 @@ role by the frames on its stack, first match wins:
 - ``other``: interpreter start-up and the rest.
 
 ``tests`` records the test suite (``python -m pytest -q``: its xdist workers and every process they
-start, ``py-spy --subprocesses``) and sorts its samples by :data:`TEST_ROLES` (:func:`suite_role`),
+start, ``py-spy --subprocesses``) and sorts its samples by :data:`SUITE_ROLES` (:func:`suite_role`),
 then by test module: a sample inside a test's own process goes to the module on its stack, one in a
 process a test started (a ``snake-mj`` command, a fresh virtual environment, a Ray worker, a spawned
 job) to that process's command line, whose stack cannot name the test. Samples are CPU seconds of all
@@ -115,7 +115,7 @@ def summarize(raw: Path) -> dict[str, float]:
     return {**{r: counts[r] / total for r in ROLES}, "samples": float(total)}
 
 
-TEST_ROLES = (
+SUITE_ROLES = (
     ("run figures", ("write_figures (snake_mj/outputs/figures.py",)),
     ("other figures", ("snake_mj/outputs/figures.py", "matplotlib/")),
     ("numba compile", ("numba/core/compiler", "numba/core/typed_passes", "numba/core/dispatcher.py")),
@@ -133,8 +133,8 @@ TEST_ROLES = (
 
 
 def suite_role(stack: str) -> str:
-    """The role of one sample of the test suite (:data:`TEST_ROLES`), ``other`` for the rest."""
-    for name, marks in TEST_ROLES:
+    """The role of one sample of the test suite (:data:`SUITE_ROLES`), ``other`` for the rest."""
+    for name, marks in SUITE_ROLES:
         if any(m in stack for m in marks):
             return name
     return "other"
@@ -175,7 +175,7 @@ def main() -> int:
         args, pytest_args = tp.parse_known_args(sys.argv[2:])
         return _tests(spy, args, [a for a in pytest_args if a != "--"])
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("what", choices=("run", "board", "tests"))
+    ap.add_argument("what", choices=("run", "board"), help="or tests (first): the test suite, its own options")
     ap.add_argument("scenario", nargs="?", default="ch2-baseline")
     ap.add_argument("--engine", default="mujoco")
     ap.add_argument("--duration", type=float, default=60.0)

@@ -372,11 +372,10 @@ def tune_figures(plots: dict[str, Any], out: Path) -> dict[str, dict[str, Any]]:
                 continue
             if hasattr(ax, "flat"):  # a grid of Axes, laid out by Optuna
                 fig = ax.flat[0].figure
+                fig.savefig(out / f"{name}.png")
+                plt.close(fig)
             else:
-                fig = ax.figure
-                fig.tight_layout()
-            fig.savefig(out / f"{name}.png")
-            plt.close(fig)
+                _save(ax.figure, out / f"{name}.png")
         notes = {str(w.message) for w in caught if w.category.__name__ != "ExperimentalWarning"}  # Optuna's API note
         made[name] = {"file": str(out / f"{name}.png"), "note": "; ".join(sorted(notes))}
     return made

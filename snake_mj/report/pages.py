@@ -289,7 +289,7 @@ def bench(src: Path, d: Any, page: Page, prov: dict[str, Any] | None) -> None:
         page.add(f"![scaling]({page.copy(src / 'scaling.png')})", "")
     mem = [r for r in rows if r.get("group") == "memory"]
     if mem:
-        together = max((int(r.get("concurrent_cases") or 1) for r in mem), default=1)
+        together = max(int(r.get("concurrent_cases") or 1) for r in mem)
         note = [f"The memory cases ran {together} at a time, each in a fresh process of its own: a process's "
                 "peak memory is its own, and its time, with a neighbour, is not shown.", ""] if together > 1 else []
         page.add("## Memory", "", *note, *table(
