@@ -37,7 +37,7 @@ from snake_mj import series
 from snake_mj._loop_kernels import first_nonfinite, step_totals, step_totals_mapped
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
-from snake_mj.plant.base import GroundFrictionPlant, Plant
+from snake_mj.plant.base import GroundFrictionPlant, Health, Plant
 from snake_mj.protocol import Measurement, Signal
 from snake_mj.task import Task
 
@@ -291,6 +291,22 @@ def _state_row(t: float, s, task: Task, ref, plant_row: dict[str, float]) -> dic
     return row
 
 
+def _add_health(tot: dict[str, Any], h: Health, t: float, plant: Plant) -> None:
+    """Add a logged period's health (after its step, at time t of its start) to the run's totals;
+    raise :class:`SimulationDiverged` when it reports NaN."""
+    tot["warnings"] += h.warnings  # counted since the last health() call: none lost
+    tot["health_samples"] += 1
+    if not math.isnan(h.normal_force_ratio) and t >= 0.1:
+        tot["ratio_min"] = min(tot["ratio_min"], h.normal_force_ratio)
+        tot["ratio_max"] = max(tot["ratio_max"], h.normal_force_ratio)
+        tot["contact_loss_samples"] += int(h.links_without_contact > 0)
+        tot["contact_samples"] += 1
+    if not math.isnan(h.max_lift_m):
+        tot["max_lift"] = max(tot["max_lift"], h.max_lift_m)
+    if h.nan:
+        raise SimulationDiverged(plant.time, "plant state", "NaN")
+
+
 def _block(plant: Plant, controller: Controller, perturbation: Perturbation | None):
     """The run's compiled block (:func:`snake_mj.blocks.block_for`), or None; the blocks' module (it
     imports the laws' kernels from :mod:`controllers`) loads only when both parts can offer one."""
@@ -315,6 +331,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     n, n_in = plant.n, plant.n_inputs
     rate_map = plant.power_map
     signals, rename = declared_signals(task, controller, plant)
+    renamed = any(k != v for k, v in rename.items())
     plant.reset(task.initial_state())
     controller.reset()
     if perturbation is not None:
@@ -360,11 +377,43 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
                     row["tau"] = plant.saturate(tau_sent)  # at the logging stride only
-                    for name, v in out.signals.items():
-                        row[rename[name]] = v
+                    if renamed:
+                        for name, v in out.signals.items():
+                            row[rename[name]] = v
+                    else:  # the controller's names are the logged ones: one update in C
+                        row.update(out.signals)
                 rec.add(row)
             if out is None:
                 break
+            lead = block is not None and logged and block.leads and (k + 1) % stride and k + 1 < steps
+            if lead:  # this period's step, the health after it and the periods up to the next logged one
+                k1 = k + 1
+                count, friction = task.block_inputs(plant, k1, min(steps, (k1 // stride + 1) * stride) - k1, dt)
+                if count:
+                    b = block.totals
+                    b[0], b[1], b[2], b[3], b[4] = energy, tau_sq, sat_steps, sat_joint, max_norm
+                    failed: SimulationDiverged | None = None
+                    try:
+                        block.run(count, k1, dt, plant.time, ref, tau_applied, friction, lead=tau_sent)
+                    except SimulationDiverged as e:  # the totals and the health of the periods before it first
+                        failed = e
+                    energy, tau_sq, sat, sat_j, max_norm = b.tolist()
+                    sat_steps, sat_joint = int(sat), int(sat_j)
+                    if block.lead_ran:
+                        # the block stops after the lead when it could not read the health: the plant reads it
+                        _add_health(tot, block.lead_health() or plant.health(), t, plant)
+                        if progress is not None and k % 1000 < stride:
+                            progress(k)
+                        ran = block.periods - tot["block_steps"]
+                        tot["block_steps"] = block.periods
+                        k += 1 + ran
+                        if friction is not None and ran:  # the task and the plant as after its last period
+                            task.before_step(plant, (k - 1) * dt)
+                        tau_applied = block.applied.copy()
+                    if failed is not None:
+                        raise failed
+                    if block.lead_ran:
+                        continue
             applied = plant.step(tau_sent)
             tau_applied = applied
             if rate_map is None:
@@ -378,18 +427,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             if norm > max_norm:
                 max_norm = norm
             if logged:  # per-contact health at the logging stride (step() checks NaN every step)
-                h = plant.health()
-                tot["warnings"] += h.warnings  # counted since the last health() call: none lost
-                tot["health_samples"] += 1
-                if not math.isnan(h.normal_force_ratio) and t >= 0.1:
-                    tot["ratio_min"] = min(tot["ratio_min"], h.normal_force_ratio)
-                    tot["ratio_max"] = max(tot["ratio_max"], h.normal_force_ratio)
-                    tot["contact_loss_samples"] += int(h.links_without_contact > 0)
-                    tot["contact_samples"] += 1
-                if not math.isnan(h.max_lift_m):
-                    tot["max_lift"] = max(tot["max_lift"], h.max_lift_m)
-                if h.nan:
-                    raise SimulationDiverged(plant.time, "plant state", "NaN")
+                _add_health(tot, plant.health(), t, plant)
                 if progress is not None and k % 1000 < stride:
                     progress(k)
             k += 1

@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 from snake_mj import blocks, build, runner
+from snake_mj._loop_kernels import step_totals
 from snake_mj.scenarios import load
 
 
@@ -49,7 +50,9 @@ def _run(name: str, engine: str, sets: list[str], duration: float, compiled: boo
         return runner.run_loop(a)
 
 
-TOTALS = ("energy", "tau_sq", "sat_steps", "sat_joint_samples", "max_tau_norm")
+TOTALS = ("energy", "tau_sq", "sat_steps", "sat_joint_samples", "max_tau_norm", "warnings", "health_samples",
+          "ratio_min", "ratio_max", "contact_loss_samples", "contact_samples", "max_lift")
+"""The loop's totals a block adds to: its periods' and, after a lead period, the plant's health."""
 
 
 def _same(a: runner.RunResult, b: runner.RunResult) -> None:
@@ -137,6 +140,84 @@ def test_a_divergence_inside_a_block_ends_the_run_as_the_plants_step_does(engine
     assert python.status == "diverged", python.reason
     assert python.steps % 10 != 0  # it diverged in a period a block runs
     _same(python, compiled)
+
+
+def _leads(monkeypatch) -> list[bool]:
+    """Record, for every block call of the runs that follow, whether it ran a lead period."""
+    seen: list[bool] = []
+    real = blocks.Block.run
+
+    def run(self, *args, **kwargs):
+        try:
+            return real(self, *args, **kwargs)
+        finally:
+            seen.append(self.lead_ran)
+
+    monkeypatch.setattr(blocks.Block, "run", run)
+    return seen
+
+
+@pytest.mark.parametrize("name,engine,leads", [("ch2-baseline", "mujoco", True), ("ch3-tdc", "mujoco", True),
+                                               ("ch6-channel", "mujoco", False), ("ch2-baseline", "analytic", False)])
+def test_a_logged_periods_step_runs_in_the_block_after_it_where_the_kernel_reads_the_health(
+        name, engine, leads, monkeypatch) -> None:
+    # the MuJoCo planar snake: the kernel runs the logged period's step and reads the health after
+    # it from the mjData (planar_health_at), so every block starts with it, t = 0's included
+    seen = _leads(monkeypatch)
+    r = _run(name, engine, [], 0.5, True, monkeypatch)
+    assert r.status == "completed"
+    assert len(seen) == r.steps // 10
+    assert sum(seen) == (len(seen) if leads else 0)
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "analytic"])
+def test_a_divergence_in_a_logged_periods_step_ends_the_run_as_the_plants_step_does(engine, monkeypatch) -> None:
+    # the run of the test above, logged every d periods where d is the period whose step diverges:
+    # on MuJoCo that period's step runs in the block as its lead
+    sets = ["robot.torque_limit_nm=1e9", "controller.KD=2200", "perturb.delay_steps=2", "perturb.noise_theta_rad=1e-4"]
+    d = _run("ch2-baseline", engine, sets, 1.0, False, monkeypatch).steps
+    assert d > 2
+    sets.append(f"log_dt_s={d * 1e-3!r}")
+    seen = _leads(monkeypatch)
+    python = _run("ch2-baseline", engine, sets, 1.0, False, monkeypatch)
+    compiled = _run("ch2-baseline", engine, sets, 1.0, True, monkeypatch)
+    assert python.status == "diverged" and python.steps == d, python.reason
+    _same(python, compiled)
+    # MuJoCo: the block after t = 0, then the lead that diverged; analytic: the block after t = 0
+    assert seen == ([True, False] if engine == "mujoco" else [False])
+
+
+def test_a_block_stops_after_its_lead_when_the_mjdata_has_no_contact(monkeypatch) -> None:
+    """The lead period of a snake in the air: the block runs it, reads no health (no contact) and
+    stops; the plant's health() then reads the mjData, the same as after the plant's own step."""
+    import mujoco
+
+    plants = []
+    for _ in range(2):
+        a = build.assemble(load("ch2-baseline"), "mujoco", duration_s=1.0)
+        runner.run_loop(build.assemble(load("ch2-baseline"), "mujoco", duration_s=0.05))  # compiled
+        a.plant.reset(a.task.initial_state())
+        a.controller.reset()
+        if not plants:  # the block, made on the ground, where the plant confirms the mjData's layout
+            block = blocks.block_for(a.plant, a.controller, None)
+        d = a.plant.data
+        d.qpos[a.plant.q_z] += 0.05  # 5 cm up: falling, no contact for about 0.1 s
+        mujoco.mj_forward(a.plant.model, d)
+        a.plant._x_obs = None
+        assert d.ncon == 0
+        plants.append(a)
+    tau = np.full(plants[0].plant.n_inputs, 0.3)
+    assert block is not None and block.leads
+    done = block.run(5, 1, 1e-3, 0.0, plants[0].task.reference(0.0), np.zeros_like(tau), None, lead=tau)
+    assert (block.lead_ran, done, block.lead_health()) == (True, 0, None)
+    p, q = plants[0].plant, plants[1].plant
+    applied = q.step(tau)
+    assert block.applied.tobytes() == applied.tobytes()
+    assert p.observe().to_vector().tobytes() == q.observe().to_vector().tobytes() and p.time == q.time
+    assert p.health() == q.health()
+    # the lead's totals, as the loop adds them after the plant's step (at rest: θ̇ = 0, no work)
+    power, _, _, norm = step_totals(applied, tau, np.zeros(p.n), p.torque_limit)
+    assert block.totals.tolist() == [power * 1e-3, norm * norm * 1e-3, 0.0, 0.0, norm] and norm > 0.0
 
 
 @pytest.mark.parametrize("sets", [[], UNCERTAIN], ids=["plain", "noise-and-delay"])

@@ -10,6 +10,7 @@ No timing assertions (performance is measured by benchmarks).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -342,3 +343,20 @@ def test_compiled_loop_helpers_match_numpy(rng) -> None:
     x = np.array([-9.0, -1.0, 0.5, 7.0, 12.0, np.nan])
     np.testing.assert_array_equal(_kernels.clip(x, 7.0), np.clip(x, -7.0, 7.0))
     assert _loop_kernels.first_nonfinite(x) == 5 and _loop_kernels.first_nonfinite(x[:5]) == -1
+
+
+def test_numpy_sum_adds_in_numpys_order() -> None:
+    """snake_mj.plant._kernels.numpy_sum gives np.sum's bits (numpy's pairwise summation: in turn
+    under 8 values, 8 running sums up to 128, halves above), for runs that take each branch and
+    two levels of halving, at offsets into a longer array, over 10^±8 magnitudes where the order
+    of the additions shows in the last bits."""
+    from snake_mj.plant._kernels import numpy_sum
+
+    rng = np.random.default_rng(7)
+    orders = 0
+    for count in (*range(0, 140), 255, 256, 257, 600, 1031):
+        a = rng.standard_normal(count + 3) * 10.0 ** rng.integers(-8, 9, count + 3)
+        run = a[3:]
+        assert numpy_sum(a, 3, count) == run.sum(), count
+        orders += math.fsum(run) != run.sum()  # where a different order would give other bits
+    assert orders > 50

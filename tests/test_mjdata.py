@@ -67,3 +67,45 @@ def test_a_layout_the_live_data_does_not_confirm_is_refused(plant, monkeypatch) 
     monkeypatch.setattr(_mjdata, "_struct", shifted)
     assert _mjdata.contact_layout(plant.data) is None
     assert plant._block_walls() is None and plant.compiled_plant() is None  # the plant then offers no block
+
+
+@pytest.fixture
+def planar():
+    """The MuJoCo planar snake after 0.3 s of C1 (ch2-baseline): every link on the ground."""
+    a = build.assemble(load("ch2-baseline"), "mujoco", duration_s=0.3)
+    assert runner.run_loop(a).status == "completed"
+    return a.plant
+
+
+def test_the_planar_health_from_the_mjdata_equals_the_health_from_the_bindings(planar) -> None:
+    """planar_health_at (the health a block reads after its lead period, and health()'s own) and
+    the bindings' contact views give the same health at every step of 0.2 s, warnings included;
+    without contact, health() is the reference path's."""
+    import mujoco
+
+    p = planar
+    tau = np.linspace(-2.0, 2.0, p.n_inputs)
+    for _ in range(200):
+        p.step(tau)
+        w0 = p._warn0
+        from_mjdata = p._health_compiled()
+        p._warn0 = w0
+        assert p.data.ncon > 0 and from_mjdata == p._health_bindings()
+    p.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 2  # warnings since the last health()
+    assert p._health_compiled().warnings == 2 and p._health_compiled().warnings == 0
+    d = p.data
+    d.qpos[p.q_z] += 0.05
+    mujoco.mj_forward(p.model, d)
+    assert d.ncon == 0 and p._health_compiled() == p._health_reference()
+    assert p._health_compiled().links_without_contact == p.n
+
+
+def test_a_planar_plant_without_a_confirmed_layout_reads_its_health_from_the_bindings(planar, monkeypatch) -> None:
+    monkeypatch.setattr(planar, "_health_layout", False)  # the live data did not confirm the layout
+    assert planar.data.ncon > 0
+    w0 = planar._warn0
+    h = planar.health()
+    planar._warn0 = w0
+    assert h == planar._health_bindings()
+    c = planar.compiled_plant()
+    assert c is not None and c.health is None  # a block, with no lead period

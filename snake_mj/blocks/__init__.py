@@ -41,12 +41,15 @@ from controllers.base import ReferenceVector
 from snake_mj.blocks import _kernels
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
-from snake_mj.plant.base import CompiledPlant
+from snake_mj.plant.base import CompiledPlant, Health
 from snake_mj.protocol import CompiledLaw, Reference
 from snake_mj.state import state_length
 
 KERNELS: dict[str, Any] = {"mujoco-chain": _kernels.mujoco_chain, "analytic-chain": _kernels.analytic_chain}
 """Plant family → the block kernel of its period; it runs every law of :data:`_kernels.LAW_TAGS`."""
+LEAD_KERNELS = frozenset({"mujoco-chain"})
+"""The families whose kernel can run a lead period (:meth:`Block.run`'s ``lead``): it takes the
+lead command and the health output after the loop's arguments."""
 
 
 class Block:
@@ -56,7 +59,10 @@ class Block:
         totals: the loop's running totals [energy, ∫‖τ‖², saturated periods, saturated joint
             samples, max ‖τ‖], written by the loop before :meth:`run` and read after it.
         applied: the torque applied in the block's last period.
-        periods: periods run in blocks so far.
+        periods: periods whose law ran in blocks so far (a lead period is not one of them).
+        leads: whether :meth:`run` can take a lead period (the plant's kernel runs one and the
+            plant reads its health in compiled code: :attr:`CompiledPlant.health`).
+        lead_ran: whether the last :meth:`run` ran its lead period.
     """
 
     def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
@@ -70,6 +76,11 @@ class Block:
         self._tau, self._h = np.zeros(n_inputs), np.zeros(n_inputs)
         self._ref = ReferenceVector()
         self.periods = 0
+        takes_lead = plant.family in LEAD_KERNELS
+        self.leads = takes_lead and plant.health is not None
+        self.lead_ran = False
+        self._lead, self._hout = np.zeros(n_inputs), np.zeros(7)
+        self._tail = (np.zeros(0), self._hout) if takes_lead else ()  # the lead's arguments: none this call
         # the arguments that do not change between blocks, allocated once (a block's Python side,
         # about 20 µs a call, is 2 µs a period of a 9-period block)
         nx = state_length(self._n)
@@ -80,14 +91,20 @@ class Block:
         self._noisy = perturbation is not None and perturbation.noisy
 
     def run(self, count: int, k0: int, dt: float, time: float, reference: Reference, tau_applied: np.ndarray,
-            friction: np.ndarray | None = None) -> int:
+            friction: np.ndarray | None = None, lead: np.ndarray | None = None) -> int:
         """Run up to ``count`` periods from period ``k0`` (t = k dt) and the plant's current state at
         plant time ``time``, with the torque applied in the period before, and the task's ground
         friction (c_t, c_n) of each period (None: unchanged); return the periods completed (fewer
         when the next one needs the Python loop). A period whose state diverges raises
         :class:`snake_mj.errors.SimulationDiverged` as the plant's step raises, after the periods
-        before it are stored; a friction the plant cannot take runs nothing."""
+        before it are stored; a friction the plant cannot take runs nothing.
+
+        ``lead`` (with :attr:`leads` only): the command of period ``k0 − 1``, whose law ran in the
+        Python loop (a logged period), to run first as the plant's step would, with its totals;
+        then :meth:`lead_health` is the plant's health after it, and the periods follow only when
+        that health was read and is sound. :attr:`lead_ran` says whether it ran."""
         plant, law = self.plant, self.law
+        self.lead_ran = False
         if friction is not None and not plant.friction:
             return 0
         x = plant.state()
@@ -109,14 +126,19 @@ class Block:
         ref = self._ref.fill(reference)
         self.applied[:] = tau_applied
         fric = _NO_FRICTION if friction is None else friction
+        tail = self._tail
+        if lead is not None:
+            self._lead[:] = lead
+            tail = (self._lead, self._hout)
         done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, z, sig, m, m_ro, ring, qi,
                                        delay, self._sent, self._law_args, ref, self.applied, self._tau, self._h,
-                                       self.totals, x_fail)
+                                       self.totals, x_fail, *tail)
         law.store()
+        self.lead_ran = lead is not None and bool(self._hout[6] != 0.0)
         self.periods += done
         plant.store(time, x)
-        if noisy:  # the periods measured: those completed, and the one that diverged
-            used = done + (code >= _kernels.DIVERGED)
+        if noisy:  # the periods measured: those completed, and the one that diverged (not a lead: no draw)
+            used = done + (code >= _kernels.DIVERGED and (lead is None or self.lead_ran))
             if used < count:
                 pert.rewind(saved, used, n)
         if delay:
@@ -125,6 +147,11 @@ class Block:
             plant.diverged(code == _kernels.DIVERGED_NAN, x_fail.copy())
             raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
         return done
+
+    def lead_health(self) -> Health | None:
+        """The plant's health after the last :meth:`run`'s lead period, or None when the block
+        could not read it (then the plant's ``health()`` reads it: the block stopped after the lead)."""
+        return self.plant.health(self._hout) if self.lead_ran and self._hout[0] != 0.0 else None
 
 
 def law_seconds(controller: Any, times: np.ndarray, states: np.ndarray, reference: Reference,

@@ -40,7 +40,7 @@ from snake_mj._loop_kernels import step_totals
 from snake_mj.analytic._channel_kernels import channel_loads_kernel, channel_rate_kernel
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
 from snake_mj.robots.snake.plant._channel_kernel import update_walls_at
-from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write
+from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write, planar_health_at
 
 COMPLETED, TO_PYTHON, DIVERGED, DIVERGED_NAN = 0, 1, 2, 3
 """A block's stop codes (TO_PYTHON: the next period runs in the Python loop; DIVERGED_NAN: a MuJoCo
@@ -250,6 +250,30 @@ def _walls_of(walls, d_addr):
                                                  walls[6], walls[7])
 
 
+def _probe(probe, d_addr, qpos, qvel, hout):
+    """The plant's health after a block's lead period (the logged one) into ``hout`` = [written,
+    Σ normals / (n m g), links without contact, highest lift, NaN, MuJoCo's warning count]:
+    ``probe`` = the arguments of :func:`planar_health_at` after the mjData and its state (the
+    planar snake), written = 0 when the mjData has no contact (the plant's Python health then
+    reads it, as :meth:`MujocoPlanarPlant.health` does). Compiled code only."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_probe)
+def _probe_of(probe, d_addr, qpos, qvel, hout):
+    if isinstance(probe, types.BaseTuple) and len(probe) == 0:
+        def nothing(probe, d_addr, qpos, qvel, hout):
+            hout[0] = 0.0
+        return nothing
+
+    def planar(probe, d_addr, qpos, qvel, hout):
+        ncon, ratio, without, lift, nan, warnings = planar_health_at(
+            d_addr, probe[0], probe[1], qpos, qvel, probe[2], probe[3], probe[4], probe[5], probe[6], probe[7])
+        hout[0] = 1.0 if ncon else 0.0
+        hout[1], hout[2], hout[3], hout[4], hout[5] = ratio, without, lift, nan, warnings
+    return planar
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos, qvel, read_adr,
                    lNt, limit, max_rate, max_speed, tau, applied, xn) -> int:
@@ -364,11 +388,29 @@ def _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals) -> int:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos,
-                 qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay,
-                 sent, la, ref, applied, tau, h, totals, x_fail):
-    """``count`` periods of a law on a MuJoCo snake, planar or in the channel (:func:`_mujoco_period`)."""
+def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, probe, n_sub, ctrl, act,
+                 qpos, qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi,
+                 k_delay, sent, la, ref, applied, tau, h, totals, x_fail, lead, hout):
+    """``count`` periods of a law on a MuJoCo snake, planar or in the channel (:func:`_mujoco_period`),
+    after the lead period when ``lead`` holds a command (the logged period before them, whose law
+    ran in Python: its command, already delayed, its friction already set), with its totals and
+    the plant's health after it (:func:`_probe`, into ``hout``); the block stops after the lead
+    when that health is not written or reports NaN (the Python loop then reads or raises it).
+    ``hout[6]`` = 1 when the lead period ran."""
     xn = np.empty_like(x)
+    hout[0], hout[6] = 0.0, 0.0
+    if lead.shape[0]:
+        no_fric = fric[0:0]
+        code = _mujoco_period(0, no_fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos,
+                              qvel, read_adr, lNt, limit, max_rate, max_speed, lead, applied, xn)
+        time += dt
+        stop = _close(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals)
+        if stop != COMPLETED:
+            return 0, stop, time
+        hout[6] = 1.0
+        _probe(probe, d_addr, qpos, qvel, hout)
+        if hout[0] == 0.0 or hout[4] != 0.0:
+            return 0, TO_PYTHON, time
     for j in range(count):
         _measure(j, x, z, sig, m)
         if not _law(la, (k0 + j) * t_dt, m_ro, ref, applied, tau, h):

@@ -70,6 +70,9 @@ class CompiledPlant:
         diverged: (nan, x) → raise as the plant's own step raises at the state ``x`` after a
             period that failed the divergence check (``nan``: a non-finite engine state).
         friction: whether the block can write the task's ground friction into the plant.
+        health: (the kernel's health output) → the plant's :class:`Health` after a block's lead
+            period, as ``health()`` would give it there; None: the kernel does not read this
+            plant's health, and a block takes no lead period (:meth:`snake_mj.blocks.Block.run`).
     """
 
     family: str
@@ -78,6 +81,7 @@ class CompiledPlant:
     store: Callable[[float, np.ndarray], None]
     diverged: Callable[[bool, np.ndarray], None]
     friction: bool = False
+    health: Callable[[np.ndarray], Health] | None = None
 
 
 class Plant(ABC):

@@ -17,7 +17,18 @@ import numpy as np
 from snake_mj._loop_kernels import first_nonfinite
 from snake_mj.analytic._layout import p_dot_index, p_index, state_length, theta_dot_index
 from snake_mj.analytic._rk4_kernel import rk4_hold_inline
-from snake_mj.plant._kernels import clip_into, state_status
+from snake_mj.plant._kernels import clip_into, numpy_sum, state_status
+from snake_mj.plant._mjdata import (
+    CONTACT,
+    CONTACT_EFC_ADDRESS,
+    CONTACT_GEOM,
+    CONTACT_SIZE,
+    EFC_FORCE,
+    NCON,
+    load_double,
+    load_int,
+    load_pointer,
+)
 
 
 @numba.njit(cache=True)
@@ -129,6 +140,43 @@ def planar_health(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarr
             without += 1
     lift, nan = lift_and_nan(qpos, qvel, q_z, q_lift, z_rest)
     return without, lift, nan
+
+
+@numba.njit(cache=True)
+def planar_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                     q_z: int, q_lift: np.ndarray, z_rest: np.ndarray, warn_number: np.ndarray, weight: float,
+                     normals: np.ndarray) -> tuple[int, float, int, float, bool, int]:
+    """:func:`planar_health` with the contacts and constraint forces read from the mjData at
+    ``d_addr`` itself (``lay``: :func:`snake_mj.plant._mjdata.contact_layout`), the normals' sum
+    in numpy's order (:func:`snake_mj.plant._kernels.numpy_sum`) and MuJoCo's warning counters
+    summed, so that the health of a logged period is one compiled call with nothing built from the
+    bindings (their ``data.contact`` views are made anew at every call). Returns (ncon, Σ normals /
+    ``weight``, links without contact, the highest lift, a qpos/qvel entry not finite, the warning
+    count); with no contact only ncon is meaningful."""
+    ncon = load_int(d_addr + lay[NCON])
+    if ncon == 0:
+        return 0, math.nan, 0, math.nan, False, 0
+    n = normals.shape[0]
+    for i in range(n):
+        normals[i] = 0.0
+    first, efc = load_pointer(d_addr + lay[CONTACT]), load_pointer(d_addr + lay[EFC_FORCE])
+    for c in range(ncon):  # _link_normals_into on the contacts in the mjData's order
+        con = first + c * lay[CONTACT_SIZE]
+        k = geom_to_link[load_int(con + lay[CONTACT_GEOM])]
+        if k < 0:
+            k = geom_to_link[load_int(con + lay[CONTACT_GEOM] + 4)]
+        a = load_int(con + lay[CONTACT_EFC_ADDRESS])
+        if k >= 0 and a >= 0:
+            normals[k] += load_double(efc + 8 * a)
+    without = 0
+    for i in range(n):
+        if normals[i] <= 0.0:
+            without += 1
+    lift, nan = lift_and_nan(qpos, qvel, q_z, q_lift, z_rest)
+    warnings = 0
+    for i in range(warn_number.shape[0]):
+        warnings += warn_number[i]
+    return ncon, numpy_sum(normals, 0, n) / weight, without, lift, nan, warnings
 
 
 @numba.njit(cache=True)

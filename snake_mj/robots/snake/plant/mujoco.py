@@ -25,6 +25,8 @@ floating-point operations in the same order as the direct formulation (checked b
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 
@@ -32,7 +34,7 @@ from snake_mj.analytic.chain import ChainModel
 from snake_mj.backend import DEFAULT_KERNELS, choose
 from snake_mj.errors import SimulationDiverged
 from snake_mj.params import RobotParams
-from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant
+from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant, Health
 from snake_mj.plant.mujoco import MujocoPlant, mj_step_function
 from snake_mj.robots.snake.plant._kernels import (
     chain_read,
@@ -229,8 +231,9 @@ class SnakeMujocoPlant(MujocoPlant):
             return None
         pose = self.pose
         fr = self._block_friction()
+        probe, health = self._block_probe()
         args = ((*fr, fn) if fr is not None else (np.zeros((0, 2)), 0, 0, 0.0, fn)) + (
-            self.model._address, self.data._address, walls, self.n_sub, self._ctrl_buf, self.act, self._qpos,
+            self.model._address, self.data._address, walls, probe, self.n_sub, self._ctrl_buf, self.act, self._qpos,
             self._qvel, pose._read_adr, pose._lNt, float(self.torque_limit), MAX_RATE, MAX_SPEED, self.control_dt)
 
         def state() -> np.ndarray:
@@ -247,7 +250,14 @@ class SnakeMujocoPlant(MujocoPlant):
             store(self.time, x)  # observe() reads the state the check failed at, as after step()
             self._diverged(nan, x)
 
-        return CompiledPlant("mujoco-chain", lambda: args, state, store, diverged, friction=fr is not None)
+        return CompiledPlant("mujoco-chain", lambda: args, state, store, diverged, friction=fr is not None,
+                             health=health)
+
+    def _block_probe(self) -> tuple[tuple, Callable[[np.ndarray], Health] | None]:
+        """How a compiled block reads this plant's health after a lead period: the arguments of
+        the block's health probe and the converter of its output (:attr:`CompiledPlant.health`);
+        ((), None): a block does not read it (none here), and runs no lead period."""
+        return (), None
 
     def _block_walls(self) -> tuple | None:
         """What a compiled block runs before each physics step of this plant: () nothing, when the

@@ -8,6 +8,8 @@ highest link above its resting height, new MuJoCo warnings and NaN.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 from scipy.optimize import brentq
@@ -18,7 +20,7 @@ from snake_mj.params import GRAVITY, RobotParams
 from snake_mj.plant.base import GroundFrictionPlant, Health
 from snake_mj.plant.mujoco import index_or_slice
 from snake_mj.robots.snake.mjcf import PlanarMJCF, build_planar
-from snake_mj.robots.snake.plant._kernels import planar_health
+from snake_mj.robots.snake.plant._kernels import planar_health, planar_health_at
 from snake_mj.robots.snake.plant.mujoco import SnakeMujocoPlant
 from snake_mj.state import BookState
 
@@ -70,6 +72,13 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         self._q_z = int(self.q_z)
         self.z_rest = self._rest_height()
         self._health = choose(kernels, lambda: self._health_compiled, lambda: self._health_reference)
+        # the compiled health's constant arguments (the mjData never moves; its layout is read at the
+        # first health() with contacts): one call of 43 µs with the bindings' contact views, measured
+        # in a C4 run's logged periods (caches cold after a block), against about 4 µs from the mjData
+        self._d_addr = int(self.data._address)
+        self._health_layout: np.ndarray | bool | None = None
+        self._weight = self.n * (self.robot.mass * GRAVITY)
+        self._normals = np.empty(self.n)
 
     def _write_heights(self, qpos: np.ndarray, z: np.ndarray | float | None) -> None:
         z = np.broadcast_to(np.asarray(self.z_rest if z is None else z, dtype=float), (self.n,))
@@ -146,6 +155,51 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
         return self._health()
 
     def _health_compiled(self) -> Health:
+        lay = self._contact_layout()
+        if lay is None:
+            return self._health_bindings()
+        ncon, ratio, without, lift, nan, warnings = planar_health_at(
+            self._d_addr, lay, self.geom_to_link, self._qpos, self._qvel, self._q_z, self.q_lift, self.z_rest,
+            self._warn_number, self._weight, self._normals)
+        if not ncon:
+            return self._health_reference()
+        return self._health_of(ratio, without, lift, nan, warnings)
+
+    def _health_of(self, ratio: float, without: int, lift: float, nan: bool, warnings: int) -> Health:
+        """The health :func:`planar_health_at` read, with the warnings since the previous call."""
+        new, self._warn0 = warnings - self._warn0, warnings
+        return Health(normal_force_ratio=ratio, links_without_contact=without, max_lift_m=lift, warnings=new,
+                      nan=nan)
+
+    def _contact_layout(self) -> np.ndarray | None:
+        """The mjData's layout (:func:`snake_mj.plant._mjdata.contact_layout`), confirmed on live
+        contacts at the first call that has some; None before, or when the live data does not
+        confirm it."""
+        lay = self._health_layout
+        if lay is None and self.data.ncon:
+            from snake_mj.plant._mjdata import contact_layout
+
+            lay = contact_layout(self.data)
+            self._health_layout = False if lay is None else lay
+        return None if lay is False else lay
+
+    def _block_probe(self) -> tuple[tuple, Callable[[np.ndarray], Health] | None]:
+        """The compiled health (:func:`planar_health_at`'s arguments after the mjData and its state)
+        for a block's lead period, with ``kernels = "numba"`` and the mjData's layout confirmed."""
+        lay = self._contact_layout() if self._health == self._health_compiled else None
+        if lay is None:
+            return (), None
+
+        def health(out: np.ndarray) -> Health:
+            _, ratio, without, lift, nan, warnings = out[:6].tolist()
+            return self._health_of(ratio, int(without), lift, nan != 0.0, int(warnings))
+
+        return (lay, self.geom_to_link, self._q_z, self.q_lift, self.z_rest, self._warn_number, self._weight,
+                self._normals), health
+
+    def _health_bindings(self) -> Health:
+        """:meth:`_health_compiled` on the bindings' contact views (before the first contact, or
+        when the mjData's layout is not the declared one)."""
         d = self.data
         if not d.ncon:
             return self._health_reference()
