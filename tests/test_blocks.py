@@ -158,11 +158,12 @@ def _leads(monkeypatch) -> list[bool]:
 
 
 @pytest.mark.parametrize("name,engine,leads", [("ch2-baseline", "mujoco", True), ("ch3-tdc", "mujoco", True),
-                                               ("ch6-channel", "mujoco", False), ("ch2-baseline", "analytic", False)])
+                                               ("ch6-channel", "mujoco", True), ("ch6-channel-arc", "mujoco", True),
+                                               ("ch2-baseline", "analytic", False)])
 def test_a_logged_periods_step_runs_in_the_block_after_it_where_the_kernel_reads_the_health(
         name, engine, leads, monkeypatch) -> None:
-    # the MuJoCo planar snake: the kernel runs the logged period's step and reads the health after
-    # it from the mjData (planar_health_at), so every block starts with it, t = 0's included
+    # MuJoCo: the kernel runs the logged period's step and reads the health after it from the
+    # mjData (planar_health_at, chain_health_at), so every block starts with it, t = 0's included
     seen = _leads(monkeypatch)
     r = _run(name, engine, [], 0.5, True, monkeypatch)
     assert r.status == "completed"

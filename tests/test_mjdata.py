@@ -55,6 +55,24 @@ def test_the_walls_from_the_mjdata_equal_the_walls_from_the_bindings(plant) -> N
     assert np.any(outs[0][0][:, 1] != 0.0)  # the applied wall law acted: normal forces were read
 
 
+def test_the_channels_health_from_the_mjdata_equals_the_health_from_the_bindings(plant) -> None:
+    """chain_health_at (what a block reads after its lead period on the channel) gives the
+    health() of the bindings' contact views: the wall forces' sum to the bit, NaN and warnings."""
+    from snake_mj.robots.snake.plant._kernels import chain_health_at
+
+    d = plant.data
+    total, nan, warnings = chain_health_at(d._address, _mjdata.contact_layout(d), plant.geom_to_link, d.qpos, d.qvel,
+                                           plant._warn_number, np.empty(plant.n))
+    w0 = plant._warn0
+    h = plant.health()
+    plant._warn0 = w0
+    assert total == h.extra["wall_force_total_n"] and total > 0.0
+    assert (nan, warnings - w0) == (h.nan, h.warnings)
+    probe, health = plant._block_probe()
+    out = np.array([1.0, np.nan, 0.0, np.nan, float(nan), float(warnings), 0.0, total])
+    assert health(out) == h and probe[2] is plant.geom_to_link
+
+
 def test_a_layout_the_live_data_does_not_confirm_is_refused(plant, monkeypatch) -> None:
     real = _mjdata._struct
 

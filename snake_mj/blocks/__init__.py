@@ -79,7 +79,7 @@ class Block:
         takes_lead = plant.family in LEAD_KERNELS
         self.leads = takes_lead and plant.health is not None
         self.lead_ran = False
-        self._lead, self._hout = np.zeros(n_inputs), np.zeros(7)
+        self._lead, self._hout = np.zeros(n_inputs), np.zeros(8)
         self._tail = (np.zeros(0), self._hout) if takes_lead else ()  # the lead's arguments: none this call
         # the arguments that do not change between blocks, allocated once (a block's Python side,
         # about 20 µs a call, is 2 µs a period of a 9-period block)

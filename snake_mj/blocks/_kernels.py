@@ -40,7 +40,15 @@ from snake_mj._loop_kernels import step_totals
 from snake_mj.analytic._channel_kernels import channel_loads_kernel, channel_rate_kernel
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
 from snake_mj.robots.snake.plant._channel_kernel import update_walls_at
-from snake_mj.robots.snake.plant._kernels import advance_checked, chain_read_checked, clip_write, planar_health_at
+from snake_mj.robots.snake.plant._kernels import (
+    PROBE_CHAIN,
+    PROBE_PLANAR,
+    advance_checked,
+    chain_health_at,
+    chain_read_checked,
+    clip_write,
+    planar_health_at,
+)
 
 COMPLETED, TO_PYTHON, DIVERGED, DIVERGED_NAN = 0, 1, 2, 3
 """A block's stop codes (TO_PYTHON: the next period runs in the Python loop; DIVERGED_NAN: a MuJoCo
@@ -252,26 +260,35 @@ def _walls_of(walls, d_addr):
 
 def _probe(probe, d_addr, qpos, qvel, hout):
     """The plant's health after a block's lead period (the logged one) into ``hout`` = [written,
-    Σ normals / (n m g), links without contact, highest lift, NaN, MuJoCo's warning count]:
-    ``probe`` = the arguments of :func:`planar_health_at` after the mjData and its state (the
-    planar snake), written = 0 when the mjData has no contact (the plant's Python health then
-    reads it, as :meth:`MujocoPlanarPlant.health` does). Compiled code only."""
+    Σ normals / (n m g), links without contact, highest lift, NaN, MuJoCo's warning count, -,
+    Σ normals]: ``probe`` = (tag, the arguments of the plant's health kernel after the mjData and
+    its state), the tag :data:`PROBE_PLANAR` (:func:`planar_health_at`; written = 0 when the
+    mjData has no contact: the plant's Python health then reads it, as
+    :meth:`MujocoPlanarPlant.health` does) or :data:`PROBE_CHAIN` (:func:`chain_health_at`, the
+    channel); () none. Compiled code only."""
     raise NotImplementedError("compiled code only")
 
 
 @overload(_probe)
 def _probe_of(probe, d_addr, qpos, qvel, hout):
-    if isinstance(probe, types.BaseTuple) and len(probe) == 0:
-        def nothing(probe, d_addr, qpos, qvel, hout):
-            hout[0] = 0.0
-        return nothing
+    tag = probe[0].dtype if isinstance(probe, types.BaseTuple) and len(probe) and isinstance(
+        probe[0], types.Array) else None
+    if tag == numba.from_dtype(np.dtype(PROBE_PLANAR)):
+        def planar(probe, d_addr, qpos, qvel, hout):
+            ncon, ratio, without, lift, nan, warnings = planar_health_at(
+                d_addr, probe[1], probe[2], qpos, qvel, probe[3], probe[4], probe[5], probe[6], probe[7], probe[8])
+            hout[0] = 1.0 if ncon else 0.0
+            hout[1], hout[2], hout[3], hout[4], hout[5] = ratio, without, lift, nan, warnings
+        return planar
+    if tag == numba.from_dtype(np.dtype(PROBE_CHAIN)):
+        def chain(probe, d_addr, qpos, qvel, hout):
+            total, nan, warnings = chain_health_at(d_addr, probe[1], probe[2], qpos, qvel, probe[3], probe[4])
+            hout[0], hout[4], hout[5], hout[7] = 1.0, nan, warnings, total
+        return chain
 
-    def planar(probe, d_addr, qpos, qvel, hout):
-        ncon, ratio, without, lift, nan, warnings = planar_health_at(
-            d_addr, probe[0], probe[1], qpos, qvel, probe[2], probe[3], probe[4], probe[5], probe[6], probe[7])
-        hout[0] = 1.0 if ncon else 0.0
-        hout[1], hout[2], hout[3], hout[4], hout[5] = ratio, without, lift, nan, warnings
-    return planar
+    def nothing(probe, d_addr, qpos, qvel, hout):
+        hout[0] = 0.0
+    return nothing
 
 
 @numba.njit(cache=True, error_model="numpy")

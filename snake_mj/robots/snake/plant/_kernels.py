@@ -142,25 +142,21 @@ def planar_health(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarr
     return without, lift, nan
 
 
+PROBE_PLANAR, PROBE_CHAIN = np.int8, np.int16
+"""The health probes a compiled block runs after its lead period (``snake_mj.blocks._kernels._probe``):
+the dtype of an empty array ahead of the probe's arguments, :func:`planar_health_at`'s (the planar
+snake) or :func:`chain_health_at`'s (the channel)."""
+
+
 @numba.njit(cache=True)
-def planar_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-                     q_z: int, q_lift: np.ndarray, z_rest: np.ndarray, warn_number: np.ndarray, weight: float,
-                     normals: np.ndarray) -> tuple[int, float, int, float, bool, int]:
-    """:func:`planar_health` with the contacts and constraint forces read from the mjData at
-    ``d_addr`` itself (``lay``: :func:`snake_mj.plant._mjdata.contact_layout`), the normals' sum
-    in numpy's order (:func:`snake_mj.plant._kernels.numpy_sum`) and MuJoCo's warning counters
-    summed, so that the health of a logged period is one compiled call with nothing built from the
-    bindings (their ``data.contact`` views are made anew at every call). Returns (ncon, Σ normals /
-    ``weight``, links without contact, the highest lift, a qpos/qvel entry not finite, the warning
-    count); with no contact only ncon is meaningful."""
-    ncon = load_int(d_addr + lay[NCON])
-    if ncon == 0:
-        return 0, math.nan, 0, math.nan, False, 0
-    n = normals.shape[0]
-    for i in range(n):
+def _link_normals_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, normals: np.ndarray) -> int:
+    """:func:`_link_normals_into` on the contacts and constraint forces of the mjData at ``d_addr``
+    (``lay``: :func:`snake_mj.plant._mjdata.contact_layout`), in its order; returns ncon."""
+    for i in range(normals.shape[0]):
         normals[i] = 0.0
+    ncon = load_int(d_addr + lay[NCON])
     first, efc = load_pointer(d_addr + lay[CONTACT]), load_pointer(d_addr + lay[EFC_FORCE])
-    for c in range(ncon):  # _link_normals_into on the contacts in the mjData's order
+    for c in range(ncon):
         con = first + c * lay[CONTACT_SIZE]
         k = geom_to_link[load_int(con + lay[CONTACT_GEOM])]
         if k < 0:
@@ -168,15 +164,56 @@ def planar_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpo
         a = load_int(con + lay[CONTACT_EFC_ADDRESS])
         if k >= 0 and a >= 0:
             normals[k] += load_double(efc + 8 * a)
+    return ncon
+
+
+@numba.njit(cache=True)
+def _warning_count(warn_number: np.ndarray) -> int:
+    """MuJoCo's warning counters summed (``data.warning.number``)."""
+    w = 0
+    for i in range(warn_number.shape[0]):
+        w += warn_number[i]
+    return w
+
+
+@numba.njit(cache=True)
+def planar_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                     q_z: int, q_lift: np.ndarray, z_rest: np.ndarray, warn_number: np.ndarray, weight: float,
+                     normals: np.ndarray) -> tuple[int, float, int, float, bool, int]:
+    """:func:`planar_health` with the contacts and constraint forces read from the mjData at
+    ``d_addr`` itself (:func:`_link_normals_at`), the normals' sum in numpy's order
+    (:func:`snake_mj.plant._kernels.numpy_sum`) and MuJoCo's warning counters summed, so that the
+    health of a logged period is one compiled call with nothing built from the bindings (their
+    ``data.contact`` views are made anew at every call). Returns (ncon, Σ normals / ``weight``,
+    links without contact, the highest lift, a qpos/qvel entry not finite, the warning count);
+    with no contact only ncon is meaningful."""
+    ncon = _link_normals_at(d_addr, lay, geom_to_link, normals)
+    if ncon == 0:
+        return 0, math.nan, 0, math.nan, False, 0
+    n = normals.shape[0]
     without = 0
     for i in range(n):
         if normals[i] <= 0.0:
             without += 1
     lift, nan = lift_and_nan(qpos, qvel, q_z, q_lift, z_rest)
-    warnings = 0
-    for i in range(warn_number.shape[0]):
-        warnings += warn_number[i]
-    return ncon, numpy_sum(normals, 0, n) / weight, without, lift, nan, warnings
+    return ncon, numpy_sum(normals, 0, n) / weight, without, lift, nan, _warning_count(warn_number)
+
+
+@numba.njit(cache=True)
+def chain_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                    warn_number: np.ndarray, normals: np.ndarray) -> tuple[float, bool, int]:
+    """The MuJoCo channel snake's health from the mjData at ``d_addr`` (:func:`_link_normals_at`):
+    (Σ of the links' normal forces in numpy's order, a qpos/qvel entry not finite, the warning
+    count), what :meth:`MujocoChannelPlant.health` computes from the bindings."""
+    _link_normals_at(d_addr, lay, geom_to_link, normals)
+    nan = False
+    for i in range(qpos.shape[0]):
+        if not math.isfinite(qpos[i]):
+            nan = True
+    for i in range(qvel.shape[0]):
+        if not math.isfinite(qvel[i]):
+            nan = True
+    return numpy_sum(normals, 0, normals.shape[0]), nan, _warning_count(warn_number)
 
 
 @numba.njit(cache=True)

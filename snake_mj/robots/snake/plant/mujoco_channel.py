@@ -12,6 +12,8 @@ contacts from the mjData itself (:meth:`MujocoChannelPlant._block_walls`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 
@@ -22,6 +24,7 @@ from snake_mj.params import ChannelParams, RobotParams, channel_robot
 from snake_mj.plant.base import Health
 from snake_mj.robots.snake import contact_fit
 from snake_mj.robots.snake.mjcf import ChannelMJCF, build_channel
+from snake_mj.robots.snake.plant._kernels import PROBE_CHAIN
 from snake_mj.robots.snake.plant.mujoco import SnakeMujocoPlant
 from snake_mj.state import BookState
 
@@ -243,6 +246,23 @@ class MujocoChannelPlant(SnakeMujocoPlant):
             return None
         return (lay, self._qpos, self._qvel, self._xfrc, self._pair_solref, self._pair_friction, self._wall_cst,
                 self._wall_idx)
+
+    def _block_probe(self) -> tuple[tuple, Callable[[np.ndarray], Health] | None]:
+        """The compiled health (:func:`chain_health_at`, the wall contacts' normals read from the
+        mjData as the walls' update reads them) for a block's lead period, with the compiled
+        contact sums and an mjData layout the live data confirms."""
+        from snake_mj.plant._mjdata import contact_layout
+
+        lay = contact_layout(self.data) if self._contact_normals == self._contact_normals_compiled else None
+        if lay is None:
+            return (), None
+
+        def health(out: np.ndarray) -> Health:
+            nan, warnings, _, total = out[4:].tolist()
+            new, self._warn0 = int(warnings) - self._warn0, int(warnings)
+            return Health(warnings=new, nan=nan != 0.0, extra={"wall_force_total_n": total})
+
+        return (np.empty(0, PROBE_CHAIN), lay, self.geom_to_link, self._warn_number, np.empty(self.n)), health
 
     def health(self) -> Health:
         normals = self.contact_normals()

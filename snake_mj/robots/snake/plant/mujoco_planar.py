@@ -20,7 +20,7 @@ from snake_mj.params import GRAVITY, RobotParams
 from snake_mj.plant.base import GroundFrictionPlant, Health
 from snake_mj.plant.mujoco import index_or_slice
 from snake_mj.robots.snake.mjcf import PlanarMJCF, build_planar
-from snake_mj.robots.snake.plant._kernels import planar_health, planar_health_at
+from snake_mj.robots.snake.plant._kernels import PROBE_PLANAR, planar_health, planar_health_at
 from snake_mj.robots.snake.plant.mujoco import SnakeMujocoPlant
 from snake_mj.state import BookState
 
@@ -194,8 +194,8 @@ class MujocoPlanarPlant(SnakeMujocoPlant, GroundFrictionPlant):
             _, ratio, without, lift, nan, warnings = out[:6].tolist()
             return self._health_of(ratio, int(without), lift, nan != 0.0, int(warnings))
 
-        return (lay, self.geom_to_link, self._q_z, self.q_lift, self.z_rest, self._warn_number, self._weight,
-                self._normals), health
+        return (np.empty(0, PROBE_PLANAR), lay, self.geom_to_link, self._q_z, self.q_lift, self.z_rest,
+                self._warn_number, self._weight, self._normals), health
 
     def _health_bindings(self) -> Health:
         """:meth:`_health_compiled` on the bindings' contact views (before the first contact, or
