@@ -14,7 +14,9 @@ time series, rerun, figures, video). Per control period k
 The periods between two logged samples run in one compiled call (:mod:`snake_mj.blocks`) when
 the plant and the controller both offer a compiled form and the task needs nothing of them; they
 are the same operations on the same values (the series are the same bit for bit), so the steps
-above describe those periods too.
+above describe those periods too. Where the plant's kernel also reads its health (the MuJoCo
+snakes), the logged period's own step 3 and its health open that call (its lead period): only
+its measurement, controller step and row run in Python.
 
 Samples are logged every ``log_dt_s``; the plant's per-contact health (normal-force ratio,
 contact loss, lift, new warnings) is read at the same stride, so that the per-step Python work is

@@ -4,8 +4,10 @@ in one compiled call, plant and law together, when both offer a compiled form.
 :func:`snake_mj.runner.run_loop` crosses from Python into compiled code about fifteen times a
 control period (measurement, task, controller, plant, totals); at n = 10 those crossings cost
 as much as the law's arithmetic and a third of MuJoCo's step. A logged period (every
-``log_dt_s``) still runs in Python, with everything it records; the periods between two of them
-run here when
+``log_dt_s``) runs its measurement, controller step and row in Python; the periods between two of
+them run here, and the logged period's plant step and the plant's health after it too (the
+block's lead period, :meth:`Block.run`'s ``lead``) where the plant's kernel reads that health
+(:attr:`snake_mj.plant.base.CompiledPlant.health`: the MuJoCo snakes, from the mjData), when
 
 - the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, and
   per-step hooks only of a kind a block runs: the planar snake on MuJoCo and on the analytic
