@@ -309,6 +309,28 @@ def _add_health(tot: dict[str, Any], h: Health, t: float, plant: Plant) -> None:
         raise SimulationDiverged(plant.time, "plant state", "NaN")
 
 
+def _block_periods(block: Any, task: Task, plant: Plant, count: int, k0: int, dt: float, ref, tau_applied: np.ndarray,
+                   friction: np.ndarray | None, lead: np.ndarray | None, running: tuple, tot: dict[str, Any]
+                   ) -> tuple[int, list, np.ndarray | None, SimulationDiverged | None]:
+    """Run a compiled block from period ``k0`` (after its ``lead`` period, when given) on the loop's
+    running totals [energy, ∫‖τ‖², saturated periods, saturated joint samples, max ‖τ‖]. Returns
+    (the periods its law ran, the totals after them, the torque applied in its last period or
+    None when nothing ran, the divergence it raised or None). A divergence keeps the totals of the
+    periods before it; the task and the plant are left as after its last period."""
+    b = block.totals
+    b[:] = running
+    failed = None
+    try:
+        block.run(count, k0, dt, plant.time, ref, tau_applied, friction, lead)
+    except SimulationDiverged as e:
+        failed = e
+    ran = block.periods - tot["block_steps"]
+    tot["block_steps"] = block.periods
+    if friction is not None and ran:
+        task.before_step(plant, (k0 + ran - 1) * dt)
+    return ran, b.tolist(), block.applied.copy() if ran or block.lead_ran else None, failed
+
+
 def _block(plant: Plant, controller: Controller, perturbation: Perturbation | None):
     """The run's compiled block (:func:`snake_mj.blocks.block_for`), or None; the blocks' module (it
     imports the laws' kernels from :mod:`controllers`) loads only when both parts can offer one."""
@@ -392,26 +414,17 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                 k1 = k + 1
                 count, friction = task.block_inputs(plant, k1, min(steps, (k1 // stride + 1) * stride) - k1, dt)
                 if count:
-                    b = block.totals
-                    b[0], b[1], b[2], b[3], b[4] = energy, tau_sq, sat_steps, sat_joint, max_norm
-                    failed: SimulationDiverged | None = None
-                    try:
-                        block.run(count, k1, dt, plant.time, ref, tau_applied, friction, lead=tau_sent)
-                    except SimulationDiverged as e:  # the totals and the health of the periods before it first
-                        failed = e
-                    energy, tau_sq, sat, sat_j, max_norm = b.tolist()
+                    ran, (energy, tau_sq, sat, sat_j, max_norm), applied, failed = _block_periods(
+                        block, task, plant, count, k1, dt, ref, tau_applied, friction, tau_sent,
+                        (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
                     sat_steps, sat_joint = int(sat), int(sat_j)
-                    if block.lead_ran:
+                    if block.lead_ran:  # the health of the periods before a divergence first
                         # the block stops after the lead when it could not read the health: the plant reads it
                         _add_health(tot, block.lead_health() or plant.health(), t, plant)
                         if progress is not None and k % 1000 < stride:
                             progress(k)
-                        ran = block.periods - tot["block_steps"]
-                        tot["block_steps"] = block.periods
                         k += 1 + ran
-                        if friction is not None and ran:  # the task and the plant as after its last period
-                            task.before_step(plant, (k - 1) * dt)
-                        tau_applied = block.applied.copy()
+                        tau_applied = applied
                     if failed is not None:
                         raise failed
                     if block.lead_ran:
@@ -436,20 +449,15 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             if block is not None and k % stride and k < steps:  # the periods up to the next logged one
                 count, friction = task.block_inputs(plant, k, min(steps, (k // stride + 1) * stride) - k, dt)
                 if count:
-                    b = block.totals
-                    b[0], b[1], b[2], b[3], b[4] = energy, tau_sq, sat_steps, sat_joint, max_norm
-                    k0 = k
-                    try:
-                        block.run(count, k, dt, plant.time, ref, tau_applied, friction)
-                    finally:  # a divergence keeps the totals of the periods before it
-                        energy, tau_sq, max_norm = float(b[0]), float(b[1]), float(b[4])
-                        sat_steps, sat_joint = int(b[2]), int(b[3])
-                        k += block.periods - tot["block_steps"]
-                        tot["block_steps"] = block.periods
-                        if friction is not None and k > k0:  # the task and the plant as after its last period
-                            task.before_step(plant, (k - 1) * dt)
-                    if k > k0:
-                        tau_applied = block.applied.copy()
+                    ran, (energy, tau_sq, sat, sat_j, max_norm), applied, failed = _block_periods(
+                        block, task, plant, count, k, dt, ref, tau_applied, friction, None,
+                        (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
+                    sat_steps, sat_joint = int(sat), int(sat_j)
+                    k += ran
+                    if applied is not None:
+                        tau_applied = applied
+                    if failed is not None:
+                        raise failed
     except SimulationDiverged as e:
         status, reason = "diverged", str(e)
     except ControllerFailed as e:

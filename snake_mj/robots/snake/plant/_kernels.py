@@ -206,14 +206,7 @@ def chain_health_at(d_addr: int, lay: np.ndarray, geom_to_link: np.ndarray, qpos
     (Σ of the links' normal forces in numpy's order, a qpos/qvel entry not finite, the warning
     count), what :meth:`MujocoChannelPlant.health` computes from the bindings."""
     _link_normals_at(d_addr, lay, geom_to_link, normals)
-    nan = False
-    for i in range(qpos.shape[0]):
-        if not math.isfinite(qpos[i]):
-            nan = True
-    for i in range(qvel.shape[0]):
-        if not math.isfinite(qvel[i]):
-            nan = True
-    return numpy_sum(normals, 0, normals.shape[0]), nan, _warning_count(warn_number)
+    return numpy_sum(normals, 0, normals.shape[0]), not _state_finite(qpos, qvel), _warning_count(warn_number)
 
 
 @numba.njit(cache=True)
@@ -241,14 +234,19 @@ def lift_and_nan(qpos: np.ndarray, qvel: np.ndarray, q_z: int, q_lift: np.ndarra
             best = d
     if nan:  # as numpy's max: NaN wins
         best = math.nan
-    bad = False
+    return best, not _state_finite(qpos, qvel)
+
+
+@numba.njit(cache=True)
+def _state_finite(qpos: np.ndarray, qvel: np.ndarray) -> bool:
+    """Every qpos and qvel entry finite (the MuJoCo snakes' NaN health)."""
     for i in range(qpos.shape[0]):
         if not math.isfinite(qpos[i]):
-            bad = True
+            return False
     for i in range(qvel.shape[0]):
         if not math.isfinite(qvel[i]):
-            bad = True
-    return best, bad
+            return False
+    return True
 
 
 @numba.njit(cache=True)
