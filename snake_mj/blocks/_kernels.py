@@ -39,6 +39,7 @@ from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
 from snake_mj.analytic._channel_kernels import channel_loads_kernel, channel_rate_kernel
 from snake_mj.analytic._layout import p_dot_index, theta_dot_index
+from snake_mj.plant._mjdata import call_pp
 from snake_mj.robots.snake.plant._channel_kernel import update_walls_at
 from snake_mj.robots.snake.plant._kernels import (
     PROBE_CHAIN,
@@ -294,8 +295,8 @@ def _probe_of(probe, d_addr, qpos, qvel, hout):
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos, qvel, read_adr,
                    lNt, limit, max_rate, max_speed, tau, applied, xn) -> int:
-    """One period of a MuJoCo snake (:meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` through
-    its C function), after the friction μ = κ c of period ``j`` on the ground pairs ``r0:r1`` of
+    """One period of a MuJoCo snake (:meth:`SnakeMujocoPlant._step_compiled`, ``mj_step`` at the
+    address of its C function), after the friction μ = κ c of period ``j`` on the ground pairs ``r0:r1`` of
     ``pf`` (``model.pair_friction``) as :meth:`MujocoPlanarPlant.set_ground_friction` writes it,
     with the plant's ``walls`` work before each physics step (:func:`_walls`: the channel's
     :meth:`MujocoChannelPlant._update_walls`, which its ``_before_step`` and
@@ -309,7 +310,7 @@ def _mujoco_period(j, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n
     clip_write(tau, limit, ctrl, act, applied)
     for _ in range(n_sub):
         _walls(walls, d_addr)
-        mj_step(m_addr, d_addr)
+        call_pp(mj_step, m_addr, d_addr)
     code, _ = chain_read_checked(qpos, qvel, read_adr, lNt, max_rate, max_speed, xn)
     return code
 

@@ -122,11 +122,25 @@ def load_double(typingctx, address):
     return types.float64(types.int64), codegen
 
 
+@intrinsic
+def call_pp(typingctx, function, first, second):
+    """Call the C function ``void f(void*, void*)`` at address ``function`` with the addresses
+    ``first``, ``second`` (MuJoCo's ``mj_step(m, d)``: :func:`snake_mj.plant.mujoco.mj_step_address`).
+    A ctypes function object as a compiled function's argument costs its dispatch about 4.5 µs a
+    call (numba types it in Python every time); an address is an int. Compiled code only."""
+    def codegen(context, builder, sig, args):
+        void_p = ir.IntType(8).as_pointer()
+        fn = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), [void_p, void_p]).as_pointer())
+        builder.call(fn, [builder.inttoptr(args[1], void_p), builder.inttoptr(args[2], void_p)])
+        return context.get_dummy_value()
+    return types.void(types.int64, types.int64, types.int64), codegen
+
+
 @numba.njit(cache=True)
 def contact_count(d_addr: int, lay: np.ndarray) -> int:
     """``d->ncon`` (a test's check of the loads against the bindings)."""
     return load_int(d_addr + lay[NCON])
 
 
-__all__ = ["CONTACT", "CONTACT_EFC_ADDRESS", "CONTACT_GEOM", "CONTACT_SIZE", "EFC_FORCE", "NCON", "contact_count",
+__all__ = ["CONTACT", "CONTACT_EFC_ADDRESS", "CONTACT_GEOM", "CONTACT_SIZE", "EFC_FORCE", "NCON", "call_pp", "contact_count",
            "contact_layout", "load_double", "load_int", "load_pointer"]

@@ -68,6 +68,13 @@ def mj_step_function() -> ctypes._CFuncPtr | None:
     return fn
 
 
+def mj_step_address() -> int | None:
+    """The address of :func:`mj_step_function`'s C function, which compiled code calls through
+    :func:`snake_mj.plant._mjdata.call_pp`; None when it is not found."""
+    fn = mj_step_function()
+    return None if fn is None else int(ctypes.cast(fn, ctypes.c_void_p).value)
+
+
 def index_or_slice(idx: np.ndarray) -> np.ndarray | slice:
     """``idx`` as a slice when it is a contiguous increasing range (cheaper to index with)."""
     idx = np.asarray(idx, dtype=int)
@@ -190,4 +197,4 @@ class MujocoPlant(Plant):
         return Health(warnings=self._new_warnings(), nan=self._nan())
 
 
-__all__ = ["MujocoPlant", "index_or_slice", "mj_step_function", "whole_multiple"]
+__all__ = ["MujocoPlant", "index_or_slice", "mj_step_address", "mj_step_function", "whole_multiple"]

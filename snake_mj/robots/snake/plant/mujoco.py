@@ -35,7 +35,7 @@ from snake_mj.backend import DEFAULT_KERNELS, choose
 from snake_mj.errors import SimulationDiverged
 from snake_mj.params import RobotParams
 from snake_mj.plant.base import MAX_RATE, MAX_SPEED, CompiledPlant, Health
-from snake_mj.plant.mujoco import MujocoPlant, mj_step_function
+from snake_mj.plant.mujoco import MujocoPlant, mj_step_address
 from snake_mj.robots.snake.plant._kernels import (
     chain_read,
     chain_read_checked,
@@ -219,12 +219,12 @@ class SnakeMujocoPlant(MujocoPlant):
 
     def compiled_plant(self) -> CompiledPlant | None:
         """The period of :meth:`_step_compiled` for the loop's compiled blocks (family
-        ``"mujoco-chain"``, ``mj_step`` through :func:`mj_step_function`), when the robot's plant
+        ``"mujoco-chain"``, ``mj_step`` at :func:`mj_step_address`), when the robot's plant
         adds to a period only what a block runs (:meth:`_block_walls`; controls equal to the
         torques) and the instance's ``step`` is its own."""
         cls = type(self)
         patched = {"step", "_before_physics_step", "_before_step", "_advance_physics"} & vars(self).keys()
-        fn = mj_step_function()
+        fn = mj_step_address()
         walls = self._block_walls()
         if (walls is None or patched or cls.step is not SnakeMujocoPlant.step or self._step != self._step_compiled
                 or fn is None or self.power_map is not None):
