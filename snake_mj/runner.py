@@ -397,19 +397,22 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
                     raise
                 tau_sent = tau_cmd if perturbation is None else perturbation.actuate(tau_cmd)
+            lead = (out is not None and block is not None and logged and block.leads and (k + 1) % stride
+                    and k + 1 < steps)
             if row:
                 if out is not None:
                     row["tau_cmd"] = tau_cmd
-                    row["tau"] = plant.saturate(tau_sent)  # at the logging stride only
+                    # at the logging stride only; a lead period saturates it in its block (its place kept)
+                    row["tau"] = None if lead else plant.saturate(tau_sent)
                     if renamed:
                         for name, v in out.signals.items():
                             row[rename[name]] = v
                     else:  # the controller's names are the logged ones: one update in C
                         row.update(out.signals)
-                rec.add(row)
+                if not lead:
+                    rec.add(row)
             if out is None:
                 break
-            lead = block is not None and logged and block.leads and (k + 1) % stride and k + 1 < steps
             if lead:  # this period's step, the health after it and the periods up to the next logged one
                 k1 = k + 1
                 count, friction = task.block_inputs(plant, k1, min(steps, (k1 // stride + 1) * stride) - k1, dt)
@@ -418,6 +421,8 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                         block, task, plant, count, k1, dt, ref, tau_applied, friction, tau_sent,
                         (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
                     sat_steps, sat_joint = int(sat), int(sat_j)
+                    row["tau"] = block.lead_applied if block.lead_ran else plant.saturate(tau_sent)
+                    rec.add(row)  # copied into the series here
                     if block.lead_ran:  # the health of the periods before a divergence first
                         # the block stops after the lead when it could not read the health: the plant reads it
                         _add_health(tot, block.lead_health() or plant.health(), t, plant)
@@ -429,6 +434,9 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                         raise failed
                     if block.lead_ran:
                         continue
+                else:
+                    row["tau"] = plant.saturate(tau_sent)
+                    rec.add(row)
             applied = plant.step(tau_sent)
             tau_applied = applied
             if rate_map is None:

@@ -414,7 +414,7 @@ def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_ad
     ran in Python: its command, already delayed, its friction already set), with its totals and
     the plant's health after it (:func:`_probe`, into ``hout``); the block stops after the lead
     when that health is not written or reports NaN (the Python loop then reads or raises it).
-    ``hout[6]`` = 1 when the lead period ran."""
+    ``hout[6]`` = 1 when the lead period ran, and ``lead`` then holds the torque it applied."""
     xn = np.empty_like(x)
     hout[0], hout[6] = 0.0, 0.0
     if lead.shape[0]:
@@ -426,6 +426,7 @@ def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_ad
         if stop != COMPLETED:
             return 0, stop, time
         hout[6] = 1.0
+        lead[:] = applied  # the lead's saturated torque, for its logged row
         _probe(probe, d_addr, qpos, qvel, hout)
         if hout[0] == 0.0 or hout[4] != 0.0:
             return 0, TO_PYTHON, time
