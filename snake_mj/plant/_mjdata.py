@@ -142,5 +142,5 @@ def contact_count(d_addr: int, lay: np.ndarray) -> int:
     return load_int(d_addr + lay[NCON])
 
 
-__all__ = ["CONTACT", "CONTACT_EFC_ADDRESS", "CONTACT_GEOM", "CONTACT_SIZE", "EFC_FORCE", "NCON", "call_pp", "contact_count",
-           "contact_layout", "load_double", "load_int", "load_pointer"]
+__all__ = ["CONTACT", "CONTACT_EFC_ADDRESS", "CONTACT_GEOM", "CONTACT_SIZE", "EFC_FORCE", "NCON", "call_pp",
+           "contact_count", "contact_layout", "load_double", "load_int", "load_pointer"]
