@@ -309,14 +309,18 @@ def _add_health(tot: dict[str, Any], h: Health, t: float, plant: Plant) -> None:
         raise SimulationDiverged(plant.time, "plant state", "NaN")
 
 
-def _block_periods(block: Any, task: Task, plant: Plant, count: int, k0: int, dt: float, ref, tau_applied: np.ndarray,
-                   friction: np.ndarray | None, lead: np.ndarray | None, running: tuple, tot: dict[str, Any]
-                   ) -> tuple[int, list, np.ndarray | None, SimulationDiverged | None]:
-    """Run a compiled block from period ``k0`` (after its ``lead`` period, when given) on the loop's
-    running totals [energy, ∫‖τ‖², saturated periods, saturated joint samples, max ‖τ‖]. Returns
-    (the periods its law ran, the totals after them, the torque applied in its last period or
-    None when nothing ran, the divergence it raised or None). A divergence keeps the totals of the
-    periods before it; the task and the plant are left as after its last period."""
+def _block_periods(block: Any, task: Task, plant: Plant, k0: int, steps: int, stride: int, dt: float, ref,
+                   tau_applied: np.ndarray, lead: np.ndarray | None, running: tuple, tot: dict[str, Any]
+                   ) -> tuple[int, tuple, np.ndarray | None, SimulationDiverged | None] | None:
+    """Run a compiled block from period ``k0`` up to the next logged one (after its ``lead`` period,
+    when given) on the loop's running totals (energy, ∫‖τ‖², saturated periods, saturated joint
+    samples, max ‖τ‖). Returns None when the task lets no period run there (nothing ran), else (the
+    periods its law ran, the totals after them, the torque applied in its last period or None when
+    nothing ran, the divergence it raised or None). A divergence keeps the totals of the periods
+    before it; the task and the plant are left as after its last period."""
+    count, friction = task.block_inputs(plant, k0, min(steps, (k0 // stride + 1) * stride) - k0, dt)
+    if not count:
+        return None
     b = block.totals
     b[:] = running
     failed = None
@@ -328,7 +332,9 @@ def _block_periods(block: Any, task: Task, plant: Plant, count: int, k0: int, dt
     tot["block_steps"] = block.periods
     if friction is not None and ran:
         task.before_step(plant, (k0 + ran - 1) * dt)
-    return ran, b.tolist(), block.applied.copy() if ran or block.lead_ran else None, failed
+    energy, tau_sq, sat, sat_j, max_norm = b.tolist()
+    return (ran, (energy, tau_sq, int(sat), int(sat_j), max_norm),
+            block.applied.copy() if ran or block.lead_ran else None, failed)
 
 
 def _block(plant: Plant, controller: Controller, perturbation: Perturbation | None):
@@ -414,16 +420,14 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             if out is None:
                 break
             if lead:  # this period's step, the health after it and the periods up to the next logged one
-                k1 = k + 1
-                count, friction = task.block_inputs(plant, k1, min(steps, (k1 // stride + 1) * stride) - k1, dt)
-                if count:
-                    ran, (energy, tau_sq, sat, sat_j, max_norm), applied, failed = _block_periods(
-                        block, task, plant, count, k1, dt, ref, tau_applied, friction, tau_sent,
-                        (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
-                    sat_steps, sat_joint = int(sat), int(sat_j)
-                    row["tau"] = block.lead_applied if block.lead_ran else plant.saturate(tau_sent)
-                    rec.add(row)  # copied into the series here
-                    if block.lead_ran:  # the health of the periods before a divergence first
+                res = _block_periods(block, task, plant, k + 1, steps, stride, dt, ref, tau_applied, tau_sent,
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
+                led = res is not None and block.lead_ran
+                row["tau"] = block.lead_applied if led else plant.saturate(tau_sent)
+                rec.add(row)  # copied into the series here
+                if res is not None:
+                    ran, (energy, tau_sq, sat_steps, sat_joint, max_norm), applied, failed = res
+                    if led:  # the health of the periods before a divergence first
                         # the block stops after the lead when it could not read the health: the plant reads it
                         _add_health(tot, block.lead_health() or plant.health(), t, plant)
                         if progress is not None and k % 1000 < stride:
@@ -432,11 +436,8 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                         tau_applied = applied
                     if failed is not None:
                         raise failed
-                    if block.lead_ran:
+                    if led:
                         continue
-                else:
-                    row["tau"] = plant.saturate(tau_sent)
-                    rec.add(row)
             applied = plant.step(tau_sent)
             tau_applied = applied
             if rate_map is None:
@@ -455,12 +456,10 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                     progress(k)
             k += 1
             if block is not None and k % stride and k < steps:  # the periods up to the next logged one
-                count, friction = task.block_inputs(plant, k, min(steps, (k // stride + 1) * stride) - k, dt)
-                if count:
-                    ran, (energy, tau_sq, sat, sat_j, max_norm), applied, failed = _block_periods(
-                        block, task, plant, count, k, dt, ref, tau_applied, friction, None,
-                        (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
-                    sat_steps, sat_joint = int(sat), int(sat_j)
+                res = _block_periods(block, task, plant, k, steps, stride, dt, ref, tau_applied, None,
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
+                if res is not None:
+                    ran, (energy, tau_sq, sat_steps, sat_joint, max_norm), applied, failed = res
                     k += ran
                     if applied is not None:
                         tau_applied = applied
