@@ -65,8 +65,6 @@ class Block:
         leads: whether :meth:`run` can take a lead period (the plant's kernel runs one and the
             plant reads its health in compiled code: :attr:`CompiledPlant.health`).
         lead_ran: whether the last :meth:`run` ran its lead period.
-        lead_applied: the torque the lead period applied (the plant's saturation of its command),
-            when :attr:`lead_ran`; overwritten by the next lead.
     """
 
     def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
@@ -84,7 +82,6 @@ class Block:
         self.leads = takes_lead and plant.health is not None
         self.lead_ran = False
         self._lead, self._hout = np.zeros(n_inputs), np.zeros(8)
-        self.lead_applied = self._lead  # the kernel writes the lead's applied torque over its command
         self._tail = (np.zeros(0), self._hout) if takes_lead else ()  # the lead's arguments: none this call
         # the arguments that do not change between blocks, allocated once (a block's Python side,
         # about 20 µs a call, is 2 µs a period of a 9-period block)
@@ -152,6 +149,13 @@ class Block:
             plant.diverged(code == _kernels.DIVERGED_NAN, x_fail.copy())
             raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
         return done
+
+    @property
+    def lead_applied(self) -> np.ndarray:
+        """The torque the last :meth:`run`'s lead period applied (the plant's saturation of its
+        command: the kernel writes it over the command), when :attr:`lead_ran`; the block's own
+        array, overwritten by the next lead."""
+        return self._lead
 
     def lead_health(self) -> Health | None:
         """The plant's health after the last :meth:`run`'s lead period, or None when the block
