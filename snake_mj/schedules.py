@@ -64,6 +64,8 @@ class FrictionSchedule:
                 raise ParameterError(f"friction.{name}", v, "must be a non-negative finite number")
         self.kind, self.ct, self.cn, self.resample_s, self.seed = kind, ct, cn, resample_s, seed
         self._draws: list[tuple[float, float]] = []
+        self._table = np.empty((0, 2))  # the draws as rows, for a compiled block (draws_until)
+        self._tabled = 0  # rows of _table filled
         self._rng = np.random.default_rng(seed)
         self._at = {"ch2": ch2_polynomial, "constant": self._constant}.get(kind, self._random)
 
@@ -78,3 +80,19 @@ class FrictionSchedule:
         while len(self._draws) <= k:  # draws happen in time order: reproducible for a seed
             self._draws.append((float(self._rng.uniform(0.1, 0.5)), float(self._rng.uniform(0.6, 3.0))))
         return self._draws[k]
+
+    def draws_until(self, t: float) -> np.ndarray:
+        """The random schedule's draws up to the one held at ``t`` (drawn now if not yet, in the
+        order :meth:`__call__` draws them), as rows (c_t, c_n) of an array whose row k holds from
+        t = k ``resample_s``; more rows may follow. For a compiled block: the same values as the
+        calls, without a call a period."""
+        self._random(t)
+        have, rows = self._tabled, len(self._draws)
+        if rows > have:  # new draws at most once a resample_s; the capacity doubles: copies stay O(draws)
+            if rows > self._table.shape[0]:
+                table = np.empty((max(rows, 2 * self._table.shape[0]), 2))
+                table[:have] = self._table[:have]
+                self._table = table
+            self._table[have:rows] = self._draws[have:]
+            self._tabled = rows
+        return self._table

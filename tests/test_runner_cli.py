@@ -65,16 +65,19 @@ def test_ch2_schedule_is_continuous_and_bounded() -> None:
 def test_a_blocks_friction_is_the_schedules_calls_bit_for_bit(kind) -> None:
     """A compiled block's friction input (block_friction; the ch2 profile compiled) is what the
     schedule's calls in time order return, to the bit: every period of 0-330 s at Te = 1 ms in
-    blocks of 9, and for ch2 the branches' edges at 100 s and 200 s, the clamp beyond 300 s, t < 0,
-    −0.0 and NaN."""
+    blocks of 9, alone and between the calls of the logged periods as in the loop (the random
+    schedule's draws shared by both), and for ch2 the branches' edges at 100 s and 200 s, the clamp
+    beyond 300 s, t < 0, −0.0 and NaN."""
     from snake_mj.robots.snake._friction_kernel import block_friction
 
     dt, count = 1e-3, 9
-    a, b = (FrictionSchedule(kind, resample_s=0.25, seed=3) for _ in range(2))
+    a, b, mixed = (FrictionSchedule(kind, resample_s=0.25, seed=3) for _ in range(3))
     for k0 in range(1, 330_000, 10):
         want = np.array([a((k0 + j) * dt) for j in range(count)])
         got = block_friction(b, k0, count, dt)
         assert got.shape == (count, 2) and got.tobytes() == want.tobytes(), (kind, k0)
+        assert mixed((k0 - 1) * dt) == a((k0 - 1) * dt), (kind, k0 - 1)  # the logged period's call
+        assert block_friction(mixed, k0, count, dt).tobytes() == want.tobytes(), (kind, k0)
     edges = (-1.0, -0.0, 0.0, 99.99999999999999, 100.0, 100.00000000000001, 200.0, 200.00000000000003, 300.0,
              1e9, float("nan"))
     for t in edges if kind == "ch2" else ():  # the polynomial's branches (the others hold values)

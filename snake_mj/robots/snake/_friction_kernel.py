@@ -8,6 +8,8 @@ same bits (``tests/test_runner_cli.py`` compares every period of 0-330 s).
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -23,11 +25,23 @@ def _ch2_periods(k0: int, dt: float, exps: np.ndarray, out: np.ndarray) -> None:
         out[j, 0], out[j, 1] = _profile((k0 + j) * dt, exps[0], exps[1])
 
 
+@numba.njit(cache=True)
+def _random_periods(k0: int, dt: float, resample_s: float, table: np.ndarray, out: np.ndarray) -> None:
+    for j in range(out.shape[0]):  # FrictionSchedule._random's index, the same operations
+        k = int(math.floor((k0 + j) * dt / resample_s + 1e-9))
+        out[j, 0], out[j, 1] = table[k, 0], table[k, 1]
+
+
 def block_friction(schedule: FrictionSchedule, k0: int, count: int, dt: float) -> np.ndarray:
     """c(t) at t = k dt for k = k0, …, k0 + count − 1, as a (count, 2) array: what ``count`` calls of
-    the schedule in time order return, bit for bit (the ch2 profile compiled, the others called)."""
+    the schedule in time order return, bit for bit (the ch2 profile and the random schedule's
+    lookup compiled, the constant schedule called)."""
     if schedule.kind == "ch2":
         out = np.empty((count, 2))
         _ch2_periods(k0, dt, _EXPONENTS, out)
+        return out
+    if schedule.kind == "ch4-random":  # the draws up to the last period's, drawn in time order
+        out = np.empty((count, 2))
+        _random_periods(k0, dt, schedule.resample_s, schedule.draws_until((k0 + count - 1) * dt), out)
         return out
     return np.array([schedule((k0 + j) * dt) for j in range(count)], dtype=float).reshape(count, 2)
