@@ -3,7 +3,9 @@
 A block (:mod:`snake_mj.blocks`) takes the friction (c_t, c_n) of each of its periods. Evaluated
 in Python, the book's ch2 profile is a call a period (9 calls and an array, 10-15 µs a logged
 period of C1 on the analytic engine); compiled, :func:`snake_mj.schedules.ch2_profile` gives the
-same bits (``tests/test_runner_cli.py`` compares every period of 0-330 s).
+same bits. Table 4.1's random schedule is a lookup into its draws
+(:meth:`snake_mj.schedules.FrictionSchedule.draws_until`): 1.5 against 7.5 µs for a block of 9
+periods called in Python. ``tests/test_runner_cli.py`` compares every period of 0-330 s.
 """
 
 from __future__ import annotations
