@@ -85,7 +85,13 @@ class FrictionSchedule:
         """The random schedule's draws up to the one held at ``t`` (drawn now if not yet, in the
         order :meth:`__call__` draws them), as rows (c_t, c_n) of an array whose row k holds from
         t = k ``resample_s``; more rows may follow. For a compiled block: the same values as the
-        calls, without a call a period."""
+        calls, without a call a period.
+
+        Raises:
+            ValueError: the schedule is not ``ch4-random``.
+        """
+        if self.kind != "ch4-random":
+            raise ValueError(f"draws_until: the {self.kind!r} schedule draws nothing (only 'ch4-random' does)")
         self._random(t)
         have, rows = self._tabled, len(self._draws)
         if rows > have:  # new draws at most once a resample_s; the capacity doubles: copies stay O(draws)

@@ -63,11 +63,11 @@ def test_ch2_schedule_is_continuous_and_bounded() -> None:
 
 @pytest.mark.parametrize("kind", ["ch2", "ch4-random", "constant"])
 def test_a_blocks_friction_is_the_schedules_calls_bit_for_bit(kind) -> None:
-    """A compiled block's friction input (block_friction; the ch2 profile compiled) is what the
-    schedule's calls in time order return, to the bit: every period of 0-330 s at Te = 1 ms in
-    blocks of 9, alone and between the calls of the logged periods as in the loop (the random
-    schedule's draws shared by both), and for ch2 the branches' edges at 100 s and 200 s, the clamp
-    beyond 300 s, t < 0, −0.0 and NaN."""
+    """A compiled block's friction input (block_friction; the ch2 profile and the random schedule's
+    lookup compiled) is what the schedule's calls in time order return, to the bit: every period of
+    0-330 s at Te = 1 ms in blocks of 9, alone and between the calls of the logged periods as in the
+    loop (the random schedule's draws shared by both), and for ch2 the branches' edges at 100 s and
+    200 s, the clamp beyond 300 s, t < 0, −0.0 and NaN. Only the random schedule has draws to give."""
     from snake_mj.robots.snake._friction_kernel import block_friction
 
     dt, count = 1e-3, 9
@@ -80,6 +80,9 @@ def test_a_blocks_friction_is_the_schedules_calls_bit_for_bit(kind) -> None:
         assert block_friction(mixed, k0, count, dt).tobytes() == want.tobytes(), (kind, k0)
     edges = (-1.0, -0.0, 0.0, 99.99999999999999, 100.0, 100.00000000000001, 200.0, 200.00000000000003, 300.0,
              1e9, float("nan"))
+    if kind != "ch4-random":  # only the random schedule has draws to look up
+        with pytest.raises(ValueError, match=kind):
+            b.draws_until(1.0)
     for t in edges if kind == "ch2" else ():  # the polynomial's branches (the others hold values)
         assert np.array([a(t)]).tobytes() == block_friction(b, 1, 1, t).tobytes(), (kind, t)
 
