@@ -43,6 +43,13 @@ def ch2_profile(t: float, e2: float, e3: float) -> tuple[float, float]:
     return (8e-7 * t3 - 6e-4 * t2 + 0.144 * t - 10.7, 4.8e-6 * t3 - 0.0036 * t2 + 0.864 * t - 64.2)
 
 
+def held_draw(t: float, resample_s: float) -> int:
+    """The index k of the random schedule's draw held at time t (held from t = k ``resample_s``;
+    the 1e-9 keeps a t that rounding puts just below a multiple on that multiple's draw). Compiled
+    for a block's periods in :mod:`snake_mj.robots.snake._friction_kernel`."""
+    return int(math.floor(t / resample_s + 1e-9))
+
+
 class FrictionSchedule:
     """c(t) for one run.
 
@@ -65,7 +72,6 @@ class FrictionSchedule:
         self.kind, self.ct, self.cn, self.resample_s, self.seed = kind, ct, cn, resample_s, seed
         self._draws: list[tuple[float, float]] = []
         self._table = np.empty((0, 2))  # the draws as rows, for a compiled block (draws_until)
-        self._tabled = 0  # rows of _table filled
         self._rng = np.random.default_rng(seed)
         self._at = {"ch2": ch2_polynomial, "constant": self._constant}.get(kind, self._random)
 
@@ -76,7 +82,7 @@ class FrictionSchedule:
         return (self.ct, self.cn)
 
     def _random(self, t: float) -> tuple[float, float]:
-        k = int(math.floor(t / self.resample_s + 1e-9))
+        k = held_draw(t, self.resample_s)
         while len(self._draws) <= k:  # draws happen in time order: reproducible for a seed
             self._draws.append((float(self._rng.uniform(0.1, 0.5)), float(self._rng.uniform(0.6, 3.0))))
         return self._draws[k]
@@ -93,12 +99,6 @@ class FrictionSchedule:
         if self.kind != "ch4-random":
             raise ValueError(f"draws_until: the {self.kind!r} schedule draws nothing (only 'ch4-random' does)")
         self._random(t)
-        have, rows = self._tabled, len(self._draws)
-        if rows > have:  # new draws at most once a resample_s; the capacity doubles: copies stay O(draws)
-            if rows > self._table.shape[0]:
-                table = np.empty((max(rows, 2 * self._table.shape[0]), 2))
-                table[:have] = self._table[:have]
-                self._table = table
-            self._table[have:rows] = self._draws[have:]
-            self._tabled = rows
+        if self._table.shape[0] < len(self._draws):  # a new draw: at most once a resample_s
+            self._table = np.array(self._draws)
         return self._table

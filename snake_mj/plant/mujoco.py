@@ -48,11 +48,12 @@ def whole_multiple(control_dt: float, physics_dt: float) -> int:
 
 
 @functools.cache
-def mj_step_function() -> ctypes._CFuncPtr | None:
-    """MuJoCo's ``mj_step(const mjModel*, mjData*)`` as a C function that compiled code calls with
-    the addresses ``model._address``, ``data._address`` (the library the bindings loaded, opened
-    again by its path: the same copy, so the same ``mj_step``); None when the wheel's library is
-    not found, and the plants then step through the bindings."""
+def mj_step_address() -> int | None:
+    """The address of MuJoCo's C function ``mj_step(const mjModel*, mjData*)``, which compiled code
+    calls through :func:`snake_mj.plant._mjdata.call_pp` with the addresses ``model._address``,
+    ``data._address`` (the library the bindings loaded, opened again by its path: the same copy, so
+    the same ``mj_step``); None when the wheel's library is not found, and the plants then step
+    through the bindings."""
     folder = os.path.dirname(mujoco.__file__)
     names = sorted(name for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
                    for name in glob.glob(os.path.join(folder, pattern)))
@@ -62,17 +63,7 @@ def mj_step_function() -> ctypes._CFuncPtr | None:
         lib = ctypes.CDLL(names[0])
     except OSError:
         return None
-    fn = lib.mj_step
-    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    fn.restype = None
-    return fn
-
-
-def mj_step_address() -> int | None:
-    """The address of :func:`mj_step_function`'s C function, which compiled code calls through
-    :func:`snake_mj.plant._mjdata.call_pp`; None when it is not found."""
-    fn = mj_step_function()
-    return None if fn is None else int(ctypes.cast(fn, ctypes.c_void_p).value)
+    return int(ctypes.cast(lib.mj_step, ctypes.c_void_p).value)
 
 
 def index_or_slice(idx: np.ndarray) -> np.ndarray | slice:
@@ -197,4 +188,4 @@ class MujocoPlant(Plant):
         return Health(warnings=self._new_warnings(), nan=self._nan())
 
 
-__all__ = ["MujocoPlant", "index_or_slice", "mj_step_address", "mj_step_function", "whole_multiple"]
+__all__ = ["MujocoPlant", "index_or_slice", "mj_step_address", "whole_multiple"]

@@ -10,14 +10,13 @@ periods called in Python. ``tests/test_runner_cli.py`` compares every period of 
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
-from snake_mj.schedules import FrictionSchedule, ch2_profile
+from snake_mj.schedules import FrictionSchedule, ch2_profile, held_draw
 
 _profile = numba.njit(cache=True)(ch2_profile)
+_held_draw = numba.njit(cache=True)(held_draw)
 _EXPONENTS = np.array([2.0, 3.0])  # read at run time: see ch2_profile
 
 
@@ -29,8 +28,8 @@ def _ch2_periods(k0: int, dt: float, exps: np.ndarray, out: np.ndarray) -> None:
 
 @numba.njit(cache=True)
 def _random_periods(k0: int, dt: float, resample_s: float, table: np.ndarray, out: np.ndarray) -> None:
-    for j in range(out.shape[0]):  # FrictionSchedule._random's index, the same operations
-        k = int(math.floor((k0 + j) * dt / resample_s + 1e-9))
+    for j in range(out.shape[0]):
+        k = _held_draw((k0 + j) * dt, resample_s)
         out[j, 0], out[j, 1] = table[k, 0], table[k, 1]
 
 
