@@ -115,8 +115,9 @@ def test_standing_still_earns_less_per_step_than_the_books_c1() -> None:
     the book's C1 driving the environment step by step (its own law on the measurements, as the
     control loop runs it). Standing still earns about 0 (no progress along θ_ref: P = 0 whatever
     the heading), C1 its progress times its heading term."""
+    from conftest import loop_measurement
+
     from snake_mj import build
-    from snake_mj.protocol import Measurement
 
     still, still_terms = _mean_reward(lambda env, obs: np.zeros(env.action_spec().shape))
     env0 = envs.load("planar-track-v2", "analytic", seed=0)
@@ -125,7 +126,8 @@ def test_standing_still_earns_less_per_step_than_the_books_c1() -> None:
 
     def book_c1(env, obs):
         ref = env._task.reference(env.time_s)
-        meas = Measurement(env.time_s, obs["theta"], obs["theta_dot"], obs["p"], obs["p_dot"], env._tau_applied, ref)
+        meas = loop_measurement(env.time_s, obs["theta"], obs["theta_dot"], obs["p"], obs["p_dot"], env._tau_applied,
+                                ref)
         return np.asarray(c1.step(meas).tau)
 
     moving, moving_terms = _mean_reward(book_c1)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import loop_measurement
 
 from snake_mj.analytic import ChannelModel, PlanarModel, Serpenoid, fast
 from snake_mj.analytic import constraint as ref
@@ -237,7 +238,7 @@ def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
     the compiled one-call step
     (controllers/_c1_kernel.py) gives the numpy path's torque and signals within 1e-9, for
     random states and compensator states, over several steps (the compensator advances alike)."""
-    from controllers import Measurement, Reference
+    from controllers import Reference
     from snake_mj import build
     from snake_mj.scenarios import load
 
@@ -249,7 +250,7 @@ def test_fused_c1_step_matches_the_numpy_laws(scenario: str) -> None:
     for _ in range(5):
         theta = 1.5 + np.cumsum(rng.uniform(-0.3, 0.3, n))
         x0 = 0.075 if scenario == "ch6-channel" else 0.0
-        meas = Measurement(rng.uniform(0, 10), theta, rng.normal(scale=0.3, size=n),
+        meas = loop_measurement(rng.uniform(0, 10), theta, rng.normal(scale=0.3, size=n),
                            np.array([x0, rng.normal()]), rng.normal(scale=0.05, size=2), np.zeros(n - 1), ref)
         out = {k: c.step(meas) for k, c in ctl.items()}
         a, b = out["numba"], out["numpy"]
@@ -267,7 +268,7 @@ def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
     steps (controllers/_flat_kernel.py, controllers/_tdc_kernel.py) give the numpy path's torque,
     signals and adaptive states within 1e-9 over several steps from random states, with the
     history (F_prev, the TDE delays) and the compensator advancing alike."""
-    from controllers import Measurement, Reference
+    from controllers import Reference
     from snake_mj import build
     from snake_mj.scenarios import load
 
@@ -280,7 +281,7 @@ def test_fused_flat_and_tdc_steps_match_the_numpy_laws(scenario: str) -> None:
     for k in range(6):
         theta = 1.5 + np.cumsum(rng.uniform(-0.3, 0.3, n))
         x0 = 0.075 if scenario.startswith("ch6") else 0.0
-        meas = Measurement(k * 1e-3, theta, rng.normal(scale=0.3, size=n), np.array([x0, rng.normal()]),
+        meas = loop_measurement(k * 1e-3, theta, rng.normal(scale=0.3, size=n), np.array([x0, rng.normal()]),
                            rng.normal(scale=0.05, size=2), tau_applied, ref)
         out = {k: c.step(meas) for k, c in ctl.items()}
         a, b = out["numba"], out["numpy"]
@@ -301,7 +302,7 @@ def test_compiled_gait_pd_step_matches_numpy(overrides: list[str]) -> None:
     """The fixed gait's PD mode (controllers/_gait_kernel.py) gives the numpy path's torque and
     signals bit for bit, on the ramp and after it, from random states (its operations are the
     numpy path's, in their order)."""
-    from controllers import Measurement, Reference
+    from controllers import Reference
     from snake_mj import build
     from snake_mj.scenarios import load
 
@@ -309,7 +310,7 @@ def test_compiled_gait_pd_step_matches_numpy(overrides: list[str]) -> None:
     ctl = {k: build.make_controller(load("gait", [f"kernels={k}", *overrides])) for k in ("numba", "numpy")}
     n = load("gait")["robot"]["n"]
     for t in (0.0, 0.7, 1.9, 2.0, 35.3):
-        meas = Measurement(t, rng.normal(scale=0.5, size=n), rng.normal(scale=0.3, size=n), rng.normal(size=2),
+        meas = loop_measurement(t, rng.normal(scale=0.5, size=n), rng.normal(scale=0.3, size=n), rng.normal(size=2),
                            rng.normal(size=2), np.zeros(n - 1), Reference(heading=0.0, speed=0.05))
         a, b = ctl["numba"].step(meas), ctl["numpy"].step(meas)
         assert np.array_equal(a.tau, b.tau) and set(a.signals) == set(b.signals)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import loop_measurement
 
 from controllers import Measurement, Reference
 from controllers.base import Compensator
@@ -24,7 +25,8 @@ def _random(ctrl, rng):
     th = th + rng.normal(scale=0.05, size=th.size)  # off the VHC manifold
     thd = thd + rng.normal(scale=0.1, size=th.size)
     ref = Reference(heading=-0.4, heading_dot=0.01, heading_ddot=0.002, speed=0.05, speed_dot=0.001)
-    meas = Measurement(1.0, th, thd, rng.normal(size=2), rng.normal(scale=0.05, size=2), np.zeros(th.size - 1), ref)
+    meas = loop_measurement(1.0, th, thd, rng.normal(size=2), rng.normal(scale=0.05, size=2), np.zeros(th.size - 1),
+                            ref)
     return meas, comp
 
 
@@ -94,8 +96,8 @@ def test_c6_closed_loop_along_a_run() -> None:
     worst = 0.0
     for k in range(0, len(ts["t"]) - 1, 10):
         comp = Compensator(*(float(ts[x][k]) for x in ("lam", "lam_dot", "phi0", "phi0_dot")))
-        meas = Measurement(float(ts["t"][k]), ts["theta"][k], ts["theta_dot"][k], ts["p"][k], ts["p_dot"][k],
-                           ts["tau"][k], ref)
+        meas = loop_measurement(float(ts["t"][k]), ts["theta"][k], ts["theta_dot"][k], ts["p"][k], ts["p_dot"][k],
+                                ts["tau"][k], ref)
         _, h_dd, *_ = _closed_loop(ctrl, meas, comp)
         t = constraint_terms(ctrl.model, ctrl.gait, meas.theta, meas.theta_dot, meas.p_dot, comp.lam, comp.lam_dot,
                              comp.phi0, comp.phi0_dot)

@@ -230,13 +230,15 @@ def test_controllers_do_not_import_mujoco() -> None:
 
 
 def test_controller_reset_restarts_identically() -> None:
-    from controllers import Measurement, Reference
+    from conftest import loop_measurement
+
+    from controllers import Reference
     from snake_mj import build
 
     sc = load("ch2-baseline")
     c = build.make_controller(sc)
-    meas = Measurement(0.0, np.zeros(10), np.zeros(10), np.zeros(2), np.zeros(2), np.zeros(9),
-                       Reference(heading=-0.785, speed=0.05))
+    meas = loop_measurement(0.0, np.zeros(10), np.zeros(10), np.zeros(2), np.zeros(2), np.zeros(9),
+                            Reference(heading=-0.785, speed=0.05))
     first = c.step(meas).tau
     for _ in range(5):
         c.step(meas)

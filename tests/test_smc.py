@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import loop_measurement
 
-from controllers import Measurement, Reference
+from controllers import Reference
 from controllers.base import Compensator
 from controllers.smc import asmc_rate, switching
 from snake_mj import build
@@ -26,7 +27,7 @@ def _on_manifold(ctrl, rng):
     theta, theta_dot = manifold_state(ctrl.model, ctrl.gait, theta_n, theta_n_dot, comp.lam, comp.lam_dot,
                                       comp.phi0, comp.phi0_dot)
     ref = Reference(heading=-0.4, heading_dot=0.01, heading_ddot=0.002, speed=0.05, speed_dot=0.001)
-    meas = Measurement(1.0, theta, theta_dot, rng.normal(size=2), rng.normal(scale=0.05, size=2),
+    meas = loop_measurement(1.0, theta, theta_dot, rng.normal(size=2), rng.normal(scale=0.05, size=2),
                        np.zeros(len(theta) - 1), ref)
     return meas, Compensator(comp.lam, comp.lam_dot, comp.phi0, comp.phi0_dot)
 

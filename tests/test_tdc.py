@@ -14,6 +14,7 @@ import warnings
 import numba
 import numpy as np
 import pytest
+from conftest import loop_measurement
 
 from controllers import Measurement, Reference
 from controllers._linalg import extreme_eigenvalues, norm2x2
@@ -69,7 +70,7 @@ def _one_tde_period(ctrl, rng, on_manifold: bool):
     theta, theta_dot, comp, ref = _state(ctrl, rng, on_manifold)
     n = theta.size
     p_dot = rng.normal(scale=0.05, size=2)
-    meas = Measurement(1.0, theta, theta_dot, rng.normal(size=2), p_dot, rng.normal(scale=0.05, size=n - 1), ref)
+    meas = loop_measurement(1.0, theta, theta_dot, rng.normal(size=2), p_dot, rng.normal(scale=0.05, size=n - 1), ref)
     u_p = rng.normal(scale=0.5, size=2)
     hdd_p, sdot_p = _response(plant, ctrl, meas, comp, meas.tau_applied, u_p)
     terms = constraint_terms(ctrl.model, ctrl.gait, theta, theta_dot, p_dot, comp.lam, comp.lam_dot, comp.phi0,
