@@ -30,7 +30,7 @@ import json, os, time
 from numba.core import event
 
 _starts = []
-_out = open(os.path.join(os.environ["SUITE_COMPILES_DIR"], f"{os.getpid()}.jsonl"), "a")
+_path = os.path.join(os.environ["SUITE_COMPILES_DIR"], f"{os.getpid()}.jsonl")
 
 
 class _Timer(event.Listener):
@@ -40,10 +40,10 @@ class _Timer(event.Listener):
     def on_end(self, ev):
         seconds = time.perf_counter() - _starts.pop()
         fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
-        _out.write(json.dumps({"test": os.environ.get("PYTEST_CURRENT_TEST", "").rsplit(" (", 1)[0],
-                               "kernel": getattr(fn, "__qualname__", "?"), "depth": len(_starts),
-                               "seconds": seconds}) + "\\n")
-        _out.flush()
+        with open(_path, "a") as out:  # a compile is seconds: a file opened per record costs nothing
+            out.write(json.dumps({"test": os.environ.get("PYTEST_CURRENT_TEST", "").rsplit(" (", 1)[0],
+                                  "kernel": getattr(fn, "__qualname__", "?"), "depth": len(_starts),
+                                  "seconds": seconds}) + "\\n")
 
 
 event.register("numba:compile", _Timer())
