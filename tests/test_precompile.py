@@ -32,6 +32,26 @@ def test_plan_has_one_job_per_kernel_set_and_groups_shared_kernels() -> None:
         plan(["gait"], ["warp"])
 
 
+def test_the_crosschecks_own_blocks_are_extra_jobs_of_the_catalogues_warm_up() -> None:
+    """The engine cross-check's cases (snake_mj.experiments.crosscheck.warm_jobs) add the block jobs
+    of what no catalogue scenario runs, the gait in the channel on both engines, at the matched
+    assumptions; its other cases' blocks are the catalogue's. A matched job runs as the cross-check
+    does; an extra job of another part is refused."""
+    from snake_mj.experiments import crosscheck
+
+    base = [j for f in plan(None, ENGINES) for j in f]
+    fams = plan(None, ENGINES, crosscheck.warm_jobs())
+    added = [j for f in fams for j in f if j not in base]
+    channel_gait = ("robot.kind=channel", "friction.wall=ratchet")
+    assert sorted((j.scenario, j.engine, j.part, j.overrides, j.matched) for j in added) == [
+        ("gait", e, "block", channel_gait, True) for e in sorted(ENGINES)]
+    assert all(j in fams[-1] or j in fams[-2] for j in added)  # with the blocks, after the rest
+    row = run_job(added[0])
+    assert row["status"] == "ok", row
+    with pytest.raises(ValueError, match="block"):
+        plan(["gait"], ENGINES, [Job("gait", "analytic", "loop")])
+
+
 def test_a_failing_job_is_a_row_with_its_reason() -> None:
     r = run_job(Job("no-such-scenario", "analytic", "loop"))
     assert r["status"] == "failed" and "no-such-scenario" in r["error"] and r["compiled"] == []

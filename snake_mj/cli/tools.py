@@ -13,12 +13,15 @@ from snake_mj.scenarios import ENGINES
 def cmd_compile(args: argparse.Namespace) -> int:
     import time
 
+    from snake_mj.experiments import crosscheck
     from snake_mj.parallel import precompile
 
     engines = ENGINES if args.engine == "both" else (args.engine,)
+    # the whole catalogue's warm-up takes in the studies' own configurations (the cross-check's)
+    extra = () if args.scenarios else crosscheck.warm_jobs()
     t0 = time.perf_counter()
     try:
-        rows = precompile.warm(args.scenarios or None, engines, args.workers, quiet=args.quiet)
+        rows = precompile.warm(args.scenarios or None, engines, args.workers, quiet=args.quiet, extra=extra)
     except ValueError as e:  # the settings, checked in one place (precompile.warm)
         raise InputError(str(e)) from None
     failed = [r for r in rows if r["status"] != "ok"]

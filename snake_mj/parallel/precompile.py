@@ -50,6 +50,9 @@ class Job:
     part: str
     overrides: tuple[str, ...] = ()
     """Overrides of the scenario (a friction law, a link count: what a bench case sets)."""
+    matched: bool = False
+    """The analytic engine at MuJoCo's assumptions (:func:`snake_mj.build.matched_assumptions`), as
+    the engine cross-check runs a case."""
 
 
 def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
@@ -67,11 +70,13 @@ def _family(sc: Any, engine: str, part: str) -> tuple[int, str]:
     return (0, f"controller:{cls.kernel_family}") if cls.kernel_family else (2, f"controller:{cls.kind}")
 
 
-def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES) -> list[list[Job]]:
+def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES,
+         extra: Iterable[Job] = ()) -> list[list[Job]]:
     """The warm-up jobs of ``scenarios`` (default: the catalogue) on ``engines``, grouped into
     families (in the order of :func:`_family`'s rank, then of the catalogue). One job per robot
     kind and engine (plants) and per robot kind and controller kind (the rest): the others would
-    compile nothing new."""
+    compile nothing new. ``extra``: block jobs of configurations beyond the scenarios (a study's
+    overrides), each kept when its robot kind, engine and law family have no block job yet."""
     from snake_mj.scenarios import catalog_names, load
 
     names = list(scenarios) if scenarios is not None else catalog_names()
@@ -98,6 +103,14 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
                 families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
     if scenarios is None:
         for job in _policy_jobs(names, engines):
+            families.setdefault((3, f"block:{job.engine}"), []).append(job)
+    for job in extra:
+        if job.part != "block":
+            raise ValueError(f"extra warm-up job {job}: only block jobs (part = 'block') are extra")
+        sc = load(job.scenario, list(job.overrides))
+        key = (sc.robot_kind, job.engine, _law_family(sc), job.part)
+        if job.engine in engines and job.engine in sc["engines"] and _may_block(sc) and key not in seen:
+            seen.add(key)
             families.setdefault((3, f"block:{job.engine}"), []).append(job)
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
 
@@ -160,6 +173,8 @@ def run_job(job: Job) -> dict[str, Any]:
             periods = round(cfg.log_dt_s / dt) + 2 if job.part == "block" else 2  # a block: past the first log
             over = list(job.overrides) + [f"duration_s={periods * dt!r}"]
             sc, sc_np = load(job.scenario, over), load(job.scenario, over + ["kernels=numpy"])
+            if job.matched:
+                sc, sc_np = build.matched_assumptions(sc), build.matched_assumptions(sc_np)
             compiled, reference = {"plant": (sc, sc_np), "loop": (sc_np, sc), "block": (sc, sc)}[job.part]
             # assembled by parts: the warmed part from the compiled scenario, the other from the numpy one
             # (build.assemble would build, and compile, both from one scenario)
@@ -180,8 +195,9 @@ def _run_family(jobs: list[Job]) -> list[dict[str, Any]]:
 
 
 def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINES,
-         workers: int | None = None, quiet: bool = False) -> list[dict[str, Any]]:
-    """Compile the kernels of ``scenarios`` on ``engines`` into numba's cache, one family per
+         workers: int | None = None, quiet: bool = False, extra: Iterable[Job] = ()) -> list[dict[str, Any]]:
+    """Compile the kernels of ``scenarios`` on ``engines`` (and of the ``extra`` block jobs:
+    :func:`plan`) into numba's cache, one family per
     process, ``workers`` processes at a time (default: the CPU count, at most one per family),
     with a progress bar of the jobs on a terminal unless ``quiet`` (:mod:`snake_mj.parallel.progress`).
     Returns one row per job (see :func:`run_job`), in :func:`plan`'s order. Raises ValueError for a
@@ -190,7 +206,7 @@ def warm(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
 
     if workers is not None and workers < 1:
         raise ValueError(f"workers = {workers!r}: must be at least 1")
-    families = plan(scenarios, engines)
+    families = plan(scenarios, engines, extra)
     if not families:
         return []
     # the blocks after the rest: their runs then load the plants' and the controllers' kernels (one
