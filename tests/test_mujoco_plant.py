@@ -137,7 +137,9 @@ def test_single_z_slide_shifts_load_between_links() -> None:
 @pytest.mark.parametrize("kernels", ["numpy", "numba"])
 def test_state_round_trip(rng, kernels: str) -> None:
     """reset(s) then observe() returns s to 1e-9, planar and channel; what observe returns cannot
-    change the plant (numpy: copies; numba: read-only views of the state read after the step)."""
+    change the plant, and is read-only on both kernel sets as every plant's state is (numpy: copies;
+    numba: views of the state read after the step), so that a compiled controller step sees the same
+    argument types on both."""
     for plant in (MujocoPlanarPlant(kernels=kernels), MujocoChannelPlant(kernels=kernels)):
         n = plant.n
         for _ in range(5):
@@ -146,11 +148,9 @@ def test_state_round_trip(rng, kernels: str) -> None:
             plant.reset(s)
             assert book_state_error(plant.observe(), s) < 1e-9
             o = plant.observe()
-            if kernels == "numpy":
-                o.theta[0] += 1.0  # observe returns copies
-            else:
+            for a in (o.theta, o.p, o.theta_dot, o.p_dot):
                 with pytest.raises(ValueError, match="read-only"):
-                    o.theta[0] += 1.0
+                    a[0] += 1.0
             assert book_state_error(plant.observe(), s) < 1e-9
 
 

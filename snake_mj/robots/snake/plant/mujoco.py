@@ -317,7 +317,10 @@ class SnakeMujocoPlant(MujocoPlant):
 
     def _observe_reference(self) -> BookState:
         d = self.data
-        return BookState.trusted(*self.pose.read(d.qpos, d.qvel))
+        parts = self.pose.read(d.qpos, d.qvel)
+        for a in parts:  # read-only, as the compiled path's views and every other plant's state are: a
+            a.setflags(write=False)  # compiled controller step then runs the argument types of a run
+        return BookState.trusted(*parts)
 
 
 def book_state_error(a: BookState, b: BookState) -> float:
