@@ -8,7 +8,8 @@
 - :class:`SnakeMujocoPlant`: a chain of n links on a planar root (``root_x``, ``root_y``,
   ``root_yaw``, joints φ_i, motors) in book coordinates through :class:`ChainPose`:
   ``reset`` writes θ, p, θ̇, ṗ exactly (head-link CM from the chain kinematics, φ = Dθ);
-  ``observe`` returns copies, with p and ṗ from the head link and the exact chain kinematics,
+  ``observe`` returns read-only arrays (copies on the numpy path, views of the state read after
+  the step on the compiled one), with p and ṗ from the head link and the exact chain kinematics,
   which equal ``mj_subtreeVel``'s subtree CM velocity (a test checks both) without the
   staleness of ``data.subtree_linvel`` after ``mj_step``.
 
