@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +34,7 @@ TIMING = {"wall_time_s", "real_time_factor", "controller_us_per_step"}  # the on
 
 LOGGED = '''
 import os
+import subprocess
 from controllers.baseline import BaselineController
 
 with open({log!r}, "a") as f:  # where this module was imported from, and by which process
@@ -43,6 +46,7 @@ class Logged(BaselineController):
 
 CRASH = '''
 import os
+import subprocess
 from controllers.baseline import BaselineController
 
 class Crash(BaselineController):
@@ -143,6 +147,23 @@ def test_ray_and_local_give_the_same_sweep_and_the_driver_writes_it(tmp_path, lo
         assert all(np.array_equal(ts_a[k], ts_b[k], equal_nan=True) for k in ts_a.files)
 
 
+def test_the_run_folders_of_dead_workers_on_this_host_are_removed(tmp_path) -> None:
+    """A worker killed mid-job leaves its run folder (named by host and process); a job on that host
+    removes those whose process is gone, and keeps a live process's, another host's and any folder
+    not named so."""
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    prefix = _executor_ray.RUN_FOLDER_PREFIX
+    gone = tmp_path / f"{prefix}hostA-{dead.pid}-abc"
+    kept = [tmp_path / f"{prefix}hostA-{os.getpid()}-def", tmp_path / f"{prefix}hostB-{dead.pid}-ghi",
+            tmp_path / f"{prefix}hostA-x-jkl", tmp_path / "elsewhere"]
+    for p in [gone, *kept]:
+        (p / "figures").mkdir(parents=True)
+        (p / "figures" / "cm_path.png").write_bytes(b"png")
+    assert _executor_ray._remove_orphans(tmp_path, "hostA") == [gone]
+    assert sorted(tmp_path.iterdir()) == sorted(kept)
+
+
 @needs_ray
 def test_a_killed_worker_is_a_failed_row_retried_once(tmp_path, local_ray) -> None:
     crash = tmp_path / "crash.py"
@@ -158,6 +179,8 @@ def test_a_killed_worker_is_a_failed_row_retried_once(tmp_path, local_ray) -> No
         assert [p.name for p in (tmp_path / ex / "runs").iterdir()] == [rows["baseline"]["id"]]
         on_disk = json.loads((tmp_path / ex / "sweep.json").read_text())["rows"]
         assert sorted(r["status"] for r in on_disk) == ["completed", "failed"]
+    # the killed workers' run folders went with the executor (or with a later job on this machine)
+    assert _executor_ray._remove_orphans(Path(tempfile.gettempdir()), _executor_ray._host()) == []
 
 
 @needs_ray

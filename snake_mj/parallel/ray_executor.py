@@ -33,9 +33,43 @@ def _import_ray():
     return ray
 
 
+RUN_FOLDER_PREFIX = "snake-mj-run-"
+"""A Ray job's temporary run folder: ``{prefix}{host}-{pid}-{random}`` in the worker's temporary
+directory, named by the worker process that fills it (:func:`_remove_orphans`)."""
+
+
+def _host() -> str:
+    """This machine's name in a run folder's name (no "-": the process id follows it)."""
+    return re.sub(r"[^A-Za-z0-9.]", "_", socket.gethostname())
+
+
+def _remove_orphans(tmp: Path, host: str) -> list[Path]:
+    """Remove the run folders in ``tmp`` left by workers of this ``host`` that no longer run (a worker
+    killed mid-job never leaves its ``TemporaryDirectory``: an OOM kill or a lost node would leave one
+    per job); a folder of a live process, of another host (a shared temporary directory) or of a name
+    not ours is kept. Returns the folders removed."""
+    removed = []
+    head = f"{RUN_FOLDER_PREFIX}{host}-"
+    for p in tmp.glob(f"{RUN_FOLDER_PREFIX}*"):
+        pid = p.name[len(head):].split("-", 1)[0] if p.name.startswith(head) else ""
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)  # signal 0: is it alive (and ours to signal)?
+            continue
+        except ProcessLookupError:
+            pass
+        except PermissionError:  # another user's live process
+            continue
+        shutil.rmtree(p, ignore_errors=True)
+        removed.append(p)
+    return removed
+
+
 def _ray_job(fn: Job, item: Any, with_folder: bool, aliases: dict[str, str]) -> tuple[dict[str, Any], dict | None]:
     """One job in a Ray worker: the user's controller files registered at their shipped copies,
-    the folder filled in a local temporary directory and returned as ``{relative path: bytes}``."""
+    the folder filled in a local temporary directory and returned as ``{relative path: bytes}``
+    (the folders of this machine's killed workers removed first: :func:`_remove_orphans`)."""
     if aliases:
         from controllers import register_file
 
@@ -45,7 +79,8 @@ def _ray_job(fn: Job, item: Any, with_folder: bool, aliases: dict[str, str]) -> 
                 register_file(target, spec.origin)
     if not with_folder:
         return call_job(fn, item, None)[0], None
-    with tempfile.TemporaryDirectory(prefix="snake-mj-run-") as d:
+    _remove_orphans(Path(tempfile.gettempdir()), _host())
+    with tempfile.TemporaryDirectory(prefix=f"{RUN_FOLDER_PREFIX}{_host()}-{os.getpid()}-") as d:
         row, raised = call_job(fn, item, Path(d))
         if raised:  # no folder
             return row, None
@@ -191,8 +226,11 @@ class RayExecutor:
         self.close()
 
     def close(self) -> None:
-        """Shut down (or leave) the Ray this executor started or joined; remove its staging folder."""
+        """Shut down (or leave) the Ray this executor started or joined; remove its staging folder and
+        the run folders that killed workers of this machine left (:func:`_remove_orphans`: on a local
+        Ray, those of the last jobs, which no later job removed)."""
         shutil.rmtree(self._staging, ignore_errors=True)
+        _remove_orphans(Path(tempfile.gettempdir()), _host())
         if self._started and self._ray.is_initialized():
             self._ray.shutdown()
         self._started = False
