@@ -22,10 +22,10 @@ def random_state(rng: np.random.Generator, n: int, spread: float = 0.6) -> np.nd
 def loop_measurement(t: float, theta, theta_dot, p, p_dot, tau_applied=None,
                      reference: Reference | None = None) -> Measurement:
     """A :class:`Measurement` as :func:`snake_mj.runner.run_loop` hands it to a controller: its state
-    arrays read-only (copies), as the plant's observed state is (``snake_mj.state``'s views of one
-    read-only array). A compiled step then runs the argument types of a run, which ``snake-mj
-    compile`` caches, instead of compiling its own for writable arrays (C4's ``tdc_kernel`` alone:
-    14 s on a fresh clone)."""
+    arrays read-only (copies), as the snake plants' observed state is (views of one read-only flat
+    state on both engines). A compiled step then runs the argument types of a run, which
+    ``snake-mj compile`` caches, instead of compiling its own for writable arrays (C4's
+    ``tdc_kernel`` alone: 14 s on a fresh clone)."""
     def ro(a):
         a = np.array(a, dtype=float)
         a.setflags(write=False)

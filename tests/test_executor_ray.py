@@ -34,7 +34,6 @@ TIMING = {"wall_time_s", "real_time_factor", "controller_us_per_step"}  # the on
 
 LOGGED = '''
 import os
-import subprocess
 from controllers.baseline import BaselineController
 
 with open({log!r}, "a") as f:  # where this module was imported from, and by which process
@@ -46,7 +45,6 @@ class Logged(BaselineController):
 
 CRASH = '''
 import os
-import subprocess
 from controllers.baseline import BaselineController
 
 class Crash(BaselineController):
@@ -147,21 +145,44 @@ def test_ray_and_local_give_the_same_sweep_and_the_driver_writes_it(tmp_path, lo
         assert all(np.array_equal(ts_a[k], ts_b[k], equal_nan=True) for k in ts_a.files)
 
 
-def test_the_run_folders_of_dead_workers_on_this_host_are_removed(tmp_path) -> None:
-    """A worker killed mid-job leaves its run folder (named by host and process); a job on that host
-    removes those whose process is gone, and keeps a live process's, another host's and any folder
-    not named so."""
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
+HOLD = """
+import fcntl, os, sys, time
+fd = os.open(sys.argv[1], os.O_RDWR)
+fcntl.flock(fd, fcntl.LOCK_EX)
+print("locked", flush=True)
+time.sleep(60)
+"""
+
+
+def test_the_run_folders_of_killed_jobs_are_removed_and_live_ones_kept(tmp_path, monkeypatch) -> None:
+    """A worker killed mid-job leaves its run folder and the lock file beside it, no longer locked;
+    a job removes those, and keeps a folder whose lock another process holds (its job runs), a
+    folder whose lock is gone, and any folder not named so. A job's own folder, made and locked
+    by _run_folder, goes when the job ends, lock and all."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     prefix = _executor_ray.RUN_FOLDER_PREFIX
-    gone = tmp_path / f"{prefix}hostA-{dead.pid}-abc"
-    kept = [tmp_path / f"{prefix}hostA-{os.getpid()}-def", tmp_path / f"{prefix}hostB-{dead.pid}-ghi",
-            tmp_path / f"{prefix}hostA-x-jkl", tmp_path / "elsewhere"]
-    for p in [gone, *kept]:
+    gone, live, unlocked = (tmp_path / f"{prefix}{k}" for k in ("gone", "live", "nolock"))
+    other = tmp_path / "elsewhere"
+    for p in (gone, live, unlocked, other):
         (p / "figures").mkdir(parents=True)
         (p / "figures" / "cm_path.png").write_bytes(b"png")
-    assert _executor_ray._remove_orphans(tmp_path, "hostA") == [gone]
-    assert sorted(tmp_path.iterdir()) == sorted(kept)
+    for p in (gone, live):
+        p.with_name(p.name + ".lock").touch()
+    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(live) + ".lock"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        assert _executor_ray._remove_orphans(tmp_path) == [gone]
+        assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+            [live.name, live.name + ".lock", unlocked.name, other.name])
+        with _executor_ray._run_folder() as d:
+            (d / "metrics.json").write_text("{}")
+            assert _executor_ray._remove_orphans(tmp_path) == []  # its own lock is held
+            assert d.is_dir() and Path(str(d) + ".lock").is_file()
+        assert not d.exists() and not Path(str(d) + ".lock").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    assert _executor_ray._remove_orphans(tmp_path) == [live]  # its holder died: the kernel dropped the lock
 
 
 @needs_ray
@@ -180,7 +201,7 @@ def test_a_killed_worker_is_a_failed_row_retried_once(tmp_path, local_ray) -> No
         on_disk = json.loads((tmp_path / ex / "sweep.json").read_text())["rows"]
         assert sorted(r["status"] for r in on_disk) == ["completed", "failed"]
     # the killed workers' run folders went with the executor (or with a later job on this machine)
-    assert _executor_ray._remove_orphans(Path(tempfile.gettempdir()), _executor_ray._host()) == []
+    assert _executor_ray._remove_orphans(Path(tempfile.gettempdir())) == []
 
 
 @needs_ray

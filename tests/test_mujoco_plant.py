@@ -137,7 +137,7 @@ def test_single_z_slide_shifts_load_between_links() -> None:
 @pytest.mark.parametrize("kernels", ["numpy", "numba"])
 def test_state_round_trip(rng, kernels: str) -> None:
     """reset(s) then observe() returns s to 1e-9, planar and channel; what observe returns cannot
-    change the plant, and is read-only on both kernel sets as every plant's state is (numpy: copies;
+    change the plant, and is read-only on both kernel sets as the analytic snake's state is (numpy: copies;
     numba: views of the state read after the step), so that a compiled controller step sees the same
     argument types on both."""
     for plant in (MujocoPlanarPlant(kernels=kernels), MujocoChannelPlant(kernels=kernels)):

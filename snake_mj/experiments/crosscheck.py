@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from snake_mj.parallel.precompile import Job
-from snake_mj.scenarios import load
+from snake_mj.scenarios import ENGINES, load
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def warm_jobs(cases: tuple[Case, ...] = DEFAULT_CASES) -> list[Job]:
     """The cross-check's warm-up jobs for ``snake-mj compile`` (:func:`snake_mj.parallel.precompile.plan`
     keeps those whose blocks no catalogue scenario compiles: the gait in the channel): one block job
     per case and engine, at the matched assumptions its runs have."""
-    return [Job(c.scenario, e, "block", c.overrides, matched=True) for c in cases for e in ("mujoco", "analytic")]
+    return [Job(c.scenario, e, "block", c.overrides, matched=True) for c in cases for e in ENGINES]
 
 
 def _simulate(args: tuple[str, tuple[str, ...], str, float | None]) -> dict[str, Any]:

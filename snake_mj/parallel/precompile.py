@@ -21,7 +21,12 @@ The loop's compiled blocks (:mod:`snake_mj.blocks`: plant and law in one kernel)
 third part, ``block``, after the other two: a run with both on their compiled kernels, long
 enough to reach a block (the periods between two logged samples); the plant's and the
 controller's own kernels are then in the cache already, so only the block kernel compiles. The
-learned policies' blocks, which no catalogue scenario runs, are warmed on a shipped policy file.
+learned policies' blocks, which no catalogue scenario runs, are warmed on a shipped policy file,
+and the studies' own configurations by ``extra`` block jobs, which ``snake-mj compile`` without
+scenario names adds: the engine cross-check's gait in the channel, whose blocks took 12.4 s to
+compile in a first ``snake-mj crosscheck``. The extra jobs' blocks are told apart by robot kind,
+engine and law family, as the catalogue's are: the friction law and the matched assumptions are
+run-time values of the kernels' arguments, not their types.
 """
 
 from __future__ import annotations

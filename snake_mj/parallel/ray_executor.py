@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import os
@@ -12,11 +13,16 @@ import shutil
 import socket
 import sys
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
+
+try:
+    import fcntl  # the run folders' locks (POSIX)
+except ImportError:  # pragma: no cover - Windows: plain temporary folders, no orphan removal
+    fcntl = None
 from snake_mj.parallel.local import Job, OnResult, call_job, check_workers, failed_row, write_folder
 
 RAY_INSTALL = "pip install -e '.[ray]'"
@@ -34,42 +40,76 @@ def _import_ray():
 
 
 RUN_FOLDER_PREFIX = "snake-mj-run-"
-"""A Ray job's temporary run folder: ``{prefix}{host}-{pid}-{random}`` in the worker's temporary
-directory, named by the worker process that fills it (:func:`_remove_orphans`)."""
+"""A Ray job's temporary run folder, ``{prefix}{random}`` in the worker's temporary directory, beside
+its lock file ``{prefix}{random}.lock``, which the worker holds locked for the whole job."""
 
 
-def _host() -> str:
-    """This machine's name in a run folder's name (no "-": the process id follows it)."""
-    return re.sub(r"[^A-Za-z0-9.]", "_", socket.gethostname())
+@contextlib.contextmanager
+def _run_folder() -> Iterator[Path]:
+    """A temporary run folder that :func:`_remove_orphans` can tell from a live one: its lock file is
+    made and locked first, the folder (the lock's name without ``.lock``) after, so that no
+    moment exists where a cleaner sees the folder and can take its lock while the job runs. The
+    kernel drops the lock when the process dies however it dies (a kill, the OOM killer); the
+    folder and its lock go when the job ends."""
+    if fcntl is None:  # pragma: no cover
+        with tempfile.TemporaryDirectory(prefix=RUN_FOLDER_PREFIX) as d:
+            yield Path(d)
+        return
+    fd, lock = tempfile.mkstemp(prefix=RUN_FOLDER_PREFIX, suffix=".lock")
+    folder = Path(lock[: -len(".lock")])
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        folder.mkdir()
+        yield folder
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(fd)
 
 
-def _remove_orphans(tmp: Path, host: str) -> list[Path]:
-    """Remove the run folders in ``tmp`` left by workers of this ``host`` that no longer run (a worker
-    killed mid-job never leaves its ``TemporaryDirectory``: an OOM kill or a lost node would leave one
-    per job); a folder of a live process, of another host (a shared temporary directory) or of a name
-    not ours is kept. Returns the folders removed."""
-    removed = []
-    head = f"{RUN_FOLDER_PREFIX}{host}-"
-    for p in tmp.glob(f"{RUN_FOLDER_PREFIX}*"):
-        pid = p.name[len(head):].split("-", 1)[0] if p.name.startswith(head) else ""
-        if not pid.isdigit() or int(pid) == os.getpid():
+def _remove_orphans(tmp: Path) -> list[Path]:
+    """Remove the run folders in ``tmp`` whose job is gone: a worker killed mid-job never leaves its
+    :func:`_run_folder` (an OOM kill or Ctrl-C's forced cancel would leave one per job). A folder
+    is the job's as long as a process holds its lock file: a folder whose lock any process holds,
+    whose lock is gone, or that is another user's is kept, as is any folder not named so. Never
+    raises: housekeeping does not fail a job. Returns the folders removed."""
+    removed: list[Path] = []
+    if fcntl is None:  # pragma: no cover
+        return removed
+    try:
+        locks = list(tmp.glob(f"{RUN_FOLDER_PREFIX}*.lock"))
+    except OSError:
+        return removed
+    for lock in locks:
+        folder = lock.with_name(lock.name[: -len(".lock")])
+        try:
+            if lock.stat().st_uid != os.getuid():
+                continue
+            fd = os.open(lock, os.O_RDWR)
+        except OSError:
             continue
         try:
-            os.kill(int(pid), 0)  # signal 0: is it alive (and ours to signal)?
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # held: its job runs
+        except OSError:
+            os.close(fd)
             continue
-        except ProcessLookupError:
+        try:
+            shutil.rmtree(folder, ignore_errors=True)
+            if not folder.exists():
+                os.unlink(lock)
+                removed.append(folder)
+        except OSError:
             pass
-        except PermissionError:  # another user's live process
-            continue
-        shutil.rmtree(p, ignore_errors=True)
-        removed.append(p)
+        finally:
+            os.close(fd)
     return removed
 
 
 def _ray_job(fn: Job, item: Any, with_folder: bool, aliases: dict[str, str]) -> tuple[dict[str, Any], dict | None]:
     """One job in a Ray worker: the user's controller files registered at their shipped copies,
     the folder filled in a local temporary directory and returned as ``{relative path: bytes}``
-    (the folders of this machine's killed workers removed first: :func:`_remove_orphans`)."""
+    (the folders of killed workers' jobs removed first: :func:`_remove_orphans`)."""
     if aliases:
         from controllers import register_file
 
@@ -79,12 +119,12 @@ def _ray_job(fn: Job, item: Any, with_folder: bool, aliases: dict[str, str]) -> 
                 register_file(target, spec.origin)
     if not with_folder:
         return call_job(fn, item, None)[0], None
-    _remove_orphans(Path(tempfile.gettempdir()), _host())
-    with tempfile.TemporaryDirectory(prefix=f"{RUN_FOLDER_PREFIX}{_host()}-{os.getpid()}-") as d:
-        row, raised = call_job(fn, item, Path(d))
+    _remove_orphans(Path(tempfile.gettempdir()))
+    with _run_folder() as d:
+        row, raised = call_job(fn, item, d)
         if raised:  # no folder
             return row, None
-        files = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(Path(d).rglob("*")) if p.is_file()}
+        files = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
     return row, files
 
 
@@ -227,13 +267,13 @@ class RayExecutor:
 
     def close(self) -> None:
         """Shut down (or leave) the Ray this executor started or joined; remove its staging folder and
-        the run folders that killed workers of this machine left (:func:`_remove_orphans`: on a local
-        Ray, those of the last jobs, which no later job removed)."""
+        the run folders that killed workers on this machine left (:func:`_remove_orphans`: those of
+        the last jobs, which no later job removed, and after Ctrl-C those of the cancelled ones)."""
         shutil.rmtree(self._staging, ignore_errors=True)
-        _remove_orphans(Path(tempfile.gettempdir()), _host())
         if self._started and self._ray.is_initialized():
             self._ray.shutdown()
         self._started = False
+        _remove_orphans(Path(tempfile.gettempdir()))  # after the shutdown: a local Ray's workers are gone
 
     def map(self, fn: Job, items: Iterable[Any], dests: Sequence[str | Path] | None = None,
             on_result: OnResult = None) -> list[dict[str, Any]]:

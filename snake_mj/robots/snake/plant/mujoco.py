@@ -319,7 +319,7 @@ class SnakeMujocoPlant(MujocoPlant):
     def _observe_reference(self) -> BookState:
         d = self.data
         parts = self.pose.read(d.qpos, d.qvel)
-        for a in parts:  # read-only, as the compiled path's views and every other plant's state are: a
+        for a in parts:  # read-only, as the compiled path's views and the analytic snake's are: a
             a.setflags(write=False)  # compiled controller step then runs the argument types of a run
         return BookState.trusted(*parts)
 
