@@ -91,33 +91,38 @@ def plan(scenarios: Iterable[str] | None = None, engines: Iterable[str] = ENGINE
             raise ValueError(f"engine {e!r}: must be one of {ENGINES}")
     seen: set[tuple[Any, ...]] = set()
     families: dict[tuple[int, str], list[Job]] = {}
+
+    def add(job: Job, sc: Any) -> None:
+        key = _kernel_set(sc, job.engine, job.part)
+        if key is not None and key not in seen:
+            seen.add(key)
+            families.setdefault(_family(sc, job.engine, job.part), []).append(job)
+
     for name in names:
         sc = load(name)
         for engine in engines:
-            if engine not in sc["engines"]:
-                continue
             for part in PARTS:
-                if part == "block" and not _may_block(sc):
-                    continue
-                key = {"plant": (sc.robot_kind, engine, part), "loop": (sc.robot_kind, sc.controller_kind, part),
-                       # the block kernel compiles once per law family (C1-C3 share theirs) on each engine
-                       "block": (sc.robot_kind, engine, _law_family(sc), part)}[part]
-                if key in seen:
-                    continue
-                seen.add(key)
-                families.setdefault(_family(sc, engine, part), []).append(Job(name, engine, part))
+                add(Job(name, engine, part), sc)
     if scenarios is None:
         for job in _policy_jobs(names, engines):
             families.setdefault((3, f"block:{job.engine}"), []).append(job)
     for job in extra:
         if job.part != "block":
             raise ValueError(f"extra warm-up job {job}: only block jobs (part = 'block') are extra")
-        sc = load(job.scenario, list(job.overrides))
-        key = (sc.robot_kind, job.engine, _law_family(sc), job.part)
-        if job.engine in engines and job.engine in sc["engines"] and _may_block(sc) and key not in seen:
-            seen.add(key)
-            families.setdefault((3, f"block:{job.engine}"), []).append(job)
+        if job.engine in engines:
+            add(job, load(job.scenario, list(job.overrides)))
     return [families[k] for k in sorted(families, key=lambda k: k[0])]  # stable: catalogue order within a rank
+
+
+def _kernel_set(sc: Any, engine: str, part: str) -> tuple[Any, ...] | None:
+    """What a job of ``part`` on scenario ``sc`` and ``engine`` compiles, as a key: two jobs with one
+    key compile the same kernels. None when the job compiles nothing (an engine the scenario does
+    not run on; a block for a controller without a compiled law)."""
+    if engine not in sc["engines"] or (part == "block" and not _may_block(sc)):
+        return None
+    return {"plant": (sc.robot_kind, engine, part), "loop": (sc.robot_kind, sc.controller_kind, part),
+            # the block kernel compiles once per law family (C1-C3 share theirs) on each engine
+            "block": (sc.robot_kind, engine, _law_family(sc), part)}[part]
 
 
 def _policy_jobs(names: list[str], engines: list[str]) -> list[Job]:
