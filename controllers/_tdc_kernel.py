@@ -147,6 +147,18 @@ N_CORE = 13
 """Entries of :func:`tdc_core`'s ``prm``; :func:`tdc_kernel`'s appends α, δ, Te and b (:func:`kernel_params`)."""
 
 
+LOGGED_HEAD = 12
+"""The head of the logged form's buffer (a compiled block's C4/C5 law with its signals, for the
+logged period after the block: :func:`snake_mj.blocks._kernels._tdc_logged`): [written, u_λ,
+u_φ0, λ, λ̇, φ0, φ̇0 (the compensator of the period's start), margin 3.9, margin 3.22, ψ3, η_h,
+η_σ], then :func:`tdc_kernel`'s ``out`` [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)]."""
+
+
+def logged_size(nj: int) -> int:
+    """The length of the logged form's buffer (:data:`LOGGED_HEAD`) for nj joints."""
+    return LOGGED_HEAD + 4 * nj + 4
+
+
 def history_size(nj: int) -> int:
     """The length of the history vector for nj = n − 1 joints."""
     return VEC + 4 * nj

@@ -344,7 +344,8 @@ class TDCController(Controller):
             return None
         nj = self.ctx.robot.n - 1
         state = np.zeros(5)
-        opts = np.array([self.robust, self.ctx.control_dt], dtype=float)  # the block logs no margin
+        # the periods of a block log no margin; its logged form (the period after it) logs (3.9) in this mode
+        opts = np.array([self.robust, self.ctx.control_dt, self._margin_mode], dtype=float)
 
         def load() -> None:
             c = self.comp
@@ -357,7 +358,7 @@ class TDCController(Controller):
 
         args = (self._cst, self._kernel_prm, self.Mbar, self.g1, state, self._history, np.empty_like(self._history),
                 opts, self._loads_vec, np.empty(4 * nj + 4), self._comp)
-        return CompiledLaw("tdc", args, load, store)
+        return CompiledLaw("tdc", args, load, store, (tk.logged_size(nj), self._logged_output))
 
     def step(self, meas: Measurement) -> ControlOutput:
         c = self.comp
@@ -366,14 +367,32 @@ class TDCController(Controller):
         lam, lam_dot, phi0, phi0_dot = c.lam, c.lam_dot, c.phi0, c.phi0_dot
         tau, u_lam, u_phi0, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = self._core(
             meas, ref, tau_applied, lam, lam_dot, phi0, phi0_dot)
+        signals = self._signals(u_lam, u_phi0, lam, lam_dot, phi0, phi0_dot, h, psi3, sigma, m_h, m_s, xi, eps, s,
+                                eta_h, eta_s)
+        c.advance(u_lam, u_phi0, self.ctx.control_dt)
+        self.first = False
+        return ControlOutput(tau, signals)
+
+    def _signals(self, u_lam, u_phi0, lam, lam_dot, phi0, phi0_dot, h, psi3, sigma, m_h, m_s, xi, eps, s, eta_h,
+                 eta_s) -> dict[str, Any]:
+        """The step's logged signals (:data:`TDC_SIGNALS`, and C5's)."""
         signals = {"u_lam": u_lam, "u_phi0": u_phi0, "lam": lam, "lam_dot": lam_dot, "phi0": phi0,
                    "phi0_dot": phi0_dot, "h": h, "psi3": psi3, "sigma": sigma, "tde_margin_h": m_h,
                    "tde_margin_sigma": m_s, "xi": xi, "eps_sigma": eps}
         if self.robust:
             signals["s"], signals["eta_h"], signals["eta_sigma"] = s, eta_h, eta_s
-        c.advance(u_lam, u_phi0, self.ctx.control_dt)
-        self.first = False
-        return ControlOutput(tau, signals)
+        return signals
+
+    def _logged_output(self, buf: np.ndarray) -> ControlOutput:
+        """The step's output from a block's logged form of it (:data:`controllers._tdc_kernel.LOGGED_HEAD`'s
+        layout): the torque and the signals, its arrays views of ``buf``."""
+        nj = self._zero_tau.shape[0]
+        u_lam, u_phi0, lam, lam_dot, phi0, phi0_dot, m_h, m_s, psi3, eta_h, eta_s = buf[1:tk.LOGGED_HEAD].tolist()
+        o = tk.LOGGED_HEAD
+        tau, h, xi, s = buf[o:o + nj], buf[o + nj:o + 2 * nj], buf[o + 2 * nj:o + 3 * nj], buf[o + 3 * nj:o + 4 * nj]
+        sigma, eps = buf[o + 4 * nj:o + 4 * nj + 2], buf[o + 4 * nj + 2:o + 4 * nj + 4]
+        return ControlOutput(tau, self._signals(u_lam, u_phi0, lam, lam_dot, phi0, phi0_dot, h, psi3, sigma, m_h, m_s,
+                                                xi, eps, s, eta_h, eta_s))
 
 
 class ARTDCController(TDCController):

@@ -91,17 +91,26 @@ class CompiledLaw:
     ``load`` copies the controller's state into those arrays before a block, ``store`` copies it
     back after one, so that the next period the loop runs in Python continues from it.
 
+    A law whose family also has a logged form in the blocks (the law with the signals its step
+    logs, written into a buffer: ``"tdc"``) gives ``logged``: then a block can run the law of the
+    logged period after its own (:meth:`snake_mj.blocks.Block.run`'s ``log_next``), and the loop
+    logs that period's output without calling the controller's step.
+
     Attributes:
         family: the compiled law's registry key (``"c1"``: C1, C2, C3; ``"gait"``; ``"tdc"``: C4, C5).
         args: the block kernel's law arguments, in its order.
         load: controller → the state arrays.
         store: the state arrays → controller.
+        logged: (the length of the logged form's buffer, the buffer → the :class:`ControlOutput`
+            the controller's step returns for that period, its arrays views of the buffer), or
+            None: the logged periods run the controller's step in Python.
     """
 
     family: str
     args: tuple
     load: Any
     store: Any
+    logged: tuple[int, Any] | None = None
 
 
 @dataclass(frozen=True)

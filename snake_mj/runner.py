@@ -16,7 +16,8 @@ the plant and the controller both offer a compiled form and the task needs nothi
 are the same operations on the same values (the series are the same bit for bit), so the steps
 above describe those periods too. Where the plant's kernel also reads its health (the MuJoCo
 snakes), the logged period's own step 3 and its health open that call (its lead period): only
-its measurement, controller step and row run in Python.
+its measurement, controller step and row run in Python, and where the law has a logged form (C4,
+C5) the block before it has run its controller step too.
 
 Samples are logged every ``log_dt_s``; the plant's per-contact health (normal-force ratio,
 contact loss, lift, new warnings) is read at the same stride, so that the per-step Python work is
@@ -56,6 +57,10 @@ STATE_SIGNALS = (
     Signal("tau", "N m", "‖τ‖ [N m]", plot=True, figure="torque_norm"),
 )
 """Signals the loop itself records."""
+TIMED_PERIODS = 20
+"""Logged periods whose controller step the loop times in Python before a compiled block may run
+their law itself (its logged form: :meth:`snake_mj.blocks.Block.logged_output`), so that the run's
+``controller_us_per_step`` stays measured: 20 steps of a few tens of µs, 0.2 s of a 10 ms log."""
 CONTROLLER_PREFIX = "ctrl_"
 """Prefix of a controller signal whose name a task or the loop already uses (kept, not dropped)."""
 
@@ -310,22 +315,26 @@ def _add_health(tot: dict[str, Any], h: Health, t: float, plant: Plant) -> None:
 
 
 def _block_periods(block: Any, task: Task, plant: Plant, k0: int, steps: int, stride: int, dt: float, ref,
-                   tau_applied: np.ndarray, lead: np.ndarray | None, running: tuple, tot: dict[str, Any]
-                   ) -> tuple[int, tuple, np.ndarray | None, SimulationDiverged | None] | None:
+                   tau_applied: np.ndarray, lead: np.ndarray | None, running: tuple, tot: dict[str, Any],
+                   log_next: bool = False) -> tuple[int, tuple, np.ndarray | None, SimulationDiverged | None] | None:
     """Run a compiled block from period ``k0`` up to the next logged one (after its ``lead`` period,
     when given) on the loop's running totals (energy, ∫‖τ‖², saturated periods, saturated joint
-    samples, max ‖τ‖). Returns None when the task lets no period run there (nothing ran), else (the
-    periods its law ran, the totals after them, the torque applied in its last period or None when
-    nothing ran, the divergence it raised or None). A divergence keeps the totals of the periods
-    before it; the task and the plant are left as after its last period."""
-    count, friction = task.block_inputs(plant, k0, min(steps, (k0 // stride + 1) * stride) - k0, dt)
+    samples, max ‖τ‖), and with ``log_next`` the law of that logged period too when the block
+    reaches it and the run goes on past it (:meth:`snake_mj.blocks.Block.logged_output`). Returns
+    None when the task lets no period run there (nothing ran), else (the periods its law ran, the
+    totals after them, the torque applied in its last period or None when nothing ran, the
+    divergence it raised or None). A divergence keeps the totals of the periods before it; the
+    task and the plant are left as after its last period."""
+    end = min(steps, (k0 // stride + 1) * stride)
+    count, friction = task.block_inputs(plant, k0, end - k0, dt)
     if not count:
         return None
     b = block.totals
     b[:] = running
     failed = None
     try:
-        block.run(count, k0, dt, plant.time, ref, tau_applied, friction, lead)
+        block.run(count, k0, dt, plant.time, ref, tau_applied, friction, lead,
+                  log_next and k0 + count == end and end < steps)
     except SimulationDiverged as e:
         failed = e
     ran = block.periods - tot["block_steps"]
@@ -390,18 +399,24 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             logged = k % stride == 0 or k == steps
             row: dict[str, Any] = _state_row(t, s, task, ref, plant_row) if logged else {}
             if k < steps:  # the final sample has no control step
-                meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot, tau_applied, ref)
-                if perturbation is not None:
-                    meas = perturbation.observe(meas)
-                c0 = clock()
-                try:
-                    out, tau_cmd = _controller_step(controller, meas, n_in, rename, logged)
-                    if k:  # the controller's own compute time (the first step loads compiled code)
-                        controller_s += clock() - c0
-                        timed += 1
-                except ControllerFailed:
-                    rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
-                    raise
+                out = block.logged_output(k) if logged and block is not None else None
+                if out is not None:  # its law ran in the block before (its logged form)
+                    tau_cmd = out.tau
+                else:
+                    meas = Measurement(t, s.theta, s.theta_dot, s.p, s.p_dot, tau_applied, ref)
+                    if perturbation is not None:
+                        meas = perturbation.observe(meas)
+                    if block is not None:  # the law's state from the blocks before
+                        block.release()
+                    c0 = clock()
+                    try:
+                        out, tau_cmd = _controller_step(controller, meas, n_in, rename, logged)
+                        if k:  # the controller's own compute time (the first step loads compiled code)
+                            controller_s += clock() - c0
+                            timed += 1
+                    except ControllerFailed:
+                        rec.add(row or _state_row(t, s, task, ref, plant_row))  # keep the state it failed at
+                        raise
                 tau_sent = tau_cmd if perturbation is None else perturbation.actuate(tau_cmd)
             lead = (out is not None and block is not None and logged and block.leads and (k + 1) % stride
                     and k + 1 < steps)
@@ -421,7 +436,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                 break
             if lead:  # this period's step, the health after it and the periods up to the next logged one
                 res = _block_periods(block, task, plant, k + 1, steps, stride, dt, ref, tau_applied, tau_sent,
-                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot, timed >= TIMED_PERIODS)
                 led = res is not None and block.lead_ran
                 row["tau"] = block.lead_applied if led else plant.saturate(tau_sent)
                 rec.add(row)  # copied into the series here
@@ -457,7 +472,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             k += 1
             if block is not None and k % stride and k < steps:  # the periods up to the next logged one
                 res = _block_periods(block, task, plant, k, steps, stride, dt, ref, tau_applied, None,
-                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot)
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot, timed >= TIMED_PERIODS)
                 if res is not None:
                     ran, (energy, tau_sq, sat_steps, sat_joint, max_norm), applied, failed = res
                     k += ran
@@ -469,6 +484,9 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
         status, reason = "diverged", str(e)
     except ControllerFailed as e:
         status, reason = "failed", str(e)
+    finally:
+        if block is not None:  # the controller holds its state as after its last period
+            block.release()
     tot.update(energy=energy, tau_sq=tau_sq, sat_steps=sat_steps, sat_joint_samples=sat_joint, max_tau_norm=max_norm,
                controller_s=controller_s, controller_steps=timed)
     tot["warnings"] += plant.health().warnings  # the steps after the last health() call

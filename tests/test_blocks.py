@@ -127,7 +127,20 @@ def test_blocks_give_the_python_loops_run_bit_for_bit(name, engine, sets, monkey
     assert python.totals["block_steps"] == 0
     # every period but the logged ones (one in 10 at log_dt 10 ms) and t = 0 ran in a block
     assert compiled.totals["block_steps"] == compiled.steps - compiled.steps // 10
-    assert compiled.totals["controller_steps"] == compiled.steps // 10 - 1  # the timed Python periods
+    # the logged periods after t = 0 ran the controller's step in Python, timed; with a law's logged
+    # form (C4, C5, on a run without noise or delay), only until the loop timed TIMED_PERIODS of them
+    logged = compiled.steps // 10 - 1
+    timed = min(logged, runner.TIMED_PERIODS) if _logs(name, engine, sets) else logged
+    assert compiled.totals["controller_steps"] == timed
+
+
+def _logs(name: str, engine: str, sets: list[str]) -> bool:
+    """Whether the run's block can run its logged periods' law (:attr:`snake_mj.blocks.Block.logs`)."""
+    a = build.assemble(load(name, sets), engine, duration_s=1.0)
+    a.plant.reset(a.task.initial_state())
+    a.controller.reset()
+    block = blocks.block_for(a.plant, a.controller, a.perturbation)
+    return block is not None and block.logs
 
 
 @pytest.mark.parametrize("engine", ["mujoco", "analytic"])
@@ -236,6 +249,69 @@ def test_a_controller_failure_inside_a_block_fails_the_run_as_the_python_loop_do
     assert python.status == "failed" and "non-finite torque" in python.reason, python.reason
     assert python.steps % 10 != 0
     _same(python, compiled)
+
+
+def _logged_outputs(monkeypatch) -> list[int]:
+    """Record the logged periods whose output came from a block's logged form, in the runs that follow."""
+    seen: list[int] = []
+    real = blocks.Block.logged_output
+
+    def logged_output(self, k):
+        out = real(self, k)
+        if out is not None:
+            seen.append(k)
+        return out
+
+    monkeypatch.setattr(blocks.Block, "logged_output", logged_output)
+    return seen
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "analytic"])
+@pytest.mark.parametrize("name,sets,logs", [("ch2-baseline", [], False), ("ch3-tdc", [], True),
+                                            ("ch4-artdc", [], True), ("ch3-tdc", UNCERTAIN, False),
+                                            ("ch2-smc", [], False), ("ch6-channel", [], False)],
+                         ids=["C1", "C4", "C5", "C4-noise-and-delay", "C2", "C8"])
+def test_a_logged_periods_law_runs_in_the_block_before_it_once_the_loop_timed_its_steps(
+        name, sets, logs, engine, monkeypatch) -> None:
+    # C4 and C5 offer a logged form (CompiledLaw.logged): after TIMED_PERIODS logged periods timed
+    # in Python, each block also runs the law of the logged period after it; the series are the
+    # same bits (test_blocks_give_the_python_loops_run_bit_for_bit); a measurement with noise or
+    # delay, and a law without a logged form (C1, C2, C8), keep the controller's step in Python
+    seen = _logged_outputs(monkeypatch)
+    r = _run(name, engine, sets, 1.0, True, monkeypatch)
+    assert r.status == "completed" and _logs(name, engine, sets) == logs
+    first = 10 * (runner.TIMED_PERIODS + 1)  # t = 0, then the timed ones
+    assert seen == (list(range(first, r.steps, 10)) if logs else [])
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "analytic"])
+def test_a_logged_form_with_a_non_finite_torque_leaves_the_period_to_the_controllers_step(engine, monkeypatch) -> None:
+    # C5 with η_σ1 = NaN past its validation: once ‖σ‖ ≤ δ_σ first (about 1 s), η_σ (eq. 4.22) is
+    # NaN and the next torque is not finite. Logged every d periods, d the failing one, with no period timed
+    # first: the block before it runs its logged form, which refuses it with nothing changed; the
+    # controller's step then fails the run as in the Python loop
+    def poison(a: runner.Assembly) -> None:
+        a.controller._kernel_prm[9] = math.nan  # the compiled step's copy of prm (tdc_kernel)
+        a.controller._prm[9] = math.nan
+
+    monkeypatch.setattr(runner, "TIMED_PERIODS", 0)
+    d = _run("ch4-artdc", engine, [], 3.0, False, monkeypatch, poison).steps
+    assert 10 < d < 3000
+    sets = [f"log_dt_s={d * 1e-3!r}"]
+    seen = _logged_outputs(monkeypatch)
+    asked: list[bool] = []
+    real = blocks.Block.run
+
+    def run(self, *args):
+        asked.append(args[8])  # log_next
+        return real(self, *args)
+
+    monkeypatch.setattr(blocks.Block, "run", run)
+    python = _run("ch4-artdc", engine, sets, 3.0, False, monkeypatch, poison)
+    compiled = _run("ch4-artdc", engine, sets, 3.0, True, monkeypatch, poison)
+    assert python.status == "failed" and python.steps == d and "non-finite torque" in python.reason, python.reason
+    _same(python, compiled)
+    assert asked == [True] and seen == []  # one block, up to d, asked for d's logged form: refused
 
 
 def test_only_the_book_laws_on_the_compiled_kernels_get_blocks() -> None:

@@ -25,6 +25,14 @@ block's lead period, :meth:`Block.run`'s ``lead``) where the plant's kernel read
   (:meth:`snake_mj.task.Task.block_inputs`: a constant reference; the friction schedule evaluated
   in Python and written by the block, when the plant can take it).
 
+A law whose family has a logged form (:attr:`snake_mj.protocol.CompiledLaw.logged`: C4 and C5)
+also runs, at the end of a block, the law of the logged period after it, with the signals its
+step logs (the margin of (3.9) included), when the run has neither noise nor delay; the loop then
+logs that period without calling the controller's step (after the first
+:data:`snake_mj.runner.TIMED_PERIODS` logged periods, which it times in Python). The law's state
+stays in the block's arrays from block to block, and goes back to the controller only before its
+own step runs and when the run ends (:meth:`Block.release`).
+
 Otherwise every period runs in Python, as before. The blocks run the kernels the Python path
 runs, with the same arguments in the same order: every series is the same bit for bit
 (``tests/test_blocks.py``; ``scripts/identity_check.py`` compares whole runs). A new plant or law
@@ -44,7 +52,7 @@ from snake_mj.blocks import _kernels
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
 from snake_mj.plant.base import CompiledPlant, Health
-from snake_mj.protocol import CompiledLaw, Reference
+from snake_mj.protocol import CompiledLaw, ControlOutput, Reference
 from snake_mj.state import state_length
 
 KERNELS: dict[str, Any] = {"mujoco-chain": _kernels.mujoco_chain, "analytic-chain": _kernels.analytic_chain}
@@ -65,6 +73,8 @@ class Block:
         leads: whether :meth:`run` can take a lead period (the plant's kernel runs one and the
             plant reads its health in compiled code: :attr:`CompiledPlant.health`).
         lead_ran: whether the last :meth:`run` ran its lead period.
+        logs: whether :meth:`run` can take ``log_next`` (the law has a logged form, and the run
+            neither noise nor delay: the logged period's measurement is the block's last state).
     """
 
     def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
@@ -91,9 +101,16 @@ class Block:
         self._no_delay = (np.zeros((1, n_inputs)), np.zeros(2, dtype=np.int64))
         self._delay = 0 if perturbation is None else perturbation.params.delay_steps
         self._noisy = perturbation is not None and perturbation.noisy
+        # the law's logged form (CompiledLaw.logged), on a measurement without noise or delay: two
+        # buffers in turn, since the row of one logged period is recorded after the next block ran
+        self.logs = law.logged is not None and not self._noisy and not self._delay
+        self._logs = (np.zeros(law.logged[0]), np.zeros(law.logged[0])) if self.logs else ()
+        self._log_turn = 0
+        self._logged_at = -1
+        self._holds = False  # the law's state is in the block's arrays, the controller's copy stale
 
     def run(self, count: int, k0: int, dt: float, time: float, reference: Reference, tau_applied: np.ndarray,
-            friction: np.ndarray | None = None, lead: np.ndarray | None = None) -> int:
+            friction: np.ndarray | None = None, lead: np.ndarray | None = None, log_next: bool = False) -> int:
         """Run up to ``count`` periods from period ``k0`` (t = k dt) and the plant's current state at
         plant time ``time``, with the torque applied in the period before, and the task's ground
         friction (c_t, c_n) of each period (None: unchanged); return the periods completed (fewer
@@ -104,9 +121,15 @@ class Block:
         ``lead`` (with :attr:`leads` only): the command of period ``k0 − 1``, whose law ran in the
         Python loop (a logged period), to run first as the plant's step would, with its totals;
         then :meth:`lead_health` is the plant's health after it, and the periods follow only when
-        that health was read and is sound. :attr:`lead_ran` says whether it ran."""
+        that health was read and is sound. :attr:`lead_ran` says whether it ran.
+
+        ``log_next`` (with :attr:`logs` only): when all ``count`` periods complete, also run the law
+        of period ``k0 + count`` in its logged form (a logged period: the task's reference is the
+        block's, and the loop calls no controller step for it); :meth:`logged_output` is then its
+        output. The law's state advances over that period as the controller's step advances it."""
         plant, law = self.plant, self.law
         self.lead_ran = False
+        self._logged_at = -1
         if friction is not None and not plant.friction:
             return 0
         x = plant.state()
@@ -124,18 +147,26 @@ class Block:
             qi = np.array([0, size], dtype=np.int64)
         else:
             ring, qi = self._no_delay
-        law.load()
+        if not self._holds:  # the controller's step ran since (or this is the first block)
+            law.load()
+            self._holds = True
         ref = self._ref.fill(reference)
         self.applied[:] = tau_applied
         fric = _NO_FRICTION if friction is None else friction
         tail = self._tail
+        logged = _NO_LOG
+        if log_next and self.logs:
+            logged = self._logs[self._log_turn]
+            logged[0] = 0.0
         if lead is not None:
             self._lead[:] = lead
             tail = (self._lead, self._hout)
         done, code, time = self.kernel(count, k0, dt, fric, *plant.args(), time, x, x_ro, z, sig, m, m_ro, ring, qi,
                                        delay, self._sent, self._law_args, ref, self.applied, self._tau, self._h,
-                                       self.totals, x_fail, *tail)
-        law.store()
+                                       self.totals, logged, x_fail, *tail)
+        if logged.shape[0] and logged[0] != 0.0:
+            self._logged_at = k0 + done
+            self._log_turn ^= 1
         self.lead_ran = lead is not None and bool(self._hout[6] != 0.0)
         self.periods += done
         plant.store(time, x)
@@ -149,6 +180,24 @@ class Block:
             plant.diverged(code == _kernels.DIVERGED_NAN, x_fail.copy())
             raise SimulationDiverged(time, "block", "the plant's check did not raise")  # pragma: no cover
         return done
+
+    def release(self) -> None:
+        """Hand the law's state back to the controller (``law.store``) if the block holds it: the
+        loop calls this before the controller's own step and when the run ends. A block loads the
+        state only after a release (``law.load``), so that consecutive blocks, whose logged periods
+        run in them (:meth:`logged_output`), pass it on in their arrays."""
+        if self._holds:
+            self.law.store()
+            self._holds = False
+
+    def logged_output(self, k: int) -> ControlOutput | None:
+        """The controller's output for logged period ``k`` when the last :meth:`run` ran its law
+        (``log_next``), as the controller's step would return it (its arrays views of the block's
+        buffer, valid until the run after next); None otherwise."""
+        if self._logged_at != k:
+            return None
+        self._logged_at = -1
+        return self.law.logged[1](self._logs[self._log_turn ^ 1])
 
     @property
     def lead_applied(self) -> np.ndarray:
@@ -185,6 +234,7 @@ def law_seconds(controller: Any, times: np.ndarray, states: np.ndarray, referenc
 
 
 _NO_FRICTION = np.zeros((0, 2))
+_NO_LOG = np.zeros(0)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ from numba.extending import overload
 from controllers._c1_kernel import GAINS, c1_kernel
 from controllers._flat_kernel import flat_kernel
 from controllers._gait_kernel import gait_pd_kernel
+from controllers._tdc_kernel import LOGGED_HEAD as TDC_LOGGED_HEAD
 from controllers._tdc_kernel import tdc_kernel
 from snake_mj._loop_kernels import step_totals
 from snake_mj.analytic._channel_kernels import channel_loads_kernel, channel_rate_kernel
@@ -105,34 +106,30 @@ def _gait_law(t, x, prm, ref_out, tau, h) -> bool:
     return True
 
 
-# the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, Te]
+# the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, Te, the margin mode of (3.9)]
 T_FIRST = 4
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, tau, h) -> bool:
+def _tdc_period(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, margin):
     """One period of C4/C5 (:meth:`controllers.tdc.TDCController.step` on its compiled core): the
     kernel on the compensator of the period's start and the torque applied in the last period,
-    then the compensator advanced as :meth:`Compensator.advance` does; False, with the state and
-    the one-period history as they were, when τ is not finite. The margins of conditions (3.9) and
-    (3.22) are logged signals only (no law or state reads them) and a block's periods log nothing,
-    so the kernel runs with margin mode 0: τ and the history are the same bits, and (3.9)'s 9 × 9
-    extreme eigenvalues, about 5 of the step's 11 µs, are not computed."""
-    n = h.shape[0] + 1
-    nj = n - 1
+    with the margin of (3.9) in mode ``margin`` (0: not computed), then the compensator advanced as
+    :meth:`Compensator.advance` does. Returns (τ finite, u_λ, u_φ0, margin 3.9, margin 3.22, ψ3,
+    η_h, η_σ), the kernel's outputs in ``buf``; τ not finite: the state and the one-period history
+    as they were."""
+    nj = tau_applied.shape[0]
+    n = nj + 1
     td, pd = theta_dot_index(n), p_dot_index(n)
     saved[:] = history
     comp[0], comp[1], comp[2], comp[3] = st[0], st[1], st[2], st[3]
-    u_lam, u_phi0, _, _, _, _, _ = tdc_kernel(x[0:n], x[td:td + n], x[pd:pd + 2], cst, kprm, Mbar, g1, comp, ref,
-                                              history, tau_applied, st[T_FIRST] != 0.0, opts[0] != 0.0, 0,
-                                              loads, buf)
+    u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = tdc_kernel(
+        x[0:n], x[td:td + n], x[pd:pd + 2], cst, kprm, Mbar, g1, comp, ref, history, tau_applied, st[T_FIRST] != 0.0,
+        opts[0] != 0.0, margin, loads, buf)
     for i in range(nj):
-        tau[i] = buf[i]
-        h[i] = buf[nj + i]
-    for i in range(nj):
-        if not math.isfinite(tau[i]):
+        if not math.isfinite(buf[i]):
             history[:] = saved
-            return False
+            return False, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
     dt = opts[1]
     lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
     st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
@@ -140,6 +137,38 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
     st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
     st[3] = phi0_dot + u_phi0 * dt
     st[T_FIRST] = 0.0
+    return True, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, tau, h) -> bool:
+    """One period of C4/C5 in a block (:func:`_tdc_period`), τ and h into ``tau`` and ``h``; False
+    when τ is not finite. The margins of conditions (3.9) and (3.22) are logged signals only (no
+    law or state reads them) and a block's periods log nothing, so the kernel runs with margin
+    mode 0: τ and the history are the same bits, and (3.9)'s 9 × 9 extreme eigenvalues, about 5 of
+    the step's 11 µs, are not computed."""
+    nj = tau.shape[0]
+    ok = _tdc_period(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, 0)[0]
+    for i in range(nj):
+        tau[i] = buf[i]
+        h[i] = buf[nj + i]
+    return ok
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _tdc_logged(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, out) -> bool:
+    """The logged form of C4/C5 (:data:`controllers._tdc_kernel.LOGGED_HEAD`'s layout into
+    ``out``): :func:`_tdc_period` with the controller's margin mode (``opts[2]``), the compensator
+    of the period's start and every output its step logs; False, with nothing changed, when τ is
+    not finite."""
+    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
+    ok, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = _tdc_period(
+        x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, int(opts[2]))
+    if not ok:
+        return False
+    out[1], out[2], out[3], out[4], out[5], out[6] = u_lam, u_phi0, lam, lam_dot, phi0, phi0_dot
+    out[7], out[8], out[9], out[10], out[11] = m_h, m_s, psi3, eta_h, eta_s
+    out[TDC_LOGGED_HEAD:TDC_LOGGED_HEAD + buf.shape[0]] = buf
     return True
 
 
@@ -369,6 +398,31 @@ def _law_of(la, t, m, ref, applied, tau, h):
     return None
 
 
+def _logged(la, t, m, ref, applied, tau, h, out):
+    """The logged form of the law of tuple ``la`` at time t on the measurement ``m``: its period as
+    :func:`_law` runs it, with the signals its controller's step logs written into ``out`` (the
+    family's layout, after ``out[0]``); False, its state untouched, when τ is not finite or the
+    family has no logged form (:attr:`snake_mj.protocol.CompiledLaw.logged`). Compiled code only."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_logged, jit_options={"error_model": "numpy"})
+def _logged_of(la, t, m, ref, applied, tau, h, out):
+    tag = la[0].dtype if isinstance(la, types.BaseTuple) and isinstance(la[0], types.Array) else None
+    if tag == types.int32:
+        return lambda la, t, m, ref, applied, tau, h, out: _tdc_logged(
+            m, la[1], la[2], la[3], la[4], la[5], la[6], la[7], la[8], la[9], la[10], la[11], ref, applied, out)
+    return lambda la, t, m, ref, applied, tau, h, out: False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _log_next(t, m_ro, la, ref, applied, tau, h, out) -> None:
+    """The logged period after a block's last (when ``out`` is not empty): its law's logged form
+    (:func:`_logged`) on the state the block ended at, out[0] = 1 when it ran."""
+    if out.shape[0]:
+        out[0] = 1.0 if _logged(la, t, m_ro, ref, applied, tau, h, out) else 0.0
+
+
 @numba.njit(cache=True, error_model="numpy")
 def law_periods(ts, xs, la, ref, applied, tau, h) -> int:
     """The law of ``la`` alone, one period at each row of ``xs`` (flat states, at the times ``ts``),
@@ -382,7 +436,9 @@ def law_periods(ts, xs, la, ref, applied, tau, h) -> int:
 
 # --------------------------------------------------------------------------------------------- the kernels
 # Each: (count, k0, t_dt, fric, *plant args, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent,
-# la, ref, applied, tau, h, totals, x_fail) → (periods completed, stop code, plant time).
+# la, ref, applied, tau, h, totals, logged, x_fail) → (periods completed, stop code, plant time).
+# ``logged``: empty, or the buffer of the law's logged form for the period after the block's last
+# (:func:`_log_next`; written only when every period completed; the run has neither noise nor delay).
 # ``la``: the law's tuple (:func:`_law`). ``applied`` holds the torque applied in the period before
 # the block on entry, and in the block's last period on exit. ``x_ro`` and ``m_ro`` are read-only
 # views of the state ``x`` and of the measurement ``m`` (``x`` itself without noise; ``z``, ``sig``:
@@ -408,7 +464,7 @@ def _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals) -> int:
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, probe, n_sub, ctrl, act,
                  qpos, qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi,
-                 k_delay, sent, la, ref, applied, tau, h, totals, x_fail, lead, hout):
+                 k_delay, sent, la, ref, applied, tau, h, totals, logged, x_fail, lead, hout):
     """``count`` periods of a law on a MuJoCo snake, planar or in the channel (:func:`_mujoco_period`),
     after the lead period when ``lead`` holds a command (the logged period before them, whose law
     ran in Python: its command, already delayed, its friction already set), with its totals and
@@ -441,6 +497,7 @@ def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_ad
         stop = _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals)
         if stop != COMPLETED:
             return j, stop, time
+    _log_next((k0 + count) * t_dt, m_ro, la, ref, applied, tau, h, logged)
     return count, COMPLETED, time
 
 
@@ -470,7 +527,7 @@ def _substeps_of(resub, x, plant_prm, dt, substeps):
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, resub, limit, max_rate,
                    max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, la, ref, applied, tau, h,
-                   totals, x_fail):
+                   totals, logged, x_fail):
     """``count`` periods of a law on the analytic snake (:meth:`AnalyticPlant._period_compiled`),
     planar or in the channel (its substep count re-picked after every period: :func:`_substeps`)."""
     xn = np.empty_like(x)
@@ -488,4 +545,5 @@ def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1,
         substeps = _substeps(resub, x_ro, plant_prm, dt, substeps)
         if substeps == 0:  # the plant's Python side raises, at the state of this period's end
             return j + 1, TO_PYTHON, time
+    _log_next((k0 + count) * t_dt, m_ro, la, ref, applied, tau, h, logged)
     return count, COMPLETED, time
