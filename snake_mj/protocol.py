@@ -89,7 +89,9 @@ class CompiledLaw:
     family names the compiled law (a registry key there), ``args`` are the block kernel's law
     arguments (constants, and the law's state as float64 arrays, read and written by a block).
     ``load`` copies the controller's state into those arrays before a block, ``store`` copies it
-    back after one, so that the next period the loop runs in Python continues from it.
+    back before the next period the loop runs in Python (and when the run ends), so that it
+    continues from it (:meth:`snake_mj.blocks.Block.release`; blocks in a row pass the state on in
+    the arrays).
 
     A law whose family also has a logged form in the blocks (the law with the signals its step
     logs, written into a buffer: ``"tdc"``) gives ``logged``: then a block can run the law of the

@@ -17,7 +17,8 @@ are the same operations on the same values (the series are the same bit for bit)
 above describe those periods too. Where the plant's kernel also reads its health (the MuJoCo
 snakes), the logged period's own step 3 and its health open that call (its lead period): only
 its measurement, controller step and row run in Python, and where the law has a logged form (C4,
-C5) the block before it has run its controller step too.
+C5; a run without noise or delay, after :data:`TIMED_PERIODS` timed steps) the block before it has
+run its controller step too.
 
 Samples are logged every ``log_dt_s``; the plant's per-contact health (normal-force ratio,
 contact loss, lift, new warnings) is read at the same stride, so that the per-step Python work is
@@ -58,9 +59,10 @@ STATE_SIGNALS = (
 )
 """Signals the loop itself records."""
 TIMED_PERIODS = 20
-"""Logged periods whose controller step the loop times in Python before a compiled block may run
-their law itself (its logged form: :meth:`snake_mj.blocks.Block.logged_output`), so that the run's
-``controller_us_per_step`` stays measured: 20 steps of a few tens of µs, 0.2 s of a 10 ms log."""
+"""The controller steps the loop times in Python (the logged periods after t = 0, and any period a
+block left to Python) before a compiled block may run the logged periods' law itself (its logged
+form: :meth:`snake_mj.blocks.Block.logged_output`), so that the run's ``controller_us_per_step``
+stays measured: 20 steps of a few tens of µs, the first 0.2 s of a 10 ms log."""
 CONTROLLER_PREFIX = "ctrl_"
 """Prefix of a controller signal whose name a task or the loop already uses (kept, not dropped)."""
 
@@ -243,7 +245,9 @@ class Recorder:
 def controller_us_per_step(totals: Mapping[str, Any], steps: int) -> float:
     """The controller's own time per period (µs), over the periods the loop ran and timed in
     Python (the first excluded: it loads compiled code; the compiled blocks run the law inside one
-    call with the plant and time neither apart)."""
+    call with the plant and time neither apart). With blocks that is the logged periods' steps, and
+    for a law with a logged form (C4, C5) only the first :data:`TIMED_PERIODS` of them: the law in
+    a block is the bench's ``law in block`` column."""
     timed = totals.get("controller_steps")
     return 1e6 * float(totals.get("controller_s", 0.0)) / max(int(timed) if timed is not None else steps - 1, 1)
 
@@ -399,7 +403,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             logged = k % stride == 0 or k == steps
             row: dict[str, Any] = _state_row(t, s, task, ref, plant_row) if logged else {}
             if k < steps:  # the final sample has no control step
-                out = block.logged_output(k) if logged and block is not None else None
+                out = block.logged_output(k, ref) if logged and block is not None else None
                 if out is not None:  # its law ran in the block before (its logged form)
                     tau_cmd = out.tau
                 else:

@@ -52,10 +52,11 @@ class Task(ABC):
         compiled block (:mod:`snake_mj.blocks`) without calling :meth:`before_step` and
         :meth:`reference`, and the ground friction (c_t, c_n) of each of them (N s/m; None: the
         task changes nothing in them). A block requires :meth:`reference` to return the object
-        it returned last, and :meth:`before_step` to do nothing but set that friction; the loop
-        calls :meth:`before_step` at the block's last period afterwards, so the task and the
-        plant hold what they would hold after the Python loop. The default is (0, None): every
-        period asks the task."""
+        it returned last, there and at the logged period after them (whose law a block may run:
+        :meth:`snake_mj.blocks.Block.run`'s ``log_next``), and :meth:`before_step` to do nothing
+        but set that friction; the loop calls :meth:`before_step` at the block's last period
+        afterwards, so the task and the plant hold what they would hold after the Python loop.
+        The default is (0, None): every period asks the task."""
         return 0, None
 
     @abstractmethod

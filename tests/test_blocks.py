@@ -256,8 +256,8 @@ def _logged_outputs(monkeypatch) -> list[int]:
     seen: list[int] = []
     real = blocks.Block.logged_output
 
-    def logged_output(self, k):
-        out = real(self, k)
+    def logged_output(self, k, reference):
+        out = real(self, k, reference)
         if out is not None:
             seen.append(k)
         return out
@@ -312,6 +312,19 @@ def test_a_logged_form_with_a_non_finite_torque_leaves_the_period_to_the_control
     assert python.status == "failed" and python.steps == d and "non-finite torque" in python.reason, python.reason
     _same(python, compiled)
     assert asked == [True] and seen == []  # one block, up to d, asked for d's logged form: refused
+
+
+def test_a_task_whose_reference_changes_at_a_logged_period_after_a_block_is_refused(monkeypatch) -> None:
+    # Task.block_inputs promises the reference through the logged period after a block, whose law
+    # the block may run; a task that breaks it gets a readable error, not a row of the old reference
+    from snake_mj.protocol import Reference
+
+    a = build.assemble(load("ch3-tdc"), "analytic", duration_s=1.0)
+    later = Reference(heading=0.0, speed=0.06)
+    real = a.task.reference
+    monkeypatch.setattr(a.task, "reference", lambda t: real(t) if t < 0.5 else later)
+    with pytest.raises(RuntimeError, match="reference changed at the logged period"):
+        runner.run_loop(a)
 
 
 def test_only_the_book_laws_on_the_compiled_kernels_get_blocks() -> None:

@@ -28,8 +28,8 @@ block's lead period, :meth:`Block.run`'s ``lead``) where the plant's kernel read
 A law whose family has a logged form (:attr:`snake_mj.protocol.CompiledLaw.logged`: C4 and C5)
 also runs, at the end of a block, the law of the logged period after it, with the signals its
 step logs (the margin of (3.9) included), when the run has neither noise nor delay; the loop then
-logs that period without calling the controller's step (after the first
-:data:`snake_mj.runner.TIMED_PERIODS` logged periods, which it times in Python). The law's state
+logs that period without calling the controller's step (once it has timed
+:data:`snake_mj.runner.TIMED_PERIODS` of the controller's steps in Python). The law's state
 stays in the block's arrays from block to block, and goes back to the controller only before its
 own step runs and when the run ends (:meth:`Block.release`).
 
@@ -73,7 +73,7 @@ class Block:
         leads: whether :meth:`run` can take a lead period (the plant's kernel runs one and the
             plant reads its health in compiled code: :attr:`CompiledPlant.health`).
         lead_ran: whether the last :meth:`run` ran its lead period.
-        logs: whether :meth:`run` can take ``log_next`` (the law has a logged form, and the run
+        logs: whether :meth:`run` can take ``log_next`` (the law has a logged form, and the run has
             neither noise nor delay: the logged period's measurement is the block's last state).
     """
 
@@ -104,9 +104,10 @@ class Block:
         # the law's logged form (CompiledLaw.logged), on a measurement without noise or delay: two
         # buffers in turn, since the row of one logged period is recorded after the next block ran
         self.logs = law.logged is not None and not self._noisy and not self._delay
-        self._logs = (np.zeros(law.logged[0]), np.zeros(law.logged[0])) if self.logs else ()
+        self._log_bufs = (np.zeros(law.logged[0]), np.zeros(law.logged[0])) if self.logs else ()
         self._log_turn = 0
         self._logged_at = -1
+        self._logged_ref: Reference | None = None
         self._holds = False  # the law's state is in the block's arrays, the controller's copy stale
 
     def run(self, count: int, k0: int, dt: float, time: float, reference: Reference, tau_applied: np.ndarray,
@@ -124,9 +125,10 @@ class Block:
         that health was read and is sound. :attr:`lead_ran` says whether it ran.
 
         ``log_next`` (with :attr:`logs` only): when all ``count`` periods complete, also run the law
-        of period ``k0 + count`` in its logged form (a logged period: the task's reference is the
-        block's, and the loop calls no controller step for it); :meth:`logged_output` is then its
-        output. The law's state advances over that period as the controller's step advances it."""
+        of period ``k0 + count`` in its logged form (a logged period, whose reference the task
+        promises to be the block's: :meth:`snake_mj.task.Task.block_inputs`; the loop calls no
+        controller step for it); :meth:`logged_output` is then its output. The law's state advances
+        over that period as the controller's step advances it."""
         plant, law = self.plant, self.law
         self.lead_ran = False
         self._logged_at = -1
@@ -156,7 +158,7 @@ class Block:
         tail = self._tail
         logged = _NO_LOG
         if log_next and self.logs:
-            logged = self._logs[self._log_turn]
+            logged = self._log_bufs[self._log_turn]
             logged[0] = 0.0
         if lead is not None:
             self._lead[:] = lead
@@ -166,6 +168,7 @@ class Block:
                                        self.totals, logged, x_fail, *tail)
         if logged.shape[0] and logged[0] != 0.0:
             self._logged_at = k0 + done
+            self._logged_ref = reference
             self._log_turn ^= 1
         self.lead_ran = lead is not None and bool(self._hout[6] != 0.0)
         self.periods += done
@@ -190,14 +193,20 @@ class Block:
             self.law.store()
             self._holds = False
 
-    def logged_output(self, k: int) -> ControlOutput | None:
+    def logged_output(self, k: int, reference: Reference) -> ControlOutput | None:
         """The controller's output for logged period ``k`` when the last :meth:`run` ran its law
         (``log_next``), as the controller's step would return it (its arrays views of the block's
-        buffer, valid until the run after next); None otherwise."""
+        buffer, valid until the run after next); None otherwise. Raises RuntimeError when the
+        task's ``reference`` of that period is not the one the law ran on (a task that breaks
+        :meth:`snake_mj.task.Task.block_inputs`'s promise: the law's state is already past it)."""
         if self._logged_at != k:
             return None
         self._logged_at = -1
-        return self.law.logged[1](self._logs[self._log_turn ^ 1])
+        if reference is not self._logged_ref:
+            raise RuntimeError(f"the task's reference changed at the logged period t = {k} periods, after a "
+                               "compiled block ran its law on the reference before (Task.block_inputs promises a "
+                               "constant reference through the logged period after a block)")
+        return self.law.logged[1](self._log_bufs[self._log_turn ^ 1])
 
     @property
     def lead_applied(self) -> np.ndarray:

@@ -159,8 +159,8 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
 def _tdc_logged(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, out) -> bool:
     """The logged form of C4/C5 (:data:`controllers._tdc_kernel.LOGGED_HEAD`'s layout into
     ``out``): :func:`_tdc_period` with the controller's margin mode (``opts[2]``), the compensator
-    of the period's start and every output its step logs; False, with nothing changed, when τ is
-    not finite."""
+    of the period's start and every output its step logs; False, with the law's state and
+    history as they were (its scratch arrays written), when τ is not finite."""
     lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
     ok, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s = _tdc_period(
         x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, int(opts[2]))
@@ -400,9 +400,10 @@ def _law_of(la, t, m, ref, applied, tau, h):
 
 def _logged(la, t, m, ref, applied, tau, h, out):
     """The logged form of the law of tuple ``la`` at time t on the measurement ``m``: its period as
-    :func:`_law` runs it, with the signals its controller's step logs written into ``out`` (the
-    family's layout, after ``out[0]``); False, its state untouched, when τ is not finite or the
-    family has no logged form (:attr:`snake_mj.protocol.CompiledLaw.logged`). Compiled code only."""
+    its controller's step runs it (the TDC margin in the controller's mode, not a block's 0), with
+    the signals that step logs written into ``out`` (the family's layout, after ``out[0]``);
+    False, the law's state untouched, when τ is not finite or the family has no logged form
+    (:attr:`snake_mj.protocol.CompiledLaw.logged`). Compiled code only."""
     raise NotImplementedError("compiled code only")
 
 
