@@ -380,6 +380,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
     if perturbation is not None:
         perturbation.reset()
     block = _block(plant, controller, perturbation) if stride > 1 else None  # after the resets: this run's state
+    logs = block is not None and block.logs  # its law's logged periods can run in its blocks
     rec = Recorder(steps // stride + 2, context=f" (now log_dt_s = {config.log_dt_s:g} s, duration_s = "
                                               f"{config.duration_s:g} s)")
     tot = dict(energy=0.0, tau_sq=0.0, sat_steps=0, sat_joint_samples=0, max_tau_norm=0.0, ratio_min=math.inf,
@@ -403,7 +404,7 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             logged = k % stride == 0 or k == steps
             row: dict[str, Any] = _state_row(t, s, task, ref, plant_row) if logged else {}
             if k < steps:  # the final sample has no control step
-                out = block.logged_output(k, ref) if logged and block is not None else None
+                out = block.logged_output(k, ref) if logged and logs else None
                 if out is not None:  # its law ran in the block before (its logged form)
                     tau_cmd = out.tau
                 else:
@@ -440,7 +441,8 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
                 break
             if lead:  # this period's step, the health after it and the periods up to the next logged one
                 res = _block_periods(block, task, plant, k + 1, steps, stride, dt, ref, tau_applied, tau_sent,
-                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot, timed >= TIMED_PERIODS)
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot,
+                                     logs and timed >= TIMED_PERIODS)
                 led = res is not None and block.lead_ran
                 row["tau"] = block.lead_applied if led else plant.saturate(tau_sent)
                 rec.add(row)  # copied into the series here
@@ -476,7 +478,8 @@ def run_loop(run: Assembly, progress: Callable[[int], None] | None = None) -> Ru
             k += 1
             if block is not None and k % stride and k < steps:  # the periods up to the next logged one
                 res = _block_periods(block, task, plant, k, steps, stride, dt, ref, tau_applied, None,
-                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot, timed >= TIMED_PERIODS)
+                                     (energy, tau_sq, sat_steps, sat_joint, max_norm), tot,
+                                     logs and timed >= TIMED_PERIODS)
                 if res is not None:
                     ran, (energy, tau_sq, sat_steps, sat_joint, max_norm), applied, failed = res
                     k += ran
