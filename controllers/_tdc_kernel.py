@@ -149,7 +149,7 @@ N_CORE = 13
 
 LOGGED_HEAD = 12
 """The head of the logged form's buffer (a compiled block's C4/C5 law with its signals, for the
-logged period after the block: :func:`snake_mj.blocks._kernels._tdc_logged`): [written, u_λ,
+logged period after the block: :func:`snake_mj.blocks._laws._tdc_logged`): [written, u_λ,
 u_φ0, λ, λ̇, φ0, φ̇0 (the compensator of the period's start), margin 3.9, margin 3.22, ψ3, η_h,
 η_σ], then :func:`tdc_kernel`'s ``out`` [τ, h, ξ, s (n − 1 each); σ, ε_σ (2 each)]."""
 

@@ -12,7 +12,7 @@ import pytest
 
 from snake_mj import api, series
 from snake_mj.cli import main
-from snake_mj.runner import Recorder
+from snake_mj.recorder import Recorder
 from snake_mj.scenarios import load
 from snake_mj.series import SeriesTooLarge
 

@@ -17,7 +17,7 @@ block's lead period, :meth:`Block.run`'s ``lead``) where the plant's kernel read
   numba kernels, not a subclass: C1-C9 and the fixed gait's PD; C8's and C9's nominal wall
   loads computed in the block at each period's measurement),
 - a kernel is registered for the plant (:data:`KERNELS`) and the law is one it runs
-  (:data:`snake_mj.blocks._kernels.LAW_TAGS`),
+  (:data:`snake_mj.blocks._laws.LAW_TAGS`),
 - the measurement noise and the command delay, when the run has them, are those of
   :class:`snake_mj.perturb.Perturbation` (the noise of a block's periods drawn in Python at
   once, the same draws as one period at a time; the delay a ring of commands), and
@@ -36,7 +36,7 @@ own step runs and when the run ends (:meth:`Block.release`).
 Otherwise every period runs in Python, as before. The blocks run the kernels the Python path
 runs, with the same arguments in the same order: every series is the same bit for bit
 (``tests/test_blocks.py``; ``scripts/identity_check.py`` compares whole runs). A new plant or law
-family is a branch of the law switch in :mod:`snake_mj.blocks._kernels` (``_law`` and its tag),
+family is a branch of the law switch in :mod:`snake_mj.blocks._laws` (``_law`` and its tag),
 a new plant family a kernel there and an entry in :data:`KERNELS`.
 """
 
@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from controllers.base import ReferenceVector
-from snake_mj.blocks import _kernels
+from snake_mj.blocks import _kernels, _laws
 from snake_mj.errors import SimulationDiverged
 from snake_mj.perturb import Perturbation
 from snake_mj.plant.base import CompiledPlant, Health
@@ -56,7 +56,7 @@ from snake_mj.protocol import CompiledLaw, ControlOutput, Reference
 from snake_mj.state import state_length
 
 KERNELS: dict[str, Any] = {"mujoco-chain": _kernels.mujoco_chain, "analytic-chain": _kernels.analytic_chain}
-"""Plant family → the block kernel of its period; it runs every law of :data:`_kernels.LAW_TAGS`."""
+"""Plant family → the block kernel of its period; it runs every law of :data:`_laws.LAW_TAGS`."""
 LEAD_KERNELS = frozenset({"mujoco-chain"})
 """The families whose kernel can run a lead period (:meth:`Block.run`'s ``lead``): it takes the
 lead command and the health output after the loop's arguments."""
@@ -80,7 +80,7 @@ class Block:
     def __init__(self, plant: CompiledPlant, law: CompiledLaw, kernel: Any, n_inputs: int,
                  perturbation: Perturbation | None = None) -> None:
         self.plant, self.law, self.kernel, self.perturbation = plant, law, kernel, perturbation
-        self._law_args = (np.empty(0, dtype=_kernels.LAW_TAGS[law.family]), *law.args)  # the kernel's law tuple
+        self._law_args = (np.empty(0, dtype=_laws.LAW_TAGS[law.family]), *law.args)  # the kernel's law tuple
         self._n = n_inputs + 1
         self._sent = np.zeros(n_inputs)
         self.totals = np.zeros(5)
@@ -223,22 +223,22 @@ class Block:
 
 def law_seconds(controller: Any, times: np.ndarray, states: np.ndarray, reference: Reference,
                 n_inputs: int) -> float | None:
-    """Seconds per period of the controller's block law alone (:func:`_kernels.law_periods`): one
+    """Seconds per period of the controller's block law alone (:func:`_laws.law_periods`): one
     period at each row of ``states`` (flat states, ``snake_mj.state``'s layout, at ``times``), from
     the controller's state as it is; None when it offers no block law. Its state arrays are
     advanced and not stored back (measure on a controller no run continues with)."""
     law = controller.compiled_law()
-    if law is None or law.family not in _kernels.LAW_TAGS:
+    if law is None or law.family not in _laws.LAW_TAGS:
         return None
     law.load()
-    la = (np.empty(0, dtype=_kernels.LAW_TAGS[law.family]), *law.args)
+    la = (np.empty(0, dtype=_laws.LAW_TAGS[law.family]), *law.args)
     ref = ReferenceVector().fill(reference)
     tau, h, applied = np.zeros(n_inputs), np.zeros(n_inputs), np.zeros(n_inputs)
     # read-only views, as a block hands the law its measurement: the law kernels' cached argument types
     xs = _read_only(np.ascontiguousarray(states, dtype=float))
     ts = _read_only(np.ascontiguousarray(times, dtype=float))
     t0 = perf_counter()
-    _kernels.law_periods(ts, xs, la, ref, applied, tau, h)
+    _laws.law_periods(ts, xs, la, ref, applied, tau, h)
     return (perf_counter() - t0) / max(xs.shape[0], 1)
 
 
@@ -261,7 +261,7 @@ def block_for(plant: Any, controller: Any, perturbation: Any) -> Block | None:
     if compiled_plant is None or law is None:
         return None
     kernel = KERNELS.get(compiled_plant.family)
-    if kernel is None or law.family not in _kernels.LAW_TAGS:
+    if kernel is None or law.family not in _laws.LAW_TAGS:
         return None
     return Block(compiled_plant, law, kernel, plant.n_inputs, perturbation)
 
