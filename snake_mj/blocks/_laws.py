@@ -73,6 +73,17 @@ def _gait_law(t, x, prm, ref_out, tau, h) -> bool:
     return True
 
 
+@numba.njit(cache=True)
+def _advance(st, u_lam, u_phi0, dt) -> None:
+    """The compensator [λ, λ̇, φ0, φ̇0] = ``st[:4]`` over one period with u held, as
+    :meth:`controllers.base.Compensator.advance` computes it (C4-C7 and C9's block laws)."""
+    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
+    st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
+    st[1] = lam_dot + u_lam * dt
+    st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
+    st[3] = phi0_dot + u_phi0 * dt
+
+
 # the TDC law's state: [λ, λ̇, φ0, φ̇0, first period]; opts: [robust, Te, the margin mode of (3.9)]
 T_FIRST = 4
 
@@ -97,12 +108,7 @@ def _tdc_period(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, co
         if not math.isfinite(buf[i]):
             history[:] = saved
             return False, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
-    dt = opts[1]
-    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
-    st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
-    st[1] = lam_dot + u_lam * dt
-    st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
-    st[3] = phi0_dot + u_phi0 * dt
+    _advance(st, u_lam, u_phi0, opts[1])
     st[T_FIRST] = 0.0
     return True, u_lam, u_phi0, m_h, m_s, psi3, eta_h, eta_s
 
@@ -166,12 +172,7 @@ def _flat_law(x, prm, st, F_prev, opts, comp, loads, buf, ref, tau, h) -> bool:
         st[4] = eta_next
         F_prev[:] = buf[2 * nj:]
         st[F_KNOWN] = 1.0
-    dt = opts[1]
-    lam, lam_dot, phi0, phi0_dot = st[0], st[1], st[2], st[3]
-    st[0] = lam + (lam_dot * dt + 0.5 * u_lam * dt * dt)
-    st[1] = lam_dot + u_lam * dt
-    st[2] = phi0 + (phi0_dot * dt + 0.5 * u_phi0 * dt * dt)
-    st[3] = phi0_dot + u_phi0 * dt
+    _advance(st, u_lam, u_phi0, opts[1])
     return True
 
 

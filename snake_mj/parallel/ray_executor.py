@@ -18,12 +18,12 @@ from pathlib import Path
 from typing import Any
 
 from snake_mj.errors import ScenarioError
+from snake_mj.parallel.local import Job, OnResult, call_job, check_workers, failed_row, write_folder
 
 try:
     import fcntl  # the run folders' locks (POSIX)
 except ImportError:  # pragma: no cover - Windows: plain temporary folders, no orphan removal
     fcntl = None
-from snake_mj.parallel.local import Job, OnResult, call_job, check_workers, failed_row, write_folder
 
 RAY_INSTALL = "pip install -e '.[ray]'"
 """How to get the optional Ray extra (named in the error when ray is missing)."""

@@ -1,20 +1,13 @@
-"""The MuJoCo plants' robot-independent base and the MuJoCo snake.
+"""The MuJoCo plants' robot-independent base.
 
-- :class:`MujocoPlant`: robot-independent MuJoCo base. Owns the compiled model and data,
-  disables auto-reset (a diverging run raises :class:`SimulationDiverged` instead), steps a
-  whole number of physics steps per control period (else :class:`ControlPeriodError`), checks
-  for NaN and explosions after every step, counts MuJoCo warnings and reports per-link contact
-  normal forces. A robot gives its actuators, ``observe`` and the ``geom_to_link`` map.
-- :class:`SnakeMujocoPlant`: a chain of n links on a planar root (``root_x``, ``root_y``,
-  ``root_yaw``, joints φ_i, motors) in book coordinates through :class:`ChainPose`:
-  ``reset`` writes θ, p, θ̇, ṗ exactly (head-link CM from the chain kinematics, φ = Dθ);
-  ``observe`` returns read-only arrays (copies on the numpy path, views of the state read after
-  the step on the compiled one), with p and ṗ from the head link and the exact chain kinematics,
-  which equal ``mj_subtreeVel``'s subtree CM velocity (a test checks both) without the
-  staleness of ``data.subtree_linvel`` after ``mj_step``.
-
-The snake on flat ground is :mod:`snake_mj.robots.snake.plant.mujoco_planar`, in the channel
-:mod:`snake_mj.robots.snake.plant.mujoco_channel`.
+:class:`MujocoPlant` owns the compiled model and data, disables auto-reset (a diverging run
+raises :class:`SimulationDiverged` instead), steps a whole number of physics steps per control
+period (else :class:`ControlPeriodError`), checks for NaN and explosions after every step, counts
+MuJoCo warnings and reports per-link contact normal forces. A robot gives its actuators,
+``observe`` and the ``geom_to_link`` map: the MuJoCo snake is
+:mod:`snake_mj.robots.snake.plant.mujoco` (on flat ground
+:mod:`snake_mj.robots.snake.plant.mujoco_planar`, in the channel
+:mod:`snake_mj.robots.snake.plant.mujoco_channel`).
 
 The per-step Python around ``mj_step`` is kept lean, because at n = 10 it costs more than the
 physics: index arrays and constants are precomputed, the divergence check runs on qpos/qvel
