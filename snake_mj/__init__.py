@@ -17,19 +17,23 @@ parameters and checks), the robots in :mod:`snake_mj.robots`, a run's outputs in
 in :mod:`snake_mj.report` and the commands in :mod:`snake_mj.cli`. The module paths of before
 that arrangement still import, with a DeprecationWarning naming the new one (:mod:`snake_mj._moved`).
 
-Importing this package does not import MuJoCo (``run`` and ``Run`` are loaded on first use); it
-only chooses MuJoCo's OpenGL backend (``MUJOCO_GL=egl`` unless the user set it, see
-:mod:`snake_mj._gl`) so that any later import of MuJoCo renders off-screen.
+Importing this package does not import MuJoCo or numba (``run`` and ``Run`` are loaded on first
+use); it only chooses MuJoCo's OpenGL backend (``MUJOCO_GL=egl`` unless the user set it, see
+:mod:`snake_mj._gl`) so that any later import of MuJoCo renders off-screen, and names the cache
+locators that make numba compile a kernel again when a module it imports changes
+(:mod:`snake_mj._numba_cache`).
 """
 
 from typing import Any
 
 from snake_mj._gl import configure_gl as _configure_gl
 from snake_mj._moved import install as _install_moved
+from snake_mj._numba_cache import install as _install_numba_cache
 
 __version__ = "0.1.0"
 GL_BACKEND = _configure_gl()
 _install_moved()  # the module paths of before the package was arranged by role, as warning aliases
+_install_numba_cache()  # numba's cache compiles a kernel again when a module it imports changes
 
 _LAZY = {"run": "snake_mj.api", "Run": "snake_mj.api"}
 __all__ = ["GL_BACKEND", "Run", "__version__", "run"]

@@ -78,3 +78,61 @@ def test_a_bench_case_compiles_only_in_its_warm_up(warmed) -> None:
     assert first["compiled_while_timed"] == [] and first["ratio_to_floor"] > 0
     assert again["status"] == "completed" and again["compiled_while_timed"] == []
     assert again["compiled_kernels"] == [] and again["rehearsal_compiled"] == []
+
+
+_DEP_RUN = """
+import json, sys
+from pathlib import Path
+import snake_mj._numba_cache as nc
+nc.ROOT, nc.PACKAGES = Path(sys.argv[1]), ("depcheck",)  # the locators' reach: this test's package
+sys.path.insert(0, sys.argv[1])
+from numba.core import event
+with event.install_recorder("numba:compile") as rec:
+    from depcheck.caller import scaled
+    value = scaled(1.0)
+print(json.dumps([value, len(rec.buffer) // 2]))
+"""
+
+
+def test_an_edit_to_an_imported_module_compiles_its_callers_again(tmp_path) -> None:
+    """numba keys a cached kernel on its own file ("cache invalidation fails to recognize changes
+    in symbols defined in a different file", numba's notes on caching): a kernel calling another
+    module's kernel kept that module's old code. snake_mj's locators (snake_mj._numba_cache) stamp
+    a kernel with every package module it imports: after the callee's module changes, its caller
+    compiles again and gives the new value; unchanged, both load from the cache. The control run,
+    with numba's own locator, gives the old value from its cache."""
+    pkg = tmp_path / "depcheck"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    callee = pkg / "callee.py"
+    callee.write_text("import numba\nSCALE = 2.0\n\n\n@numba.njit(cache=True)\ndef scale(x):\n    return SCALE * x\n")
+    (pkg / "caller.py").write_text("import numba\nfrom depcheck.callee import scale\n\n\n@numba.njit(cache=True)\n"
+                                   "def scaled(x):\n    return scale(x)\n")
+
+    def run(cache: str, locators: str | None = None) -> list:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / cache)}
+        env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+        if locators:
+            env["NUMBA_CACHE_LOCATOR_CLASSES"] = locators
+        r = subprocess.run([sys.executable, "-c", _DEP_RUN, str(tmp_path)], capture_output=True, text=True, env=env,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    first, again = run("ours"), run("ours")
+    control = run("numba's", "UserProvidedCacheLocator")
+    assert first[0] == 2.0 and first[1] == 2 and again == [2.0, 0]
+    callee.write_text(callee.read_text().replace("SCALE = 2.0", "SCALE = 3.0"))
+    assert run("ours") == [3.0, 2]
+    assert run("numba's", "UserProvidedCacheLocator")[0] == 2.0 and control[0] == 2.0
+
+
+def test_the_locators_follow_a_kernels_imports_and_importing_snake_mj_leaves_numba_unloaded() -> None:
+    from snake_mj import _numba_cache as nc
+
+    deps = {p.relative_to(nc.ROOT).as_posix() for p in nc.dependencies(nc.ROOT / "snake_mj/blocks/_laws.py")}
+    assert {"controllers/_tdc_kernel.py", "controllers/_linalg.py", "snake_mj/analytic/_layout.py",
+            "snake_mj/blocks/_laws.py"} <= deps and "snake_mj/runner.py" not in deps
+    r = subprocess.run([sys.executable, "-c", "import sys, snake_mj; print('numba' in sys.modules)"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.stdout.split() == ["False"], r.stderr
