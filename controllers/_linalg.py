@@ -3,7 +3,8 @@
 numba's LAPACK calls copy their inputs, query workspaces and check them: for the 9×9 and 10×10
 matrices of a control step that overhead is most of their cost, so these loops replace them in
 compiled code (:mod:`controllers._tdc_kernel`). Each function is ``register_jitable``: plain
-Python when called from Python, compiled into a compiled caller.
+Python when called from Python, compiled into a compiled caller. The ``*_into`` forms write into
+arrays the caller owns, so that a compiled step allocates its scratch once.
 """
 
 from __future__ import annotations
@@ -17,6 +18,14 @@ def cholesky(A):
     """Lower L with L Lᵀ = A (A symmetric positive definite; NaN where it is not)."""
     n = A.shape[0]
     L = np.zeros((n, n))
+    cholesky_into(A, L)
+    return L
+
+
+@register_jitable
+def cholesky_into(A, L):
+    """:func:`cholesky` into the lower triangle of ``L`` (its upper triangle neither read nor written)."""
+    n = A.shape[0]
     for j in range(n):
         d = A[j, j]
         for k in range(j):
@@ -28,26 +37,31 @@ def cholesky(A):
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
             L[i, j] = acc / d
-    return L
 
 
 @register_jitable
 def chol_solve(L, b):
     """x with L Lᵀ x = b."""
     n = L.shape[0]
-    y = np.empty(n)
+    x = np.empty(n)
+    chol_solve_into(L, b, np.empty(n), x)
+    return x
+
+
+@register_jitable
+def chol_solve_into(L, b, y, x):
+    """:func:`chol_solve` into ``x``, with ``y`` (length n) for the forward solve's result."""
+    n = L.shape[0]
     for i in range(n):
         acc = b[i]
         for k in range(i):
             acc -= L[i, k] * y[k]
         y[i] = acc / L[i, i]
-    x = np.empty(n)
     for i in range(n - 1, -1, -1):
         acc = y[i]
         for k in range(i + 1, n):
             acc -= L[k, i] * x[k]
         x[i] = acc / L[i, i]
-    return x
 
 
 @register_jitable

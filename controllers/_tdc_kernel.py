@@ -1,12 +1,14 @@
 """The C4/C5 control step (book eqs. 3.10, 3.20, 4.12, 4.21, 4.13, 4.22), numpy and compiled (private).
 
-:func:`tdc_core` is written once and runs both ways: called from Python (``kernels = "numpy"``)
-it is numpy, with numpy's LAPACK solves and eigenvalues in the outer law (:func:`outer_law`);
-compiled inside :func:`tdc_kernel` (``kernels = "numba"``, with the nominal terms of
-:mod:`snake_mj.analytic._constraint_kernels`), ``outer_law`` resolves to
-:func:`_outer_law_fast` (Cholesky solves and the extreme eigenvalues by Sturm bisection,
-:mod:`controllers._linalg`) and ``put`` to a loop, which agree to rounding. The controllers and
-their parameters are :mod:`controllers.tdc`.
+:func:`tdc_core` is the step written as numpy: called from Python (``kernels = "numpy"``) it
+runs with numpy's LAPACK solves and eigenvalues in the outer law (:func:`outer_law`), the
+reference. Compiled code that calls it (:func:`tdc_kernel`, ``kernels = "numba"``, with the nominal
+terms of :mod:`snake_mj.analytic._constraint_kernels`) gets :func:`_tdc_core_fast`: the same
+operations in the same order as :func:`tdc_core` compiled as written, with its temporaries in one
+scratch array (``tests/test_tdc.py`` checks the two bit for bit), and the outer law by Cholesky
+solves and the extreme eigenvalues by Sturm bisection (:func:`_outer_law_into`,
+:mod:`controllers._linalg`), which agree with numpy's to rounding. The controllers and their
+parameters are :mod:`controllers.tdc`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numba
 import numpy as np
 from numba.extending import overload, register_jitable
 
-from controllers._linalg import chol_solve, cholesky, extreme_eigenvalues, norm2x2, put
+from controllers._linalg import chol_solve_into, cholesky_into, extreme_eigenvalues, norm2x2, put
 from snake_mj.analytic._constraint_kernels import constraint_kernel
 from snake_mj.analytic._layout import DDPHI, DPHI, H_DOT, PSI2, PSI3, SHAPE, VT, H
 
@@ -71,22 +73,35 @@ def outer_law(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
 
 
 def _outer_law_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
-    """:func:`outer_law` with Cholesky solves and the extreme eigenvalues by bisection (compiled only).
-
-    M = L Lᵀ, Y = L⁻¹ Dᵀ, M_h⁻¹ = D M⁻¹ Dᵀ = Yᵀ Y (symmetric by construction), f_φ from the
-    Cholesky factor of Yᵀ Y; margin 1: the eigenvalues of I − m̄ M_h⁻¹ are 1 − m̄ λ(M_h⁻¹);
-    margin 2: ‖B‖₂ = √λ_max(BᵀB), B = I − M_h⁻¹ M̄_h. Agrees with :func:`outer_law` to rounding."""
+    """:func:`outer_law` with Cholesky solves and the extreme eigenvalues by bisection (compiled only):
+    :func:`_outer_law_into` on arrays of its own. Agrees with :func:`outer_law` to rounding."""
     n = M.shape[0]
     nj = n - 1
-    L = cholesky(M)
-    Y = np.zeros((n, nj))  # column c of Dᵀ is e_c − e_{c+1}: the forward solve starts at row c
-    for c in range(nj):
+    tau, fphi = np.empty(nj), np.empty(nj)
+    m = _outer_law_into(M, w, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin, np.zeros((n, n)), np.zeros((n, nj)),
+                        np.empty((nj, nj)), np.zeros((nj, nj)), np.empty(nj), fphi, tau)
+    return tau, fphi, m
+
+
+@register_jitable(error_model="numpy")
+def _outer_law_into(M, w, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin, L, Y, A, LA, y, fphi, tau):
+    """:func:`outer_law` into ``tau`` and ``fphi``, returning the margin; ``L`` (n × n), ``Y``
+    (n × (n − 1)), ``A``, ``LA`` ((n − 1)²) and ``y`` (n − 1) are its scratch.
+
+    M = L Lᵀ, Y = L⁻¹ Dᵀ, M_h⁻¹ = D M⁻¹ Dᵀ = Yᵀ Y = A (symmetric by construction), f_φ from A's
+    Cholesky factor ``LA``; margin 1: the eigenvalues of I − m̄ M_h⁻¹ are 1 − m̄ λ(M_h⁻¹);
+    margin 2: ‖B‖₂ = √λ_max(BᵀB), B = I − M_h⁻¹ M̄_h."""
+    n = M.shape[0]
+    nj = n - 1
+    cholesky_into(M, L)
+    for c in range(nj):  # column c of Dᵀ is e_c − e_{c+1}: the forward solve starts at row c
+        for i in range(c):
+            Y[i, c] = 0.0
         for i in range(c, n):
             acc = 1.0 if i == c else (-1.0 if i == c + 1 else 0.0)
             for k in range(c, i):
                 acc -= L[i, k] * Y[k, c]
             Y[i, c] = acc / L[i, i]
-    A = np.empty((nj, nj))
     for i in range(nj):
         for j in range(i, nj):
             acc = 0.0
@@ -94,8 +109,8 @@ def _outer_law_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin)
                 acc += Y[k, i] * Y[k, j]
             A[i, j] = acc
             A[j, i] = acc
-    fphi = chol_solve(cholesky(A), w)
-    tau = np.empty(nj)
+    cholesky_into(A, LA)
+    chol_solve_into(LA, w, y, fphi)
     for i in range(nj):
         mh = 0.0
         mv = 0.0
@@ -125,7 +140,7 @@ def _outer_law_fast(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin)
                 BtB[i, j] = acc
         lo, hi = extreme_eigenvalues(BtB)
         m = 1.0 - np.sqrt(max(hi, 0.0))
-    return tau, fphi, m
+    return m
 
 
 @overload(outer_law, jit_options={"error_model": "numpy"})
@@ -178,14 +193,14 @@ def kernel_params(core: np.ndarray, alpha: float, delta: float, dt: float, b: np
     return np.concatenate((core, [alpha, delta, dt], b))
 
 
-@register_jitable
 def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
               tau_applied, first, robust, margin, dt):
     """One step of C4 (``robust`` False) or C5 after the nominal terms (eqs. 3.10, 3.20, 4.12, 4.21,
     4.13, 4.22). ``ref`` = (θ_ref, θ̇_ref, v_ref, v̇_ref, θ̈_ref); ``prm`` = (K_P, K_D, K_n, K_v, K,
     δ_h, η_h1, η_h2, δ_σ, η_σ1, η_σ2, Γ12, Γ22); ``st`` the history vector, advanced in place.
     Returns (τ, u_λ, u_φ0, σ, margin 3.9, margin 3.22, ξ, ε_σ, s, η_h, η_σ) (ξ, ε_σ of the last
-    period; η of this one). Runs as numpy and, inside :func:`tdc_kernel`, compiled.
+    period; η of this one). This is the numpy reference; compiled code that calls it
+    (:func:`tdc_kernel`) gets :func:`_tdc_core_fast`, the same operations in the same order.
     """
     nj = h.shape[0]
     KP, KD, Kn, Kv, K = prm[0], prm[1], prm[2], prm[3], prm[4]
@@ -232,6 +247,112 @@ def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot,
     return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
 
 
+@register_jitable
+def _sum_of_products(x, y, tmp):
+    """np.sum(x * y) with the products in ``tmp`` (x's length): numba's sum of the same array."""
+    for i in range(x.shape[0]):
+        tmp[i] = x[i] * y[i]
+    return np.sum(tmp)
+
+
+@register_jitable(error_model="numpy")
+def _sat_into(x, delta, scale, tmp, out):
+    """out = scale · sat(x, δ) (:func:`sat`), ``tmp`` x's length."""
+    nx = np.sqrt(_sum_of_products(x, x, tmp))
+    for i in range(x.shape[0]):
+        out[i] = scale * (x[i] / nx if nx > delta else x[i] / delta)
+
+
+@register_jitable
+def _dual_rate_fast(eta, x, x_dot, delta, rate1, rate2, tmp):
+    """:func:`dual_rate` with its products in ``tmp`` (x's length)."""
+    nx = np.sqrt(_sum_of_products(x, x, tmp))
+    rate = rate1 if nx <= delta else rate2
+    if eta <= 0 or _sum_of_products(x, x_dot, tmp) > 0:
+        return rate * nx
+    return -rate * nx
+
+
+def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
+                   tau_applied, first, robust, margin, dt):
+    """:func:`tdc_core` compiled with one allocation (compiled only): its array expressions written
+    as loops into one scratch array, the outer law :func:`_outer_law_into`. Each value is computed
+    by the same operations in the same order (numba's ``np.sum`` of the same products, ``g1 @ x``
+    as the same BLAS call), so the two agree bit for bit: about 40 small arrays a call, about
+    1.2 of its 4.4 µs (C5 at n = 10, warm), were the rest of the difference."""
+    nj = h.shape[0]
+    n = nj + 1
+    ws = np.empty(16 + 12 * nj + n * n + n * nj + 2 * nj * nj)
+    sigma, sdot_p, eps, rs, r, u, y2, gy = ws[0:2], ws[2:4], ws[4:6], ws[6:8], ws[8:10], ws[10:12], ws[12:14], ws[14:16]
+    vecs = ws[16:16 + 12 * nj]
+    hdd_p, tau_p, xi, s, rh, w = vecs[0:nj], vecs[nj:2 * nj], vecs[2 * nj:3 * nj], vecs[3 * nj:4 * nj], \
+        vecs[4 * nj:5 * nj], vecs[5 * nj:6 * nj]
+    v, tmp, fphi, y, tau, s_dot = vecs[6 * nj:7 * nj], vecs[7 * nj:8 * nj], vecs[8 * nj:9 * nj], \
+        vecs[9 * nj:10 * nj], vecs[10 * nj:11 * nj], vecs[11 * nj:12 * nj]
+    o = 16 + 12 * nj
+    L = ws[o:o + n * n].reshape((n, n))
+    o += n * n
+    Y = ws[o:o + n * nj].reshape((n, nj))
+    o += n * nj
+    A = ws[o:o + nj * nj].reshape((nj, nj))
+    LA = ws[o + nj * nj:o + 2 * nj * nj].reshape((nj, nj))
+    KP, KD, Kn, Kv, K = prm[0], prm[1], prm[2], prm[3], prm[4]
+    sigma[0] = (thn_dot - ref[1]) + Kn * (thn - ref[0])
+    sigma[1] = lam_dot + Kv * (vt - ref[2])
+    for i in range(nj):
+        if first:
+            hdd_p[i] = 0.0
+            tau_p[i] = 0.0
+        else:
+            hdd_p[i] = (h_dot[i] - st[VEC + nj + i]) / dt
+            tau_p[i] = tau_applied[i]
+        xi[i] = hdd_p[i] + st[VEC + 2 * nj + i]
+    for i in range(2):
+        sdot_p[i] = 0.0 if first else (sigma[i] - st[SIG + i]) / dt
+        eps[i] = sdot_p[i] + st[R + i]
+    eta_h, eta_s = st[ETA_H], st[ETA_S]
+    if robust:
+        for i in range(nj):
+            s[i] = prm[11] * h[i] + prm[12] * h_dot[i]
+        _sat_into(s, prm[5], eta_h, tmp, rh)
+        _sat_into(sigma, prm[8], eta_s, tmp[0:2], rs)
+    else:
+        for i in range(nj):
+            s[i] = 0.0
+            rh[i] = 0.0
+        rs[0] = rs[1] = 0.0
+    for i in range(2):
+        r[i] = K * sigma[i] + rs[i]
+        y2[i] = r[i] + sdot_p[i]
+    np.dot(g1, y2, gy)
+    for i in range(2):
+        u[i] = st[U + i] - gy[i]
+    for i in range(nj):
+        w[i] = -(ddPhi[i] * lam_dot * lam_dot + dPhi[i] * u[0] + b[i] * u[1])
+        v[i] = KP * h[i] + KD * h_dot[i] + rh[i]
+    m_h = _outer_law_into(M, w, hdd_p, tau_p, st[VEC:VEC + nj], Mbar, v, margin, L, Y, A, LA, y, fphi, tau)
+    m_s = margin_sigma(psi2, psi3, g1)
+    if robust:
+        for i in range(nj):
+            s_dot[i] = 0.0 if first else (s[i] - st[VEC + 3 * nj + i]) / dt
+        st[ETA_H] = eta_h + _dual_rate_fast(eta_h, s, s_dot, prm[5], prm[6], prm[7], tmp) * dt
+        st[ETA_S] = eta_s + _dual_rate_fast(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10], tmp[0:2]) * dt
+        put(st, VEC + 3 * nj, s)
+    put(st, U, u)
+    put(st, SIG, sigma)
+    put(st, R, r)
+    put(st, VEC, fphi)
+    put(st, VEC + nj, h_dot)
+    put(st, VEC + 2 * nj, v)
+    return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
+
+
+@overload(tdc_core, jit_options={"error_model": "numpy"})
+def _tdc_core_jit(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
+                  tau_applied, first, robust, margin, dt):
+    return _tdc_core_fast
+
+
 @numba.njit(cache=True)
 def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_applied, first, robust, margin, loads,
                out):
@@ -248,7 +369,7 @@ def tdc_kernel(theta, theta_dot, p_dot, cst, prm, Mbar, g1, comp, ref, st, tau_a
     M, W, vec = constraint_kernel(theta, theta_dot, p_dot, cst, 0.0, 0.0, alpha, delta, comp[0], comp[1], comp[2],
                                   comp[3], loads, False)
     o = n + SHAPE
-    h, h_dot = vec[o + H * nj: o + (H + 1) * nj].copy(), vec[o + H_DOT * nj: o + (H_DOT + 1) * nj].copy()
+    h, h_dot = vec[o + H * nj: o + (H + 1) * nj], vec[o + H_DOT * nj: o + (H_DOT + 1) * nj]
     dPhi, ddPhi = vec[o + DPHI * nj: o + (DPHI + 1) * nj], vec[o + DDPHI * nj: o + (DDPHI + 1) * nj]
     psi2, psi3, vt = vec[n + PSI2], vec[n + PSI3], vec[n + VT]
     tau, u_lam, u_phi0, sigma, m_h, m_s, xi, eps, s, eta_h, eta_s = tdc_core(

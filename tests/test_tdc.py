@@ -18,8 +18,8 @@ from conftest import loop_measurement
 
 from controllers import Measurement, Reference
 from controllers._linalg import extreme_eigenvalues, norm2x2
-from controllers._tdc_kernel import outer_law
-from controllers.base import Compensator, ControllerWarning
+from controllers._tdc_kernel import outer_law, tdc_core
+from controllers.base import Compensator, ControllerWarning, ReferenceVector
 from controllers.tdc import BOOK_G1, dual_rate, lyapunov_residual, sat, tde_margin
 from snake_mj import build
 from snake_mj.analytic import PlanarModel
@@ -173,6 +173,46 @@ def test_compiled_outer_law_matches_numpy(margin: int, rng, jitted) -> None:
         args = [M] + [rng.normal(size=n - 1) for _ in range(5)] + [Mbar, rng.normal(size=n - 1), margin]
         for want, got in zip(outer_law(*args), call(*args), strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True)
+
+
+@pytest.fixture(scope="module")
+def cores():
+    """(tdc_core's own text compiled: its array expressions with numba's temporaries, as
+    tdc_kernel ran it before the scratch-array form; a compiled caller of tdc_core, which
+    resolves to that form, _tdc_core_fast), made once for the module: each compile costs seconds."""
+    return numba.njit(tdc_core), numba.njit(lambda *a: tdc_core(*a))
+
+
+def _bits(x) -> bytes:
+    return np.asarray(x, dtype=float).tobytes()
+
+
+@pytest.mark.parametrize("scenario", ["ch3-tdc", "ch4-artdc"])
+def test_compiled_core_is_tdc_cores_text_compiled_bit_for_bit(scenario: str, rng, cores) -> None:
+    """The C4/C5 step that compiled callers get (_tdc_core_fast: its temporaries in one scratch
+    array, the outer law by _outer_law_into) against tdc_core's text compiled as written (eqs.
+    3.10, 3.20, 4.12, 4.21, 4.13, 4.22): every output and the advanced history the same bits,
+    over 30 periods from the first, on and off the constraint manifold, in all three margin modes
+    of (3.9), each period's torque the next one's applied torque."""
+    written, fast = cores
+    ctrl = build.make_controller(load(scenario))
+    n = ctrl.model.robot.n
+    hist_w, hist_f = ctrl._history.copy(), ctrl._history.copy()
+    tau_applied, loads = np.zeros(n - 1), (np.zeros(n), np.zeros(n), np.zeros(n))
+    for k in range(30):
+        theta, theta_dot, comp, ref = _state(ctrl, rng, on_manifold=k % 2 == 0)
+        p_dot = rng.normal(scale=0.05, size=2)
+        t = constraint_terms(ctrl.model, ctrl.gait, theta, theta_dot, p_dot, comp.lam, comp.lam_dot, comp.phi0,
+                             comp.phi0_dot, loads=loads)
+        args = (t.M, np.array(t.h), np.array(t.h_dot), t.dPhi, t.ddPhi, ctrl._b, t.vt, t.psi2, t.psi3,
+                float(theta[-1]), float(theta_dot[-1]), comp.lam_dot, ReferenceVector().fill(ref), ctrl._prm,
+                ctrl.Mbar, ctrl.g1)
+        tail = (tau_applied, k == 0, ctrl.robust, k % 3, ctrl.ctx.control_dt)
+        got_w, got_f = written(*args, hist_w, *tail), fast(*args, hist_f, *tail)
+        assert [_bits(x) for x in got_f] == [_bits(x) for x in got_w], f"period {k}"
+        assert _bits(hist_f) == _bits(hist_w), f"period {k}: the history"
+        assert np.all(np.isfinite(got_f[0]))
+        tau_applied = got_f[0].copy()
 
 
 def test_extreme_eigenvalues_by_bisection(rng) -> None:
