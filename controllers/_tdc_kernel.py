@@ -278,8 +278,9 @@ def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, la
     """:func:`tdc_core` compiled with one allocation (compiled only): its array expressions written
     as loops into one scratch array, the outer law :func:`_outer_law_into`. Each value is computed
     by the same operations in the same order (numba's ``np.sum`` of the same products, ``g1 @ x``
-    as the same BLAS call), so the two agree bit for bit: about 40 small arrays a call, about
-    1.2 of its 4.4 µs (C5 at n = 10, warm), were the rest of the difference."""
+    as the same BLAS call), so the two agree bit for bit. Compiled as written it made about 40
+    small arrays a call: :func:`tdc_kernel` took 4.3 µs on C5's states at n = 10 (warm, margin
+    mode 0), 3.7 µs with this form."""
     nj = h.shape[0]
     n = nj + 1
     ws = np.empty(16 + 12 * nj + n * n + n * nj + 2 * nj * nj)

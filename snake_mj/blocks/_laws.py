@@ -119,7 +119,7 @@ def _tdc_law(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp,
     when τ is not finite. The margins of conditions (3.9) and (3.22) are logged signals only (no
     law or state reads them) and a block's periods log nothing, so the kernel runs with margin
     mode 0: τ and the history are the same bits, and (3.9)'s 9 × 9 extreme eigenvalues, about 5 of
-    the step's 11 µs, are not computed."""
+    the step's 9 µs (C5, warm), are not computed."""
     nj = tau.shape[0]
     ok = _tdc_period(x, cst, kprm, Mbar, g1, st, history, saved, opts, loads, buf, comp, ref, tau_applied, 0)[0]
     for i in range(nj):
