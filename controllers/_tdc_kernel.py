@@ -52,7 +52,8 @@ def outer_law(M, w, h_dot, hdd_prev, tau_prev, fphi_prev, Mbar, v, margin):
     2 for any M̄_h (largest singular value).
 
     This is the reference (numpy's LAPACK solves and eigenvalues); compiled code that calls it
-    (:func:`tdc_core` inside :func:`tdc_kernel`) gets :func:`_outer_law_fast` instead.
+    gets :func:`_outer_law_fast` instead (and the compiled step, :func:`_tdc_core_fast`, calls
+    :func:`_outer_law_into` on its own scratch).
     """
     n = M.shape[0]
     Dt = np.zeros((n, n - 1))
@@ -275,7 +276,8 @@ def _dual_rate_fast(eta, x, x_dot, delta, rate1, rate2, tmp):
 
 def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
                    tau_applied, first, robust, margin, dt):
-    """:func:`tdc_core` compiled with one allocation (compiled only): its array expressions written
+    """:func:`tdc_core` compiled with one allocation in margin mode 0 (the margins' eigenvalues
+    allocate their own; compiled only): its array expressions written
     as loops into one scratch array, the outer law :func:`_outer_law_into`. Each value is computed
     by the same operations in the same order (numba's ``np.sum`` of the same products, ``g1 @ x``
     as the same BLAS call), so the two agree bit for bit. Compiled as written it made about 40
@@ -283,14 +285,15 @@ def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, la
     mode 0), 3.7 µs with this form."""
     nj = h.shape[0]
     n = nj + 1
-    ws = np.empty(16 + 12 * nj + n * n + n * nj + 2 * nj * nj)
+    ws = np.empty(18 + 12 * nj + n * n + n * nj + 2 * nj * nj)
     sigma, sdot_p, eps, rs, r, u, y2, gy = ws[0:2], ws[2:4], ws[4:6], ws[6:8], ws[8:10], ws[10:12], ws[12:14], ws[14:16]
-    vecs = ws[16:16 + 12 * nj]
+    tmp2 = ws[16:18]  # σ's products (tmp has n − 1 entries, one for a 2-link robot)
+    vecs = ws[18:18 + 12 * nj]
     hdd_p, tau_p, xi, s, rh, w = vecs[0:nj], vecs[nj:2 * nj], vecs[2 * nj:3 * nj], vecs[3 * nj:4 * nj], \
         vecs[4 * nj:5 * nj], vecs[5 * nj:6 * nj]
     v, tmp, fphi, y, tau, s_dot = vecs[6 * nj:7 * nj], vecs[7 * nj:8 * nj], vecs[8 * nj:9 * nj], \
         vecs[9 * nj:10 * nj], vecs[10 * nj:11 * nj], vecs[11 * nj:12 * nj]
-    o = 16 + 12 * nj
+    o = 18 + 12 * nj
     L = ws[o:o + n * n].reshape((n, n))
     o += n * n
     Y = ws[o:o + n * nj].reshape((n, nj))
@@ -316,7 +319,7 @@ def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, la
         for i in range(nj):
             s[i] = prm[11] * h[i] + prm[12] * h_dot[i]
         _sat_into(s, prm[5], eta_h, tmp, rh)
-        _sat_into(sigma, prm[8], eta_s, tmp[0:2], rs)
+        _sat_into(sigma, prm[8], eta_s, tmp2, rs)
     else:
         for i in range(nj):
             s[i] = 0.0
@@ -337,7 +340,7 @@ def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, la
         for i in range(nj):
             s_dot[i] = 0.0 if first else (s[i] - st[VEC + 3 * nj + i]) / dt
         st[ETA_H] = eta_h + _dual_rate_fast(eta_h, s, s_dot, prm[5], prm[6], prm[7], tmp) * dt
-        st[ETA_S] = eta_s + _dual_rate_fast(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10], tmp[0:2]) * dt
+        st[ETA_S] = eta_s + _dual_rate_fast(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10], tmp2) * dt
         put(st, VEC + 3 * nj, s)
     put(st, U, u)
     put(st, SIG, sigma)

@@ -56,12 +56,13 @@ def _names(text: str) -> list[str]:
     return [part.split()[0] for part in text.replace("\n", " ").split(",") if part.strip()]
 
 
+def _stat(path: Path) -> tuple[int, int]:
+    st = path.stat()
+    return st.st_mtime_ns, st.st_size
+
+
 @functools.cache
-def _imports(path: Path) -> frozenset[Path]:
-    """The package modules that the module at ``path`` imports at its top level, where a module
-    binds the globals its kernels read (a ``from M import name`` counts ``M.name`` when it is a
-    module, else ``M``). A regular expression over the text, not ``ast``: parsing the blocks' law
-    module's 12 files took 48 ms, once per process that loads a kernel."""
+def _imports_at(path: Path, mtime_ns: int, size: int) -> frozenset[Path]:
     text = path.read_text(encoding="utf-8")
     names = [n for m in _IMPORT.finditer(text) for n in _names(m.group(1))]
     for m in _FROM.finditer(text):
@@ -69,7 +70,17 @@ def _imports(path: Path) -> frozenset[Path]:
     return frozenset(f for name in names if name.split(".")[0] in PACKAGES and (f := _module_file(name)))
 
 
-@functools.cache
+def _imports(path: Path) -> frozenset[Path]:
+    """The package modules that the module at ``path`` imports at its top level.
+
+    That is where a module binds the globals its kernels read; a ``from M import name`` counts
+    ``M.name`` when it is a module, else ``M``. A regular expression over the text (column-0
+    ``import`` and ``from ... import`` statements, a parenthesized list over lines), not ``ast``:
+    parsing the blocks' law module's 12 files took 48 ms, once per process that loads a kernel.
+    Kept per (path, modification time, size), as numba keeps its own stamps."""
+    return _imports_at(path, *_stat(path))
+
+
 def dependencies(path: Path) -> tuple[Path, ...]:
     """``path`` and every package module it imports, transitively, sorted."""
     seen, todo = {path}, [path]
@@ -81,13 +92,18 @@ def dependencies(path: Path) -> tuple[Path, ...]:
 
 
 @functools.cache
-def source_stamp(path: Path) -> str:
-    """The SHA-256 of the contents of :func:`dependencies` (each file's path relative to
-    :data:`ROOT`, then its bytes), in hex."""
+def _hash(files: tuple[tuple[Path, int, int], ...]) -> str:
     h = hashlib.sha256()
-    for dep in dependencies(path):
+    for dep, _, _ in files:
         h.update(dep.relative_to(ROOT).as_posix().encode() + b"\0" + dep.read_bytes() + b"\0")
     return h.hexdigest()
+
+
+def source_stamp(path: Path) -> str:
+    """The SHA-256 of the contents of :func:`dependencies` (each file's path relative to
+    :data:`ROOT`, then its bytes), in hex; hashed again when a file's modification time or size
+    changes."""
+    return _hash(tuple((dep, *_stat(dep)) for dep in dependencies(path)))
 
 
 class _Dependencies:
@@ -101,7 +117,10 @@ class _Dependencies:
         return super().from_function(py_func, py_file)
 
     def get_source_stamp(self):
-        return source_stamp(Path(self._py_file).resolve())
+        try:
+            return source_stamp(Path(self._py_file).resolve())
+        except OSError:  # no source to read (a frozen application): numba's own stamp
+            return super().get_source_stamp()
 
 
 _BASES = {"UserProvidedDependencies": "UserProvidedCacheLocator", "InTreeDependencies": "InTreeCacheLocator",

@@ -187,15 +187,17 @@ def _bits(x) -> bytes:
     return np.asarray(x, dtype=float).tobytes()
 
 
-@pytest.mark.parametrize("scenario", ["ch3-tdc", "ch4-artdc"])
+@pytest.mark.parametrize("scenario", ["ch3-tdc", "ch4-artdc", "ch4-artdc:robot.n=2"])
 def test_compiled_core_is_tdc_cores_text_compiled_bit_for_bit(scenario: str, rng, cores) -> None:
     """The C4/C5 step that compiled callers get (_tdc_core_fast: its temporaries in one scratch
     array, the outer law by _outer_law_into) against tdc_core's text compiled as written (eqs.
     3.10, 3.20, 4.12, 4.21, 4.13, 4.22): every output and the advanced history the same bits,
     over 30 periods from the first, on and off the constraint manifold, in all three margin modes
-    of (3.9), each period's torque the next one's applied torque."""
+    of (3.9), each period's torque the next one's applied torque; C5 also on a 2-link robot, whose
+    one joint leaves σ's two products no room in the joints' scratch."""
     written, fast = cores
-    ctrl = build.make_controller(load(scenario))
+    name, *overrides = scenario.split(":")
+    ctrl = build.make_controller(load(name, overrides))
     n = ctrl.model.robot.n
     hist_w, hist_f = ctrl._history.copy(), ctrl._history.copy()
     tau_applied, loads = np.zeros(n - 1), (np.zeros(n), np.zeros(n), np.zeros(n))
