@@ -194,6 +194,22 @@ def kernel_params(core: np.ndarray, alpha: float, delta: float, dt: float, b: np
     return np.concatenate((core, [alpha, delta, dt], b))
 
 
+@register_jitable
+def _store_history(st, robust, u, sigma, r, fphi, h_dot, v, s):
+    """This period's values into the history vector ``st`` for the next one (its layout:
+    :data:`U`, :data:`SIG`, :data:`R`, then from :data:`VEC` f_φ, ḣ, the desired −ḧ and, for
+    C5, s)."""
+    nj = h_dot.shape[0]
+    if robust:
+        put(st, VEC + 3 * nj, s)
+    put(st, U, u)
+    put(st, SIG, sigma)
+    put(st, R, r)
+    put(st, VEC, fphi)
+    put(st, VEC + nj, h_dot)
+    put(st, VEC + 2 * nj, v)
+
+
 def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot, ref, prm, Mbar, g1, st,
               tau_applied, first, robust, margin, dt):
     """One step of C4 (``robust`` False) or C5 after the nominal terms (eqs. 3.10, 3.20, 4.12, 4.21,
@@ -238,13 +254,7 @@ def tdc_core(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, lam_dot,
         s_dot = np.zeros(nj) if first else (s - s_prev) / dt
         st[ETA_H] = eta_h + dual_rate(eta_h, s, s_dot, prm[5], prm[6], prm[7]) * dt
         st[ETA_S] = eta_s + dual_rate(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10]) * dt
-        put(st, VEC + 3 * nj, s)
-    put(st, U, u)
-    put(st, SIG, sigma)
-    put(st, R, r)
-    put(st, VEC, fphi)
-    put(st, VEC + nj, h_dot)
-    put(st, VEC + 2 * nj, v)
+    _store_history(st, robust, u, sigma, r, fphi, h_dot, v, s)
     return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
 
 
@@ -341,13 +351,7 @@ def _tdc_core_fast(M, h, h_dot, dPhi, ddPhi, b, vt, psi2, psi3, thn, thn_dot, la
             s_dot[i] = 0.0 if first else (s[i] - st[VEC + 3 * nj + i]) / dt
         st[ETA_H] = eta_h + _dual_rate_fast(eta_h, s, s_dot, prm[5], prm[6], prm[7], tmp) * dt
         st[ETA_S] = eta_s + _dual_rate_fast(eta_s, sigma, sdot_p, prm[8], prm[9], prm[10], tmp2) * dt
-        put(st, VEC + 3 * nj, s)
-    put(st, U, u)
-    put(st, SIG, sigma)
-    put(st, R, r)
-    put(st, VEC, fphi)
-    put(st, VEC + nj, h_dot)
-    put(st, VEC + 2 * nj, v)
+    _store_history(st, robust, u, sigma, r, fphi, h_dot, v, s)
     return tau, u[0], u[1], sigma, m_h, m_s, xi, eps, s, eta_h, eta_s
 
 
