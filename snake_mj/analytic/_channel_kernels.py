@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from snake_mj.analytic._chain_kernels import nt_apply
-from snake_mj.analytic._compile import jit, jit_inner
+from snake_mj.analytic._compile import jit, jit_inline, jit_inner
 from snake_mj.analytic._layout import (
     C_A,
     C_B,
@@ -32,6 +32,20 @@ from snake_mj.analytic._layout import (
     p_index,
     theta_dot_index,
 )
+
+
+@jit_inline
+def _tanh_at_load(y: float, loaded: bool) -> float:
+    """tanh(y) in a wall friction law; with no normal load (``loaded`` False), a stand-in.
+
+    Every law multiplies its tanh factors by |N|, so with N = ±0.0 the friction is a signed zero
+    or NaN, and only the factors' signs and NaNs decide which. For finite y the stand-in y·0.0 has
+    tanh(y)'s sign (and 1 − y·0.0 = 1 has 1 − tanh(y)'s, non-negative): the same bits of C as
+    with tanh (``tests/test_channel_kernels.py``). NaN and ±inf go to tanh itself.
+    """
+    if loaded or not abs(y) < math.inf:
+        return math.tanh(y)
+    return y * 0.0
 
 
 @jit_inner
@@ -88,19 +102,27 @@ def wall_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
             # gated penetration δ(g) and Hertz force P(δ) (ChannelModel.normal_force)
             gap = xl if side == 0 else width - xr
             xg = r_rub - gap
-            d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
-            if d < 0.0:
-                d = 0.0
-            P = hz * d * math.sqrt(d)
+            # Farther than r_rub from the wall (xg < 0) the gate's product xg·½(1 + tanh) is ≤ 0,
+            # so δ is 0 and P is +0.0 whatever tanh gives (hz > 0), and the friction needs no tanh
+            # either (_tanh_at_load). That is most link sides: 17 of 20 on average over the states
+            # of a shipped PPO policy's run on channel-v3, which drives links 0.13 m into the walls
+            near = not (-math.inf < xg < 0.0)
+            if near:
+                d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
+                if d < 0.0:
+                    d = 0.0
+                P = hz * d * math.sqrt(d)
+            else:
+                P = 0.0
             normal = P if side == 0 else -P
             # wall friction along +Y at the material point (ChannelModel.wall_friction)
             slip = Yd_i + theta_dot[i] * ((xl if side == 0 else xr) - Xi)
             if law == 0.0:
-                C = mu * (1.0 - math.tanh(k * slip)) * abs(normal)
+                C = mu * (1.0 - _tanh_at_load(k * slip, near)) * abs(normal)
             elif law == 2.0:
-                C = -mu * (1.0 - math.tanh(k * slip)) * abs(normal) * math.tanh(slip / eps)
+                C = -mu * (1.0 - _tanh_at_load(k * slip, near)) * abs(normal) * _tanh_at_load(slip / eps, near)
             else:
-                C = -mu * abs(normal) * math.tanh(k * slip)
+                C = -mu * abs(normal) * _tanh_at_load(k * slip, near)
             if side == 0:
                 Nl = normal
                 Cl = C
@@ -172,11 +194,12 @@ def channel_rate_kernel(x: np.ndarray, prm: np.ndarray, floor_force: float) -> f
         for side in range(2):
             gap = Xi - w if side == 0 else width - (Xi + w)
             xg = r_rub - gap
-            d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
-            if d > 0.0:
-                P = hz * d * math.sqrt(d)
-                if P > force:
-                    force = P
+            if xg > 0.0:  # else d ≤ 0 (or NaN), as in wall_loads
+                d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
+                if d > 0.0:
+                    P = hz * d * math.sqrt(d)
+                    if P > force:
+                        force = P
         inv_mass = 1.0 / m + w * w / J
         depth = (force / hz) ** (2.0 / 3.0)
         omega = math.sqrt(1.5 * hz * math.sqrt(depth) * inv_mass)

@@ -86,8 +86,9 @@ def rk4_hold_chain(
             # ẋ at xt (the model's rhs) into the stage slot
             out = K[st * nx : (st + 1) * nx]
             for i in range(n):
-                c[i] = math.cos(xt[i])
-                s[i] = math.sin(xt[i])
+                th = xt[i]  # one load: after the store to c (same scratch) a second one kept LLVM from sincos
+                c[i] = math.cos(th)
+                s[i] = math.sin(th)
                 out[i] = xt[td + i]
             out[p0] = xt[pd]
             out[p0 + 1] = xt[pd + 1]
