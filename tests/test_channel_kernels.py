@@ -5,7 +5,9 @@ Out of the wall's reach the wall loads skip the gate's and the friction law's ta
 angle once so that LLVM computes its cosine and sine by one ``sincos``. Each test compiles the
 kernel's own text with the short cut undone (every tanh computed, the angle read twice) and
 compares the two compiled forms bit for bit, on states out of contact, touching a wall, deep in it,
-and with velocities that are NaN, infinite or signed zeros, for all three wall laws.
+and with velocities that are NaN, infinite or signed zeros, for all three wall laws. The chain's
+Nᵀ product, which the rhs takes three times, keeps its recurrence in registers; it is compared with
+the recurrence written out in Python floats.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 import pytest
 
 from snake_mj.analytic import ChannelModel, PlanarModel, fast
+from snake_mj.analytic import _chain_kernels as chain
 from snake_mj.analytic import _channel_kernels as ck
 from snake_mj.analytic import _rk4_kernel as rk
 from snake_mj.analytic._layout import C_LAW
@@ -142,3 +145,37 @@ def test_rk4_period_with_sincos_is_the_two_calls(rng, wall_law: str) -> None:
                 got = rk.rk4_hold_chain(x, tau, planar, 0.5, 3.0, 1e-3, sub)
                 want = twice(x, tau, planar, 0.5, 3.0, 1e-3, sub)
                 assert got.tobytes() == want.tobytes(), (law, x, sub)
+
+
+def _nt_reference(w: list[float]) -> list[float]:
+    """Nᵀ w as the recurrence out_{k+1} = out_k − (w_k + w_{k+1}) through memory, then minus the
+    mean of out_0 + out_1 + … (in that order): IEEE doubles, as the kernel's operations."""
+    n = len(w)
+    out = [0.0] * n
+    for k in range(n - 1):
+        out[k + 1] = out[k] - (w[k] + w[k + 1])
+    acc = 0.0
+    for k in range(n):
+        acc += out[k]
+    mean = acc / n
+    return [o - mean for o in out]
+
+
+@numba.njit
+def _nt_in_one_scratch(work: np.ndarray, n: int) -> None:
+    chain.nt_apply(work[0:n], work[n : 2 * n])  # as the rhs calls it: two slices of one array
+
+
+def test_nt_apply_in_registers_is_the_recurrence(rng) -> None:
+    for n in (2, 3, 10, 57):
+        for scale in (1.0, 1e-300, 1e300):
+            w = rng.normal(size=n) * scale
+            work = np.concatenate([w, np.empty(n)])
+            _nt_in_one_scratch(work, n)
+            assert work[n:].tobytes() == np.array(_nt_reference([float(v) for v in w])).tobytes(), (n, scale)
+    for bad in (np.nan, np.inf, -np.inf):
+        w = rng.normal(size=10)
+        w[4] = bad
+        work = np.concatenate([w, np.empty(10)])
+        _nt_in_one_scratch(work, 10)
+        assert np.array_equal(work[10:], np.array(_nt_reference([float(v) for v in w])), equal_nan=True), bad

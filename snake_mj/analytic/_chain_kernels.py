@@ -12,20 +12,28 @@ import math
 
 import numpy as np
 
-from snake_mj.analytic._compile import jit_inner
+from snake_mj.analytic._compile import jit_inline, jit_inner
 from snake_mj.analytic._layout import P_EPS2, P_L, P_LAW, P_NLOAD, P_S, p_dot_index, theta_dot_index
 
 
-@jit_inner
+@jit_inline
 def nt_apply(w: np.ndarray, out: np.ndarray) -> None:
-    """out = Nᵀ w in O(n): zero-mean solution of out_{k+1} = out_k − (w_k + w_{k+1})."""
+    """out = Nᵀ w in O(n): zero-mean solution of out_{k+1} = out_k − (w_k + w_{k+1}).
+
+    The recurrence and its sum (0 + out_0 + out_1 + …, in that order) run in registers: with
+    ``out`` and ``w`` slices of one scratch array, LLVM cannot tell a store to one from a load of
+    the other, and reloaded both every step."""
     n = w.shape[0]
-    out[0] = 0.0
+    o = 0.0
+    out[0] = o
+    acc = 0.0 + o
+    wk = w[0]
     for k in range(n - 1):
-        out[k + 1] = out[k] - (w[k] + w[k + 1])
-    acc = 0.0
-    for k in range(n):
-        acc += out[k]
+        wn = w[k + 1]
+        o = o - (wk + wn)
+        out[k + 1] = o
+        acc += o
+        wk = wn
     mean = acc / n
     for k in range(n):
         out[k] -= mean
