@@ -170,24 +170,28 @@ def _leads(monkeypatch) -> list[bool]:
     return seen
 
 
-@pytest.mark.parametrize("name,engine,leads", [("ch2-baseline", "mujoco", True), ("ch3-tdc", "mujoco", True),
-                                               ("ch6-channel", "mujoco", True), ("ch6-channel-arc", "mujoco", True),
-                                               ("ch2-baseline", "analytic", False)])
+@pytest.mark.parametrize("name,engine,sets", [("ch2-baseline", "mujoco", []), ("ch3-tdc", "mujoco", []),
+                                              ("ch6-channel", "mujoco", []), ("ch6-channel-arc", "mujoco", []),
+                                              ("ch2-baseline", "analytic", []),
+                                              ("ch2-baseline", "analytic", ["analytic.friction_law='coulomb'"]),
+                                              ("ch6-channel", "analytic", ["friction.wall='ratchet'"])])
 def test_a_logged_periods_step_runs_in_the_block_after_it_where_the_kernel_reads_the_health(
-        name, engine, leads, monkeypatch) -> None:
-    # MuJoCo: the kernel runs the logged period's step and reads the health after it from the
-    # mjData (planar_health_at, chain_health_at), so every block starts with it, t = 0's included
+        name, engine, sets, monkeypatch) -> None:
+    # the kernel runs the logged period's step and reads the health after it (MuJoCo: from the
+    # mjData, planar_health_at, chain_health_at; analytic: NaN in the state, after which the
+    # channel's block re-picks its substep count), so every block starts with it, t = 0's included;
+    # the runs' bits are the Python loop's (test_blocks_give_the_python_loops_run_bit_for_bit)
     seen = _leads(monkeypatch)
-    r = _run(name, engine, [], 0.5, True, monkeypatch)
+    r = _run(name, engine, sets, 0.5, True, monkeypatch)
     assert r.status == "completed"
     assert len(seen) == r.steps // 10
-    assert sum(seen) == (len(seen) if leads else 0)
+    assert sum(seen) == len(seen)
 
 
 @pytest.mark.parametrize("engine", ["mujoco", "analytic"])
 def test_a_divergence_in_a_logged_periods_step_ends_the_run_as_the_plants_step_does(engine, monkeypatch) -> None:
     # the run of the test above, logged every d periods where d is the period whose step diverges:
-    # on MuJoCo that period's step runs in the block as its lead
+    # that period's step runs in the block as its lead
     sets = ["robot.torque_limit_nm=1e9", "controller.KD=2200", "perturb.delay_steps=2", "perturb.noise_theta_rad=1e-4"]
     d = _run("ch2-baseline", engine, sets, 1.0, False, monkeypatch).steps
     assert d > 2
@@ -197,8 +201,8 @@ def test_a_divergence_in_a_logged_periods_step_ends_the_run_as_the_plants_step_d
     compiled = _run("ch2-baseline", engine, sets, 1.0, True, monkeypatch)
     assert python.status == "diverged" and python.steps == d, python.reason
     _same(python, compiled)
-    # MuJoCo: the block after t = 0, then the lead that diverged; analytic: the block after t = 0
-    assert seen == ([True, False] if engine == "mujoco" else [False])
+    # the block after t = 0, then the lead that diverged
+    assert seen == [True, False]
 
 
 def test_a_block_stops_after_its_lead_when_the_mjdata_has_no_contact(monkeypatch) -> None:

@@ -7,7 +7,8 @@ as much as the law's arithmetic and a third of MuJoCo's step. A logged period (e
 ``log_dt_s``) runs its measurement, controller step and row in Python; the periods between two of
 them run here, and the logged period's plant step and the plant's health after it too (the
 block's lead period, :meth:`Block.run`'s ``lead``) where the plant's kernel reads that health
-(:attr:`snake_mj.plant.base.CompiledPlant.health`: the MuJoCo snakes, from the mjData), when
+(:attr:`snake_mj.plant.base.CompiledPlant.health`: the MuJoCo snakes, from the mjData; the
+analytic snakes, whose health is NaN in the state), when
 
 - the plant offers a :class:`snake_mj.plant.base.CompiledPlant` (its own compiled step, and
   per-step hooks only of a kind a block runs: the planar snake on MuJoCo and on the analytic
@@ -57,7 +58,7 @@ from snake_mj.state import state_length
 
 KERNELS: dict[str, Any] = {"mujoco-chain": _kernels.mujoco_chain, "analytic-chain": _kernels.analytic_chain}
 """Plant family → the block kernel of its period; it runs every law of :data:`_laws.LAW_TAGS`."""
-LEAD_KERNELS = frozenset({"mujoco-chain"})
+LEAD_KERNELS = frozenset({"mujoco-chain", "analytic-chain"})
 """The families whose kernel can run a lead period (:meth:`Block.run`'s ``lead``): it takes the
 lead command and the health output after the loop's arguments."""
 

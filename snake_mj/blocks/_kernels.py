@@ -33,7 +33,7 @@ import numpy as np
 from numba.core import types
 from numba.extending import overload
 
-from snake_mj._loop_kernels import step_totals
+from snake_mj._loop_kernels import first_nonfinite, step_totals
 from snake_mj.analytic._channel_kernels import channel_rate_kernel
 from snake_mj.analytic._layout import theta_dot_index
 from snake_mj.blocks._laws import _law, _log_next
@@ -274,10 +274,27 @@ def _substeps_of(resub, x, plant_prm, dt, substeps):
 @numba.njit(cache=True, error_model="numpy")
 def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1, c2, substeps, resub, limit, max_rate,
                    max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi, k_delay, sent, la, ref, applied, tau, h,
-                   totals, logged, x_fail):
+                   totals, logged, x_fail, lead, hout):
     """``count`` periods of a law on the analytic snake (:meth:`AnalyticPlant._period_compiled`),
-    planar or in the channel (its substep count re-picked after every period: :func:`_substeps`)."""
+    planar or in the channel (its substep count re-picked after every period: :func:`_substeps`),
+    after the lead period when ``lead`` holds a command, as :func:`mujoco_chain` runs it (its
+    friction and substep count the plant's now, as its step takes them), with the plant's health
+    after it into ``hout`` as :meth:`AnalyticPlant.health` reads it (written = 1; NaN in the
+    state)."""
     xn = np.empty_like(x)
+    hout[0], hout[6] = 0.0, 0.0
+    if lead.shape[0]:
+        code, _ = advance_checked(x_ro, lead, limit, plant_prm, c1, c2, dt, substeps, max_rate, max_speed, xn, applied)
+        time += dt
+        stop = _close(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals)
+        if stop != COMPLETED:
+            return 0, stop, time
+        hout[6] = 1.0
+        lead[:] = applied  # the lead's saturated torque, for its logged row
+        hout[0], hout[4] = 1.0, 1.0 if first_nonfinite(x_ro) >= 0 else 0.0
+        substeps = _substeps(resub, x_ro, plant_prm, dt, substeps)
+        if substeps == 0 or hout[4] != 0.0:  # the plant's Python side raises, at this state
+            return 0, TO_PYTHON, time
     for j in range(count):
         _measure(j, x, z, sig, m)
         ok, a, b = _analytic_coef(j, fric, coulomb, kappa, lo, hi, c1, c2)

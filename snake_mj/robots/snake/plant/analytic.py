@@ -180,7 +180,7 @@ class AnalyticPlant(Plant):
             self._check(x)  # the state stays the one before the period, as when step() raises
 
         return CompiledPlant("analytic-chain", args, lambda: np.array(self._x), store, diverged,
-                             friction=fr() is not None)
+                             friction=fr() is not None, health=_lead_health)
 
     def _block_friction(self) -> tuple[bool, float, float, float] | None:
         """(Coulomb law, κ, and the interval of the larger coefficient that keeps the substep
@@ -205,6 +205,12 @@ class AnalyticPlant(Plant):
         """The analytic planar model carries exactly m g per link; only NaN can go wrong here
         (an exploding state raises in :meth:`step`)."""
         return Health(nan=first_nonfinite(self._x) >= 0)  # compiled: np.all(np.isfinite(x)) is 3-5 µs a logged period
+
+
+def _lead_health(hout: np.ndarray) -> Health:
+    """:meth:`AnalyticPlant.health` after a block's lead period, from the kernel's health output
+    (:func:`snake_mj.blocks._kernels.analytic_chain`: ``hout[4]``, NaN in the state)."""
+    return Health(nan=bool(hout[4] != 0.0))
 
 
 class AnalyticPlanarPlant(AnalyticPlant, GroundFrictionPlant):
