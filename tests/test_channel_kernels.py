@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 import textwrap
 
 import numba
@@ -74,10 +75,12 @@ def test_wall_loads_out_of_reach_are_the_full_formula(rng, wall_law: str) -> Non
     prm = fast.prepare(model).prm
     assert prm[C_LAW] == WALL_LAWS[wall_law]
     _, full = _undone(ck, ["wall_loads", "channel_loads_kernel"],
-                      [("near = not (-math.inf < xg < 0.0)", "near = True")])
+                      [("near = not (cheap and -math.inf < xg < 0.0)", "near = True")])
     near = far = 0
     for x in _states(rng, model, 400):
-        for mu in (0.5, 0.0):
+        # μ at and past the bound of the short cut (|μ| ≤ _HALF_MAX: beyond it μ (1 − tanh) may
+        # overflow, and with a zero load the full formula gives NaN; the kernel then takes every tanh)
+        for mu in (0.5, 0.0, -2.0, ck._HALF_MAX, 1.5e308):
             got, want = np.empty(30), np.empty(30)
             ck.channel_loads_kernel(x, prm, mu, got)
             full(x, prm, mu, want)
@@ -101,11 +104,25 @@ def test_tanh_at_load_keeps_the_laws_products() -> None:
     stand_in = ck._tanh_at_load.py_func
     for y1 in ys:
         for y2 in ys:
-            for mu in (0.0, 0.5, 3.0):
+            for mu in (0.0, 0.5, 3.0, ck._HALF_MAX):
                 for normal in (0.0, -0.0):
                     want = _laws(mu, normal, math.tanh(y1), math.tanh(y2))
                     got = _laws(mu, normal, stand_in(y1, False), stand_in(y2, False))
                     assert np.array(got).tobytes() == np.array(want).tobytes(), (y1, y2, mu, normal)
+
+
+def test_the_gate_out_of_reach_gives_plus_zero() -> None:
+    """Book eqs. 6.8-6.9 as ``wall_loads`` computes them: for every xg = r_rub − gap in (−inf, 0)
+    the gated depth is ≤ 0 (or −0.0) and P = hz δ √δ is +0.0, the short cut's value."""
+    xgs = [-5e-324, -1e-310, -1e-300, -1e-9, -1e-3, -0.05, -1.0, -1e10, -1e300, -sys.float_info.max]
+    for k_con in (1e-3, 1000.0, 1e300):
+        for hz in (1e-3, 1.2e5, 1e300):
+            for xg in xgs:
+                d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
+                if d < 0.0:
+                    d = 0.0
+                P = hz * d * math.sqrt(d)
+                assert np.float64(P).tobytes() == np.float64(0.0).tobytes(), (xg, k_con, hz, P)
 
 
 def test_stiffness_rate_skips_only_closed_gates(rng) -> None:
@@ -178,4 +195,4 @@ def test_nt_apply_in_registers_is_the_recurrence(rng) -> None:
         w[4] = bad
         work = np.concatenate([w, np.empty(10)])
         _nt_in_one_scratch(work, 10)
-        assert np.array_equal(work[10:], np.array(_nt_reference([float(v) for v in w])), equal_nan=True), bad
+        assert work[10:].tobytes() == np.array(_nt_reference([float(v) for v in w])).tobytes(), bad

@@ -7,6 +7,7 @@ points, gated Hertz force, the wall friction law, exact moment arms, joint dampi
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -33,6 +34,9 @@ from snake_mj.analytic._layout import (
     theta_dot_index,
 )
 
+_HALF_MAX = 0.5 * sys.float_info.max
+"""Up to this |μ| the laws' μ (1 − tanh) stays finite (1 − tanh ≤ 2), so a zero load gives a zero."""
+
 
 @jit_inline
 def _tanh_at_load(y: float, loaded: bool) -> float:
@@ -41,7 +45,8 @@ def _tanh_at_load(y: float, loaded: bool) -> float:
     Every law multiplies its tanh factors by |N|, so with N = ±0.0 the friction is a signed zero
     or NaN, and only the factors' signs and NaNs decide which. For finite y the stand-in y·0.0 has
     tanh(y)'s sign (and 1 − y·0.0 = 1 has 1 − tanh(y)'s, non-negative): the same bits of C as
-    with tanh (``tests/test_channel_kernels.py``). NaN and ±inf go to tanh itself.
+    with tanh (``tests/test_channel_kernels.py``), as long as μ (1 − tanh) is finite, which
+    ``wall_loads`` asks of μ (|μ| ≤ :data:`_HALF_MAX`). NaN and ±inf go to tanh itself.
     """
     if loaded or not abs(y) < math.inf:
         return math.tanh(y)
@@ -83,6 +88,7 @@ def wall_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
     mu_tau = prm[C_MUTAU]
     joint_damping = prm[C_DAMP] == 1.0
     width = prm[C_W]
+    cheap = abs(mu) <= _HALF_MAX  # else μ (1 − tanh) may overflow, and inf · 0 is NaN: every tanh
     for i in range(n):
         Xi = -l * X[i] + px
         Yi = -l * Y[i] + py
@@ -106,7 +112,7 @@ def wall_loads(x, prm, mu, c, s, Fx, Fy, te, work) -> None:
             # so δ is 0 and P is +0.0 whatever tanh gives (hz > 0), and the friction needs no tanh
             # either (_tanh_at_load). That is most link sides: 17 of 20 on average over the states
             # of a shipped PPO policy's run on channel-v3, which drives links 0.13 m into the walls
-            near = not (-math.inf < xg < 0.0)
+            near = not (cheap and -math.inf < xg < 0.0)
             if near:
                 d = xg * 0.5 * (1.0 + math.tanh(k_con * xg))
                 if d < 0.0:
