@@ -208,6 +208,18 @@ def _close(code, x, x_ro, xn, x_fail, applied, sent, limit, dt, totals) -> int:
     return COMPLETED
 
 
+@numba.njit(cache=True)
+def _close_lead(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals, hout) -> int:
+    """:func:`_close` for a block's lead period (its command ``lead``); when it completed,
+    ``hout[6]`` = 1 and ``lead`` holds the torque it applied (the saturated command, for its
+    logged row)."""
+    stop = _close(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals)
+    if stop == COMPLETED:
+        hout[6] = 1.0
+        lead[:] = applied
+    return stop
+
+
 @numba.njit(cache=True, error_model="numpy")
 def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, probe, n_sub, ctrl, act,
                  qpos, qvel, read_adr, lNt, limit, max_rate, max_speed, dt, time, x, x_ro, z, sig, m, m_ro, ring, qi,
@@ -225,11 +237,9 @@ def mujoco_chain(count, k0, t_dt, fric, pf, r0, r1, kappa, mj_step, m_addr, d_ad
         code = _mujoco_period(0, no_fric, pf, r0, r1, kappa, mj_step, m_addr, d_addr, walls, n_sub, ctrl, act, qpos,
                               qvel, read_adr, lNt, limit, max_rate, max_speed, lead, applied, xn)
         time += dt
-        stop = _close(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals)
+        stop = _close_lead(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals, hout)
         if stop != COMPLETED:
             return 0, stop, time
-        hout[6] = 1.0
-        lead[:] = applied  # the lead's saturated torque, for its logged row
         _probe(probe, d_addr, qpos, qvel, hout)
         if hout[0] == 0.0 or hout[4] != 0.0:
             return 0, TO_PYTHON, time
@@ -286,11 +296,9 @@ def analytic_chain(count, k0, t_dt, fric, coulomb, kappa, lo, hi, plant_prm, c1,
     if lead.shape[0]:
         code, _ = advance_checked(x_ro, lead, limit, plant_prm, c1, c2, dt, substeps, max_rate, max_speed, xn, applied)
         time += dt
-        stop = _close(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals)
+        stop = _close_lead(code, x, x_ro, xn, x_fail, applied, lead, limit, dt, totals, hout)
         if stop != COMPLETED:
             return 0, stop, time
-        hout[6] = 1.0
-        lead[:] = applied  # the lead's saturated torque, for its logged row
         hout[0], hout[4] = 1.0, 1.0 if first_nonfinite(x_ro) >= 0 else 0.0
         substeps = _substeps(resub, x_ro, plant_prm, dt, substeps)
         if substeps == 0 or hout[4] != 0.0:  # the plant's Python side raises, at this state
