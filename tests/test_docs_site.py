@@ -9,6 +9,7 @@ set, else into the test's temporary folder (its path is printed).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import html
 import http.server
@@ -19,7 +20,9 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -122,11 +125,21 @@ def server(site: Path):
     httpd.shutdown()
 
 
+@contextlib.contextmanager
+def _chromium_env() -> Iterator[dict[str, str]]:
+    """The environment for a Chromium start, with a temporary folder of its own that is removed
+    after: its singleton socket (``org.chromium.Chromium.*``) would otherwise stay in the system's
+    temporary folder, one per start (a short path: a socket's is at most 107 bytes)."""
+    with tempfile.TemporaryDirectory(prefix="snake-mj-chromium-") as tmp:
+        yield {**os.environ, "TMPDIR": tmp}
+
+
 def _chromium(profile: Path, *args: str) -> subprocess.CompletedProcess:
     base = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
             "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
             f"--user-data-dir={profile}"]
-    return subprocess.run(base + list(args), capture_output=True, text=True, timeout=120)
+    with _chromium_env() as env:
+        return subprocess.run(base + list(args), capture_output=True, text=True, timeout=120, env=env)
 
 
 @pytest.fixture(scope="module")
@@ -186,13 +199,14 @@ def test_rerun_viewer_embedded(site: Path, server: str, tmp_path: Path) -> None:
     base = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
             "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path}",
             "--remote-debugging-port=0", f"{server}/recordings.html"]
-    proc = subprocess.Popen(base, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 90.0
-        while "/results/main/run.rrd" not in _Handler.requested and time.monotonic() < deadline:
-            time.sleep(0.2)
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+    with _chromium_env() as env:
+        proc = subprocess.Popen(base, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        try:
+            deadline = time.monotonic() + 90.0
+            while "/results/main/run.rrd" not in _Handler.requested and time.monotonic() < deadline:
+                time.sleep(0.2)
+        finally:
+            proc.terminate()
+            proc.wait(timeout=30)
     asked = set(_Handler.requested)
     assert {"/rerun-viewer/index.html", "/rerun-viewer/re_viewer_bg.wasm", "/results/main/run.rrd"} <= asked, asked

@@ -108,6 +108,7 @@ def test_a_training_exports_the_librarys_action_and_resumes_from_its_checkpoint(
     learning curve's evaluations (the book's laws and the policy on the evaluation seeds) run 5 s
     here instead of 60 s: what is checked is that they happen and are kept, not their length."""
     import functools
+    import tempfile
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -119,8 +120,13 @@ def test_a_training_exports_the_librarys_action_and_resumes_from_its_checkpoint(
         monkeypatch.setattr(evaluate, name, functools.partial(getattr(evaluate, name), duration_s=5.0))
 
     out = tmp_path / "t"
+    system_tmp = tmp_path / "system-tmp"  # no folder a training (SB3-<time>) outside its run folder; PyTorch
+    # keeps one cache there per user (torchinductor_<user>), as numba keeps its own
+    system_tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(system_tmp))
     kw = dict(envs=1, out=out, checkpoint_every=512, eval_every=1024, quiet=True)
     first = train(TrainSettings("planar-track-v2", "ppo", "analytic", timesteps=1024, **kw))
+    assert [p.name for p in system_tmp.iterdir() if not p.name.startswith("torchinductor_")] == []
     assert first["steps"] == 1024 and (out / "checkpoint" / "model.zip").is_file()
     second = train(TrainSettings("planar-track-v2", "ppo", "analytic", timesteps=2048, **kw))
     assert second["steps"] == 2048 and [p["steps"] for p in second["curve"]][:1] == [1024]
@@ -151,6 +157,7 @@ def test_a_short_training_lifts_the_reward_above_a_random_policys(tmp_path) -> N
     −0.12 against −0.24: what 6144 steps teach first is to spend less torque, not yet to move)."""
     import gymnasium as gym
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     import snake_mj.envs.gym  # noqa: F401  (registers the environments)
@@ -160,6 +167,7 @@ def test_a_short_training_lifts_the_reward_above_a_random_policys(tmp_path) -> N
 
     venv = VecNormalize(DummyVecEnv([make]), norm_reward=True, gamma=0.99)
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=128, learning_rate=1e-3, gamma=0.99, seed=0, device="cpu")
+    model.set_logger(configure(str(tmp_path), []))  # no SB3-<time> folder in the system's temporary folder
     model.learn(6144)
     venv.training = False
 

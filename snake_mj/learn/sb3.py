@@ -131,6 +131,7 @@ def run(s: TrainSettings) -> dict[str, Any]:
     """:func:`snake_mj.learn.train` with the library (see the module docstring)."""
     _, sb3, _ = _libs()
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecNormalize
 
     from snake_mj import envs as dm_envs
@@ -163,6 +164,9 @@ def run(s: TrainSettings) -> dict[str, Any]:
     else:
         vn = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=float(hp["gamma"])) if hp["normalize"] else venv
         model = Algo(hp["policy"], vn, seed=s.seed, device="cpu", verbose=0, **_model_kwargs(s.algo, hp))
+    # SB3's own logger, with no outputs (verbose 0), still makes an empty folder SB3-<time> in the
+    # system's temporary folder at every training; one with no outputs at the run's folder writes nothing
+    model.set_logger(configure(str(out), []))
     vecnorm = vn if hp["normalize"] else None
     book = out / "book_reference.json"
     if not book.is_file():
