@@ -1,4 +1,5 @@
-"""Shared fixtures: seeded random states for the identity tests, and measurements as the loop hands them."""
+"""Shared fixtures: seeded random states for the identity tests, and measurements as the loop hands them;
+and the modules' order, the longest first."""
 
 from __future__ import annotations
 
@@ -6,6 +7,22 @@ import numpy as np
 import pytest
 
 from snake_mj.protocol import Measurement, Reference
+
+LONGEST_FIRST = ("test_compile_cache.py", "test_wheel.py", "test_executor_ray.py", "test_render.py",
+                 "test_runner_cli.py", "test_bad_input.py", "test_docs_site.py", "test_study_claims.py",
+                 "test_tdc.py", "test_learn.py", "test_integrators.py", "test_blocks.py", "test_tune.py",
+                 "test_claims.py", "test_channel_kernels.py")
+"""The modules whose tests take longest, longest first (their tests' own seconds, 61-15 s, in a run
+of the test command on 2026-12-25); every other module after them, in collection order."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Runs the longest modules first. xdist hands each worker whole modules (``--dist loadfile``),
+    in collection order with ``--no-loadscope-reorder`` (pyproject.toml); its own order (the most
+    tests first) put the wheel's module, 4 tests and 65 s, 294 s into a 365 s run, and the other
+    worker had nothing left to run for its last 43 s. Within a module the order is kept."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 
 @pytest.fixture

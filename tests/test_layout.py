@@ -1,5 +1,5 @@
 """The house by role (docs/layout.md): its layers kept, old paths as warning aliases, one assembly
-of a run, the backend chosen once, the flat state's offsets named once."""
+of a run, the backend chosen once, the flat state's offsets named once; the tests' own order."""
 
 from __future__ import annotations
 
@@ -156,3 +156,12 @@ def test_provenance_names_this_checkouts_commit_and_hashes_real_sources() -> Non
     if shutil.which("git") and (_root() / ".git").exists():
         head = subprocess.run(["git", "-C", str(_root()), "rev-parse", "HEAD"], capture_output=True, text=True).stdout
         assert source_revision()["git_commit"] == head.strip()
+
+
+def test_the_longest_first_order_names_existing_test_modules() -> None:
+    """``tests/conftest.py`` runs its named modules first (the wall time of the test command on 2
+    workers): a renamed or removed module there would silently fall back to collection order."""
+    from conftest import LONGEST_FIRST
+
+    assert len(set(LONGEST_FIRST)) == len(LONGEST_FIRST)
+    assert [name for name in LONGEST_FIRST if not (ROOT / "tests" / name).is_file()] == []
