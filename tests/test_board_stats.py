@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from rliable import metrics
 
 from snake_mj.experiments import board_stats, board_text
 
@@ -35,6 +34,8 @@ def test_point_estimates_are_rliables() -> None:
     """The IQM is rliable's aggregate_iqm and lies in its interval; the probability of improvement is
     rliable's Mann-Whitney form (metrics.probability_of_improvement), per task and averaged over
     tasks of a runs × tasks array."""
+    from rliable import metrics  # here, not at the top: 1 s of every worker's collection
+
     point, lo, hi = board_stats.iqm(A, "a")
     assert point == pytest.approx(metrics.aggregate_iqm(A.reshape(-1, 1))) and lo <= point <= hi
     x, y = RNG.random((10, 3)), RNG.random((10, 3))

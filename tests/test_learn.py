@@ -5,6 +5,7 @@ policy's. The tests that train need the ``rl`` extra (Stable-Baselines3, PyTorch
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import numpy as np
@@ -15,14 +16,9 @@ from snake_mj.cli import main
 from snake_mj.errors import ScenarioError
 from snake_mj.policy import Policy, load
 
-try:
-    import stable_baselines3  # noqa: F401
-    import torch  # noqa: F401
-except ImportError:
-    stable_baselines3 = None
-needs_rl = pytest.mark.skipif(
-    stable_baselines3 is None, reason="the rl extra is not installed (pip install -e '.[rl]')"
-)
+# found, not imported: importing them took 2.2 s of every test worker's collection
+HAVE_RL = all(importlib.util.find_spec(name) is not None for name in ("stable_baselines3", "torch"))
+needs_rl = pytest.mark.skipif(not HAVE_RL, reason="the rl extra is not installed (pip install -e '.[rl]')")
 
 
 def _policy(n: int = 10, seed: int = 0, squash: bool = False) -> Policy:
