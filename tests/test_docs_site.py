@@ -134,10 +134,13 @@ def _chromium_env() -> Iterator[dict[str, str]]:
         yield {**os.environ, "TMPDIR": tmp}
 
 
+_HEADLESS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", "--no-first-run")
+"""Chromium's flags for every start here: headless, no sandbox (root in CI), nothing from the network."""
+
+
 def _chromium(profile: Path, *args: str) -> subprocess.CompletedProcess:
-    base = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
-            f"--user-data-dir={profile}"]
+    base = [CHROMIUM, *_HEADLESS, "--hide-scrollbars", f"--user-data-dir={profile}"]
     with _chromium_env() as env:
         return subprocess.run(base + list(args), capture_output=True, text=True, timeout=120, env=env)
 
@@ -196,9 +199,8 @@ def test_rerun_viewer_embedded(site: Path, server: str, tmp_path: Path) -> None:
     import time
 
     _Handler.requested.clear()
-    base = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path}",
-            "--remote-debugging-port=0", f"{server}/recordings.html"]
+    base = [CHROMIUM, *_HEADLESS, f"--user-data-dir={tmp_path}", "--remote-debugging-port=0",
+            f"{server}/recordings.html"]
     with _chromium_env() as env:
         proc = subprocess.Popen(base, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         try:

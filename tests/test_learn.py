@@ -116,8 +116,8 @@ def test_a_training_exports_the_librarys_action_and_resumes_from_its_checkpoint(
         monkeypatch.setattr(evaluate, name, functools.partial(getattr(evaluate, name), duration_s=5.0))
 
     out = tmp_path / "t"
-    system_tmp = tmp_path / "system-tmp"  # no folder a training (SB3-<time>) outside its run folder; PyTorch
-    # keeps one cache there per user (torchinductor_<user>), as numba keeps its own
+    system_tmp = tmp_path / "system-tmp"  # a training makes no folder (SB3-<time>) outside its run folder;
+    # PyTorch keeps one cache there per user (torchinductor_<user>), as numba keeps its own
     system_tmp.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(system_tmp))
     kw = dict(envs=1, out=out, checkpoint_every=512, eval_every=1024, quiet=True)
